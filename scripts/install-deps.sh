@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages respgate needs to build, test and run, and nothing else.
+# Idempotent: packages already present are not touched. Uses sudo when not root.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config       # toolchain
+  libeigen3-dev                          # core/: linear algebra (plane fits, PCA)
+  libusb-1.0-0-dev                       # drivers/: real ToF cameras over USB
+  cyclonedds-dev cyclonedds-tools        # ipc/: DDS C API and idlc
+  libspdlog-dev                          # daemon/: asynchronous logging
+  catch2                                 # tests/: Catch2 v2
+  libtomlplusplus-dev                    # daemon/: TOML configuration
+  libcli11-dev                           # daemon/: command line
+  libsystemd-dev                         # daemon/: sd_notify, watchdog
+  python3 python3-numpy                  # tests/: independent reader of the recording format
+  systemd                                # tests/: systemd-analyze verify of the unit
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "install-deps: installing ${missing[*]}"
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
