@@ -1,0 +1,15 @@
+# core/: the domain, pure computation. Depends on Eigen only: no threads, DDS, sockets or I/O.
+add_library(respgate_core STATIC
+  amplitude_gate.cpp
+  body_geometry.cpp
+  breathing_rate.cpp
+  camera_model.cpp
+  couch_detection.cpp
+  hold_reasons.cpp
+  pipeline.cpp
+  plane_fit.cpp
+  point_cloud.cpp
+  ray_table.cpp
+  region_signals.cpp
+)
+target_link_libraries(respgate_core PUBLIC Eigen3::Eigen PRIVATE respgate_warnings)

@@ -1,0 +1,154 @@
+#include "core/body_geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+namespace respgate {
+
+void RegionBox::set_name(const std::string& n) {
+  name.fill('\0');
+  std::memcpy(name.data(), n.data(), std::min(n.size(), name.size() - 1));
+}
+
+namespace {
+
+double percentile(std::vector<double>& v, double q) {
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+// A unit vector in the couch plane pointing towards the head, from the image direction.
+Eigen::Vector2d head_image_direction(HeadDirection head) {
+  switch (head) {
+    case HeadDirection::kImageTop: return {0.0, -1.0};
+    case HeadDirection::kImageBottom: return {0.0, 1.0};
+    case HeadDirection::kImageLeft: return {-1.0, 0.0};
+    case HeadDirection::kImageRight: return {1.0, 0.0};
+  }
+  return {0.0, -1.0};
+}
+
+}  // namespace
+
+SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane& couch, SessionGeometry& out) {
+  // A provisional in-plane basis (e1, e2) so that heights and plane positions are cheap.
+  const Eigen::Vector3d up = couch.normal;  // towards the camera
+  Eigen::Vector3d e1 = up.unitOrthogonal();
+  Eigen::Vector3d e2 = up.cross(e1);
+  const Eigen::Vector3d on_plane = -couch.offset * up;  // foot of the camera on the plane
+
+  patient_.clear();
+  pixels_.clear();
+  for (int v = 0; v < cloud.height; ++v)
+    for (int u = 0; u < cloud.width; ++u) {
+      const std::size_t i = cloud.index(u, v);
+      if (!cloud.valid[i]) continue;
+      const Eigen::Vector3d p = cloud.points[i].cast<double>();
+      const double height = couch.signed_distance(p);
+      if (height < params_.min_height_mm || height > params_.max_height_mm) continue;
+      const Eigen::Vector3d d = p - on_plane;
+      patient_.emplace_back(d.dot(e1), d.dot(e2), height);
+      pixels_.emplace_back(u, v);
+    }
+  if (patient_.size() < params_.min_patient_points) return SegmentationResult::kNoPatient;
+
+  // Karhunen-Loeve transform of the in-plane positions: the first axis runs along the body.
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : patient_) mean += p.head<2>();
+  mean /= static_cast<double>(patient_.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d pixel_mean = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < patient_.size(); ++i) {
+    const Eigen::Vector2d d = patient_[i].head<2>() - mean;
+    cov += d * d.transpose();
+    pixel_mean += pixels_[i].cast<double>();
+  }
+  pixel_mean /= static_cast<double>(patient_.size());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  Eigen::Vector2d axis = eig.eigenvectors().col(1);  // largest eigenvalue
+
+  // Sign the long axis towards the head: moving along +axis must move the pixel towards the
+  // configured image direction of the head.
+  const Eigen::Vector2d head_dir = head_image_direction(params_.head);
+  double agreement = 0.0;
+  for (std::size_t i = 0; i < patient_.size(); ++i) {
+    const double along = (patient_[i].head<2>() - mean).dot(axis);
+    agreement += along * (pixels_[i].cast<double>() - pixel_mean).dot(head_dir);
+  }
+  if (agreement < 0.0) axis = -axis;
+
+  const Eigen::Vector3d rho0 = (axis.x() * e1 + axis.y() * e2).normalized();
+  const Eigen::Vector3d rho1 = up.cross(rho0);
+  out.couch = couch;
+  out.frame.rotation.row(0) = rho0.transpose();
+  out.frame.rotation.row(1) = rho1.transpose();
+  out.frame.rotation.row(2) = up.transpose();
+  out.frame.origin = on_plane + mean.x() * e1 + mean.y() * e2;
+  out.patient_points = patient_.size();
+
+  // Body coordinates of the patient points.
+  for (auto& p : patient_) {
+    const Eigen::Vector2d d = p.head<2>() - mean;
+    const double r0 = d.dot(axis);
+    const double r1 = d.x() * -axis.y() + d.y() * axis.x();  // rho1 = up x rho0 in plane terms
+    p = Eigen::Vector3d(r0, r1, p.z());
+  }
+  // Sanity of the rho1 sign convention above: rho1 = up x rho0 equals (-a_y, a_x) in (e1, e2)
+  // because e2 = up x e1.
+
+  // Torso extent along rho0: the longest run of profile bins whose summed height
+  // (a cross-section proxy) is at least torso_profile_share of the largest bin's.
+  scratch_.clear();
+  for (const auto& p : patient_) scratch_.push_back(p.x());
+  const double r0_min = percentile(scratch_, 0.0), r0_max = percentile(scratch_, 1.0);
+  const auto bins = static_cast<std::size_t>(std::ceil((r0_max - r0_min) / params_.profile_bin_mm)) + 1;
+  profile_.assign(bins, 0.0);
+  for (const auto& p : patient_) profile_[static_cast<std::size_t>((p.x() - r0_min) / params_.profile_bin_mm)] += p.z();
+  const double peak = *std::max_element(profile_.begin(), profile_.end());
+  std::size_t best_start = 0, best_len = 0;
+  for (std::size_t i = 0; i < bins;) {
+    if (profile_[i] < params_.torso_profile_share * peak) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < bins && profile_[j] >= params_.torso_profile_share * peak) ++j;
+    if (j - i > best_len) {
+      best_len = j - i;
+      best_start = i;
+    }
+    i = j;
+  }
+  const double torso_lo = r0_min + static_cast<double>(best_start) * params_.profile_bin_mm;
+  const double torso_hi = torso_lo + static_cast<double>(best_len) * params_.profile_bin_mm;
+
+  scratch_.clear();
+  for (const auto& p : patient_)
+    if (p.x() >= torso_lo && p.x() < torso_hi) scratch_.push_back(p.y());
+  if (scratch_.size() < params_.min_patient_points) return SegmentationResult::kNoPatient;
+  const double width_lo = percentile(scratch_, 0.01) - 20.0;  // margin: the flanks breathe too
+  const double width_hi = percentile(scratch_, 0.99) + 20.0;
+
+  const double mid = 0.5 * (torso_lo + torso_hi);
+  out.region_count = 2;
+  out.regions[0].set_name("thorax");
+  out.regions[0].rho0_min_mm = mid;
+  out.regions[0].rho0_max_mm = torso_hi;
+  out.regions[1].set_name("abdomen");
+  out.regions[1].rho0_min_mm = torso_lo;
+  out.regions[1].rho0_max_mm = mid;
+  for (int r = 0; r < 2; ++r) {
+    out.regions[static_cast<std::size_t>(r)].rho1_min_mm = width_lo;
+    out.regions[static_cast<std::size_t>(r)].rho1_max_mm = width_hi;
+  }
+  out.torso_length_mm = torso_hi - torso_lo;
+  out.torso_width_mm = width_hi - width_lo;
+  return SegmentationResult::kOk;
+}
+
+}  // namespace respgate

@@ -1,0 +1,204 @@
+#include "core/couch_detection.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Geometry>
+
+namespace respgate {
+
+namespace {
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+}
+
+void CouchDetector::decimate(const PointCloud& cloud, const Frame& frame) {
+  stride_ = std::max(1, cloud.width / params_.grid_width_px);
+  const int gw = cloud.width / stride_, gh = cloud.height / stride_;
+  grid_.resize(gw, gh);
+  grid_amplitude_.resize(static_cast<std::size_t>(gw) * static_cast<std::size_t>(gh));
+  for (int v = 0; v < gh; ++v)
+    for (int u = 0; u < gw; ++u) {
+      const std::size_t src = cloud.index(u * stride_, v * stride_), dst = grid_.index(u, v);
+      grid_.points[dst] = cloud.points[src];
+      grid_.valid[dst] = cloud.valid[src];
+      grid_.distance_mm[dst] = cloud.distance_mm[src];
+      grid_amplitude_[dst] = frame.amplitude[src];
+    }
+}
+
+void CouchDetector::smooth() {
+  const PointCloud& cloud = grid_;
+  // Separable-free box mean via a running window per pixel; r is small (2), so the direct
+  // sum is cheap enough at session start and keeps the code obvious.
+  const int w = cloud.width, h = cloud.height, r = params_.smoothing_radius_px;
+  smoothed_.resize(cloud.points.size());
+  smoothed_valid_.assign(cloud.points.size(), 0);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::size_t c = cloud.index(u, v);
+      if (!cloud.valid[c]) continue;
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      int n = 0;
+      const float dc = cloud.distance_mm[c];
+      for (int dv = -r; dv <= r; ++dv) {
+        const int vv = v + dv;
+        if (vv < 0 || vv >= h) continue;
+        for (int du = -r; du <= r; ++du) {
+          const int uu = u + du;
+          if (uu < 0 || uu >= w) continue;
+          const std::size_t i = cloud.index(uu, vv);
+          // Average only over the same surface: skip neighbours across a depth edge.
+          if (!cloud.valid[i] || std::abs(cloud.distance_mm[i] - dc) > params_.max_depth_step_mm) continue;
+          sum += cloud.points[i];
+          ++n;
+        }
+      }
+      smoothed_[c] = sum / static_cast<float>(n);
+      smoothed_valid_[c] = 1;
+    }
+  }
+}
+
+void CouchDetector::compute_bins() {
+  const int w = grid_.width, h = grid_.height, k = params_.normal_step_px;
+  bins_per_axis_ = static_cast<int>(std::ceil(2.0 * params_.max_angle_deg / params_.bin_deg));
+  histogram_.assign(static_cast<std::size_t>(bins_per_axis_) * static_cast<std::size_t>(bins_per_axis_), 0.0);
+  bin_.assign(grid_.points.size(), -1);
+  const auto idx = [w](int u, int v) { return static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u); };
+  const auto max_step = static_cast<float>(params_.max_depth_step_mm);
+  for (int v = k; v < h - k; ++v) {
+    for (int u = k; u < w - k; ++u) {
+      const std::size_t c = idx(u, v), l = idx(u - k, v), r = idx(u + k, v), t = idx(u, v - k), b = idx(u, v + k);
+      if (!smoothed_valid_[c] || !smoothed_valid_[l] || !smoothed_valid_[r] || !smoothed_valid_[t] || !smoothed_valid_[b])
+        continue;
+      const Eigen::Vector3f du = smoothed_[r] - smoothed_[l];
+      const Eigen::Vector3f dv = smoothed_[b] - smoothed_[t];
+      if (std::abs(du.z()) > max_step || std::abs(dv.z()) > max_step) continue;  // depth edge
+      Eigen::Vector3f n = du.cross(dv);
+      const float len = n.norm();
+      if (!(len > 0.0f)) continue;
+      n /= len;
+      if (n.dot(smoothed_[c]) > 0.0f) n = -n;  // face the camera
+      // The two angles of the normal against the optical axis (-z), about y and about x.
+      const double a = std::atan2(static_cast<double>(n.x()), static_cast<double>(-n.z())) * kDegPerRad;
+      const double bb = std::atan2(static_cast<double>(n.y()), static_cast<double>(-n.z())) * kDegPerRad;
+      if (std::abs(a) >= params_.max_angle_deg || std::abs(bb) >= params_.max_angle_deg) continue;
+      const int ia = static_cast<int>((a + params_.max_angle_deg) / params_.bin_deg);
+      const int ib = static_cast<int>((bb + params_.max_angle_deg) / params_.bin_deg);
+      const int bin = ib * bins_per_axis_ + ia;
+      bin_[c] = bin;
+      histogram_[static_cast<std::size_t>(bin)] += grid_amplitude_[c];
+    }
+  }
+}
+
+std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, const Frame& frame) {
+  decimate(cloud, frame);
+  smooth();
+  compute_bins();
+  const int w = grid_.width, h = grid_.height;
+  const std::size_t n = grid_.points.size();
+
+  // Peak of the histogram, smoothed over each bin's 3x3 neighbourhood so that a plane whose
+  // normal falls on a bin border is not split in two.
+  const int nb = bins_per_axis_;
+  int peak = -1;
+  double peak_weight = 0.0;
+  for (int ib = 0; ib < nb; ++ib)
+    for (int ia = 0; ia < nb; ++ia) {
+      double s = 0.0;
+      for (int db = -1; db <= 1; ++db)
+        for (int da = -1; da <= 1; ++da) {
+          const int b2 = ib + db, a2 = ia + da;
+          if (b2 >= 0 && b2 < nb && a2 >= 0 && a2 < nb) s += histogram_[static_cast<std::size_t>(b2 * nb + a2)];
+        }
+      if (s > peak_weight) {
+        peak_weight = s;
+        peak = ib * nb + ia;
+      }
+    }
+  if (peak < 0) return std::nullopt;
+  const int peak_a = peak % nb, peak_b = peak / nb;
+  const auto in_peak = [&](std::size_t i) {
+    const int b = bin_[i];
+    return b >= 0 && std::abs(b % nb - peak_a) <= 1 && std::abs(b / nb - peak_b) <= 1;
+  };
+
+  // Connected components of peak pixels; keep the one with the largest amplitude weight.
+  label_.assign(n, -1);
+  queue_.resize(n);
+  int best_label = -1;
+  double best_weight = 0.0;
+  std::size_t best_size = 0;
+  int next_label = 0;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (label_[seed] >= 0 || !in_peak(seed)) continue;
+    std::size_t qhead = 0, qtail = 0;
+    queue_[qtail++] = static_cast<std::uint32_t>(seed);
+    label_[seed] = next_label;
+    double weight = 0.0;
+    while (qhead < qtail) {
+      const std::size_t c = queue_[qhead++];
+      weight += grid_amplitude_[c];
+      const int u = static_cast<int>(c % static_cast<std::size_t>(w)), v = static_cast<int>(c / static_cast<std::size_t>(w));
+      const int nu[4] = {u - 1, u + 1, u, u};
+      const int nv[4] = {v, v, v - 1, v + 1};
+      for (int j = 0; j < 4; ++j) {
+        if (nu[j] < 0 || nu[j] >= w || nv[j] < 0 || nv[j] >= h) continue;
+        const std::size_t m = grid_.index(nu[j], nv[j]);
+        if (label_[m] >= 0 || !in_peak(m)) continue;
+        label_[m] = next_label;
+        queue_[qtail++] = static_cast<std::uint32_t>(m);
+      }
+    }
+    if (weight > best_weight) {
+      best_weight = weight;
+      best_label = next_label;
+      best_size = qtail;
+    }
+    ++next_label;
+  }
+  if (best_label < 0 || static_cast<double>(best_size) < params_.min_share * static_cast<double>(n)) return std::nullopt;
+
+  // Least-squares plane through every raw point in the component's cells, then refined on
+  // the inliers.
+  const std::size_t full = cloud.points.size();
+  const auto in_component = [&](std::size_t i) {
+    const int u = static_cast<int>(i % static_cast<std::size_t>(cloud.width)) / stride_;
+    const int v = static_cast<int>(i / static_cast<std::size_t>(cloud.width)) / stride_;
+    return u < w && v < h && label_[grid_.index(u, v)] == best_label;
+  };
+  mask_.assign(full, 0);
+  PlaneAccumulator acc;
+  bool shifted = false;
+  for (std::size_t i = 0; i < full; ++i) {
+    if (!cloud.valid[i] || !in_component(i)) continue;
+    if (!shifted) {
+      acc.reset(cloud.points[i].cast<double>());
+      shifted = true;
+    }
+    acc.add(cloud.points[i]);
+  }
+  std::optional<PlaneFit> fit = acc.fit();
+  for (int iteration = 0; iteration < 2 && fit; ++iteration) {
+    const double tolerance = std::max(3.0 * fit->rms_mm, params_.inlier_mm);
+    const Plane plane = fit->plane;
+    acc.reset(acc.centroid());
+    std::fill(mask_.begin(), mask_.end(), std::uint8_t{0});
+    for (std::size_t i = 0; i < full; ++i) {
+      if (!cloud.valid[i] || !in_component(i)) continue;
+      if (std::abs(plane.signed_distance(cloud.points[i])) > tolerance) continue;
+      acc.add(cloud.points[i]);
+      mask_[i] = 1;
+    }
+    fit = acc.fit();
+  }
+  if (!fit) return std::nullopt;
+  CouchDetection out;
+  out.fit = *fit;
+  out.component_pixels = best_size * static_cast<std::size_t>(stride_ * stride_);
+  return out;
+}
+
+}  // namespace respgate

@@ -1,0 +1,66 @@
+#pragma once
+// Couch detection after the method's Algorithm 7:
+//  1. normals by central differences n = (p[u+k,v]-p[u-k,v]) x (p[u,v+k]-p[u,v-k]) on a
+//     box-smoothed copy of the points (raw ToF noise of ~1 cm would swamp 1-pixel differences),
+//  2. a 2-D histogram of the normal's two angles, each pixel weighted by its amplitude,
+//  3. the peak bin; pixels in it (and its 8 neighbours) are flood-filled into 4-connected
+//     components in the image, and the component with the largest amplitude weight wins:
+//     the floor is parallel to the couch (same bin) but disconnected from it and darker,
+//  4. a least-squares plane through that component, refined twice on the inliers.
+// Steps 1-3 run on a decimated grid of about 160 pixels across, so that the parameters (in
+// pixels of that grid) and the cost do not depend on the camera's resolution; step 4 uses
+// every pixel of the component's cells. Runs at session start (a few ms).
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "core/frame.hpp"
+#include "core/plane_fit.hpp"
+#include "core/point_cloud.hpp"
+
+namespace respgate {
+
+struct CouchDetectionParams {
+  int smoothing_radius_px = 3;    // box filter half-size for the normals only
+  int normal_step_px = 4;         // k in the central differences
+  double max_depth_step_mm = 40;  // a difference larger than this is an edge, no normal there
+  double bin_deg = 3.0;           // histogram bin width of each angle
+  double max_angle_deg = 60.0;    // normals tilted more than this from the optical axis are ignored
+  double min_share = 0.03;        // the couch must cover at least this share of the image
+  double inlier_mm = 12.0;        // refinement keeps points within max(3 rms, this) of the plane
+  int grid_width_px = 160;        // decimated grid width for steps 1-3
+};
+
+struct CouchDetection {
+  PlaneFit fit;
+  std::size_t component_pixels = 0;
+};
+
+class CouchDetector {
+ public:
+  explicit CouchDetector(CouchDetectionParams params = {}) : params_(params) {}
+  [[nodiscard]] std::optional<CouchDetection> detect(const PointCloud& cloud, const Frame& frame);
+  [[nodiscard]] const CouchDetectionParams& params() const { return params_; }
+  // Pixels of the winning component (for diagnostics and tests); 1 = couch.
+  [[nodiscard]] const std::vector<std::uint8_t>& couch_mask() const { return mask_; }
+
+ private:
+  void decimate(const PointCloud& cloud, const Frame& frame);
+  void smooth();
+  void compute_bins();
+
+  CouchDetectionParams params_;
+  int stride_ = 1;
+  PointCloud grid_;                      // decimated cloud
+  std::vector<std::uint16_t> grid_amplitude_;
+  std::vector<Eigen::Vector3f> smoothed_;
+  std::vector<std::uint8_t> smoothed_valid_;
+  std::vector<int> bin_;  // per pixel: histogram bin, -1 without a normal
+  std::vector<double> histogram_;
+  std::vector<int> label_;
+  std::vector<std::uint32_t> queue_;
+  std::vector<std::uint8_t> mask_;
+  int bins_per_axis_ = 0;
+};
+
+}  // namespace respgate

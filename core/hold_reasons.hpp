@@ -1,0 +1,31 @@
+#pragma once
+// Why the beam is held. A decision enables the beam only when its mask is zero (fail-safe:
+// every reason is a reason to hold, and an unknown bit is a reason too). The bit values are
+// part of the wire contract (idl/respgate.idl) and of recorded sessions: never renumber.
+#include <cstdint>
+#include <string>
+
+namespace respgate {
+
+using HoldMask = std::uint32_t;
+
+enum HoldReason : HoldMask {
+  kHoldNotArmed = 1u << 0,       // the operator has not armed the gate
+  kHoldNoFreshFrame = 1u << 1,   // no frame within the frame timeout
+  kHoldNoCouch = 1u << 2,        // the couch plane has not been found
+  kHoldNoPatient = 1u << 3,      // nothing (or too little) above the couch
+  kHoldOutOfWindow = 1u << 4,    // gating signal outside the window
+  kHoldLearning = 1u << 5,       // baseline not yet established
+  kHoldLowQuality = 1u << 6,     // the gating region has too few valid points
+  kHoldCameraFault = 1u << 7,    // the frame source reported a fault or a malformed frame
+  kHoldFrameGap = 1u << 8,       // frames were lost before this one
+  kHoldWatchdog = 1u << 9,       // a pipeline thread missed its heartbeat
+  kHoldShuttingDown = 1u << 10,  // the daemon is stopping
+};
+
+inline constexpr HoldMask kAllKnownHoldReasons = (1u << 11) - 1;
+
+// "not_armed|out_of_window"; "none" for an empty mask; unknown bits as "bit<n>".
+std::string describe_hold_reasons(HoldMask mask);
+
+}  // namespace respgate

@@ -1,0 +1,86 @@
+#pragma once
+// The per-frame computation, from a depth frame to a gating decision:
+//   frame -> points -> (session start: couch, patient, body axes, regions frozen)
+//         -> per-region signals -> breathing rate -> amplitude gate -> FrameResult
+// Until the session geometry is established every frame holds (no couch / no patient);
+// the detection runs on those first frames only. After that, process() allocates nothing.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/amplitude_gate.hpp"
+#include "core/body_geometry.hpp"
+#include "core/breathing_rate.hpp"
+#include "core/couch_detection.hpp"
+#include "core/frame.hpp"
+#include "core/point_cloud.hpp"
+#include "core/ray_table.hpp"
+#include "core/region_signals.hpp"
+
+namespace respgate {
+
+struct PipelineConfig {
+  std::uint16_t min_amplitude = 40;  // pixels darker than this are invalid
+  CouchDetectionParams couch;
+  SegmentationParams segmentation;
+  SignalParams signals;
+  AmplitudeGateConfig gate;
+  double rate_hysteresis = 0.4;      // breathing-rate crossings, in the gating signal's unit
+  double couch_check_share = 0.5;    // share of couch pixels that must still lie on the couch
+};
+
+// Everything the daemon publishes and records about one frame. Plain data, fixed size.
+struct FrameResult {
+  std::uint64_t seq = 0;
+  std::int64_t capture_ns = 0;
+  bool has_frame = false;  // false: a decision made because no frame arrived
+  bool beam_enable = false;
+  HoldMask hold_reasons = 0;
+  int region_count = 0;
+  std::array<RegionSignal, kMaxRegions> regions{};
+  double gating_signal = 0.0;  // relative to the baseline
+  double baseline = 0.0;
+  double window_lower = 0.0, window_upper = 0.0;
+  double breathing_rate_bpm = 0.0;
+  std::array<float, kMaxTruthChannels> truth{};
+  int truth_count = 0;
+};
+
+class Pipeline {
+ public:
+  Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& config);
+
+  // One frame. upstream: reasons the caller already knows (e.g. a frame gap it counted).
+  void process(const Frame& frame, bool armed, HoldMask upstream, FrameResult& out);
+  // No frame arrived in time: a decision that holds, keeping the last signals.
+  void process_missing_frame(std::int64_t now_ns, bool armed, HoldMask reasons, FrameResult& out);
+
+  [[nodiscard]] const std::optional<SessionGeometry>& geometry() const { return geometry_; }
+  [[nodiscard]] std::vector<std::string> region_names() const;
+  [[nodiscard]] const PipelineConfig& config() const { return config_; }
+  [[nodiscard]] const RayTable& rays() const { return rays_; }
+
+ private:
+  bool establish_geometry(const Frame& frame, HoldMask& reasons);
+  [[nodiscard]] bool couch_still_there() const;
+  void decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResult& out);
+
+  PipelineConfig config_;
+  RayTable rays_;
+  PointCloud cloud_;
+  CouchDetector couch_detector_;
+  BodySegmenter segmenter_;
+  RegionSignalExtractor extractor_;
+  BreathingRateEstimator rate_;
+  AmplitudeGate gate_;
+  std::optional<SessionGeometry> geometry_;
+  std::vector<std::uint32_t> couch_pixels_;  // for the per-frame plausibility check
+  double couch_tolerance_mm_ = 0.0;
+  std::array<RegionSignal, kMaxRegions> last_regions_{};
+  std::uint64_t last_seq_ = 0;
+  bool have_seq_ = false;
+};
+
+}  // namespace respgate
