@@ -1,0 +1,2 @@
+add_subdirectory(respgated)
+add_subdirectory(respgatectl)

@@ -1,0 +1,11 @@
+# respgatectl: the operator's and physicist's tool. One source file per subcommand
+# (see command.hpp); the rest are small shared helpers.
+add_executable(respgatectl
+  main.cpp
+  monitor.cpp
+  status.cpp
+  stop_signal.cpp
+  text.cpp
+)
+target_link_libraries(respgatectl PRIVATE respgate_ipc respgate_core CLI11::CLI11 respgate_warnings)
+install(TARGETS respgatectl RUNTIME DESTINATION bin)

@@ -1,0 +1,32 @@
+#pragma once
+// How respgatectl's subcommands plug into main.cpp. A subcommand is one source file that
+// defines one add_<name>_command function: it adds its CLI11 subcommand (with its own
+// options) and returns what to run when that subcommand is chosen. main.cpp lists these
+// functions in kCommands; nothing else needs to know about a new command.
+#include <dds/dds.h>
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+
+namespace respgate::ctl {
+
+// Options shared by all subcommands (given before the subcommand name).
+struct GlobalOptions {
+  std::string room = "room1";
+  dds_domainid_t domain = DDS_DOMAIN_DEFAULT;  // ipc::Participant resolves RESPGATE_DDS_DOMAIN
+};
+
+// Runs the chosen subcommand; returns the process exit code.
+using RunCommand = std::function<int(const GlobalOptions&)>;
+
+struct Command {
+  CLI::App* app;   // the subcommand, owned by the parent CLI::App
+  RunCommand run;  // may capture the subcommand's own option storage
+};
+
+Command add_monitor_command(CLI::App& parent);
+Command add_status_command(CLI::App& parent);
+
+}  // namespace respgate::ctl

@@ -1,0 +1,48 @@
+// respgatectl: the operator's and physicist's tool for a running respgated.
+//   respgatectl [--room ID] [--domain N] <command> [command options]
+// Commands live in one file each (see command.hpp); add a new one to kCommands.
+#include "command.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <exception>
+#include <iostream>
+#include <vector>
+
+namespace {
+
+using AddCommand = respgate::ctl::Command (*)(CLI::App&);
+
+// Order here is the order of `respgatectl --help`.
+constexpr AddCommand kCommands[] = {
+    respgate::ctl::add_monitor_command,
+    respgate::ctl::add_status_command,
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"respgatectl: monitor and query respgated, the respiratory gating daemon"};
+  respgate::ctl::GlobalOptions globals;
+  app.add_option("--room", globals.room, "treatment room (DDS key room_id)")
+      ->capture_default_str();
+  app.add_option("--domain", globals.domain,
+                 "DDS domain id (default: $RESPGATE_DDS_DOMAIN, else Cyclone's default domain)")
+      ->check(CLI::Range(0, 230));
+  app.require_subcommand(1);
+
+  std::vector<respgate::ctl::Command> commands;
+  for (AddCommand add : kCommands) commands.push_back(add(app));
+
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    for (const auto& command : commands) {
+      if (command.app->parsed()) return command.run(globals);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "respgatectl: error: " << e.what() << '\n';
+    return 2;
+  }
+  return 2;  // unreachable: require_subcommand(1)
+}

@@ -1,0 +1,90 @@
+// respgatectl status [--timeout S]: the newest DaemonStatus of the room, every field.
+// DaemonStatus is transient-local, so a running daemon's last status arrives as soon as
+// discovery has matched us (typically well under a second on one host).
+#include "command.hpp"
+#include "text.hpp"
+
+#include "ipc/participant.hpp"
+#include "ipc/qos.hpp"
+#include "ipc/reader.hpp"
+#include "ipc/topics.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace respgate::ctl {
+
+namespace {
+
+struct StatusOptions {
+  double timeout_s = 3.0;
+};
+
+void print_status(const respgate_v1_DaemonStatus& s) {
+  using ipc::bounded_view;
+  const auto str = [](std::string_view v) { return std::string(v); };
+  const double age_s = static_cast<double>(monotonic_now_ns() - s.status_ns) * 1e-9;
+  std::printf("respgated status for room %s\n", str(bounded_view(s.room_id)).c_str());
+  std::printf("  state                %s\n", str(bounded_view(s.state)).c_str());
+  std::printf("  armed                %s\n", s.armed ? "yes" : "no");
+  std::printf("  hold reasons         %s\n", format_hold_reasons(s.hold_reasons).c_str());
+  std::printf("  source               %s\n", str(bounded_view(s.source)).c_str());
+  std::printf("  version              %s\n", str(bounded_view(s.version)).c_str());
+  std::printf("  wire version         %u%s\n", static_cast<unsigned>(s.wire_version),
+              s.wire_version == respgate_v1_WIRE_VERSION ? "" : "  (this respgatectl speaks 1)");
+  std::printf("  status time (UTC)    %s\n", format_utc(s.status_utc_ns).c_str());
+  // Monotonic times compare only on the daemon's host; elsewhere this age is meaningless.
+  std::printf("  status time (mono)   %.3f s  (%.1f s ago if on this host)\n",
+              static_cast<double>(s.status_ns) * 1e-9, age_s);
+  std::printf("  frame rate           %.2f Hz\n", s.frame_rate_hz);
+  std::printf("  frames received      %llu\n", static_cast<unsigned long long>(s.frames_received));
+  std::printf("  frames dropped       %llu\n", static_cast<unsigned long long>(s.frames_dropped));
+  std::printf("  decisions published  %llu\n",
+              static_cast<unsigned long long>(s.decisions_published));
+  std::printf("  samples dropped      %llu\n", static_cast<unsigned long long>(s.samples_dropped));
+  std::printf("  processing p50       %.0f us\n", static_cast<double>(s.processing_p50_us));
+  std::printf("  processing max       %.0f us\n", static_cast<double>(s.processing_max_us));
+  std::printf("  real-time scheduling %s\n", s.realtime_scheduling ? "yes (SCHED_FIFO)" : "no");
+}
+
+int run_status(const StatusOptions& options, const GlobalOptions& globals) {
+  ipc::Participant participant(globals.domain);
+  ipc::Reader<respgate_v1_DaemonStatus> reader(participant, ipc::qos::status_reader().get());
+
+  const auto timeout = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(options.timeout_s));
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::optional<respgate_v1_DaemonStatus> newest;
+  for (;;) {
+    const auto left = deadline - std::chrono::steady_clock::now();
+    if (left <= std::chrono::nanoseconds::zero()) break;
+    reader.take_each(left, [&](const respgate_v1_DaemonStatus& s, const dds_sample_info_t&) {
+      if (ipc::bounded_view(s.room_id) != globals.room) return;
+      if (!newest || s.status_ns >= newest->status_ns) newest = s;
+    });
+    if (newest) break;  // keep-last 1 transient-local: the first one is the newest
+  }
+  if (!newest) {
+    std::fprintf(stderr, "no respgated answered for room %s within %g s\n", globals.room.c_str(),
+                 options.timeout_s);
+    return 1;
+  }
+  print_status(*newest);
+  return 0;
+}
+
+}  // namespace
+
+Command add_status_command(CLI::App& parent) {
+  auto options = std::make_shared<StatusOptions>();
+  CLI::App* app = parent.add_subcommand("status", "print the daemon's newest status and exit");
+  app->add_option("--timeout", options->timeout_s, "seconds to wait for the daemon's status")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  return {app, [options](const GlobalOptions& globals) { return run_status(*options, globals); }};
+}
+
+}  // namespace respgate::ctl

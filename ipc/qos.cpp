@@ -1,0 +1,85 @@
+#include "ipc/qos.hpp"
+
+#include <new>
+#include <stdexcept>
+
+namespace respgate::ipc::qos {
+
+namespace {
+
+// A reliable write blocks at most this long when the writer's history is full (slow reader):
+// the publisher must never be held up for long, a lost sample is counted instead.
+constexpr dds_duration_t kMaxBlocking_ns = DDS_MSECS(1);
+constexpr int32_t kSampleDepth = 32;
+// Decisions: deadline and liveliness lease in frame periods (see ../shared/notes/cyclonedds.md).
+// The deadline must be strictly shorter than the lease. Measured with 0.10.2: when the lease
+// expires first (or at the same time), the instance goes not-alive and the reader never reports
+// a deadline miss for it again; with the deadline first, misses fire every period from then
+// on. So a silent writer is reported by deadline after 2 periods and by liveliness after 3.
+constexpr int64_t kDecisionDeadlinePeriods = 2;
+constexpr int64_t kDecisionLeasePeriods = 3;
+static_assert(kDecisionDeadlinePeriods < kDecisionLeasePeriods);
+
+QosPtr make_qos() {
+  QosPtr q(dds_create_qos());
+  if (!q) throw std::bad_alloc();
+  return q;
+}
+
+// Reliable, keep-last depth. Readers ignore max_blocking_time.
+QosPtr reliable_keep_last(int32_t depth) {
+  QosPtr q = make_qos();
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kMaxBlocking_ns);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, depth);
+  return q;
+}
+
+// Transient-local: what a late joiner receives is decided by the durability-service history,
+// not by the writer history, so set it explicitly to the newest sample per instance (room).
+void transient_local_newest(dds_qos_t* q) {
+  dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED,
+                              DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+}
+
+dds_duration_t periods(std::chrono::nanoseconds frame_period, int64_t n) {
+  if (frame_period.count() <= 0) throw std::invalid_argument("frame period must be positive");
+  return static_cast<dds_duration_t>(frame_period.count()) * n;
+}
+
+QosPtr decision(std::chrono::nanoseconds frame_period) {
+  QosPtr q = reliable_keep_last(1);
+  transient_local_newest(q.get());
+  dds_qset_deadline(q.get(), periods(frame_period, kDecisionDeadlinePeriods));
+  // MANUAL_BY_TOPIC: only a write or assert_liveliness by the decision writer itself keeps it
+  // alive, so a daemon whose gate thread hangs is seen as lost even if its process lives on.
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC,
+                      periods(frame_period, kDecisionLeasePeriods));
+  return q;
+}
+
+QosPtr status() {
+  QosPtr q = reliable_keep_last(1);
+  transient_local_newest(q.get());
+  return q;
+}
+
+QosPtr sample() {
+  QosPtr q = reliable_keep_last(kSampleDepth);
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+  return q;
+}
+
+}  // namespace
+
+QosPtr decision_writer(std::chrono::nanoseconds frame_period) { return decision(frame_period); }
+QosPtr decision_reader(std::chrono::nanoseconds frame_period) { return decision(frame_period); }
+QosPtr decision_monitor_reader() { return decision(kMonitorMaxFramePeriod); }
+
+QosPtr sample_writer() { return sample(); }
+QosPtr sample_reader() { return sample(); }
+
+QosPtr status_writer() { return status(); }
+QosPtr status_reader() { return status(); }
+
+}  // namespace respgate::ipc::qos
