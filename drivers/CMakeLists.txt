@@ -1,0 +1,8 @@
+# drivers/: frame sources behind drivers/frame_source.hpp.
+add_library(respgate_drivers STATIC
+  sim/sim_phantom.cpp
+  sim/phantom_body.cpp
+  sim/breathing_model.cpp
+  sim/sim_random.cpp
+)
+target_link_libraries(respgate_drivers PUBLIC respgate_core PRIVATE respgate_warnings)

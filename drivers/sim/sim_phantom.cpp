@@ -1,0 +1,499 @@
+#include "drivers/sim/sim_phantom.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <optional>
+#include <random>
+#include <stdexcept>
+
+#include "core/ray_table.hpp"
+#include "drivers/sim/breathing_model.hpp"
+#include "drivers/sim/phantom_body.hpp"
+#include "drivers/sim/sim_random.hpp"
+
+namespace respgate {
+namespace {
+
+using Scene = PhantomScene;
+
+// Reflectivity and the scale of the amplitude: amplitude = scale * albedo * cos / (d/1 m)^2,
+// which puts the couch under a camera at 1.3 m near 3000.
+constexpr double kAmplitudeScale = 10000.0;
+constexpr double kAlbedoBody = 0.7;
+constexpr double kAlbedoCouch = 0.5;
+constexpr double kAlbedoFloor = 0.35;
+constexpr double kMinValidAmplitudeShare = 0.05;  // of the reference amplitude
+constexpr double kAmplitudeNoisePerSqrt = 1.0;    // shot-noise-like amplitude sigma = sqrt(a)
+
+constexpr double kFlyingEdgeStep_mm = 40.0;  // a depth step this large between neighbours is an edge
+constexpr double kBodyLayerMargin_mm = 5.0;
+constexpr double kStaticMarchStep_mm = 2.0;  // along the ray, at construction
+constexpr double kFrameMarchStep_mm = 2.0;   // along the ray, per frame, inside the bracket
+constexpr double kRootTolerance_mm = 1e-3;
+constexpr std::int64_t kResyncAfter_ns = 1'000'000'000;  // behind by more: restart the schedule
+
+enum class Surface { kBody, kCouch, kFloor };
+
+struct Hit {
+  double t_mm;
+  Surface surface;
+};
+
+// Noiseless rendering of one pixel, with what the noise pass needs precomputed.
+struct PixelState {
+  float t_mm;            // radial distance
+  float amp;             // amplitude
+  float depth_sigma_mm;  // depth noise; negative: amplitude too low, the pixel is invalid
+  float amp_sigma;       // amplitude noise
+};
+
+// A pixel whose ray may meet the breathing torso: its hit lies in [t_lo_mm, t_hi_mm] for
+// every breathing state (t_lo: the most inhaled surface, t_hi: full exhale).
+struct DynamicPixel {
+  std::uint32_t index;
+  float dir_x, dir_y, dir_z;
+  float t_lo_mm, t_hi_mm;
+};
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+void sleep_until_ns(std::int64_t deadline_ns) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+std::int64_t clamp_timeout_ns(std::chrono::nanoseconds timeout) {
+  // A day is "for ever" here and keeps the deadline arithmetic far from overflow.
+  constexpr std::int64_t kMax_ns = 86'400LL * 1'000'000'000;
+  return std::clamp<std::int64_t>(timeout.count(), 0, kMax_ns);
+}
+
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("PhantomConfig: ") + what);
+}
+
+void validate(const PhantomConfig& c) {
+  require(c.width >= 8 && c.width <= 4096 && c.height >= 8 && c.height <= 4096, "image size out of range");
+  require(c.hfov_deg > 5.0 && c.hfov_deg < 120.0, "hfov_deg out of range");
+  require(c.camera_height_mm >= 500.0 && c.camera_height_mm <= 5000.0, "camera_height_mm out of range");
+  require(std::abs(c.camera_tilt_deg) <= 20.0, "camera_tilt_deg out of range");
+  require(c.frame_rate_hz > 0.0 && c.frame_rate_hz <= 1000.0, "frame_rate_hz out of range");
+  require(c.depth_unit_mm > 0.0f && c.depth_unit_mm <= 10.0f, "depth_unit_mm out of range");
+  require(c.rate_bpm >= 1.0 && c.rate_bpm <= 60.0, "rate_bpm out of range");
+  require(c.thorax_amplitude_mm >= 0.0 && c.thorax_amplitude_mm <= 50.0, "thorax_amplitude_mm out of range");
+  require(c.abdomen_amplitude_mm >= 0.0 && c.abdomen_amplitude_mm <= 50.0, "abdomen_amplitude_mm out of range");
+  require(std::abs(c.abdomen_lag_s) <= 2.0, "abdomen_lag_s out of range");
+  require(c.cycle_variation >= 0.0 && c.cycle_variation <= 0.3, "cycle_variation out of range");
+  require(c.noise_mm_at_ref >= 0.0 && c.noise_mm_at_ref <= 100.0, "noise_mm_at_ref out of range");
+  require(c.flying_pixel_share >= 0.0 && c.flying_pixel_share <= 1.0, "flying_pixel_share out of range");
+  require(c.dropout_share >= 0.0 && c.dropout_share < 1.0, "dropout_share out of range");
+}
+
+PhantomConfig validated(const PhantomConfig& c) {
+  validate(c);
+  return c;
+}
+
+CameraIntrinsics make_intrinsics(const PhantomConfig& c) {
+  CameraIntrinsics in = CameraIntrinsics::with_fov(c.width, c.height, c.hfov_deg);
+  in.k1 = c.k1;
+  in.k2 = c.k2;
+  in.p1 = c.p1;
+  in.p2 = c.p2;
+  return in;
+}
+
+Eigen::Isometry3d make_pose(const PhantomConfig& c) {
+  // Columns: where the camera's x, y, z axes point in the couch frame (untilted).
+  Eigen::Matrix3d looking_down;
+  looking_down << 0.0, -1.0, 0.0,  //
+      -1.0, 0.0, 0.0,              //
+      0.0, 0.0, -1.0;
+  const double tilt_rad = c.camera_tilt_deg * std::numbers::pi / 180.0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = looking_down * Eigen::AngleAxisd(tilt_rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(0.0, 0.0, c.camera_height_mm);
+  return pose;
+}
+
+bool on_couch(double x_mm, double y_mm) {
+  return std::abs(y_mm) <= Scene::couch_half_width_mm && x_mm <= Scene::couch_head_end_x_mm &&
+         x_mm >= Scene::couch_foot_end_x_mm;
+}
+
+// Regula falsi (Illinois variant) for f(a) > 0 >= f(b): a root of a continuous f.
+template <typename F>
+double refine_root(const F& f, double a, double fa, double b, double fb) {
+  int stale_side = 0;
+  double c = b;
+  for (int i = 0; i < 60 && b - a > kRootTolerance_mm; ++i) {
+    c = (a * fb - b * fa) / (fb - fa);
+    const double fc = f(c);
+    if (fc > 0.0) {
+      a = c;
+      fa = fc;
+      if (stale_side == 1) fb *= 0.5;
+      stale_side = 1;
+    } else {
+      b = c;
+      fb = fc;
+      if (stale_side == -1) fa *= 0.5;
+      stale_side = -1;
+      if (fc == 0.0) break;
+    }
+    if (std::abs(fc) < 0.1 * kRootTolerance_mm) break;
+  }
+  return c;
+}
+
+// The first t in [t0, t1] where f(t) <= 0, marching in steps then refining the first
+// bracket. Features thinner than the step along the ray may be missed (grazing slivers).
+template <typename F>
+std::optional<double> first_root(const F& f, double t0, double t1, double step_mm) {
+  double a = t0;
+  double fa = f(a);
+  if (fa <= 0.0) return a;
+  while (a < t1) {
+    const double b = std::min(a + step_mm, t1);
+    const double fb = f(b);
+    if (fb <= 0.0) return refine_root(f, a, fa, b, fb);
+    a = b;
+    fa = fb;
+  }
+  return std::nullopt;
+}
+
+std::uint16_t quantise(double value, double scale) {
+  const double q = value * scale + 0.5;
+  if (!(q > 0.0)) return 0;
+  if (q >= 65535.0) return 65535;
+  return static_cast<std::uint16_t>(q);  // truncation of a positive value: rounding
+}
+
+}  // namespace
+
+struct SimPhantom::Impl {
+  explicit Impl(const PhantomConfig& c);
+
+  // Construction.
+  void build_static_scene();
+  [[nodiscard]] Hit cast_ray(const Eigen::Vector3d& dir, double step_mm) const;
+  [[nodiscard]] double body_gap_mm(const Eigen::Vector3d& dir, double t_mm) const;
+  [[nodiscard]] double amplitude_at(const Eigen::Vector3d& dir, const Hit& hit) const;
+  [[nodiscard]] PixelState pixel_state(double t_mm, double amp) const;
+
+  // Per frame.
+  [[nodiscard]] bool stopped_before(std::uint64_t seq);
+  [[nodiscard]] bool garbage_at(std::uint64_t seq) const;
+  void render_scene(std::uint64_t seq, Frame& out);
+  void render_dynamic_pixels();
+  void render_camera_effects(Frame& out);
+  void render_garbage(Frame& out);
+  [[nodiscard]] std::uint32_t flying_partner(int u, int v) const;
+  [[nodiscard]] double session_since_first_s(std::uint64_t seq) const {
+    return static_cast<double>(seq - 1) / cfg.frame_rate_hz;
+  }
+
+  PhantomConfig cfg;
+  CameraIntrinsics intrinsics;
+  Eigen::Isometry3d pose;
+  std::vector<std::string> channels{"thorax.displacement_mm", "abdomen.displacement_mm", "thorax.volume_ml",
+                                    "abdomen.volume_ml", "phase"};
+  sim::PhantomBody body;
+  sim::BreathingCycles thorax_cycles;
+  sim::BreathingCycles abdomen_cycles;
+  double max_thorax_mm;
+  double max_abdomen_mm;
+  double body_top_z_mm;
+
+  std::vector<PixelState> clean;  // noiseless image (static pixels never change)
+  std::vector<DynamicPixel> dynamic;
+
+  double reference_amplitude;  // couch under the camera
+  double min_valid_amplitude;
+  double sigma_scale;  // depth sigma * amplitude
+  double depth_scale;  // 1 / depth_unit_mm
+  double log_keep;     // log(1 - dropout_share), for geometric gaps between dropouts
+
+  const sim::NormalTable& gauss = sim::NormalTable::instance();  // built here, not in read()
+  std::mt19937_64 rng;
+  std::uint64_t last_seq = 0;
+  std::int64_t period_ns;
+  std::int64_t next_due_ns = 0;
+  bool stopped = false;
+  std::atomic<int> injected{static_cast<int>(Fault::kNone)};
+};
+
+SimPhantom::Impl::Impl(const PhantomConfig& c)
+    : cfg(validated(c)),
+      intrinsics(make_intrinsics(c)),
+      pose(make_pose(c)),
+      thorax_cycles(c.rate_bpm, c.cycle_variation, c.seed, -(std::abs(c.abdomen_lag_s) + 1.0)),
+      abdomen_cycles(c.rate_bpm, c.cycle_variation, c.seed, -(std::abs(c.abdomen_lag_s) + 1.0)),
+      max_thorax_mm(c.thorax_amplitude_mm * sim::BreathingCycles::max_rise(c.cycle_variation)),
+      max_abdomen_mm(c.abdomen_amplitude_mm * sim::BreathingCycles::max_rise(c.cycle_variation)),
+      body_top_z_mm(sim::PhantomBody::max_height_mm(max_thorax_mm, max_abdomen_mm) + kBodyLayerMargin_mm),
+      reference_amplitude(kAmplitudeScale * kAlbedoCouch / std::pow(c.camera_height_mm / 1000.0, 2)),
+      min_valid_amplitude(kMinValidAmplitudeShare * reference_amplitude),
+      sigma_scale(c.noise_mm_at_ref * reference_amplitude),
+      depth_scale(1.0 / static_cast<double>(c.depth_unit_mm)),
+      log_keep(std::log1p(-c.dropout_share)),
+      period_ns(static_cast<std::int64_t>(std::llround(1e9 / c.frame_rate_hz))) {
+  build_static_scene();
+}
+
+// f(t) = height of the ray point above the body surface; <= 0 once the ray is inside.
+double SimPhantom::Impl::body_gap_mm(const Eigen::Vector3d& dir, double t_mm) const {
+  const Eigen::Vector3d p = pose.translation() + t_mm * dir;
+  return p.z() - body.height_mm(p.x(), p.y());
+}
+
+// First surface along the ray for the body's current breathing state. The body lives in the
+// layer 0 <= Z <= body_top_z_mm above the couch; below it the couch top or the floor is
+// met analytically (a ray from the centre leaving the couch never passes under it).
+Hit SimPhantom::Impl::cast_ray(const Eigen::Vector3d& dir, double step_mm) const {
+  const double cam_z = pose.translation().z();
+  const double t_top = (cam_z - body_top_z_mm) / -dir.z();
+  const double t_couch = cam_z / -dir.z();
+  const Eigen::Vector3d at_top = pose.translation() + t_top * dir;
+  const Eigen::Vector3d at_couch = pose.translation() + t_couch * dir;
+  const double w = sim::PhantomBody::max_half_width_mm();
+  const bool misses_body = (at_top.y() > w && at_couch.y() > w) || (at_top.y() < -w && at_couch.y() < -w);
+  if (!misses_body) {
+    const auto gap = [&](double t) { return body_gap_mm(dir, t); };
+    // The gap also vanishes on the bare couch top (body height 0, Z = 0): a body hit must
+    // lie above it.
+    if (const auto t = first_root(gap, t_top, t_couch, step_mm); t && cam_z + *t * dir.z() > kRootTolerance_mm)
+      return {*t, Surface::kBody};
+  }
+  if (on_couch(at_couch.x(), at_couch.y())) return {t_couch, Surface::kCouch};
+  return {(cam_z - Scene::floor_z_mm) / -dir.z(), Surface::kFloor};
+}
+
+double SimPhantom::Impl::amplitude_at(const Eigen::Vector3d& dir, const Hit& hit) const {
+  double cos_incidence = -dir.z();
+  double albedo = hit.surface == Surface::kCouch ? kAlbedoCouch : kAlbedoFloor;
+  if (hit.surface == Surface::kBody) {
+    const Eigen::Vector3d p = pose.translation() + hit.t_mm * dir;
+    const Eigen::Vector2d g = body.gradient(p.x(), p.y());
+    const Eigen::Vector3d normal = Eigen::Vector3d(-g.x(), -g.y(), 1.0).normalized();
+    cos_incidence = -normal.dot(dir);
+    albedo = kAlbedoBody;
+  }
+  const double d_m = hit.t_mm / 1000.0;
+  return kAmplitudeScale * albedo * std::max(cos_incidence, 0.0) / (d_m * d_m);
+}
+
+PixelState SimPhantom::Impl::pixel_state(double t_mm, double amp) const {
+  const double depth_sigma_mm = amp >= min_valid_amplitude ? sigma_scale / amp : -1.0;
+  return {static_cast<float>(t_mm), static_cast<float>(amp), static_cast<float>(depth_sigma_mm),
+          static_cast<float>(kAmplitudeNoisePerSqrt * std::sqrt(amp))};
+}
+
+void SimPhantom::Impl::build_static_scene() {
+  const RayTable rays(intrinsics);
+  const std::size_t n = static_cast<std::size_t>(cfg.width) * static_cast<std::size_t>(cfg.height);
+  std::vector<Eigen::Vector3d> dirs(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    dirs[i] = pose.linear() * rays.ray(i).cast<double>();
+    require(dirs[i].z() < -0.05, "camera sees the horizon (tilt or field of view too large)");
+  }
+  std::vector<double> inhaled_t_mm(n);
+  body.set_breathing(max_thorax_mm, max_abdomen_mm);
+  for (std::size_t i = 0; i < n; ++i) inhaled_t_mm[i] = cast_ray(dirs[i], kStaticMarchStep_mm).t_mm;
+  body.set_breathing(0.0, 0.0);
+  clean.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Hit exhaled = cast_ray(dirs[i], kStaticMarchStep_mm);
+    clean[i] = pixel_state(exhaled.t_mm, amplitude_at(dirs[i], exhaled));
+    // Breathing only raises the surface, so every state's hit lies between the two.
+    if (inhaled_t_mm[i] < exhaled.t_mm - kRootTolerance_mm) {
+      const Eigen::Vector3f d = dirs[i].cast<float>();
+      dynamic.push_back({static_cast<std::uint32_t>(i), d.x(), d.y(), d.z(), static_cast<float>(inhaled_t_mm[i]),
+                         static_cast<float>(exhaled.t_mm)});
+    }
+  }
+}
+
+void SimPhantom::Impl::render_dynamic_pixels() {
+  for (const DynamicPixel& px : dynamic) {
+    const Eigen::Vector3d dir(px.dir_x, px.dir_y, px.dir_z);
+    const auto gap = [&](double t) { return body_gap_mm(dir, t); };
+    // By the bracket property a root exists; rounding can only move it to an end.
+    const double t = first_root(gap, px.t_lo_mm, px.t_hi_mm, kFrameMarchStep_mm).value_or(px.t_hi_mm);
+    const Eigen::Vector3d p = pose.translation() + t * dir;
+    const Hit hit{t, p.z() > kRootTolerance_mm ? Surface::kBody : Surface::kCouch};
+    clean[px.index] = pixel_state(t, amplitude_at(dir, hit));
+  }
+}
+
+// The 4-neighbour across the largest depth step, if the step makes this an edge pixel;
+// otherwise the pixel itself.
+std::uint32_t SimPhantom::Impl::flying_partner(int u, int v) const {
+  const std::size_t w = static_cast<std::size_t>(cfg.width);
+  const std::size_t i = static_cast<std::size_t>(v) * w + static_cast<std::size_t>(u);
+  const float t = clean[i].t_mm;
+  std::size_t best = i;
+  float best_step = static_cast<float>(kFlyingEdgeStep_mm);
+  const auto consider = [&](std::size_t j) {
+    const float step = std::abs(clean[j].t_mm - t);
+    if (step > best_step) {
+      best_step = step;
+      best = j;
+    }
+  };
+  if (u > 0) consider(i - 1);
+  if (u + 1 < cfg.width) consider(i + 1);
+  if (v > 0) consider(i - w);
+  if (v + 1 < cfg.height) consider(i + w);
+  return static_cast<std::uint32_t>(best);
+}
+
+// Flying pixels, amplitude-dependent noise, low-amplitude invalidation, dropouts.
+void SimPhantom::Impl::render_camera_effects(Frame& out) {
+  const std::size_t n = clean.size();
+  const auto next_gap = [&]() -> std::size_t {
+    if (cfg.dropout_share <= 0.0) return n;
+    const double u = 1.0 - sim::uniform01(rng());  // (0, 1]
+    return static_cast<std::size_t>(std::min(std::floor(std::log(u) / log_keep), static_cast<double>(n)));
+  };
+  std::size_t next_dropout = next_gap();
+  std::size_t i = 0;
+  for (int v = 0; v < cfg.height; ++v) {
+    for (int u = 0; u < cfg.width; ++u, ++i) {
+      // One draw per pixel: bits 0-15 depth noise, 16-31 amplitude noise, 32-47 "is it
+      // flying", 48-63 the flying mixture.
+      const std::uint64_t bits = rng();
+      PixelState px = clean[i];
+      if (cfg.flying_pixel_share > 0.0) {
+        const std::uint32_t j = flying_partner(u, v);
+        if (j != i && static_cast<double>((bits >> 32) & 0xffffU) * 0x1p-16 < cfg.flying_pixel_share) {
+          // The pixel sees both sides of the edge: a random mixture of the two.
+          const double mix = (static_cast<double>(bits >> 48) + 0.5) * 0x1p-16;
+          px = pixel_state(px.t_mm + mix * (clean[j].t_mm - px.t_mm), px.amp + mix * (clean[j].amp - px.amp));
+        }
+      }
+      out.amplitude[i] = quantise(px.amp + px.amp_sigma * gauss(bits >> 16), 1.0);
+      bool valid = px.depth_sigma_mm >= 0.0f;
+      if (i == next_dropout) {
+        valid = false;
+        next_dropout = i + 1 + next_gap();
+      }
+      const std::uint16_t q = quantise(px.t_mm + px.depth_sigma_mm * gauss(bits), depth_scale);
+      // 0 is reserved for invalid; 65535 means beyond the range: invalid too.
+      out.depth[i] = !valid || q == 65535 ? std::uint16_t{0} : std::max<std::uint16_t>(q, 1);
+    }
+  }
+}
+
+void SimPhantom::Impl::render_garbage(Frame& out) {
+  for (std::size_t i = 0; i < out.depth.size(); ++i) {
+    const std::uint64_t bits = rng();
+    out.depth[i] = static_cast<std::uint16_t>(bits & 0xffffU);
+    out.amplitude[i] = static_cast<std::uint16_t>((bits >> 16) & 0xffffU);
+  }
+}
+
+bool SimPhantom::Impl::stopped_before(std::uint64_t seq) {
+  if (injected.load(std::memory_order_relaxed) == static_cast<int>(Fault::kStop)) stopped = true;
+  if (cfg.stop_after_s >= 0.0 && session_since_first_s(seq) >= cfg.stop_after_s) stopped = true;
+  return stopped;
+}
+
+bool SimPhantom::Impl::garbage_at(std::uint64_t seq) const {
+  if (injected.load(std::memory_order_relaxed) == static_cast<int>(Fault::kGarbage)) return true;
+  return cfg.garbage_after_s >= 0.0 && session_since_first_s(seq) >= cfg.garbage_after_s;
+}
+
+void SimPhantom::Impl::render_scene(std::uint64_t seq, Frame& out) {
+  const double t_s = static_cast<double>(seq) / cfg.frame_rate_hz;
+  const sim::BreathingSample thorax = thorax_cycles.sample(t_s);
+  const sim::BreathingSample abdomen = abdomen_cycles.sample(t_s - cfg.abdomen_lag_s);
+  const double thorax_mm = cfg.thorax_amplitude_mm * thorax.rise;
+  const double abdomen_mm = cfg.abdomen_amplitude_mm * abdomen.rise;
+
+  // Each frame's noise depends on (seed, seq) only, not on the frames before it.
+  rng.seed(sim::splitmix64(cfg.seed ^ sim::splitmix64(seq)));
+  if (garbage_at(seq)) {
+    render_garbage(out);  // the camera is broken, the patient still breathes
+  } else {
+    body.set_breathing(thorax_mm, abdomen_mm);
+    render_dynamic_pixels();
+    render_camera_effects(out);
+  }
+  out.truth[0] = static_cast<float>(thorax_mm);
+  out.truth[1] = static_cast<float>(abdomen_mm);
+  out.truth[2] = static_cast<float>(body.thorax_volume_ml(thorax_mm));
+  out.truth[3] = static_cast<float>(body.abdomen_volume_ml(abdomen_mm));
+  out.truth[4] = static_cast<float>(thorax.phase);
+  out.truth_count = 5;
+}
+
+SimPhantom::SimPhantom(const PhantomConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
+SimPhantom::~SimPhantom() = default;
+
+const CameraIntrinsics& SimPhantom::intrinsics() const { return impl_->intrinsics; }
+double SimPhantom::frame_rate_hz() const { return impl_->cfg.frame_rate_hz; }
+float SimPhantom::depth_unit_mm() const { return impl_->cfg.depth_unit_mm; }
+const std::vector<std::string>& SimPhantom::truth_channels() const { return impl_->channels; }
+const Eigen::Isometry3d& SimPhantom::camera_to_world() const { return impl_->pose; }
+const PhantomConfig& SimPhantom::config() const { return impl_->cfg; }
+
+std::string SimPhantom::describe() const {
+  const PhantomConfig& c = impl_->cfg;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "sim phantom %dx%d @ %.1f Hz, %.1f bpm, thorax %.1f mm, abdomen %.1f mm, noise %.1f mm, seed %llu",
+                c.width, c.height, c.frame_rate_hz, c.rate_bpm, c.thorax_amplitude_mm, c.abdomen_amplitude_mm,
+                c.noise_mm_at_ref, static_cast<unsigned long long>(c.seed));
+  return text;
+}
+
+void SimPhantom::inject_fault(Fault f) { impl_->injected.store(static_cast<int>(f), std::memory_order_relaxed); }
+
+ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
+  Impl& s = *impl_;
+  const std::size_t n = s.clean.size();
+  if (out.width != s.cfg.width || out.height != s.cfg.height || out.depth.size() != n || out.amplitude.size() != n)
+    return ReadStatus::kFault;
+
+  const std::int64_t now_ns = monotonic_ns();
+  const std::int64_t give_up_ns = now_ns + clamp_timeout_ns(timeout);
+  const std::uint64_t seq = s.last_seq + 1;
+  if (s.stopped_before(seq)) {
+    sleep_until_ns(give_up_ns);
+    return ReadStatus::kTimeout;
+  }
+  if (s.cfg.realtime_pacing) {
+    // Absolute schedule, next += period: no drift. After a long stall (debugger, suspended
+    // VM) restart the schedule instead of delivering a burst of stale frames.
+    if (s.next_due_ns == 0 || now_ns - s.next_due_ns > kResyncAfter_ns) s.next_due_ns = now_ns;
+    if (s.next_due_ns > give_up_ns) {
+      sleep_until_ns(give_up_ns);
+      return ReadStatus::kTimeout;
+    }
+    sleep_until_ns(s.next_due_ns);
+    s.next_due_ns += s.period_ns;
+  }
+  s.last_seq = seq;
+  out.seq = seq;
+  out.capture_ns = monotonic_ns();
+  out.depth_unit_mm = s.cfg.depth_unit_mm;
+  s.render_scene(seq, out);
+  return ReadStatus::kFrame;
+}
+
+}  // namespace respgate

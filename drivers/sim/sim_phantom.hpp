@@ -1,0 +1,133 @@
+#pragma once
+// The simulated breathing phantom: the embedded default frame source, with ground truth.
+//
+// Scene, in couch ("world") coordinates, mm:
+//   X along the body, head towards +X; Y across the couch; Z up (right-handed).
+//   Origin on the couch top, vertically under the camera centre.
+//   Floor at Z = -1100. Couch top at Z = 0, |Y| <= 265, X in [-1600, 900].
+//   Supine patient: torso from X = +330 (shoulders) to X = -270 (pelvis), elliptic cross
+//   section 360 mm wide (|Y| <= 180), about 225 mm high over the thorax and 205 mm over the
+//   abdomen, its ends rounded off (from X = 280 up to X = 370, from X = -230 down to -330);
+//   neck and head beyond the shoulders (X > 330), two thighs beyond the pelvis (X < -270),
+//   both lower than the torso.
+//   Thorax = X in [30, 330] (head half of the torso), abdomen = X in [-270, 30] (feet half).
+//   Each half rises by its own breathing displacement d: a smooth bump, sin^2 along X over
+//   the half (crest at X = 180 resp. X = -120), scaled across by the ellipse profile, so the
+//   rise is d at the crest on the midline and zero where the torso meets the couch.
+//
+// Camera: centre at (0, 0, camera_height_mm), looking down (-Z). Camera axes as in
+// core/camera_model.hpp (x right, y down, z forward). Untilted, camera x = world -Y and
+// camera y = world -X, so image rows (v) run along the body with the HEAD AT THE TOP
+// (v = 0 looks towards +X) and columns (u) run across (u = 0 looks towards +Y). The mount
+// is tilted by camera_tilt_deg about the camera x axis; positive tilt turns the optical
+// axis towards the head (+X). camera_to_world() gives the exact pose.
+//
+// Depth: radial distance along the pixel's (distorted) ray / depth_unit_mm, u16, 0 = invalid.
+// The rays are core/RayTable's for intrinsics(), so ray(u, v) * depth * depth_unit_mm
+// reproduces the scene in camera coordinates.
+// Amplitude: albedo * cos(incidence) / distance^2, about 3000 on the couch under the camera;
+// depth noise sigma = noise_mm_at_ref * (couch amplitude under the camera) / amplitude;
+// pixels below 5 % of that reference amplitude are invalid (grazing flanks, far floor).
+// Gaussian noise (inverse-CDF table, |z| <= 4.17) on depth and amplitude (sigma sqrt(a)).
+// Edge pixels (a 4-neighbour more than 40 mm deeper or nearer) become flying pixels with
+// probability flying_pixel_share: depth and amplitude a random mix of the two sides.
+// A random dropout_share of pixels is invalid.
+//
+// Ground truth in Frame::truth, channels (truth_channels()):
+//   0 thorax.displacement_mm   rise of the thorax crest above full exhale (>= 0)
+//   1 abdomen.displacement_mm  rise of the abdomen crest above full exhale (>= 0)
+//   2 thorax.volume_ml         torso volume above the couch top, X in [30, 330], all Y
+//   3 abdomen.volume_ml        torso volume above the couch top, X in [-270, 30], all Y
+//   4 phase                    thorax breathing phase in [0, 1), 0 = end of inhale (4-D CT)
+// Breathing follows Lujan's model, rise = A * cos^4(pi * phase), with per-cycle random
+// period and amplitude (cycle_variation); the abdomen follows the same cycles delayed by
+// abdomen_lag_s. Session time of frame seq is seq / frame_rate_hz, so paced and unpaced
+// runs give the same frames; frame seq is a pure function of (config, seq).
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "drivers/frame_source.hpp"
+
+namespace respgate {
+
+struct PhantomConfig {
+  // camera
+  int width = 200, height = 200;
+  double hfov_deg = 40.0;
+  double k1 = -0.05, k2 = 0.01, p1 = 0.0005, p2 = -0.0003;  // mild lens distortion (OpenCV model)
+  double camera_height_mm = 1300.0;  // camera centre above the couch top
+  double camera_tilt_deg = 2.0;      // mount tilt about the camera x axis (+: axis towards the head)
+  double frame_rate_hz = 20.0;
+  float depth_unit_mm = 0.25f;
+  bool realtime_pacing = true;  // false: read() returns immediately (tests, fast replay)
+  // breathing
+  double rate_bpm = 15.0;
+  double thorax_amplitude_mm = 4.0;   // peak-to-peak rise of the thorax surface at its crest
+  double abdomen_amplitude_mm = 8.0;  // same for the abdomen
+  double abdomen_lag_s = 0.2;         // abdomen lags the chest by this much (negative: leads)
+  double cycle_variation = 0.05;      // relative random variation of period/amplitude per cycle
+  // noise
+  double noise_mm_at_ref = 6.0;      // depth noise sigma at the couch amplitude under the camera
+  double flying_pixel_share = 0.3;   // share of depth-edge pixels that become "flying" (mixed depth)
+  double dropout_share = 0.002;      // random invalid pixels
+  std::uint64_t seed = 1;
+  // faults (seconds of session time since the first frame; negative = never)
+  double stop_after_s = -1.0;     // read() stops delivering frames: kTimeout after the timeout
+  double garbage_after_s = -1.0;  // frames become garbage (random depth and amplitude)
+};
+
+// Fixed scene dimensions (mm, couch coordinates), for tests and demos.
+struct PhantomScene {
+  static constexpr double floor_z_mm = -1100.0;
+  static constexpr double couch_half_width_mm = 265.0;
+  static constexpr double couch_head_end_x_mm = 900.0;
+  static constexpr double couch_foot_end_x_mm = -1600.0;
+  static constexpr double torso_top_x_mm = 330.0;     // shoulders
+  static constexpr double torso_bottom_x_mm = -270.0;  // pelvis
+  static constexpr double torso_mid_x_mm = 30.0;       // thorax / abdomen border
+  static constexpr double torso_half_width_mm = 180.0;
+  static constexpr double thorax_crest_x_mm = 180.0;
+  static constexpr double abdomen_crest_x_mm = -120.0;
+};
+
+class SimPhantom final : public FrameSource {
+ public:
+  // Throws std::invalid_argument for an unusable configuration.
+  explicit SimPhantom(const PhantomConfig& cfg);
+  ~SimPhantom() override;
+  SimPhantom(const SimPhantom&) = delete;
+  SimPhantom& operator=(const SimPhantom&) = delete;
+
+  [[nodiscard]] const CameraIntrinsics& intrinsics() const override;
+  [[nodiscard]] double frame_rate_hz() const override;
+  [[nodiscard]] float depth_unit_mm() const override;
+  [[nodiscard]] const std::vector<std::string>& truth_channels() const override;
+  [[nodiscard]] std::string describe() const override;
+  // Blocks until the next frame is due (with realtime_pacing) and renders it into out
+  // without allocating. kFault if out is not sized to intrinsics(); kTimeout if the next
+  // frame is not due within the timeout (no frame is lost), or for ever after a stop fault.
+  // Pacing: the first frame comes at once, then an absolute schedule next += period (no
+  // drift); behind by more than 1 s (a stall), the schedule restarts instead of bursting.
+  // capture_ns is CLOCK_MONOTONIC when the frame is taken; seq counts 1, 2, 3, ...
+  ReadStatus read(Frame& out, std::chrono::nanoseconds timeout) override;
+
+  // Runtime fault injection, callable from any thread. kStop is permanent (the camera is
+  // gone); kGarbage lasts until inject_fault(kNone).
+  enum class Fault { kNone, kStop, kGarbage };
+  void inject_fault(Fault f);
+
+  // Camera pose: camera coordinates (mm) -> couch coordinates (mm).
+  [[nodiscard]] const Eigen::Isometry3d& camera_to_world() const;
+  [[nodiscard]] const PhantomConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace respgate
