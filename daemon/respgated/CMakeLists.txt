@@ -1,0 +1,16 @@
+# respgated: the library holds everything but main(), so tests can use the pieces.
+add_library(respgated_lib STATIC
+  acquisition_loop.cpp
+  config.cpp
+  dds_messages.cpp
+  processing_loop.cpp
+  publisher_loop.cpp
+  realtime.cpp
+)
+target_link_libraries(respgated_lib
+  PUBLIC respgate_core respgate_drivers respgate_ipc tomlplusplus::tomlplusplus spdlog::spdlog Threads::Threads
+  PRIVATE respgate_warnings)
+
+add_executable(respgated main.cpp)
+target_compile_definitions(respgated PRIVATE RESPGATE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(respgated PRIVATE respgated_lib CLI11::CLI11 PkgConfig::SYSTEMD respgate_warnings)

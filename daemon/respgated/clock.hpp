@@ -1,0 +1,22 @@
+#pragma once
+// Clocks at the daemon's edge: monotonic nanoseconds inside the process, wall clock only
+// where a timestamp leaves it (DDS samples carry both).
+#include <cstdint>
+#include <ctime>
+
+namespace respgate {
+
+inline std::int64_t clock_ns(clockid_t id) {
+  timespec ts{};
+  clock_gettime(id, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+inline std::int64_t monotonic_ns() { return clock_ns(CLOCK_MONOTONIC); }
+inline std::int64_t utc_ns() { return clock_ns(CLOCK_REALTIME); }
+
+inline void sleep_for_ns(std::int64_t ns) {
+  timespec ts{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
+  clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, nullptr);
+}
+
+}  // namespace respgate

@@ -1,0 +1,49 @@
+#pragma once
+// respgated's configuration: a TOML file whose every key has a documented default.
+// An unknown key, a wrong type or a value out of range is refused with a message that names
+// the key; the daemon then does not start (exit code 78, EX_CONFIG: systemd does not restart).
+#include <string>
+#include <vector>
+
+#include "core/pipeline.hpp"
+#include "drivers/sim/sim_phantom.hpp"
+
+namespace respgate {
+
+struct DaemonConfig {
+  std::string room_id = "room1";
+  std::string log_level = "info";
+  bool realtime = true;       // try SCHED_FIFO + mlockall; run without when refused
+  int rt_priority = 70;       // of the acquisition and processing threads (1..80)
+  double frame_timeout_periods = 1.5;
+  int status_period_ms = 1000;
+  std::string source_kind = "sim";
+  PhantomConfig sim;
+  PipelineConfig pipeline;
+  std::string gate_region = "abdomen";
+  bool arm_at_start = false;  // only with the simulated source (demos, tests)
+};
+
+struct ConfigError {
+  std::string key;      // dotted key, e.g. "gate.window_lower" ("" for a syntax error)
+  std::string message;  // what is wrong, readable on its own
+};
+
+struct ConfigResult {
+  DaemonConfig config;
+  std::vector<ConfigError> errors;
+  [[nodiscard]] bool ok() const { return errors.empty(); }
+  [[nodiscard]] std::string describe_errors(const std::string& origin) const;
+};
+
+// From TOML text; origin names the source in messages (a path, or "<built-in>").
+ConfigResult parse_config(const std::string& toml_text, const std::string& origin);
+ConfigResult load_config_file(const std::string& path);
+
+// Every key with its default and documentation, as a TOML file (respgated --print-config).
+std::string default_config_toml();
+
+// Region names the gate may use, in the session's region order.
+const std::vector<std::string>& region_names_by_index();
+
+}  // namespace respgate

@@ -1,0 +1,52 @@
+#include "daemon/respgated/dds_messages.hpp"
+
+#include "ipc/topics.hpp"
+
+namespace respgate {
+
+respgate_v1_GatingDecision to_decision(const FrameResult& r, const DecisionContext& ctx) {
+  respgate_v1_GatingDecision d{};
+  ipc::copy_bounded(d.room_id, ctx.room_id);
+  d.frame_seq = r.seq;
+  d.capture_ns = r.capture_ns;
+  d.decision_ns = ctx.decision_ns;
+  d.decision_utc_ns = ctx.decision_utc_ns;
+  d.decision_seq = ctx.decision_seq;
+  // Fail-safe at the edge as well: the beam flag is derived from the mask, never set alone.
+  d.hold_reasons = r.hold_reasons;
+  d.beam_enable = r.beam_enable && r.hold_reasons == 0;
+  ipc::copy_bounded(d.gating_region, ctx.gating_region);
+  ipc::copy_bounded(d.gating_quantity, ctx.gating_quantity);
+  d.gating_signal = static_cast<float>(r.gating_signal);
+  d.window_lower = static_cast<float>(r.window_lower);
+  d.window_upper = static_cast<float>(r.window_upper);
+  return d;
+}
+
+respgate_v1_RespiratorySample to_sample(const FrameResult& r, const std::string& room_id,
+                                        const std::vector<std::string>& region_names, std::int64_t capture_utc_ns,
+                                        std::array<respgate_v1_RegionSignal, kMaxRegions>& regions_storage) {
+  respgate_v1_RespiratorySample s{};
+  ipc::copy_bounded(s.room_id, room_id);
+  s.frame_seq = r.seq;
+  s.capture_ns = r.capture_ns;
+  s.capture_utc_ns = capture_utc_ns;
+  const auto n = static_cast<std::size_t>(std::min<int>(r.region_count, kMaxRegions));
+  for (std::size_t i = 0; i < n; ++i) {
+    respgate_v1_RegionSignal& out = regions_storage[i];
+    out = {};
+    ipc::copy_bounded(out.name, i < region_names.size() ? region_names[i] : std::string("region") + std::to_string(i));
+    out.displacement_mm = r.regions[i].displacement_mm;
+    out.volume_ml = r.regions[i].volume_ml;
+    out.valid_points = r.regions[i].valid_points;
+    out.fit_residual_mm = r.regions[i].fit_residual_mm;
+  }
+  s.regions._buffer = regions_storage.data();
+  s.regions._length = static_cast<std::uint32_t>(n);
+  s.regions._maximum = static_cast<std::uint32_t>(kMaxRegions);
+  s.regions._release = false;
+  s.breathing_rate_bpm = static_cast<float>(r.breathing_rate_bpm);
+  return s;
+}
+
+}  // namespace respgate

@@ -1,0 +1,210 @@
+// respgated: the respiratory gating daemon. Wires the frame source, the real-time threads,
+// DDS, logging, signals and systemd together; the computation itself lives in core/.
+//
+//   acquisition (RT) -> [frame pool rings] -> processing (RT) -> [result ring] -> publisher -> DDS
+//   main thread: signals, systemd notify/watchdog, duration
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/async.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <systemd/sd-daemon.h>
+
+#include "daemon/respgated/acquisition_loop.hpp"
+#include "daemon/respgated/clock.hpp"
+#include "daemon/respgated/config.hpp"
+#include "daemon/respgated/processing_loop.hpp"
+#include "daemon/respgated/publisher_loop.hpp"
+#include "daemon/respgated/realtime.hpp"
+#include "drivers/sim/sim_phantom.hpp"
+#include "ipc/dds_error.hpp"
+#include "ipc/participant.hpp"
+
+#ifndef RESPGATE_VERSION
+#define RESPGATE_VERSION "0.0.0"
+#endif
+
+namespace {
+
+constexpr int kExitConfig = 78;  // EX_CONFIG: the unit's RestartPreventExitStatus
+
+void setup_logging(const std::string& level) {
+  // Asynchronous: only non-real-time threads log, and even they never wait on the sink.
+  spdlog::init_thread_pool(8192, 1);
+  auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+  auto logger = std::make_shared<spdlog::async_logger>("respgated", sink, spdlog::thread_pool(),
+                                                       spdlog::async_overflow_policy::overrun_oldest);
+  logger->set_level(spdlog::level::from_str(level));
+  // systemd's journal adds its own timestamps; under a terminal ours help.
+  logger->set_pattern(std::getenv("INVOCATION_ID") ? "%l: %v" : "%H:%M:%S.%e %l: %v");
+  spdlog::set_default_logger(logger);
+}
+
+const char* quantity_name(respgate::GatingQuantity q) {
+  return q == respgate::GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace respgate;
+  CLI::App app{"respgated: markerless respiratory gating from a Time-of-Flight camera"};
+  std::string config_path;
+  double duration_s = 0.0;
+  bool print_config = false, check_only = false, arm_at_start = false;
+  app.add_option("-c,--config", config_path, "TOML configuration file (default: the built-in configuration)");
+  app.add_option("--duration", duration_s, "Stop after this many seconds (0: run until SIGINT/SIGTERM)")->check(CLI::NonNegativeNumber);
+  app.add_flag("--print-config", print_config, "Print every configuration key with its default and exit");
+  app.add_flag("--check-config", check_only, "Validate the configuration and exit");
+  app.add_flag("--arm-at-start", arm_at_start, "Start armed (simulated source only: demos and tests)");
+  CLI11_PARSE(app, argc, argv);
+
+  if (print_config) {
+    std::cout << default_config_toml();
+    return 0;
+  }
+  ConfigResult loaded = config_path.empty() ? parse_config("", "<built-in>") : load_config_file(config_path);
+  if (loaded.ok() && arm_at_start) {
+    if (loaded.config.source_kind != "sim") {
+      loaded.errors.push_back({"gate.arm_at_start", "--arm-at-start is allowed only with the simulated source"});
+    } else {
+      loaded.config.arm_at_start = true;
+    }
+  }
+  if (!loaded.ok()) {
+    std::cerr << loaded.describe_errors(config_path.empty() ? "<built-in>" : config_path);
+    std::cerr << "respgated: configuration refused; nothing started\n";
+    return kExitConfig;
+  }
+  if (check_only) {
+    std::cout << "configuration OK\n";
+    return 0;
+  }
+  const DaemonConfig cfg = loaded.config;
+  setup_logging(cfg.log_level);
+
+  // Signals are taken synchronously by the main thread only: block them before any thread starts.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  if (cfg.realtime) {
+    if (const std::string err = lock_memory(); !err.empty()) spdlog::warn("mlockall refused ({}); memory is not locked", err);
+  }
+
+  try {
+    PhantomConfig sim = cfg.sim;
+    auto source = std::make_unique<SimPhantom>(sim);
+    const double frame_rate_hz = source->frame_rate_hz();
+    const auto period_ns = static_cast<std::int64_t>(1e9 / frame_rate_hz);
+    auto pipeline = std::make_unique<Pipeline>(source->intrinsics(), cfg.pipeline);
+    auto pool = std::make_unique<DaemonFramePool>(source->intrinsics().width, source->intrinsics().height);
+    auto results = std::make_unique<ResultRing>();
+    auto timings = std::make_unique<TimingRing>();
+    SharedState state;
+    state.armed = cfg.arm_at_start;
+    PublisherHealth health;
+
+    // The participant is created on the main (non-real-time) thread: Cyclone's own threads
+    // inherit its scheduling.
+    ipc::Participant participant;
+
+    PublisherOptions pub_options;
+    pub_options.room_id = cfg.room_id;
+    pub_options.source_description = source->describe();
+    pub_options.gating_region = cfg.gate_region;
+    pub_options.gating_quantity = quantity_name(cfg.pipeline.gate.quantity);
+    pub_options.region_names = region_names_by_index();
+    pub_options.version = RESPGATE_VERSION;
+    pub_options.frame_period_ns = period_ns;
+    pub_options.status_period_ns = static_cast<std::int64_t>(cfg.status_period_ms) * 1'000'000;
+    pub_options.heartbeat_timeout_ns = std::max<std::int64_t>(10 * period_ns, 500'000'000);
+
+    ProcessingOptions proc_options;
+    proc_options.realtime = cfg.realtime;
+    proc_options.rt_priority = cfg.rt_priority;
+    proc_options.frame_period_ns = period_ns;
+    proc_options.frame_timeout_periods = cfg.frame_timeout_periods;
+
+    AcquisitionOptions acq_options;
+    acq_options.realtime = cfg.realtime;
+    acq_options.rt_priority = cfg.rt_priority;
+    acq_options.read_timeout_ns = 2 * period_ns;
+
+    spdlog::info("respgated {} room {}: {}; gate on {}.{} window [{}, {}], {}", RESPGATE_VERSION, cfg.room_id,
+                 source->describe(), cfg.gate_region, pub_options.gating_quantity, cfg.pipeline.gate.window_lower,
+                 cfg.pipeline.gate.window_upper, cfg.arm_at_start ? "ARMED at start (simulation)" : "not armed");
+
+    state.processing.beat(monotonic_ns());
+    state.acquisition.beat(monotonic_ns());
+    std::thread publisher([&] { run_publisher(participant, *results, *timings, state, health, pub_options); });
+    std::thread processing([&] { run_processing(*pipeline, *pool, *results, *timings, state, proc_options); });
+    std::thread acquisition([&] { run_acquisition(*source, *pool, state, acq_options); });
+
+    const std::int64_t start_ns = monotonic_ns();
+    std::uint64_t watchdog_usec = 0;
+    const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
+    std::int64_t last_ping_ns = 0;
+    bool ready = false, rt_reported = false;
+    bool geometry_reported = false;
+    while (true) {
+      timespec wait{0, 50'000'000};
+      const int sig = sigtimedwait(&signals, nullptr, &wait);
+      if (sig == SIGINT || sig == SIGTERM) {
+        spdlog::info("signal {}: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
+        break;
+      }
+      const std::int64_t now = monotonic_ns();
+      if (duration_s > 0 && static_cast<double>(now - start_ns) * 1e-9 >= duration_s) {
+        spdlog::info("duration of {} s reached: stopping", duration_s);
+        break;
+      }
+      if (state.source_ended.load()) {
+        spdlog::info("frame source ended: stopping");
+        break;
+      }
+      if (!ready && health.first_decision.load()) {
+        ready = true;
+        sd_notify(0, "READY=1\nSTATUS=gating");
+        spdlog::info("ready: frames flowing, decisions published");
+      }
+      if (!rt_reported && now - start_ns > 500'000'000) {
+        rt_reported = true;
+        if (cfg.realtime && !(state.realtime_acquisition.load() && state.realtime_processing.load()))
+          spdlog::warn("SCHED_FIFO refused (no privilege or RT group scheduling); running with normal scheduling");
+      }
+      if (!geometry_reported && state.frames_processed.load() > 0 && (state.last_hold_reasons.load() & (kHoldNoCouch | kHoldNoPatient)) == 0 &&
+          state.decisions_published.load() > 0) {
+        geometry_reported = true;
+        spdlog::info("couch and patient found; regions frozen");
+      }
+      // The systemd watchdog supervises the data path: no ping while it is unhealthy.
+      if (watchdog && health.healthy.load() && now - last_ping_ns >= static_cast<std::int64_t>(watchdog_usec) * 500) {
+        sd_notify(0, "WATCHDOG=1");
+        last_ping_ns = now;
+      }
+    }
+    sd_notify(0, "STOPPING=1");
+    state.running = false;
+    acquisition.join();
+    processing.join();
+    publisher.join();
+    spdlog::info("stopped: {} frames received, {} dropped, {} processed, {} decisions published ({} without a frame), "
+                 "{} results dropped",
+                 state.frames_received.load(), state.frames_dropped.load(), state.frames_processed.load(),
+                 state.decisions_published.load(), state.missing_frame_decisions.load(), state.results_dropped.load());
+  } catch (const std::exception& e) {
+    spdlog::critical("fatal: {}", e.what());
+    spdlog::shutdown();
+    return 1;
+  }
+  spdlog::shutdown();
+  return 0;
+}

@@ -1,0 +1,52 @@
+#include "daemon/respgated/processing_loop.hpp"
+
+#include "daemon/respgated/clock.hpp"
+#include "daemon/respgated/realtime.hpp"
+
+namespace respgate {
+
+void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
+                    SharedState& state, const ProcessingOptions& options) {
+  name_this_thread("rg-process");
+  if (options.realtime) state.realtime_processing = make_this_thread_realtime(options.rt_priority);
+
+  const auto timeout_ns = static_cast<std::int64_t>(options.frame_timeout_periods * static_cast<double>(options.frame_period_ns));
+  std::int64_t last_decision_ns = monotonic_ns();
+  std::int64_t last_frame_ns = last_decision_ns;
+  FrameResult result;
+  const auto push = [&](const FrameResult& r) {
+    if (!results.try_push(r)) state.results_dropped.fetch_add(1, std::memory_order_relaxed);
+  };
+
+  while (state.running.load(std::memory_order_relaxed)) {
+    const std::int64_t now = monotonic_ns();
+    state.processing.beat(now);
+    DaemonFramePool::Index slot = 0;
+    if (pool.take_filled(slot)) {
+      const Frame& frame = pool.frame(slot);
+      const HoldMask upstream = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+      const std::int64_t t0 = monotonic_ns();
+      pipeline.process(frame, state.armed.load(std::memory_order_relaxed), upstream, result);
+      const std::int64_t t1 = monotonic_ns();
+      pool.release(slot);  // cannot fail: the free ring holds every slot
+      push(result);
+      if (!timings.try_push(static_cast<std::uint32_t>(std::min<std::int64_t>(t1 - t0, UINT32_MAX))))
+        state.timings_dropped.fetch_add(1, std::memory_order_relaxed);
+      state.frames_processed.fetch_add(1, std::memory_order_relaxed);
+      last_frame_ns = last_decision_ns = t1;
+      continue;
+    }
+    // No frame: once the timeout has passed since the last frame, hold every frame period.
+    if (now - last_frame_ns > timeout_ns && now - last_decision_ns >= options.frame_period_ns) {
+      HoldMask reasons = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+      pipeline.process_missing_frame(now, state.armed.load(std::memory_order_relaxed), reasons, result);
+      push(result);
+      state.missing_frame_decisions.fetch_add(1, std::memory_order_relaxed);
+      last_decision_ns = now;
+      continue;
+    }
+    sleep_for_ns(options.idle_poll_ns);
+  }
+}
+
+}  // namespace respgate

@@ -1,0 +1,22 @@
+#pragma once
+// The processing thread: takes frames from the pool, runs the pipeline and the gate, and
+// pushes one FrameResult per frame to the publisher. When no frame arrives within the frame
+// timeout it decides HOLD (no_fresh_frame) once per frame period, so the gate never goes
+// silent. Never allocates, locks or logs in steady state.
+#include "core/pipeline.hpp"
+#include "daemon/respgated/shared_state.hpp"
+
+namespace respgate {
+
+struct ProcessingOptions {
+  bool realtime = false;
+  int rt_priority = 70;
+  std::int64_t frame_period_ns = 50'000'000;
+  double frame_timeout_periods = 1.5;
+  std::int64_t idle_poll_ns = 250'000;  // sleep between polls of an empty ring
+};
+
+void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
+                    SharedState& state, const ProcessingOptions& options);
+
+}  // namespace respgate

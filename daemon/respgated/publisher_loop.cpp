@@ -1,0 +1,173 @@
+#include "daemon/respgated/publisher_loop.hpp"
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+#include "daemon/respgated/clock.hpp"
+#include "daemon/respgated/dds_messages.hpp"
+#include "daemon/respgated/realtime.hpp"
+#include "ipc/dds_error.hpp"
+#include "ipc/qos.hpp"
+#include "ipc/topics.hpp"
+#include "ipc/writer.hpp"
+
+#include <spdlog/spdlog.h>
+
+namespace respgate {
+
+namespace {
+
+class Publisher {
+ public:
+  Publisher(ipc::Participant& participant, SharedState& state, const PublisherOptions& options)
+      : state_(state),
+        options_(options),
+        decision_qos_(ipc::qos::decision_writer(std::chrono::nanoseconds(options.frame_period_ns))),
+        sample_qos_(ipc::qos::sample_writer()),
+        status_qos_(ipc::qos::status_writer()),
+        decisions_(participant, decision_qos_.get()),
+        samples_(participant, sample_qos_.get()),
+        status_(participant, status_qos_.get()) {
+    timings_ns_.reserve(4096);
+  }
+
+  void publish(const FrameResult& r, std::int64_t now_ns) {
+    DecisionContext ctx{options_.room_id, options_.gating_region, options_.gating_quantity, ++decision_seq_, now_ns, utc_ns()};
+    const respgate_v1_GatingDecision d = to_decision(r, ctx);
+    try {
+      decisions_.write(d);
+      if (r.has_frame) {
+        // Capture wall-clock time from the monotonic capture time and the current offset.
+        const std::int64_t capture_utc = ctx.decision_utc_ns - (now_ns - r.capture_ns);
+        samples_.write(to_sample(r, options_.room_id, options_.region_names, capture_utc, region_storage_));
+      }
+      state_.decisions_published.fetch_add(1, std::memory_order_relaxed);
+      state_.last_decision_published_ns.store(now_ns, std::memory_order_relaxed);
+      state_.last_hold_reasons.store(d.hold_reasons, std::memory_order_relaxed);
+      last_seq_ = r.seq;
+      log_transition(d);
+    } catch (const ipc::DdsError& e) {
+      state_.publish_errors.fetch_add(1, std::memory_order_relaxed);
+      spdlog::error("publishing decision {}: {}", decision_seq_, e.what());
+    }
+  }
+
+  // A decision made here, not by processing: watchdog or shutdown.
+  void publish_hold(HoldMask reasons, std::int64_t now_ns) {
+    FrameResult r;
+    r.seq = last_seq_;
+    r.has_frame = false;
+    r.hold_reasons = reasons;
+    r.beam_enable = false;
+    publish(r, now_ns);
+  }
+
+  void collect_timings(TimingRing& ring) {
+    std::uint32_t t = 0;
+    while (ring.try_pop(t))
+      if (timings_ns_.size() < timings_ns_.capacity()) timings_ns_.push_back(t);
+  }
+
+  void publish_status(std::int64_t now_ns, const char* state_name) {
+    respgate_v1_DaemonStatus s{};
+    ipc::copy_bounded(s.room_id, options_.room_id);
+    s.status_ns = now_ns;
+    s.status_utc_ns = utc_ns();
+    s.wire_version = respgate_v1_WIRE_VERSION;
+    ipc::copy_bounded(s.version, options_.version);
+    ipc::copy_bounded(s.source, options_.source_description);
+    ipc::copy_bounded(s.state, state_name);
+    s.armed = state_.armed.load();
+    const std::uint64_t received = state_.frames_received.load();
+    const double elapsed_s = last_status_ns_ > 0 ? static_cast<double>(now_ns - last_status_ns_) * 1e-9 : 0.0;
+    s.frame_rate_hz = elapsed_s > 0 ? static_cast<double>(received - last_received_) / elapsed_s : 0.0;
+    last_received_ = received;
+    last_status_ns_ = now_ns;
+    s.frames_received = received;
+    s.frames_dropped = state_.frames_dropped.load();
+    s.decisions_published = state_.decisions_published.load();
+    s.samples_dropped = state_.results_dropped.load();
+    if (!timings_ns_.empty()) {
+      auto mid = timings_ns_.begin() + static_cast<std::ptrdiff_t>(timings_ns_.size() / 2);
+      std::nth_element(timings_ns_.begin(), mid, timings_ns_.end());
+      s.processing_p50_us = static_cast<float>(*mid) * 1e-3f;
+      s.processing_max_us = static_cast<float>(*std::max_element(timings_ns_.begin(), timings_ns_.end())) * 1e-3f;
+      timings_ns_.clear();
+    }
+    s.hold_reasons = state_.last_hold_reasons.load();
+    s.realtime_scheduling = state_.realtime_acquisition.load() && state_.realtime_processing.load();
+    try {
+      status_.write(s);
+    } catch (const ipc::DdsError& e) {
+      spdlog::error("publishing status: {}", e.what());
+    }
+  }
+
+ private:
+  void log_transition(const respgate_v1_GatingDecision& d) {
+    if (d.hold_reasons == last_logged_reasons_ && !first_) return;
+    first_ = false;
+    last_logged_reasons_ = d.hold_reasons;
+    spdlog::info("decision {} (frame {}): {} [{}]", d.decision_seq, d.frame_seq, d.beam_enable ? "BEAM ON" : "HOLD",
+                 describe_hold_reasons(d.hold_reasons));
+  }
+
+  SharedState& state_;
+  const PublisherOptions& options_;
+  ipc::QosPtr decision_qos_, sample_qos_, status_qos_;
+  ipc::Writer<respgate_v1_GatingDecision> decisions_;
+  ipc::Writer<respgate_v1_RespiratorySample> samples_;
+  ipc::Writer<respgate_v1_DaemonStatus> status_;
+  std::array<respgate_v1_RegionSignal, kMaxRegions> region_storage_{};
+  std::vector<std::uint32_t> timings_ns_;
+  std::uint64_t decision_seq_ = 0;
+  std::uint64_t last_seq_ = 0;
+  std::uint64_t last_received_ = 0;
+  std::int64_t last_status_ns_ = 0;
+  HoldMask last_logged_reasons_ = 0;
+  bool first_ = true;
+};
+
+}  // namespace
+
+void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRing& timings, SharedState& state,
+                   PublisherHealth& health, const PublisherOptions& options) {
+  name_this_thread("rg-publish");
+  Publisher pub(participant, state, options);
+  std::int64_t next_status_ns = monotonic_ns();
+  std::int64_t last_watchdog_hold_ns = 0;
+  bool watchdog_tripped = false;
+  FrameResult r;
+  while (state.running.load(std::memory_order_relaxed)) {
+    std::int64_t now = monotonic_ns();
+    state.publisher.beat(now);
+    while (results.try_pop(r)) {
+      pub.publish(r, monotonic_ns());
+      health.first_decision.store(true);
+    }
+    now = monotonic_ns();
+    const bool stale = now - state.processing.last_ns.load() > options.heartbeat_timeout_ns ||
+                       now - state.acquisition.last_ns.load() > options.heartbeat_timeout_ns;
+    if (stale && now - last_watchdog_hold_ns >= options.frame_period_ns) {
+      if (!watchdog_tripped) spdlog::error("watchdog: a real-time thread missed its heartbeat; holding the beam");
+      pub.publish_hold(kHoldWatchdog, now);
+      last_watchdog_hold_ns = now;
+    }
+    watchdog_tripped = stale;
+    const bool decisions_fresh = now - state.last_decision_published_ns.load() < 3 * options.frame_period_ns;
+    health.healthy.store(!stale && decisions_fresh);
+    pub.collect_timings(timings);
+    if (now >= next_status_ns) {
+      pub.publish_status(now, stale ? "degraded" : "running");
+      next_status_ns += options.status_period_ns;
+      if (next_status_ns < now) next_status_ns = now + options.status_period_ns;
+    }
+    sleep_for_ns(1'000'000);
+  }
+  // Last word of this daemon: an explicit HOLD, so the LINAC need not wait for a deadline.
+  pub.publish_hold(kHoldShuttingDown | kHoldNotArmed, monotonic_ns());
+  pub.publish_status(monotonic_ns(), "stopping");
+}
+
+}  // namespace respgate

@@ -1,0 +1,47 @@
+#pragma once
+// What the daemon's threads share: flags, counters and heartbeats, all lock-free atomics.
+// Frames and results themselves travel through SPSC rings (core/spsc_ring.hpp).
+#include <atomic>
+#include <cstdint>
+
+#include "core/frame_pool.hpp"
+#include "core/pipeline.hpp"
+#include "core/spsc_ring.hpp"
+
+namespace respgate {
+
+inline constexpr std::size_t kFrameSlots = 8;
+using DaemonFramePool = FramePool<kFrameSlots>;
+using ResultRing = SpscRing<FrameResult, 64>;
+using TimingRing = SpscRing<std::uint32_t, 1024>;  // processing time per frame, ns
+
+struct Heartbeat {
+  std::atomic<std::int64_t> last_ns{0};
+  void beat(std::int64_t now_ns) { last_ns.store(now_ns, std::memory_order_relaxed); }
+};
+
+struct SharedState {
+  std::atomic<bool> running{true};
+  std::atomic<bool> armed{false};
+  std::atomic<bool> source_fault{false};  // the source reported a fault on its newest read
+  std::atomic<bool> source_ended{false};
+  std::atomic<bool> realtime_acquisition{false};
+  std::atomic<bool> realtime_processing{false};
+
+  Heartbeat acquisition, processing, publisher;
+
+  std::atomic<std::uint64_t> frames_received{0};
+  std::atomic<std::uint64_t> frames_dropped{0};     // no free slot: processing fell behind
+  std::atomic<std::uint64_t> source_timeouts{0};
+  std::atomic<std::uint64_t> source_faults{0};
+  std::atomic<std::uint64_t> frames_processed{0};
+  std::atomic<std::uint64_t> missing_frame_decisions{0};
+  std::atomic<std::uint64_t> results_dropped{0};    // result ring full: publisher fell behind
+  std::atomic<std::uint64_t> timings_dropped{0};
+  std::atomic<std::uint64_t> decisions_published{0};
+  std::atomic<std::uint64_t> publish_errors{0};
+  std::atomic<std::int64_t> last_decision_published_ns{0};
+  std::atomic<std::uint32_t> last_hold_reasons{0};
+};
+
+}  // namespace respgate

@@ -1,0 +1,8 @@
+# Integration tests: start the real binaries against a subscriber in the test.
+respgate_add_test(test_end_to_end SOURCES test_end_to_end.cpp
+  LIBS respgate_ipc respgate_drivers respgate_core TIMEOUT 180 LABELS integration)
+add_dependencies(test_end_to_end respgated)
+
+respgate_add_test(test_daemon_config SOURCES test_daemon_config.cpp
+  LIBS respgated_lib TIMEOUT 60)
+add_dependencies(test_daemon_config respgated)

@@ -1,0 +1,88 @@
+// Configuration: every key has a documented default, and a wrong key or value is refused
+// with a message naming it, both by the parser and by the respgated binary (exit code 78).
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <sstream>
+
+#include "daemon/respgated/config.hpp"
+#include "daemon_process.hpp"
+
+using namespace respgate;
+
+namespace {
+std::string first_error(const std::string& toml) {
+  const ConfigResult r = parse_config(toml, "test.toml");
+  return r.ok() ? std::string("accepted") : r.errors.front().key + ": " + r.errors.front().message;
+}
+}  // namespace
+
+TEST_CASE("config: the empty file gives the documented defaults") {
+  const ConfigResult r = parse_config("", "empty");
+  REQUIRE(r.ok());
+  CHECK(r.config.room_id == "room1");
+  CHECK(r.config.source_kind == "sim");
+  CHECK_FALSE(r.config.arm_at_start);
+  CHECK(r.config.pipeline.gate.region_index == 1);  // abdomen
+}
+
+TEST_CASE("config: the printed defaults parse back, and every key is documented") {
+  const std::string text = default_config_toml();
+  const ConfigResult r = parse_config(text, "defaults");
+  INFO(r.describe_errors("defaults"));
+  REQUIRE(r.ok());
+  CHECK(r.config.pipeline.gate.window_lower == DaemonConfig{}.pipeline.gate.window_lower);
+  CHECK(r.config.sim.rate_bpm == DaemonConfig{}.sim.rate_bpm);
+  // Each key line is preceded by its comment.
+  std::size_t keys = 0, docs = 0;
+  std::string line, previous;
+  std::istringstream in(text);
+  while (std::getline(in, line)) {
+    if (line.find(" = ") != std::string::npos && line[0] != '#') {
+      ++keys;
+      if (previous.rfind("# ", 0) == 0) ++docs;
+    }
+    previous = line;
+  }
+  CHECK(keys > 20);
+  CHECK(docs == keys);
+}
+
+TEST_CASE("config: errors name the key and say what is wrong") {
+  CHECK(first_error("[gate]\nwindw_upper = 2.0\n").rfind("gate.windw_upper: unknown key", 0) == 0);
+  CHECK(first_error("[gate]\nwindow_upper = \"high\"\n") == "gate.window_upper: expected a number, got a string");
+  CHECK(first_error("[gate]\nwindow_upper = nan\n").rfind("gate.window_upper: expected a finite number", 0) == 0);
+  CHECK(first_error("[sim]\nrate_bpm = 90.0\n") == "sim.rate_bpm: value 90 is outside [3, 30]");
+  CHECK(first_error("[gate]\nregion = \"pelvis\"\n").rfind("gate.region: \"pelvis\" is not one of", 0) == 0);
+  CHECK(first_error("[gate]\nwindow_lower = 3.0\nwindow_upper = 1.0\n").rfind("gate.window_upper: must be greater", 0) == 0);
+  CHECK(first_error("[daemon]\nrt_priority = 1.5\n") == "daemon.rt_priority: expected an integer, got a number");
+  CHECK(first_error("[daemon]\nroom_id = \"room 1\"\n").rfind("daemon.room_id:", 0) == 0);
+  CHECK(first_error("[source]\nkind = \"usb\"\n").rfind("source.kind:", 0) == 0);
+  CHECK(first_error("[gate\n").rfind(": line 1", 0) == 0);
+}
+
+TEST_CASE("config: a refused file changes nothing, and every error is reported") {
+  const ConfigResult r = parse_config("[gate]\nwindow_lower = -2.0\nbogus = 1\n[sim]\nseed = -4\n", "t");
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.errors.size() == 2);
+  // Nothing half-applied: the valid window_lower did not leak into the result.
+  CHECK(r.config.pipeline.gate.window_lower == DaemonConfig{}.pipeline.gate.window_lower);
+}
+
+TEST_CASE("respgated refuses a bad configuration with exit code 78 and names the key") {
+  const std::string path = test::temp_path("bad.toml");
+  test::write_file(path, "[gate]\nwindow_upper = \"high\"\n");
+  test::ChildProcess p({test::respgated_path(), "--config", path}, {}, test::temp_path("bad.log"));
+  REQUIRE(p.started());
+  CHECK(p.wait_exit(std::chrono::seconds(10)) == 78);
+  const std::string log = p.log();
+  INFO(log);
+  CHECK(log.find("gate.window_upper: expected a number, got a string") != std::string::npos);
+  CHECK(log.find("nothing started") != std::string::npos);
+}
+
+TEST_CASE("respgated --check-config accepts the defaults") {
+  test::ChildProcess p({test::respgated_path(), "--check-config"}, {}, test::temp_path("check.log"));
+  REQUIRE(p.started());
+  CHECK(p.wait_exit(std::chrono::seconds(10)) == 0);
+}
