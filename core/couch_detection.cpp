@@ -181,13 +181,17 @@ std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, con
     acc.add(cloud.points[i]);
   }
   std::optional<PlaneFit> fit = acc.fit();
-  for (int iteration = 0; iteration < 2 && fit; ++iteration) {
-    const double tolerance = std::max(3.0 * fit->rms_mm, params_.inlier_mm);
+  // Refinement on every valid point near that plane, not only the component's: the couch
+  // is often visible only as narrow strips beside the patient, whose normals the step above
+  // cannot resolve, and those strips hold the lever arm that fixes the plane's tilt. The
+  // parallel floor is far outside the tolerance.
+  for (int iteration = 0; iteration < 3 && fit; ++iteration) {
+    const double tolerance = std::max(2.5 * fit->rms_mm, params_.inlier_mm);
     const Plane plane = fit->plane;
     acc.reset(acc.centroid());
     std::fill(mask_.begin(), mask_.end(), std::uint8_t{0});
     for (std::size_t i = 0; i < full; ++i) {
-      if (!cloud.valid[i] || !in_component(i)) continue;
+      if (!cloud.valid[i]) continue;
       if (std::abs(plane.signed_distance(cloud.points[i])) > tolerance) continue;
       acc.add(cloud.points[i]);
       mask_[i] = 1;

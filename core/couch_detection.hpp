@@ -6,7 +6,7 @@
 //  3. the peak bin; pixels in it (and its 8 neighbours) are flood-filled into 4-connected
 //     components in the image, and the component with the largest amplitude weight wins:
 //     the floor is parallel to the couch (same bin) but disconnected from it and darker,
-//  4. a least-squares plane through that component, refined twice on the inliers.
+//  4. a least-squares plane through that component, refined on all points near it.
 // Steps 1-3 run on a decimated grid of about 160 pixels across, so that the parameters (in
 // pixels of that grid) and the cost do not depend on the camera's resolution; step 4 uses
 // every pixel of the component's cells. Runs at session start (a few ms).
@@ -27,7 +27,7 @@ struct CouchDetectionParams {
   double bin_deg = 3.0;           // histogram bin width of each angle
   double max_angle_deg = 60.0;    // normals tilted more than this from the optical axis are ignored
   double min_share = 0.03;        // the couch must cover at least this share of the image
-  double inlier_mm = 12.0;        // refinement keeps points within max(3 rms, this) of the plane
+  double inlier_mm = 10.0;        // refinement keeps points within max(2.5 rms, this) of the plane
   int grid_width_px = 160;        // decimated grid width for steps 1-3
 };
 
