@@ -20,7 +20,9 @@ void BreathingRateEstimator::update(std::int64_t t_ns, double value) {
   const double alpha = dt_s > 0.0 ? 1.0 - std::exp(-dt_s / tau_s_) : 0.0;
   mean_ += alpha * (value - mean_);
   const double x = value - mean_;
-  if (below_ && x > hysteresis_) {
+  mean_square_ += alpha * (x * x - mean_square_);
+  const double hysteresis = std::max(hysteresis_, 0.5 * std::sqrt(mean_square_));
+  if (below_ && x > hysteresis) {
     below_ = false;
     if (last_crossing_ns_ >= 0) {
       const double period_s = static_cast<double>(t_ns - last_crossing_ns_) * 1e-9;
@@ -28,7 +30,7 @@ void BreathingRateEstimator::update(std::int64_t t_ns, double value) {
       ++period_count_;
     }
     last_crossing_ns_ = t_ns;
-  } else if (!below_ && x < -hysteresis_) {
+  } else if (!below_ && x < -hysteresis) {
     below_ = true;
   }
 }

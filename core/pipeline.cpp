@@ -10,7 +10,7 @@ Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& con
       couch_detector_(config.couch),
       segmenter_(config.segmentation),
       extractor_(config.signals),
-      rate_(config.rate_hysteresis),
+      rate_(config.rate_min_hysteresis),
       gate_(config.gate) {
   cloud_.resize(intrinsics.width, intrinsics.height);
   couch_pixels_.reserve(cloud_.points.size());
@@ -116,8 +116,7 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
     in.signal = std::nan("");
   }
   const GateOutput g = gate_.update(in);
-  if (out.has_frame && std::isfinite(g.relative_signal) && (g.hold_reasons & kHoldLearning) == 0)
-    rate_.update(t_ns, g.relative_signal);
+  if (out.has_frame && std::isfinite(in.signal)) rate_.update(t_ns, in.signal);
   out.beam_enable = g.beam_enable;
   out.hold_reasons = g.hold_reasons;
   out.gating_signal = g.relative_signal;

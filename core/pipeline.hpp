@@ -27,7 +27,7 @@ struct PipelineConfig {
   SegmentationParams segmentation;
   SignalParams signals;
   AmplitudeGateConfig gate;
-  double rate_hysteresis = 0.4;      // breathing-rate crossings, in the gating signal's unit
+  double rate_min_hysteresis = 0.2;  // breathing-rate crossings, in the gating signal's unit
   double couch_check_share = 0.5;    // share of couch pixels that must still lie on the couch
 };
 

@@ -87,3 +87,25 @@ TEST_CASE("gate: not armed, upstream reasons, NaN and too few points each hold")
   in.t_ns = breathing(++k).t_ns;
   CHECK(gate.update(in).beam_enable);
 }
+
+#include "core/breathing_rate.hpp"
+
+TEST_CASE("breathing rate: a noisy 12/min breath reads 12/min, in mm and in ml alike") {
+  for (const double scale : {1.0, 40.0}) {  // 4 mm or 160 ml peak to peak
+    BreathingRateEstimator rate;
+    std::uint64_t state = 12345;
+    for (std::int64_t k = 0; k < 20 * 60; ++k) {
+      const double t_s = static_cast<double>(k) / 20.0;
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      const double noise = (static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5) * 0.6;
+      rate.update(k * kPeriodNs, scale * (2.0 - 2.0 * std::cos(2.0 * M_PI * t_s / 5.0) + noise));
+    }
+    CHECK(rate.rate_bpm() == Approx(12.0).epsilon(0.03));
+  }
+}
+
+TEST_CASE("breathing rate: unknown (0) before two cycles") {
+  BreathingRateEstimator rate;
+  for (std::int64_t k = 0; k < 20 * 4; ++k) rate.update(k * kPeriodNs, std::sin(static_cast<double>(k) / 20.0));
+  CHECK(rate.rate_bpm() == 0.0);
+}
