@@ -1,9 +1,10 @@
 respgate_add_test(test_core SOURCES
   test_amplitude_gate.cpp
   test_couch_detection.cpp
+  test_pipeline.cpp
   test_ray_table.cpp
   test_region_signals.cpp
-  LIBS respgate_core)
+  LIBS respgate_drivers respgate_core)
 
 # Separate so that .ci/run can build and run it under ThreadSanitizer alone.
 respgate_add_test(test_spsc_ring SOURCES test_spsc_ring.cpp LIBS respgate_core Threads::Threads)

@@ -1,0 +1,140 @@
+// The pipeline on the simulated phantom: geometry found, signals follow the truth, faults hold,
+// and process() allocates nothing once the session geometry is established.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <vector>
+
+#include "core/pipeline.hpp"
+#include "drivers/sim/sim_phantom.hpp"
+#include "tests/support/allocation_counter.hpp"
+
+using namespace respgate;
+
+namespace {
+
+struct Session {
+  PhantomConfig pc;
+  std::unique_ptr<SimPhantom> phantom;
+  std::unique_ptr<Pipeline> pipeline;
+  Frame frame;
+  FrameResult result;
+
+  explicit Session(PipelineConfig config = {}) {
+    pc.realtime_pacing = false;
+    pc.seed = 3;
+    phantom = std::make_unique<SimPhantom>(pc);
+    pipeline = std::make_unique<Pipeline>(phantom->intrinsics(), config);
+    frame.resize(pc.width, pc.height);
+  }
+  void step(bool armed = true) {
+    REQUIRE(phantom->read(frame, std::chrono::milliseconds(10)) == ReadStatus::kFrame);
+    pipeline->process(frame, armed, 0, result);
+  }
+};
+
+double correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  double ma = 0, mb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
+  ma /= static_cast<double>(a.size()), mb /= static_cast<double>(a.size());
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    sab += (a[i] - ma) * (b[i] - mb), saa += (a[i] - ma) * (a[i] - ma), sbb += (b[i] - mb) * (b[i] - mb);
+  return sab / std::sqrt(saa * sbb);
+}
+
+}  // namespace
+
+TEST_CASE("pipeline: the phantom's couch, body axes and two regions are found") {
+  Session s;
+  s.step();
+  s.step();
+  const auto& g = s.pipeline->geometry();
+  REQUIRE(g.has_value());
+  REQUIRE(g->region_count == 2);
+  CHECK(g->regions[0].name_str() == "thorax");
+  CHECK(g->regions[1].name_str() == "abdomen");
+  // The couch plane against the phantom's pose: world +Z in camera coordinates.
+  const Eigen::Vector3d up = s.phantom->camera_to_world().linear().transpose() * Eigen::Vector3d::UnitZ();
+  CHECK(std::acos(std::min(1.0, g->couch.normal.dot(up))) * 180.0 / M_PI < 0.5);
+  CHECK(g->couch.offset == Approx(s.pc.camera_height_mm).margin(2.0));
+  // rho0 runs towards the head: world +X.
+  const Eigen::Vector3d head = s.phantom->camera_to_world().linear().transpose() * Eigen::Vector3d::UnitX();
+  CHECK(g->frame.rotation.row(0).dot(head.transpose()) > 0.99);
+  // The torso is 600 mm long and 360 mm wide; the visible part is what the regions cover.
+  INFO("torso " << g->torso_length_mm << " x " << g->torso_width_mm << " mm");
+  CHECK(g->torso_length_mm > 350.0);
+  CHECK(g->torso_length_mm < 650.0);
+  CHECK(g->torso_width_mm > 300.0);
+  CHECK(g->torso_width_mm < 460.0);
+}
+
+TEST_CASE("pipeline: the displacement signals follow the phantom's truth") {
+  Session s;
+  std::vector<double> truth[2], measured[2];
+  for (int k = 0; k < 20 * 30; ++k) {
+    s.step();
+    if (k < 2) continue;
+    for (std::size_t r = 0; r < 2; ++r) {
+      truth[r].push_back(s.frame.truth[r]);
+      measured[r].push_back(s.result.regions[r].displacement_mm);
+    }
+  }
+  const double r_thorax = correlation(truth[0], measured[0]), r_abdomen = correlation(truth[1], measured[1]);
+  INFO("correlation thorax " << r_thorax << ", abdomen " << r_abdomen);
+  CHECK(r_thorax > 0.9);   // 4 mm breath in 6 mm per-pixel noise
+  CHECK(r_abdomen > 0.97); // 8 mm breath
+}
+
+TEST_CASE("pipeline: garbage frames, lost frames and wrong sizes hold") {
+  Session s;
+  for (int k = 0; k < 5; ++k) s.step();
+  CHECK((s.result.hold_reasons & (kHoldNoCouch | kHoldNoPatient | kHoldCameraFault | kHoldFrameGap)) == 0);
+
+  s.phantom->inject_fault(SimPhantom::Fault::kGarbage);
+  s.step();
+  CHECK((s.result.hold_reasons & kHoldNoCouch) != 0);
+  CHECK_FALSE(s.result.beam_enable);
+  s.phantom->inject_fault(SimPhantom::Fault::kNone);
+  s.step();
+  CHECK((s.result.hold_reasons & kHoldNoCouch) == 0);
+
+  // A lost frame: skip one.
+  REQUIRE(s.phantom->read(s.frame, std::chrono::milliseconds(10)) == ReadStatus::kFrame);
+  s.step();
+  CHECK((s.result.hold_reasons & kHoldFrameGap) != 0);
+  s.step();
+  CHECK((s.result.hold_reasons & kHoldFrameGap) == 0);
+
+  Frame small;
+  small.resize(10, 10);
+  small.seq = s.frame.seq + 1;
+  s.pipeline->process(small, true, 0, s.result);
+  CHECK((s.result.hold_reasons & kHoldCameraFault) != 0);
+  CHECK_FALSE(s.result.beam_enable);
+
+  s.pipeline->process_missing_frame(s.frame.capture_ns + 100'000'000, true, 0, s.result);
+  CHECK((s.result.hold_reasons & kHoldNoFreshFrame) != 0);
+  CHECK_FALSE(s.result.beam_enable);
+}
+
+TEST_CASE("pipeline: process() allocates nothing once the session geometry is established") {
+#ifdef RESPGATE_TEST_SANITIZED
+  SUCCEED("allocation counting is off under sanitizers");
+#else
+  Session s;
+  for (int k = 0; k < 3; ++k) s.step();
+  REQUIRE(s.pipeline->geometry().has_value());
+  std::vector<Frame> frames(40);
+  for (auto& f : frames) {
+    f.resize(s.pc.width, s.pc.height);
+    REQUIRE(s.phantom->read(f, std::chrono::milliseconds(10)) == ReadStatus::kFrame);
+  }
+  t_allocations = 0;
+  t_count_allocations = true;
+  for (const auto& f : frames) s.pipeline->process(f, true, 0, s.result);
+  s.pipeline->process_missing_frame(frames.back().capture_ns + 100'000'000, true, 0, s.result);
+  t_count_allocations = false;
+  CHECK(t_allocations == 0);
+#endif
+}
