@@ -152,7 +152,7 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, double v) { c.sim.thorax_amplitude_mm = v; }));
     s.push_back(real("sim.abdomen_amplitude_mm", "8.0", "Peak-to-peak rise of the abdomen", 0.0, 40.0,
                      [](DaemonConfig& c, double v) { c.sim.abdomen_amplitude_mm = v; }));
-    s.push_back(real("sim.cycle_variation", "0.05", "Relative cycle-to-cycle variation of period and amplitude", 0.0, 0.5,
+    s.push_back(real("sim.cycle_variation", "0.05", "Relative cycle-to-cycle variation of period and amplitude", 0.0, 0.3,
                      [](DaemonConfig& c, double v) { c.sim.cycle_variation = v; }));
     s.push_back(real("sim.noise_mm", "6.0", "Depth noise sigma on the couch under the camera (falls with amplitude)", 0.0,
                      50.0, [](DaemonConfig& c, double v) { c.sim.noise_mm_at_ref = v; }));
@@ -162,6 +162,11 @@ const std::vector<KeySpec>& key_specs() {
                      -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.stop_after_s = v; }));
     s.push_back(real("sim.garbage_after_s", "-1.0", "Fault test: deliver garbage frames after this session time (negative: never)",
                      -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.garbage_after_s = v; }));
+    s.push_back(real("sim.hang_after_s", "-1.0",
+                     "Fault test: the camera driver blocks once, past every timeout, after this session time (negative: never)",
+                     -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.hang_after_s = v; }));
+    s.push_back(real("sim.hang_duration_s", "2.0", "Fault test: how long that block lasts", 0.0, 60.0,
+                     [](DaemonConfig& c, double v) { c.sim.hang_duration_s = v; }));
     // [pipeline]
     s.push_back(integer("pipeline.min_amplitude", "40", "Pixels with a lower amplitude are invalid", 0, 65535,
                         [](DaemonConfig& c, std::int64_t v) { c.pipeline.min_amplitude = static_cast<std::uint16_t>(v); }));

@@ -107,9 +107,11 @@ class Publisher {
  private:
   void log_transition(const respgate_v1_GatingDecision& d) {
     if (d.hold_reasons == last_logged_reasons_ && !first_) return;
+    // The beam going in and out of the window is the normal breathing rhythm: debug level.
+    const bool routine = !first_ && ((d.hold_reasons ^ last_logged_reasons_) & ~HoldMask{kHoldOutOfWindow}) == 0;
     first_ = false;
     last_logged_reasons_ = d.hold_reasons;
-    spdlog::info("decision {} (frame {}): {} [{}]", d.decision_seq, d.frame_seq, d.beam_enable ? "BEAM ON" : "HOLD",
+    spdlog::log(routine ? spdlog::level::debug : spdlog::level::info, "decision {} (frame {}): {} [{}]", d.decision_seq, d.frame_seq, d.beam_enable ? "BEAM ON" : "HOLD",
                  describe_hold_reasons(d.hold_reasons));
   }
 

@@ -100,6 +100,7 @@ void validate(const PhantomConfig& c) {
   require(c.noise_mm_at_ref >= 0.0 && c.noise_mm_at_ref <= 100.0, "noise_mm_at_ref out of range");
   require(c.flying_pixel_share >= 0.0 && c.flying_pixel_share <= 1.0, "flying_pixel_share out of range");
   require(c.dropout_share >= 0.0 && c.dropout_share < 1.0, "dropout_share out of range");
+  require(c.hang_duration_s >= 0.0 && c.hang_duration_s <= 60.0, "hang_duration_s out of range");
 }
 
 PhantomConfig validated(const PhantomConfig& c) {
@@ -235,6 +236,7 @@ struct SimPhantom::Impl {
   std::int64_t next_due_ns = 0;
   bool stopped = false;
   std::atomic<int> injected{static_cast<int>(Fault::kNone)};
+  bool hung = false;  // the hang fault has happened
 };
 
 SimPhantom::Impl::Impl(const PhantomConfig& c)
@@ -475,6 +477,11 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
   const std::uint64_t seq = s.last_seq + 1;
   if (s.stopped_before(seq)) {
     sleep_until_ns(give_up_ns);
+    return ReadStatus::kTimeout;
+  }
+  if (!s.hung && s.cfg.hang_after_s >= 0.0 && s.session_since_first_s(seq) >= s.cfg.hang_after_s) {
+    s.hung = true;  // once: block past any timeout, as a stuck driver would
+    sleep_until_ns(now_ns + static_cast<std::int64_t>(s.cfg.hang_duration_s * 1e9));
     return ReadStatus::kTimeout;
   }
   if (s.cfg.realtime_pacing) {

@@ -79,6 +79,8 @@ struct PhantomConfig {
   // faults (seconds of session time since the first frame; negative = never)
   double stop_after_s = -1.0;     // read() stops delivering frames: kTimeout after the timeout
   double garbage_after_s = -1.0;  // frames become garbage (random depth and amplitude)
+  double hang_after_s = -1.0;     // read() blocks once for hang_duration_s, ignoring its timeout
+  double hang_duration_s = 2.0;   //   (a driver stuck inside a USB call: the watchdog's case)
 };
 
 // Fixed scene dimensions (mm, couch coordinates), for tests and demos.
