@@ -5,6 +5,7 @@ add_library(respgate_core STATIC
   breathing_rate.cpp
   camera_model.cpp
   couch_detection.cpp
+  couch_monitor.cpp
   hold_reasons.cpp
   pipeline.cpp
   plane_fit.cpp

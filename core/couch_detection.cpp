@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <Eigen/Geometry>
@@ -93,115 +94,207 @@ void CouchDetector::compute_bins() {
   }
 }
 
+std::size_t CouchDetector::find_peaks(std::array<int, kMaxPeaks>& peaks) const {
+  // Histogram smoothed over each bin's 3x3 neighbourhood (a plane whose normal falls on a bin
+  // border is not split in two), then local maxima, strongest first.
+  const int nb = bins_per_axis_;
+  const auto smoothed = [&](int ia, int ib) {
+    double s = 0.0;
+    for (int db = -1; db <= 1; ++db)
+      for (int da = -1; da <= 1; ++da) {
+        const int b2 = ib + db, a2 = ia + da;
+        if (b2 >= 0 && b2 < nb && a2 >= 0 && a2 < nb) s += histogram_[static_cast<std::size_t>(b2 * nb + a2)];
+      }
+    return s;
+  };
+  std::array<double, kMaxPeaks> weights{};
+  std::size_t count = 0;
+  for (int ib = 0; ib < nb; ++ib)
+    for (int ia = 0; ia < nb; ++ia) {
+      const double s = smoothed(ia, ib);
+      if (!(s > 0.0)) continue;
+      bool is_max = true;
+      for (int db = -2; db <= 2 && is_max; ++db)
+        for (int da = -2; da <= 2 && is_max; ++da) {
+          if ((da == 0 && db == 0) || ib + db < 0 || ib + db >= nb || ia + da < 0 || ia + da >= nb) continue;
+          const double o = smoothed(ia + da, ib + db);
+          // Ties go to the bin that comes first, so a flat top yields one peak.
+          if (o > s || (o == s && (db < 0 || (db == 0 && da < 0)))) is_max = false;
+        }
+      if (!is_max) continue;
+      std::size_t pos = count < kMaxPeaks ? count : kMaxPeaks;
+      while (pos > 0 && weights[pos - 1] < s) --pos;
+      if (pos >= kMaxPeaks) continue;
+      for (std::size_t j = std::min(count, kMaxPeaks - 1); j > pos; --j) {
+        weights[j] = weights[j - 1];
+        peaks[j] = peaks[j - 1];
+      }
+      weights[pos] = s;
+      peaks[pos] = ib * nb + ia;
+      count = std::min(count + 1, kMaxPeaks);
+    }
+  // Peaks far weaker than the strongest are noise.
+  while (count > 1 && weights[count - 1] < 0.05 * weights[0]) --count;
+  return count;
+}
+
+std::optional<PlaneFit> CouchDetector::refine(const PointCloud& cloud, PlaneAccumulator acc, bool write_mask) {
+  // Refinement on every valid point near the plane, not only the component's: the couch is
+  // often visible only as narrow strips beside the patient, whose normals the grid cannot
+  // resolve, and those strips hold the lever arm that fixes the plane's tilt. A parallel
+  // plane (the floor, a torso top) is far outside the tolerance.
+  std::optional<PlaneFit> fit = acc.fit();
+  const std::size_t full = cloud.points.size();
+  for (int iteration = 0; iteration < 3 && fit; ++iteration) {
+    const double tolerance = std::max(2.5 * fit->rms_mm, params_.inlier_mm);
+    const Plane plane = fit->plane;
+    acc.reset(acc.centroid());
+    const bool last = iteration == 2;
+    if (write_mask && last) std::fill(mask_.begin(), mask_.end(), std::uint8_t{0});
+    for (std::size_t i = 0; i < full; ++i) {
+      if (!cloud.valid[i]) continue;
+      if (std::abs(plane.signed_distance(cloud.points[i])) > tolerance) continue;
+      acc.add(cloud.points[i]);
+      if (write_mask && last) mask_[i] = 1;
+    }
+    fit = acc.fit();
+  }
+  return fit;
+}
+
+double CouchDetector::share_far_above(const PointCloud& cloud, const Plane& plane) const {
+  std::size_t above = 0, valid = 0;
+  for (std::size_t i = 0; i < cloud.points.size(); i += 3) {  // every third point is plenty
+    if (!cloud.valid[i]) continue;
+    ++valid;
+    const double h = plane.signed_distance(cloud.points[i]);
+    if (h >= params_.far_above_mm && h <= params_.far_above_mm + 2500.0) ++above;
+  }
+  return valid ? static_cast<double>(above) / static_cast<double>(valid) : 0.0;
+}
+
+std::string CouchDetector::describe_candidates() const {
+  std::string out;
+  char line[160];
+  for (std::size_t k = 0; k < candidate_count_; ++k) {
+    const Candidate& c = candidates_[k];
+    std::snprintf(line, sizeof line, "plane %zu: %.1f mm away, rms %.1f mm, %zu px, %.1f%% of points far above\n", k,
+                  c.fit.plane.offset, c.fit.rms_mm, c.component_pixels, 100.0 * c.far_above_share);
+    out += line;
+  }
+  return out;
+}
+
 std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, const Frame& frame) {
   decimate(cloud, frame);
   smooth();
   compute_bins();
   const int w = grid_.width, h = grid_.height;
   const std::size_t n = grid_.points.size();
-
-  // Peak of the histogram, smoothed over each bin's 3x3 neighbourhood so that a plane whose
-  // normal falls on a bin border is not split in two.
   const int nb = bins_per_axis_;
-  int peak = -1;
-  double peak_weight = 0.0;
-  for (int ib = 0; ib < nb; ++ib)
-    for (int ia = 0; ia < nb; ++ia) {
-      double s = 0.0;
-      for (int db = -1; db <= 1; ++db)
-        for (int da = -1; da <= 1; ++da) {
-          const int b2 = ib + db, a2 = ia + da;
-          if (b2 >= 0 && b2 < nb && a2 >= 0 && a2 < nb) s += histogram_[static_cast<std::size_t>(b2 * nb + a2)];
-        }
-      if (s > peak_weight) {
-        peak_weight = s;
-        peak = ib * nb + ia;
-      }
-    }
-  if (peak < 0) return std::nullopt;
-  const int peak_a = peak % nb, peak_b = peak / nb;
-  const auto in_peak = [&](std::size_t i) {
-    const int b = bin_[i];
-    return b >= 0 && std::abs(b % nb - peak_a) <= 1 && std::abs(b / nb - peak_b) <= 1;
-  };
-
-  // Connected components of peak pixels; keep the one with the largest amplitude weight.
-  label_.assign(n, -1);
+  candidate_count_ = 0;
+  label_.resize(n);
   queue_.resize(n);
-  int best_label = -1;
-  double best_weight = 0.0;
-  std::size_t best_size = 0;
-  int next_label = 0;
-  for (std::size_t seed = 0; seed < n; ++seed) {
-    if (label_[seed] >= 0 || !in_peak(seed)) continue;
-    std::size_t qhead = 0, qtail = 0;
-    queue_[qtail++] = static_cast<std::uint32_t>(seed);
-    label_[seed] = next_label;
-    double weight = 0.0;
-    while (qhead < qtail) {
-      const std::size_t c = queue_[qhead++];
-      weight += grid_amplitude_[c];
-      const int u = static_cast<int>(c % static_cast<std::size_t>(w)), v = static_cast<int>(c / static_cast<std::size_t>(w));
-      const int nu[4] = {u - 1, u + 1, u, u};
-      const int nv[4] = {v, v, v - 1, v + 1};
-      for (int j = 0; j < 4; ++j) {
-        if (nu[j] < 0 || nu[j] >= w || nv[j] < 0 || nv[j] >= h) continue;
-        const std::size_t m = grid_.index(nu[j], nv[j]);
-        if (label_[m] >= 0 || !in_peak(m)) continue;
-        label_[m] = next_label;
-        queue_[qtail++] = static_cast<std::uint32_t>(m);
-      }
-    }
-    if (weight > best_weight) {
-      best_weight = weight;
-      best_label = next_label;
-      best_size = qtail;
-    }
-    ++next_label;
-  }
-  if (best_label < 0 || static_cast<double>(best_size) < params_.min_share * static_cast<double>(n)) return std::nullopt;
 
-  // Least-squares plane through every raw point in the component's cells, then refined on
-  // the inliers.
-  const std::size_t full = cloud.points.size();
-  const auto in_component = [&](std::size_t i) {
-    const int u = static_cast<int>(i % static_cast<std::size_t>(cloud.width)) / stride_;
-    const int v = static_cast<int>(i / static_cast<std::size_t>(cloud.width)) / stride_;
-    return u < w && v < h && label_[grid_.index(u, v)] == best_label;
-  };
-  mask_.assign(full, 0);
-  PlaneAccumulator acc;
-  bool shifted = false;
-  for (std::size_t i = 0; i < full; ++i) {
-    if (!cloud.valid[i] || !in_component(i)) continue;
-    if (!shifted) {
-      acc.reset(cloud.points[i].cast<double>());
-      shifted = true;
+  std::array<int, kMaxPeaks> peaks{};
+  const std::size_t peak_count = find_peaks(peaks);
+  for (std::size_t p = 0; p < peak_count; ++p) {
+    const int peak_a = peaks[p] % nb, peak_b = peaks[p] / nb;
+    const auto in_peak = [&](std::size_t i) {
+      const int b = bin_[i];
+      return b >= 0 && std::abs(b % nb - peak_a) <= 1 && std::abs(b / nb - peak_b) <= 1;
+    };
+    // Connected components of the peak's pixels: parallel planes (couch, floor, a flat torso
+    // top) share a peak but not a component.
+    std::fill(label_.begin(), label_.end(), -1);
+    struct Component {
+      int label;
+      double weight;
+      std::size_t size;
+    };
+    std::array<Component, kComponentsPerPeak> best{};
+    std::size_t kept = 0;
+    int next_label = 0;
+    for (std::size_t seed = 0; seed < n; ++seed) {
+      if (label_[seed] >= 0 || !in_peak(seed)) continue;
+      std::size_t qhead = 0, qtail = 0;
+      queue_[qtail++] = static_cast<std::uint32_t>(seed);
+      label_[seed] = next_label;
+      double weight = 0.0;
+      while (qhead < qtail) {
+        const std::size_t c = queue_[qhead++];
+        weight += grid_amplitude_[c];
+        const int u = static_cast<int>(c % static_cast<std::size_t>(w)), v = static_cast<int>(c / static_cast<std::size_t>(w));
+        const int nu[4] = {u - 1, u + 1, u, u};
+        const int nv[4] = {v, v, v - 1, v + 1};
+        for (int j = 0; j < 4; ++j) {
+          if (nu[j] < 0 || nu[j] >= w || nv[j] < 0 || nv[j] >= h) continue;
+          const std::size_t m = grid_.index(nu[j], nv[j]);
+          if (label_[m] >= 0 || !in_peak(m)) continue;
+          label_[m] = next_label;
+          queue_[qtail++] = static_cast<std::uint32_t>(m);
+        }
+      }
+      if (static_cast<double>(qtail) >= params_.min_share * static_cast<double>(n)) {
+        // Keep the heaviest components of this peak, heaviest first.
+        std::size_t pos = std::min(kept, kComponentsPerPeak);
+        while (pos > 0 && best[pos - 1].weight < weight) --pos;
+        if (pos < kComponentsPerPeak) {
+          for (std::size_t j = std::min(kept, kComponentsPerPeak - 1); j > pos; --j) best[j] = best[j - 1];
+          best[pos] = {next_label, weight, qtail};
+          kept = std::min(kept + 1, kComponentsPerPeak);
+        }
+      }
+      ++next_label;
     }
-    acc.add(cloud.points[i]);
-  }
-  std::optional<PlaneFit> fit = acc.fit();
-  // Refinement on every valid point near that plane, not only the component's: the couch
-  // is often visible only as narrow strips beside the patient, whose normals the step above
-  // cannot resolve, and those strips hold the lever arm that fixes the plane's tilt. The
-  // parallel floor is far outside the tolerance.
-  for (int iteration = 0; iteration < 3 && fit; ++iteration) {
-    const double tolerance = std::max(2.5 * fit->rms_mm, params_.inlier_mm);
-    const Plane plane = fit->plane;
-    acc.reset(acc.centroid());
-    std::fill(mask_.begin(), mask_.end(), std::uint8_t{0});
-    for (std::size_t i = 0; i < full; ++i) {
-      if (!cloud.valid[i]) continue;
-      if (std::abs(plane.signed_distance(cloud.points[i])) > tolerance) continue;
-      acc.add(cloud.points[i]);
-      mask_[i] = 1;
+    for (std::size_t k = 0; k < kept && candidate_count_ < kMaxCandidates; ++k) {
+      // Least-squares plane through every raw point in the component's cells, then refined.
+      PlaneAccumulator acc;
+      bool shifted = false;
+      for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+        if (!cloud.valid[i]) continue;
+        const int u = static_cast<int>(i % static_cast<std::size_t>(cloud.width)) / stride_;
+        const int v = static_cast<int>(i / static_cast<std::size_t>(cloud.width)) / stride_;
+        if (u >= w || v >= h || label_[grid_.index(u, v)] != best[k].label) continue;
+        if (!shifted) {
+          acc.reset(cloud.points[i].cast<double>());
+          shifted = true;
+        }
+        acc.add(cloud.points[i]);
+      }
+      const std::optional<PlaneFit> fit = refine(cloud, acc, false);
+      if (!fit) continue;
+      // Pieces of one plane (the floor left and right of the couch) refine to the same plane.
+      bool duplicate = false;
+      for (std::size_t j = 0; j < candidate_count_; ++j)
+        duplicate = duplicate || (std::abs(candidates_[j].fit.plane.offset - fit->plane.offset) < params_.inlier_mm &&
+                                  candidates_[j].fit.plane.normal.dot(fit->plane.normal) > 0.9994);  // 2 degrees
+      if (duplicate) continue;
+      Candidate& c = candidates_[candidate_count_++];
+      c.fit = *fit;
+      c.acc = acc;
+      c.component_pixels = best[k].size * static_cast<std::size_t>(stride_ * stride_);
+      c.far_above_share = share_far_above(cloud, fit->plane);
     }
-    fit = acc.fit();
   }
+
+  // The couch: the lowest flat plane with nothing large far above it. The floor has the couch
+  // and the patient a metre above it; a flat torso top or a box on the couch lies above the
+  // couch, so of the remaining planes the couch is the one farthest from the camera.
+  const Candidate* chosen = nullptr;
+  for (std::size_t k = 0; k < candidate_count_; ++k) {
+    const Candidate& c = candidates_[k];
+    if (c.far_above_share > params_.max_far_above_share || c.fit.rms_mm > params_.max_rms_mm) continue;
+    if (!chosen || c.fit.plane.offset > chosen->fit.plane.offset) chosen = &c;
+  }
+  if (!chosen) return std::nullopt;
+  mask_.resize(cloud.points.size());
+  const std::optional<PlaneFit> fit = refine(cloud, chosen->acc, true);
   if (!fit) return std::nullopt;
   CouchDetection out;
   out.fit = *fit;
-  out.component_pixels = best_size * static_cast<std::size_t>(stride_ * stride_);
+  out.component_pixels = chosen->component_pixels;
+  out.candidates = candidate_count_;
   return out;
 }
 

@@ -3,15 +3,21 @@
 //  1. normals by central differences n = (p[u+k,v]-p[u-k,v]) x (p[u,v+k]-p[u,v-k]) on a
 //     box-smoothed copy of the points (raw ToF noise of ~1 cm would swamp 1-pixel differences),
 //  2. a 2-D histogram of the normal's two angles, each pixel weighted by its amplitude,
-//  3. the peak bin; pixels in it (and its 8 neighbours) are flood-filled into 4-connected
-//     components in the image, and the component with the largest amplitude weight wins:
-//     the floor is parallel to the couch (same bin) but disconnected from it and darker,
-//  4. a least-squares plane through that component, refined on all points near it.
+//  3. the strongest peaks (local maxima); pixels in a peak's bin (and its 8 neighbours) are
+//     flood-filled into 4-connected components in the image: parallel planes (couch, floor,
+//     the nearly planar top of a torso, a box) share a bin but not a component,
+//  4. a least-squares plane through each large component, refined on all points near it,
+//  5. the choice: the lowest flat plane that has nothing large far above it. The floor beside
+//     the couch can be the largest plane in view, but the couch and the patient lie a metre
+//     above it; the top of a torso is flat too, but the couch lies below it. So the couch is
+//     found with a patient already on it (a daemon restarted mid-session) as on an empty couch.
 // Steps 1-3 run on a decimated grid of about 160 pixels across, so that the parameters (in
 // pixels of that grid) and the cost do not depend on the camera's resolution; step 4 uses
 // every pixel of the component's cells. Runs at session start (a few ms).
+#include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "core/frame.hpp"
@@ -29,11 +35,15 @@ struct CouchDetectionParams {
   double min_share = 0.03;        // the couch must cover at least this share of the image
   double inlier_mm = 10.0;        // refinement keeps points within max(2.5 rms, this) of the plane
   int grid_width_px = 160;        // decimated grid width for steps 1-3
+  double far_above_mm = 500.0;    // "far above" a candidate plane starts here ...
+  double max_far_above_share = 0.03;  // ... and a plane with more valid points there is not the couch
+  double max_rms_mm = 20.0;       // a couch candidate must be this flat (RMS of its inliers)
 };
 
 struct CouchDetection {
   PlaneFit fit;
-  std::size_t component_pixels = 0;
+  std::size_t component_pixels = 0;  // of the winning component, full-resolution pixels
+  std::size_t candidates = 0;        // planes considered
 };
 
 class CouchDetector {
@@ -41,13 +51,28 @@ class CouchDetector {
   explicit CouchDetector(CouchDetectionParams params = {}) : params_(params) {}
   [[nodiscard]] std::optional<CouchDetection> detect(const PointCloud& cloud, const Frame& frame);
   [[nodiscard]] const CouchDetectionParams& params() const { return params_; }
+  // The planes considered by the last detect(), for diagnostics: offset, rms, share far above.
+  [[nodiscard]] std::string describe_candidates() const;
   // Pixels of the winning component (for diagnostics and tests); 1 = couch.
   [[nodiscard]] const std::vector<std::uint8_t>& couch_mask() const { return mask_; }
 
  private:
+  static constexpr std::size_t kMaxPeaks = 4;
+  static constexpr std::size_t kComponentsPerPeak = 6;
+  static constexpr std::size_t kMaxCandidates = kMaxPeaks * kComponentsPerPeak;
+  struct Candidate {
+    PlaneFit fit;
+    PlaneAccumulator acc;  // the component's points, to refine the winner again
+    std::size_t component_pixels = 0;
+    double far_above_share = 0.0;
+  };
+
   void decimate(const PointCloud& cloud, const Frame& frame);
   void smooth();
   void compute_bins();
+  std::size_t find_peaks(std::array<int, kMaxPeaks>& peaks) const;
+  std::optional<PlaneFit> refine(const PointCloud& cloud, PlaneAccumulator acc, bool write_mask);
+  [[nodiscard]] double share_far_above(const PointCloud& cloud, const Plane& plane) const;
 
   CouchDetectionParams params_;
   int stride_ = 1;
@@ -61,6 +86,8 @@ class CouchDetector {
   std::vector<std::uint32_t> queue_;
   std::vector<std::uint8_t> mask_;
   int bins_per_axis_ = 0;
+  std::array<Candidate, kMaxCandidates> candidates_{};
+  std::size_t candidate_count_ = 0;
 };
 
 }  // namespace respgate

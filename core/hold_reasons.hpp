@@ -21,9 +21,10 @@ enum HoldReason : HoldMask {
   kHoldFrameGap = 1u << 8,       // frames were lost before this one
   kHoldWatchdog = 1u << 9,       // a pipeline thread missed its heartbeat
   kHoldShuttingDown = 1u << 10,  // the daemon is stopping
+  kHoldCouchMoved = 1u << 11,    // the periodic re-check found the couch moved or tilted
 };
 
-inline constexpr HoldMask kAllKnownHoldReasons = (1u << 11) - 1;
+inline constexpr HoldMask kAllKnownHoldReasons = (1u << 12) - 1;
 
 // "not_armed|out_of_window"; "none" for an empty mask; unknown bits as "bit<n>".
 std::string describe_hold_reasons(HoldMask mask);

@@ -3,6 +3,7 @@
 // optionally with an axis-aligned box on it. Known geometry in, depth frame out.
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -24,6 +25,7 @@ struct SyntheticScene {
   double noise_mm = 0.0;
   bool has_box = false;
   Box box{};
+  std::vector<Box> extra_boxes;  // more boxes (the nearest hit wins)
   std::uint64_t seed = 7;
 
   // Camera-to-world rotation: camera z looks down (-Z), camera x along world +Y, camera y
@@ -58,17 +60,22 @@ struct SyntheticScene {
   [[nodiscard]] double trace(const Eigen::Vector3d& dir_world) const {
     const Eigen::Vector3d o = camera_position();
     double t_hit = (dir_world.z() < 0) ? -o.z() / dir_world.z() : -1.0;
-    if (has_box) {  // slab method
+    const auto hit = [&](const Box& b) {  // slab method; -1 for a miss
       double t0 = 0.0, t1 = 1e12;
       for (int a = 0; a < 3; ++a) {
         const double inv = 1.0 / dir_world[a];
-        double ta = (box.min_mm[a] - o[a]) * inv, tb = (box.max_mm[a] - o[a]) * inv;
+        double ta = (b.min_mm[a] - o[a]) * inv, tb = (b.max_mm[a] - o[a]) * inv;
         if (ta > tb) std::swap(ta, tb);
         t0 = std::max(t0, ta);
         t1 = std::min(t1, tb);
       }
-      if (t0 <= t1 && t0 > 0.0) t_hit = t0;
-    }
+      return (t0 <= t1 && t0 > 0.0) ? t0 : -1.0;
+    };
+    const auto nearest = [&](double t) {
+      if (t > 0.0 && (t_hit <= 0.0 || t < t_hit)) t_hit = t;
+    };
+    if (has_box) nearest(hit(box));
+    for (const Box& b : extra_boxes) nearest(hit(b));
     return t_hit;
   }
 
