@@ -1,2 +1,3 @@
 add_subdirectory(respgated)
 add_subdirectory(respgatectl)
+add_subdirectory(respgate-linac)

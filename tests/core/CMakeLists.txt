@@ -8,3 +8,5 @@ respgate_add_test(test_core SOURCES
 
 # Separate so that .ci/run can build and run it under ThreadSanitizer alone.
 respgate_add_test(test_spsc_ring SOURCES test_spsc_ring.cpp LIBS respgate_core Threads::Threads)
+
+respgate_add_test(test_beam_permit SOURCES test_beam_permit.cpp LIBS respgate_core)

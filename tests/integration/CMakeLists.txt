@@ -10,3 +10,6 @@ add_dependencies(test_daemon_config respgated)
 respgate_add_test(test_watchdog SOURCES test_watchdog.cpp
   LIBS respgate_ipc respgate_core TIMEOUT 120 LABELS integration)
 add_dependencies(test_watchdog respgated)
+
+respgate_add_test(test_linac_client SOURCES test_linac_client.cpp LIBS respgate_core TIMEOUT 90 LABELS integration)
+add_dependencies(test_linac_client respgated respgate-linac)

@@ -1,0 +1,30 @@
+#pragma once
+// Where the beam permit goes: the LINAC's interlock input. Real hardware (a relay on a GPIO or
+// a fieldbus output) implements this interface; until then the permit is written to a log.
+// set() is called on every transition and periodically with the current state, so a hardware
+// output can run its own watchdog (no call within its timeout = permit off).
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+namespace respgate {
+
+class InterlockOutput {
+ public:
+  virtual ~InterlockOutput() = default;
+  virtual void set(bool permit, std::int64_t now_ns, const std::string& why) = 0;
+};
+
+// Logs transitions, one line each, to a stream (stdout by default).
+class LogInterlockOutput final : public InterlockOutput {
+ public:
+  explicit LogInterlockOutput(std::FILE* out = stdout) : out_(out) {}
+  void set(bool permit, std::int64_t now_ns, const std::string& why) override;
+
+ private:
+  std::FILE* out_;
+  bool known_ = false;
+  bool last_ = false;
+};
+
+}  // namespace respgate

@@ -1,0 +1,90 @@
+// respgate-linac against the real respgated: the permit comes on with enabling decisions, and
+// when respgated is killed with SIGKILL (no last word) the permit drops within the deadline
+// and never comes back on.
+#include <catch2/catch.hpp>
+
+#include <sstream>
+
+#include "daemon_process.hpp"
+
+using namespace respgate;
+
+namespace {
+
+std::int64_t now_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+struct Transition {
+  std::int64_t mono_ns;
+  bool on;
+  std::string line;
+};
+
+std::vector<Transition> transitions(const std::string& log) {
+  std::vector<Transition> out;
+  std::istringstream in(log);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto m = line.find("mono_ns="), p = line.find("permit=");
+    if (m == std::string::npos || p == std::string::npos) continue;
+    out.push_back({std::stoll(line.substr(m + 8)), line.compare(p + 7, 2, "ON") == 0, line});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("respgate-linac: permit on with the gate, off within the deadline after SIGKILL of respgated") {
+  constexpr double kDeadlineMs = 150.0;
+  const int domain = 100 + static_cast<int>((getpid() + 61) % 100);
+  const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
+  const std::string config = test::temp_path("linac.toml");
+  // A window wide enough that the beam stays on once the baseline is learnt.
+  test::write_file(config, "[daemon]\nroom_id = \"linac\"\n[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
+                           "baseline_window_s = 2.0\narm_at_start = true\n");
+  test::ChildProcess linac({test::binary_dir() + "/daemon/respgate-linac/respgate-linac", "--room", "linac", "--deadline-ms",
+                            "150"},
+                           {env}, test::temp_path("linac.log"));
+  test::ChildProcess daemon({test::respgated_path(), "--config", config}, {env}, test::temp_path("linac-daemon.log"));
+  REQUIRE(linac.started());
+  REQUIRE(daemon.started());
+
+  // Wait for the permit to be on.
+  const std::int64_t start = now_ns();
+  bool on = false;
+  while (!on && now_ns() - start < 30'000'000'000) {
+    const auto t = transitions(linac.log());
+    on = !t.empty() && t.back().on;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  INFO("linac log:\n" << linac.log() << "\ndaemon log:\n" << daemon.log());
+  REQUIRE(on);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  REQUIRE(transitions(linac.log()).back().on);  // still on: a steady permit
+
+  const std::int64_t killed_ns = now_ns();
+  daemon.signal(SIGKILL);
+  daemon.wait_exit(std::chrono::seconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  linac.signal(SIGTERM);
+  CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
+
+  const auto t = transitions(linac.log());
+  const Transition* off = nullptr;
+  bool on_after_kill = false;
+  for (const auto& tr : t) {
+    if (tr.mono_ns < killed_ns) continue;
+    if (tr.on) on_after_kill = true;
+    if (!tr.on && !off) off = &tr;
+  }
+  REQUIRE(off != nullptr);
+  const double off_after_ms = static_cast<double>(off->mono_ns - killed_ns) * 1e-6;
+  INFO("permit OFF " << off_after_ms << " ms after SIGKILL: " << off->line);
+  CHECK(off_after_ms <= kDeadlineMs + 20.0);  // the deadline plus the client's 5 ms poll and scheduling
+  CHECK_FALSE(on_after_kill);
+  std::printf("linac: permit OFF %.1f ms after SIGKILL of respgated (deadline %.0f ms): %s\n", off_after_ms, kDeadlineMs,
+              off->line.c_str());
+}
