@@ -2,6 +2,7 @@
 add_library(respgated_lib STATIC
   acquisition_loop.cpp
   config.cpp
+  couch_check_loop.cpp
   dds_messages.cpp
   processing_loop.cpp
   publisher_loop.cpp

@@ -132,6 +132,9 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, double v) { c.frame_timeout_periods = v; }));
     s.push_back(integer("daemon.status_period_ms", "1000", "Period of DaemonStatus samples", 100, 10000,
                         [](DaemonConfig& c, std::int64_t v) { c.status_period_ms = static_cast<int>(v); }));
+    s.push_back(real("daemon.couch_check_period_s", "5.0",
+                     "The couch is detected again this often, off the real-time path; moved or tilted holds (couch_moved)",
+                     0.5, 600.0, [](DaemonConfig& c, double v) { c.couch_check_period_s = v; }));
     // [source]
     s.push_back(choice("source.kind", "sim", "Frame source: the simulated breathing phantom", {"sim"},
                        [](DaemonConfig& c, const std::string& v) { c.source_kind = v; }));

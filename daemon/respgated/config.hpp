@@ -17,6 +17,7 @@ struct DaemonConfig {
   int rt_priority = 70;       // of the acquisition and processing threads (1..80)
   double frame_timeout_periods = 1.5;
   int status_period_ms = 1000;
+  double couch_check_period_s = 5.0;  // the couch re-check, off the real-time path
   std::string source_kind = "sim";
   PhantomConfig sim;
   PipelineConfig pipeline;

@@ -18,6 +18,7 @@
 #include "daemon/respgated/acquisition_loop.hpp"
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/config.hpp"
+#include "daemon/respgated/couch_check_loop.hpp"
 #include "daemon/respgated/processing_loop.hpp"
 #include "daemon/respgated/publisher_loop.hpp"
 #include "daemon/respgated/realtime.hpp"
@@ -108,6 +109,8 @@ int main(int argc, char** argv) {
     auto pool = std::make_unique<DaemonFramePool>(source->intrinsics().width, source->intrinsics().height);
     auto results = std::make_unique<ResultRing>();
     auto timings = std::make_unique<TimingRing>();
+    auto snapshots = std::make_unique<SnapshotPool>(source->intrinsics().width, source->intrinsics().height);
+    auto couch_monitor = std::make_unique<CouchMonitor>(source->intrinsics(), cfg.pipeline.couch);
     SharedState state;
     state.armed = cfg.arm_at_start;
     PublisherHealth health;
@@ -132,6 +135,7 @@ int main(int argc, char** argv) {
     proc_options.rt_priority = cfg.rt_priority;
     proc_options.frame_period_ns = period_ns;
     proc_options.frame_timeout_periods = cfg.frame_timeout_periods;
+    proc_options.snapshot_every_frames = static_cast<std::uint64_t>(std::max(1.0, cfg.couch_check_period_s * frame_rate_hz));
 
     AcquisitionOptions acq_options;
     acq_options.realtime = cfg.realtime;
@@ -145,7 +149,8 @@ int main(int argc, char** argv) {
     state.processing.beat(monotonic_ns());
     state.acquisition.beat(monotonic_ns());
     std::thread publisher([&] { run_publisher(participant, *results, *timings, state, health, pub_options); });
-    std::thread processing([&] { run_processing(*pipeline, *pool, *results, *timings, state, proc_options); });
+    std::thread processing([&] { run_processing(*pipeline, *pool, *results, *timings, *snapshots, state, proc_options); });
+    std::thread couch_check([&] { run_couch_check(*couch_monitor, *snapshots, state); });
     std::thread acquisition([&] { run_acquisition(*source, *pool, state, acq_options); });
 
     const std::int64_t start_ns = monotonic_ns();
@@ -195,6 +200,7 @@ int main(int argc, char** argv) {
     state.running = false;
     acquisition.join();
     processing.join();
+    couch_check.join();
     publisher.join();
     spdlog::info("stopped: {} frames received, {} dropped, {} processed, {} decisions published ({} without a frame), "
                  "{} results dropped",

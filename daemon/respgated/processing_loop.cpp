@@ -6,7 +6,7 @@
 namespace respgate {
 
 void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
-                    SharedState& state, const ProcessingOptions& options) {
+                    SnapshotPool& snapshots, SharedState& state, const ProcessingOptions& options) {
   name_this_thread("rg-process");
   if (options.realtime) state.realtime_processing = make_this_thread_realtime(options.rt_priority);
 
@@ -24,10 +24,21 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     DaemonFramePool::Index slot = 0;
     if (pool.take_filled(slot)) {
       const Frame& frame = pool.frame(slot);
-      const HoldMask upstream = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+      HoldMask upstream = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+      if (state.couch_moved.load(std::memory_order_relaxed)) upstream |= kHoldCouchMoved;
       const std::int64_t t0 = monotonic_ns();
       pipeline.process(frame, state.armed.load(std::memory_order_relaxed), upstream, result);
       const std::int64_t t1 = monotonic_ns();
+      if (!state.session_couch_ready.load(std::memory_order_relaxed) && pipeline.geometry()) {
+        state.session_couch = pipeline.geometry()->couch;
+        state.session_couch_ready.store(true, std::memory_order_release);
+      }
+      // Now and then a copy for the couch re-check (same-sized vectors: no allocation).
+      DaemonFramePool::Index snap = 0;
+      if (frame.seq % options.snapshot_every_frames == 0 && snapshots.acquire_free(snap)) {
+        snapshots.frame(snap) = frame;
+        snapshots.publish_filled(snap);
+      }
       pool.release(slot);  // cannot fail: the free ring holds every slot
       push(result);
       if (!timings.try_push(static_cast<std::uint32_t>(std::min<std::int64_t>(t1 - t0, UINT32_MAX))))

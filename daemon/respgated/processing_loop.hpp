@@ -14,9 +14,10 @@ struct ProcessingOptions {
   std::int64_t frame_period_ns = 50'000'000;
   double frame_timeout_periods = 1.5;
   std::int64_t idle_poll_ns = 250'000;  // sleep between polls of an empty ring
+  std::uint64_t snapshot_every_frames = 100;  // a frame copy for the couch re-check this often
 };
 
 void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
-                    SharedState& state, const ProcessingOptions& options);
+                    SnapshotPool& snapshots, SharedState& state, const ProcessingOptions& options);
 
 }  // namespace respgate

@@ -6,6 +6,7 @@
 
 #include "core/frame_pool.hpp"
 #include "core/pipeline.hpp"
+#include "core/plane_fit.hpp"
 #include "core/spsc_ring.hpp"
 
 namespace respgate {
@@ -14,6 +15,7 @@ inline constexpr std::size_t kFrameSlots = 8;
 using DaemonFramePool = FramePool<kFrameSlots>;
 using ResultRing = SpscRing<FrameResult, 64>;
 using TimingRing = SpscRing<std::uint32_t, 1024>;  // processing time per frame, ns
+using SnapshotPool = FramePool<2>;                 // frames for the couch re-check thread
 
 struct Heartbeat {
   std::atomic<std::int64_t> last_ns{0};
@@ -42,6 +44,13 @@ struct SharedState {
   std::atomic<std::uint64_t> publish_errors{0};
   std::atomic<std::int64_t> last_decision_published_ns{0};
   std::atomic<std::uint32_t> last_hold_reasons{0};
+
+  // The couch plane the session's regions were frozen on: written once by processing, before
+  // session_couch_ready is set (release); read by the couch re-check after it (acquire).
+  Plane session_couch;
+  std::atomic<bool> session_couch_ready{false};
+  std::atomic<bool> couch_moved{false};  // set by the re-check, read by processing
+  std::atomic<std::uint64_t> couch_checks{0};
 };
 
 }  // namespace respgate
