@@ -3,11 +3,13 @@ add_library(respgate_core STATIC
   amplitude_gate.cpp
   beam_permit.cpp
   body_geometry.cpp
+  breathing_cycles.cpp
   breathing_rate.cpp
   camera_model.cpp
   couch_detection.cpp
   couch_monitor.cpp
   hold_reasons.cpp
+  periodicity_filter.cpp
   pipeline.cpp
   plane_fit.cpp
   point_cloud.cpp

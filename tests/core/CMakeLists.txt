@@ -10,3 +10,5 @@ respgate_add_test(test_core SOURCES
 respgate_add_test(test_spsc_ring SOURCES test_spsc_ring.cpp LIBS respgate_core Threads::Threads)
 
 respgate_add_test(test_beam_permit SOURCES test_beam_permit.cpp LIBS respgate_core)
+
+respgate_add_test(test_breathing_cycles SOURCES test_breathing_cycles.cpp LIBS respgate_core)
