@@ -8,12 +8,14 @@ add_library(respgate_core STATIC
   camera_model.cpp
   couch_detection.cpp
   couch_monitor.cpp
+  gate.cpp
   hold_reasons.cpp
   periodicity_filter.cpp
   pipeline.cpp
   plane_fit.cpp
   point_cloud.cpp
   ray_table.cpp
+  signal_predictor.cpp
   region_signals.cpp
 )
 target_link_libraries(respgate_core PUBLIC Eigen3::Eigen PRIVATE respgate_warnings)

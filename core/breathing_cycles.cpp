@@ -19,6 +19,7 @@ double median_of(const std::array<double, N>& values, std::size_t count) {
 
 double CycleDetector::median_period_s() const { return median_of(periods_, count_); }
 double CycleDetector::median_amplitude() const { return median_of(amplitudes_, count_); }
+double CycleDetector::median_exhale_end() const { return median_of(exhale_ends_, count_); }
 
 double CycleDetector::hysteresis() const {
   const double amplitude = count_ > 0 ? median_amplitude() : params_.min_amplitude;
@@ -62,6 +63,7 @@ bool CycleDetector::update(std::int64_t t_ns, double value) {
         last_ = {extreme_ns_, extreme_, trough_value_, period_s, swing};
         periods_[count_ % kHistory] = period_s;
         amplitudes_[count_ % kHistory] = swing;
+        exhale_ends_[count_ % kHistory] = trough_value_;
         ++count_;
         completed = true;
       }

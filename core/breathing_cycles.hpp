@@ -48,6 +48,8 @@ class CycleDetector {
   // 0 at the last end of inhale, to 1 after a median period; NaN before two ends of inhale.
   [[nodiscard]] double phase(std::int64_t t_ns) const;
   [[nodiscard]] double rate_bpm() const;
+  // Median of the recent ends of exhale (0 before the first): the end-exhale baseline.
+  [[nodiscard]] double median_exhale_end() const;
   // Levels of the last confirmed ends of inhale and exhale.
   [[nodiscard]] double last_inhale_end() const { return peak_value_; }
   [[nodiscard]] double last_exhale_end() const { return trough_value_; }
@@ -66,7 +68,7 @@ class CycleDetector {
   std::int64_t peak_ns_ = -1;
   bool have_trough_ = false;
   BreathingCycle last_{};
-  std::array<double, kHistory> periods_{}, amplitudes_{};
+  std::array<double, kHistory> periods_{}, amplitudes_{}, exhale_ends_{};
   std::size_t count_ = 0;
 };
 

@@ -22,9 +22,12 @@ enum HoldReason : HoldMask {
   kHoldWatchdog = 1u << 9,       // a pipeline thread missed its heartbeat
   kHoldShuttingDown = 1u << 10,  // the daemon is stopping
   kHoldCouchMoved = 1u << 11,    // the periodic re-check found the couch moved or tilted
+  kHoldIrregular = 1u << 12,     // periodicity filter: irregular breathing (cough, motion, odd cycle)
+  kHoldBaselineDrift = 1u << 13, // the end-exhale baseline drifted: the patient has moved
+  kHoldOverrun = 1u << 14,       // processing fell behind the frame rate
 };
 
-inline constexpr HoldMask kAllKnownHoldReasons = (1u << 12) - 1;
+inline constexpr HoldMask kAllKnownHoldReasons = (1u << 15) - 1;
 
 // "not_armed|out_of_window"; "none" for an empty mask; unknown bits as "bit<n>".
 std::string describe_hold_reasons(HoldMask mask);

@@ -12,3 +12,5 @@ respgate_add_test(test_spsc_ring SOURCES test_spsc_ring.cpp LIBS respgate_core T
 respgate_add_test(test_beam_permit SOURCES test_beam_permit.cpp LIBS respgate_core)
 
 respgate_add_test(test_breathing_cycles SOURCES test_breathing_cycles.cpp LIBS respgate_core)
+
+respgate_add_test(test_gate SOURCES test_gate.cpp LIBS respgate_core)

@@ -1,0 +1,96 @@
+#pragma once
+// The gate: a state machine that turns one surrogate signal into a beam decision per frame.
+//
+//   every frame:  surrogate -> cycle detector -> periodicity filter -> baseline, phase
+//                 -> prediction (latency compensation) -> window test -> decision
+//
+// States (Gate::state()):
+//   kLearning   fewer than `periodicity.required_regular_cycles` regular cycles seen since
+//               the start or a reset: hold (learning);
+//   kIrregular  the periodicity filter found irregular breathing: hold (irregular) until it
+//               sees N regular cycles again;
+//   kTracking   breathing is regular: the beam follows the window.
+// Reasons, each its own bit (core/hold_reasons.hpp), are or-ed: upstream reasons from the
+// pipeline and daemon (no frame, no couch, ...), not armed, low quality (no surrogate value
+// or too few points), learning, irregular, baseline drift, out of window. The beam is enabled
+// only when the mask is empty.
+//
+// Baseline: the median of the recent ends of exhale. The reference baseline is fixed when
+// tracking starts (and by reset_baseline()); a baseline that drifts from it by more than
+// max_baseline_drift holds (the patient has moved).
+// Amplitude gating: the (predicted) signal relative to the baseline must lie in the window,
+// in signal units or in percent of the recent amplitude; entering needs the window shrunk by
+// the hysteresis, leaving needs it widened by the hysteresis, so noise at an edge does not
+// chatter the beam. Phase gating: the phase (0 = end of inhale, as in 4-D CT) must lie in
+// [phase_lower, phase_upper] (a window across 1 -> 0 is allowed with lower > upper).
+#include <cstdint>
+
+#include "core/breathing_cycles.hpp"
+#include "core/hold_reasons.hpp"
+#include "core/periodicity_filter.hpp"
+#include "core/signal_predictor.hpp"
+
+namespace respgate {
+
+enum class GateMode { kAmplitude, kPhase };
+enum class WindowUnit { kSignal, kPercentOfAmplitude };
+
+struct GateConfig {
+  GateMode mode = GateMode::kAmplitude;
+  WindowUnit window_unit = WindowUnit::kSignal;
+  double window_lower = -1.0;   // relative to the baseline
+  double window_upper = 2.5;
+  double hysteresis = 0.2;      // same unit as the window
+  double phase_lower = 0.35;    // phase window (0..1)
+  double phase_upper = 0.65;
+  double max_baseline_drift = 3.0;  // signal units
+  double prediction_horizon_s = 0.0;
+  std::uint32_t min_region_points = 200;
+  CycleDetectorParams cycles;
+  PeriodicityParams periodicity;
+};
+
+struct GateInput {
+  std::int64_t t_ns = 0;
+  double signal = 0.0;  // surrogate value (NaN when not available)
+  std::uint32_t region_points = 0;
+  HoldMask upstream = 0;  // reasons decided before the gate
+  bool armed = false;
+};
+
+struct GateOutput {
+  bool beam_enable = false;
+  HoldMask hold_reasons = 0;
+  double relative_signal = 0.0;  // (predicted) signal - baseline; NaN when unknown
+  double baseline = 0.0;
+  double phase = 0.0;            // NaN when unknown
+  double rate_bpm = 0.0;
+  double predicted = 0.0;        // the surrogate predicted prediction_horizon_s ahead
+};
+
+class Gate {
+ public:
+  enum class State { kLearning, kIrregular, kTracking };
+
+  explicit Gate(const GateConfig& config) : config_(config), cycles_(config.cycles), periodicity_(config.periodicity) {}
+  GateOutput update(const GateInput& in);
+  void reset();           // forget everything: learning again
+  void reset_baseline();  // the next baseline becomes the reference (after a couch shift)
+  [[nodiscard]] State state() const { return state_; }
+  [[nodiscard]] const GateConfig& config() const { return config_; }
+
+ private:
+  bool in_window(double relative, double amplitude);
+  bool in_phase_window(double phase) const;
+
+  GateConfig config_;
+  CycleDetector cycles_;
+  PeriodicityFilter periodicity_;
+  SignalPredictor predictor_;
+  State state_ = State::kLearning;
+  bool have_reference_ = false;
+  double reference_baseline_ = 0.0;
+  bool inside_ = false;  // hysteresis state of the window test
+};
+
+}  // namespace respgate
