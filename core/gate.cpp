@@ -56,7 +56,7 @@ GateOutput Gate::update(const GateInput& in) {
   out.baseline = cycles_.median_exhale_end();
   out.phase = cycles_.phase(in.t_ns);
   out.rate_bpm = cycles_.rate_bpm();
-  out.predicted = predictor_.predict(config_.prediction_horizon_s, cycles_.median_period_s());
+  out.predicted = config_.prediction_horizon_s > 0.0 ? predictor_.predict(config_.prediction_horizon_s) : in.signal;
   out.relative_signal = out.predicted - out.baseline;
 
   if (state_ == State::kLearning) out.hold_reasons |= kHoldLearning;

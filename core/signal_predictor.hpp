@@ -2,10 +2,10 @@
 // Latency compensation: the surrogate predicted a horizon ahead, so that the gate decides on
 // where the breathing will be when the LINAC's beam actually switches.
 //
-// Prediction uses the breathing's own periodicity: the change the signal made over the same
-// stretch of the previous cycle, x(t + h) ~ x(t) + [x(t - T + h) - x(t - T)] with T the
-// median period; until a period is known, a linear extrapolation over the last 200 ms.
-// Allocation-free.
+// Prediction is a linear extrapolation from the newest sample with the least-squares slope of
+// the last slope_window_s. On the real traces of ../shared/data/breathing it beat predicting from the
+// previous cycle (real cycles vary too much; see tests/eval/eval_prediction.cpp and the
+// README's figures). Allocation-free.
 #include <array>
 #include <cstdint>
 
@@ -13,10 +13,11 @@ namespace respgate {
 
 class SignalPredictor {
  public:
+  explicit SignalPredictor(double slope_window_s = 0.2) : slope_window_ns_(static_cast<std::int64_t>(slope_window_s * 1e9)) {}
   void add(std::int64_t t_ns, double value);
   // The value expected horizon_s after the newest sample; the newest value when horizon_s <= 0
-  // or too little history.
-  [[nodiscard]] double predict(double horizon_s, double period_s) const;
+  // or with fewer than three samples in the slope window.
+  [[nodiscard]] double predict(double horizon_s) const;
   void reset() { count_ = 0; }
 
  private:
@@ -24,9 +25,8 @@ class SignalPredictor {
     std::int64_t t_ns;
     double value;
   };
-  // The value at time t_ns, interpolated; false when t_ns is outside the history.
-  bool value_at(std::int64_t t_ns, double& out) const;
-  static constexpr std::size_t kCapacity = 2048;  // 40 s at 50 Hz: the longest period plus margin
+  static constexpr std::size_t kCapacity = 64;  // > slope window x frame rate
+  std::int64_t slope_window_ns_;
   std::array<Sample, kCapacity> samples_{};
   std::size_t count_ = 0;
 };
