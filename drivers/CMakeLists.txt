@@ -4,5 +4,6 @@ add_library(respgate_drivers STATIC
   sim/phantom_body.cpp
   sim/breathing_model.cpp
   sim/sim_random.cpp
+  sim/sim_calibration.cpp
 )
 target_link_libraries(respgate_drivers PUBLIC respgate_core PRIVATE respgate_warnings)

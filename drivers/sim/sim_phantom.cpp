@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "core/ray_table.hpp"
+#include "core/tof_decode.hpp"
 #include "drivers/sim/breathing_model.hpp"
 #include "drivers/sim/phantom_body.hpp"
 #include "drivers/sim/sim_random.hpp"
@@ -37,6 +38,12 @@ constexpr double kStaticMarchStep_mm = 2.0;  // along the ray, at construction
 constexpr double kFrameMarchStep_mm = 2.0;   // along the ray, per frame, inside the bracket
 constexpr double kRootTolerance_mm = 1e-3;
 constexpr std::int64_t kResyncAfter_ns = 1'000'000'000;  // behind by more: restart the schedule
+
+// Raw samples and the intensity bias (issue 3; the model is in the header).
+constexpr double kAmbientOffset = 400.0;           // correlation offset B = this + A
+constexpr double kBiasAmplitudeScale = 1500.0;     // the bias falls as exp(-A / this)
+constexpr double kBiasWiggleRange_mm = 7494.8;     // c / (2 * 20 MHz): the wiggle has period range / 4
+constexpr std::uint64_t kPatternSeed = 0x7f4a7c15a5a5a5a5ULL;  // the camera's fixed pattern
 
 enum class Surface { kBody, kCouch, kFloor };
 
@@ -101,6 +108,12 @@ void validate(const PhantomConfig& c) {
   require(c.flying_pixel_share >= 0.0 && c.flying_pixel_share <= 1.0, "flying_pixel_share out of range");
   require(c.dropout_share >= 0.0 && c.dropout_share < 1.0, "dropout_share out of range");
   require(c.hang_duration_s >= 0.0 && c.hang_duration_s <= 60.0, "hang_duration_s out of range");
+  require(c.modulation_hz >= 1e6 && c.modulation_hz <= 200e6, "modulation_hz out of range");
+  require(c.intensity_bias_mm >= 0.0 && c.intensity_bias_mm <= 200.0, "intensity_bias_mm out of range");
+  require(c.scene == "patient" || c.scene == "board", "scene must be \"patient\" or \"board\"");
+  require(c.board_distance_mm >= 300.0 && c.board_distance_mm <= 5000.0, "board_distance_mm out of range");
+  require(c.board_stripe_width_mm >= 5.0 && c.board_stripe_width_mm <= 2000.0, "board_stripe_width_mm out of range");
+  require(std::abs(c.board_shift_stripes) <= 1000.0, "board_shift_stripes out of range");
 }
 
 PhantomConfig validated(const PhantomConfig& c) {
@@ -203,6 +216,17 @@ struct SimPhantom::Impl {
   void render_dynamic_pixels();
   void render_camera_effects(Frame& out);
   void render_garbage(Frame& out);
+  // Issue 3: board scene, raw samples, intensity bias.
+  void build_board_scene(const RayTable& rays);
+  void setup_raw_and_bias();
+  void render_raw_camera_effects(Frame& out);
+  void render_raw_garbage(Frame& out);
+  [[nodiscard]] float bias_mm(std::size_t i, float amp, float t_mm) const {
+    const double s = cfg.intensity_bias_mm;
+    return static_cast<float>(s * (0.1 + 0.9 * std::exp(-static_cast<double>(amp) / kBiasAmplitudeScale)) +
+                              0.1 * s * std::sin(8.0 * std::numbers::pi * static_cast<double>(t_mm) / kBiasWiggleRange_mm)) +
+           bias_pattern_mm[i];
+  }
   [[nodiscard]] std::uint32_t flying_partner(int u, int v) const;
   [[nodiscard]] double session_since_first_s(std::uint64_t seq) const {
     return static_cast<double>(seq - 1) / cfg.frame_rate_hz;
@@ -237,6 +261,15 @@ struct SimPhantom::Impl {
   bool stopped = false;
   std::atomic<int> injected{static_cast<int>(Fault::kNone)};
   bool hung = false;  // the hang fault has happened
+
+  // Issue 3.
+  bool board = false;                   // scene "board"
+  std::vector<std::int8_t> board_level;  // per pixel, board scene only
+  bool bias_on = false;
+  std::vector<float> bias_pattern_mm;   // fixed per-pixel part of the intensity bias
+  RawPhaseFrame raw;                    // sized only with raw_phase
+  TofDecodeParams decode_params;
+  double sample_sigma = 0.0;  // noise of one correlation sample
 };
 
 SimPhantom::Impl::Impl(const PhantomConfig& c)
@@ -254,6 +287,7 @@ SimPhantom::Impl::Impl(const PhantomConfig& c)
       depth_scale(1.0 / static_cast<double>(c.depth_unit_mm)),
       log_keep(std::log1p(-c.dropout_share)),
       period_ns(static_cast<std::int64_t>(std::llround(1e9 / c.frame_rate_hz))) {
+  setup_raw_and_bias();
   build_static_scene();
 }
 
@@ -307,6 +341,10 @@ PixelState SimPhantom::Impl::pixel_state(double t_mm, double amp) const {
 
 void SimPhantom::Impl::build_static_scene() {
   const RayTable rays(intrinsics);
+  if (board) {
+    build_board_scene(rays);
+    return;
+  }
   const std::size_t n = static_cast<std::size_t>(cfg.width) * static_cast<std::size_t>(cfg.height);
   std::vector<Eigen::Vector3d> dirs(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -388,6 +426,7 @@ void SimPhantom::Impl::render_camera_effects(Frame& out) {
           px = pixel_state(px.t_mm + mix * (clean[j].t_mm - px.t_mm), px.amp + mix * (clean[j].amp - px.amp));
         }
       }
+      if (bias_on) px.t_mm += bias_mm(i, px.amp, px.t_mm);
       out.amplitude[i] = quantise(px.amp + px.amp_sigma * gauss(bits >> 16), 1.0);
       bool valid = px.depth_sigma_mm >= 0.0f;
       if (i == next_dropout) {
@@ -430,11 +469,22 @@ void SimPhantom::Impl::render_scene(std::uint64_t seq, Frame& out) {
   // Each frame's noise depends on (seed, seq) only, not on the frames before it.
   rng.seed(sim::splitmix64(cfg.seed ^ sim::splitmix64(seq)));
   if (garbage_at(seq)) {
-    render_garbage(out);  // the camera is broken, the patient still breathes
+    // the camera is broken, the patient still breathes
+    if (cfg.raw_phase)
+      render_raw_garbage(out);
+    else
+      render_garbage(out);
   } else {
     body.set_breathing(thorax_mm, abdomen_mm);
-    render_dynamic_pixels();
-    render_camera_effects(out);
+    if (!board) render_dynamic_pixels();
+    if (cfg.raw_phase)
+      render_raw_camera_effects(out);
+    else
+      render_camera_effects(out);
+  }
+  if (board) {
+    out.truth_count = 0;
+    return;
   }
   out.truth[0] = static_cast<float>(thorax_mm);
   out.truth[1] = static_cast<float>(abdomen_mm);
@@ -442,6 +492,114 @@ void SimPhantom::Impl::render_scene(std::uint64_t seq, Frame& out) {
   out.truth[3] = static_cast<float>(body.abdomen_volume_ml(abdomen_mm));
   out.truth[4] = static_cast<float>(thorax.phase);
   out.truth_count = 5;
+}
+
+// ---- Issue 3: board scene, raw samples, intensity bias ----------------------------------------
+
+void SimPhantom::Impl::setup_raw_and_bias() {
+  board = cfg.scene == "board";
+  if (board) channels.clear();  // no ground truth on a board
+  const std::size_t n = static_cast<std::size_t>(cfg.width) * static_cast<std::size_t>(cfg.height);
+  bias_on = cfg.intensity_bias_mm > 0.0;
+  if (bias_on) {
+    bias_pattern_mm.resize(n);
+    const double cx = 0.5 * (cfg.width - 1), cy = 0.5 * (cfg.height - 1);
+    const double s = cfg.intensity_bias_mm;
+    std::size_t i = 0;
+    for (int v = 0; v < cfg.height; ++v)
+      for (int u = 0; u < cfg.width; ++u, ++i) {
+        const double x = (u - cx) / cx, y = (v - cy) / cy;
+        const double r2 = 0.5 * (x * x + y * y);  // 0 at the centre, 1 in the corners
+        const double z = gauss(sim::splitmix64(kPatternSeed ^ i));
+        bias_pattern_mm[i] = static_cast<float>(s * (0.1 * (2.0 * r2 - 1.0) + 0.05 * x + 0.05 * z));
+      }
+  }
+  if (cfg.raw_phase) {
+    raw.resize(cfg.width, cfg.height);
+    raw.modulation_hz = cfg.modulation_hz;
+    decode_params.saturation_level = 65535;
+    decode_params.min_amplitude = min_valid_amplitude;
+    decode_params.depth_unit_mm = cfg.depth_unit_mm;
+    // Depth sigma = range / (2 pi) * sample_sigma / (sqrt(2) A) must equal sigma_scale / A.
+    sample_sigma = sigma_scale * 2.0 * std::numbers::pi * std::numbers::sqrt2 / unambiguous_range_mm(cfg.modulation_hz);
+  }
+}
+
+void SimPhantom::Impl::build_board_scene(const RayTable& rays) {
+  const std::size_t n = static_cast<std::size_t>(cfg.width) * static_cast<std::size_t>(cfg.height);
+  clean.resize(n);
+  board_level.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d r = rays.ray(i).cast<double>();
+    const double t = cfg.board_distance_mm / r.z();
+    const double stripe = std::floor(r.x() * t / cfg.board_stripe_width_mm + cfg.board_shift_stripes);
+    const int level = static_cast<int>(stripe - 8.0 * std::floor(stripe / 8.0));
+    board_level[i] = static_cast<std::int8_t>(level);
+    const double d_m = t / 1000.0;
+    clean[i] = pixel_state(t, kAmplitudeScale * Scene::board_albedo[static_cast<std::size_t>(level)] * r.z() / (d_m * d_m));
+  }
+}
+
+// As render_camera_effects, but in the correlation domain, decoded by core.
+void SimPhantom::Impl::render_raw_camera_effects(Frame& out) {
+  const std::size_t n = clean.size();
+  const auto next_gap = [&]() -> std::size_t {
+    if (cfg.dropout_share <= 0.0) return n;
+    const double u = 1.0 - sim::uniform01(rng());  // (0, 1]
+    return static_cast<std::size_t>(std::min(std::floor(std::log(u) / log_keep), static_cast<double>(n)));
+  };
+  const double phase_per_mm = 2.0 * std::numbers::pi / unambiguous_range_mm(cfg.modulation_hz);
+  // Noiseless samples of clean pixel j (with the bias): I = c0 - B, Q = c3 - B.
+  const auto phasor = [&](std::size_t j, double& i_part, double& q_part, double& amp) {
+    const PixelState& p = clean[j];
+    const double t = static_cast<double>(p.t_mm) + (bias_on ? static_cast<double>(bias_mm(j, p.amp, p.t_mm)) : 0.0);
+    amp = p.amp;
+    i_part = amp * std::cos(phase_per_mm * t);
+    q_part = amp * std::sin(phase_per_mm * t);
+  };
+  std::size_t next_dropout = next_gap();
+  std::size_t i = 0;
+  for (int v = 0; v < cfg.height; ++v) {
+    for (int u = 0; u < cfg.width; ++u, ++i) {
+      // Draw 1: bits 32-47 "is it flying", 48-63 the mixture; draw 2: four sample noises.
+      const std::uint64_t bits = rng();
+      const std::uint64_t noise = rng();
+      double ip = 0, qp = 0, amp = 0;
+      phasor(i, ip, qp, amp);
+      if (cfg.flying_pixel_share > 0.0) {
+        const std::uint32_t j = flying_partner(u, v);
+        if (j != i && static_cast<double>((bits >> 32) & 0xffffU) * 0x1p-16 < cfg.flying_pixel_share) {
+          // The pixel integrates light from both sides of the edge: its samples mix.
+          const double mix = (static_cast<double>(bits >> 48) + 0.5) * 0x1p-16;
+          double ij = 0, qj = 0, aj = 0;
+          phasor(j, ij, qj, aj);
+          ip += mix * (ij - ip);
+          qp += mix * (qj - qp);
+          amp += mix * (aj - amp);
+        }
+      }
+      const double b = kAmbientOffset + amp;
+      if (i == next_dropout) {
+        for (auto& plane : raw.samples) plane[i] = 65535;  // saturated: the decode drops it
+        next_dropout = i + 1 + next_gap();
+        continue;
+      }
+      const double sg = sample_sigma;
+      raw.samples[0][i] = quantise(b + ip + sg * gauss(noise), 1.0);
+      raw.samples[1][i] = quantise(b - qp + sg * gauss(noise >> 16), 1.0);
+      raw.samples[2][i] = quantise(b - ip + sg * gauss(noise >> 32), 1.0);
+      raw.samples[3][i] = quantise(b + qp + sg * gauss(noise >> 48), 1.0);
+    }
+  }
+  decode(raw, decode_params, out);
+}
+
+void SimPhantom::Impl::render_raw_garbage(Frame& out) {
+  for (std::size_t i = 0; i < raw.pixel_count(); ++i) {
+    const std::uint64_t bits = rng();
+    for (std::size_t k = 0; k < 4; ++k) raw.samples[k][i] = static_cast<std::uint16_t>((bits >> (16 * k)) & 0xffffU);
+  }
+  decode(raw, decode_params, out);
 }
 
 SimPhantom::SimPhantom(const PhantomConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
@@ -453,6 +611,8 @@ float SimPhantom::depth_unit_mm() const { return impl_->cfg.depth_unit_mm; }
 const std::vector<std::string>& SimPhantom::truth_channels() const { return impl_->channels; }
 const Eigen::Isometry3d& SimPhantom::camera_to_world() const { return impl_->pose; }
 const PhantomConfig& SimPhantom::config() const { return impl_->cfg; }
+const RawPhaseFrame* SimPhantom::last_raw_phase() const { return impl_->cfg.raw_phase ? &impl_->raw : nullptr; }
+std::vector<std::int8_t> SimPhantom::board_levels() const { return impl_->board_level; }
 
 std::string SimPhantom::describe() const {
   const PhantomConfig& c = impl_->cfg;
@@ -461,7 +621,11 @@ std::string SimPhantom::describe() const {
                 "sim phantom %dx%d @ %.1f Hz, %.1f bpm, thorax %.1f mm, abdomen %.1f mm, noise %.1f mm, seed %llu",
                 c.width, c.height, c.frame_rate_hz, c.rate_bpm, c.thorax_amplitude_mm, c.abdomen_amplitude_mm,
                 c.noise_mm_at_ref, static_cast<unsigned long long>(c.seed));
-  return text;
+  std::string d = text;
+  if (c.scene == "board") d += ", board scene at " + std::to_string(static_cast<int>(c.board_distance_mm)) + " mm";
+  if (c.raw_phase) d += ", raw phase samples at " + std::to_string(c.modulation_hz / 1e6).substr(0, 5) + " MHz";
+  if (c.intensity_bias_mm > 0.0) d += ", intensity bias " + std::to_string(c.intensity_bias_mm).substr(0, 5) + " mm";
+  return d;
 }
 
 void SimPhantom::inject_fault(Fault f) { impl_->injected.store(static_cast<int>(f), std::memory_order_relaxed); }
@@ -499,6 +663,8 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
   out.seq = seq;
   out.capture_ns = monotonic_ns();
   out.depth_unit_mm = s.cfg.depth_unit_mm;
+  s.raw.seq = seq;
+  s.raw.capture_ns = out.capture_ns;
   s.render_scene(seq, out);
   return ReadStatus::kFrame;
 }

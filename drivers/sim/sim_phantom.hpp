@@ -43,6 +43,28 @@
 // period and amplitude (cycle_variation); the abdomen follows the same cycles delayed by
 // abdomen_lag_s. Session time of frame seq is seq / frame_rate_hz, so paced and unpaced
 // runs give the same frames; frame seq is a pure function of (config, seq).
+//
+// Raw samples, intensity bias, board (issue 3):
+// - raw_phase: each pixel's correlation samples c_k = B + A cos(phi + k pi/2) (u16, clipped at
+//   65535 = saturated), phi = 2 pi d / range, A its amplitude, B = 400 (ambient) + A, with
+//   Gaussian noise of one fixed sigma on every sample, chosen so that the decoded depth noise
+//   equals the non-raw model's (noise_mm_at_ref * reference amplitude / A: it still falls with
+//   amplitude); the decoded amplitude noise is that sigma / sqrt(2) (~15 at the defaults).
+//   Flying pixels mix the two sides' samples; dropouts are saturated pixels. The Frame is
+//   core::decode()'s (pixels below 5 % of the reference amplitude invalid by measured
+//   amplitude); garbage frames are random samples, decoded.
+// - intensity_bias_mm = s > 0 adds to every radial distance d (patient and board scene)
+//     s (0.1 + 0.9 exp(-A / 1500)) + 0.1 s sin(8 pi d / 7494.8 mm) + pattern(u, v),
+//   pattern = s (0.1 (2 r^2 - 1) + 0.05 x + 0.05 z(u, v)), r and x the pixel's normalised
+//   distance from the image centre and column offset, z a fixed standard normal per pixel
+//   (the same for every seed: a property of the camera). At s = 30: ~25 mm at amplitude 300,
+//   ~6.6 mm at 3000, ~3 mm at 9000, pattern about +-3 mm smooth plus 1.5 mm per pixel.
+// - scene "board": only a plane perpendicular to the optical axis at z = board_distance_mm
+//   (camera coordinates, filling the view; no couch, floor or patient), vertical stripes
+//   (constant along image columns) of PhantomScene::board_albedo, stripe k = floor(x /
+//   board_stripe_width_mm + board_shift_stripes) mod 8 at camera x. Amplitude as above with
+//   cos(incidence) = ray z. No truth channels.
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -51,6 +73,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/raw_phase_frame.hpp"
 #include "drivers/frame_source.hpp"
 
 namespace respgate {
@@ -81,6 +104,14 @@ struct PhantomConfig {
   double garbage_after_s = -1.0;  // frames become garbage (random depth and amplitude)
   double hang_after_s = -1.0;     // read() blocks once for hang_duration_s, ignoring its timeout
   double hang_duration_s = 2.0;   //   (a driver stuck inside a USB call: the watchdog's case)
+  // ToF raw samples and distance errors (issue 3; see "Raw samples, intensity bias, board" above)
+  bool raw_phase = false;          // render c0..c3 and decode them with core/tof_decode
+  double modulation_hz = 20e6;     // with raw_phase: unambiguous range c / (2 f) = 7.49 m at 20 MHz
+  double intensity_bias_mm = 0.0;  // scale of the systematic intensity-related distance error; 0 = none
+  std::string scene = "patient";   // "patient" (couch, floor, breathing torso) or "board"
+  double board_distance_mm = 1200.0;     // board plane, perpendicular to the optical axis, at z = this
+  double board_stripe_width_mm = 100.0;  // width of one grey-level stripe (camera x)
+  double board_shift_stripes = 0.0;      // the stripe pattern moved by this many stripe widths along +x
 };
 
 // Fixed scene dimensions (mm, couch coordinates), for tests and demos.
@@ -95,6 +126,8 @@ struct PhantomScene {
   static constexpr double torso_half_width_mm = 180.0;
   static constexpr double thorax_crest_x_mm = 180.0;
   static constexpr double abdomen_crest_x_mm = -120.0;
+  // The board scene's 8 grey levels (albedo), darkest first; stripe k is level k mod 8.
+  static constexpr std::array<double, 8> board_albedo{0.08, 0.14, 0.22, 0.32, 0.44, 0.58, 0.74, 0.92};
 };
 
 class SimPhantom final : public FrameSource {
@@ -126,6 +159,12 @@ class SimPhantom final : public FrameSource {
   // Camera pose: camera coordinates (mm) -> couch coordinates (mm).
   [[nodiscard]] const Eigen::Isometry3d& camera_to_world() const;
   [[nodiscard]] const PhantomConfig& config() const;
+
+  // With raw_phase: the raw samples of the newest frame read() returned (valid until the next
+  // read()); nullptr when raw_phase is off.
+  [[nodiscard]] const RawPhaseFrame* last_raw_phase() const;
+  // Board scene: the grey level (0..7) each pixel sees; empty for the patient scene.
+  [[nodiscard]] std::vector<std::int8_t> board_levels() const;
 
  private:
   struct Impl;
