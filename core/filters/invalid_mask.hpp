@@ -1,0 +1,33 @@
+#pragma once
+// Invalid-pixel mask: sets depth to 0 (invalid) where the measurement cannot be trusted:
+//   - amplitude below min_amplitude (too little light: noise grows as 1/amplitude),
+//   - amplitude at or above saturation_amplitude (a saturated pixel's phase is wrong),
+//   - depth outside [min_depth_mm, max_depth_mm] (nothing of interest lies there; also
+//     catches wrapped phase beyond the unambiguous range when max is set below it).
+// Already invalid pixels (depth 0) stay invalid. Amplitude is left as it is. In place, no
+// buffers, no allocation.
+#include <cstdint>
+
+#include "core/frame.hpp"
+
+namespace respgate {
+
+struct InvalidMaskParams {
+  bool enabled = true;
+  std::uint16_t min_amplitude = 40;             // same default as PipelineConfig::min_amplitude
+  std::uint16_t saturation_amplitude = 65535;   // at or above: saturated (65535 = only full scale)
+  double min_depth_mm = 100.0;                  // closer than any couch set-up
+  double max_depth_mm = 7500.0;                 // the unambiguous range at 20 MHz
+};
+
+class InvalidMaskFilter {
+ public:
+  explicit InvalidMaskFilter(const InvalidMaskParams& params) : p_(params) {}
+  // Returns the number of pixels it invalidated (that were valid before).
+  std::size_t apply(Frame& frame) const;
+
+ private:
+  InvalidMaskParams p_;
+};
+
+}  // namespace respgate

@@ -1,0 +1,71 @@
+#pragma once
+// Temporal-variance filter against flying pixels (DESIGN.md, "Noise").
+//
+// A pixel at a depth edge sees both sides; its depth jumps between foreground, background
+// and mixtures from frame to frame ("flying pixel"). A surface pixel only shows the camera's
+// noise (and breathing, which moves the surface by a few mm per second: well below the
+// noise over the short window). So the per-pixel variance over the last `frames` frames
+// separates the two: a pixel whose variance exceeds the threshold is invalidated (depth 0)
+// in the current frame.
+//   kRelative: variance > relative_threshold * sigma(a)^2, sigma(a) from the noise model at
+//              the pixel's current amplitude a. The test adapts to each pixel's own noise
+//              (bright near surfaces are tested tightly, the dark floor loosely).
+//   kAbsolute: variance > absolute_threshold_mm2.
+// The window holds the depth this filter receives (after the invalid-pixel mask, before any
+// smoothing); invalid samples (0) are not counted. A pixel with fewer than min_samples valid
+// samples in its window passes unchanged (warm-up at the start and after a reset; its
+// variance is not known yet). An invalid pixel stays invalid.
+// The filter only removes pixels, it never changes a depth: it adds no delay to the signals.
+// A real, fast motion of the scene (the patient moves) also raises the variance there; those
+// pixels are invalidated while the motion lasts plus `frames` frames, which is the right
+// reaction for gating (the region's point count drops; the gate's quality check sees it).
+//
+// State: a ring of `frames` depth planes (u16) and per-pixel integer running sums of the
+// valid samples and their squares, all sized at construction; apply() is O(1) per pixel,
+// exact (integers: no drift over months) and does not allocate.
+#include <cstdint>
+#include <vector>
+
+#include "core/filters/noise_model.hpp"
+#include "core/frame.hpp"
+
+namespace respgate {
+
+enum class VarianceThreshold { kRelative, kAbsolute };
+
+struct TemporalVarianceParams {
+  bool enabled = true;
+  int frames = 8;                   // window: 0.4 s at 20 Hz
+  int min_samples = 3;              // fewer valid samples in the window: the pixel passes
+  VarianceThreshold mode = VarianceThreshold::kRelative;
+  double relative_threshold = 4.0;  // kRelative: variance / sigma(a)^2 (4: std dev over 2 sigma)
+  double absolute_threshold_mm2 = 400.0;  // kAbsolute: variance in mm^2
+  DepthNoiseModel noise;
+  static constexpr int kMaxFrames = 64;
+};
+
+class TemporalVarianceFilter {
+ public:
+  TemporalVarianceFilter(const TemporalVarianceParams& params, int width, int height);
+  // Adds the frame's depth to the window and invalidates the pixels whose variance is too
+  // high. The frame must have the size given at construction (otherwise nothing is done
+  // and false is returned).
+  bool apply(Frame& frame);
+  // Forgets the history (a new session, a jump in the frame sequence).
+  void reset();
+  // Pixels invalidated by the last apply().
+  [[nodiscard]] std::size_t last_removed() const { return last_removed_; }
+
+ private:
+  TemporalVarianceParams p_;
+  int width_, height_;
+  std::size_t n_;
+  std::vector<std::uint16_t> ring_;  // frames planes of n_ pixels; plane head_ is the oldest
+  std::vector<std::uint32_t> sum_;   // of the valid samples in the window, LSB
+  std::vector<std::uint64_t> sum2_;  // of their squares, LSB^2
+  std::vector<std::uint8_t> count_;  // valid samples in the window
+  int head_ = 0;
+  std::size_t last_removed_ = 0;
+};
+
+}  // namespace respgate
