@@ -33,7 +33,109 @@ Eigen::Vector2d head_image_direction(HeadDirection head) {
   return {0.0, -1.0};
 }
 
+// The regions of a layout over the torso box of g (torso_* fields set).
+void lay_out_regions(const RegionLayout& layout, SessionGeometry& g) {
+  const double lo0 = g.torso_rho0_min_mm, hi0 = g.torso_rho0_max_mm;
+  const double lo1 = g.torso_rho1_min_mm, hi1 = g.torso_rho1_max_mm;
+  const double length = hi0 - lo0, width = hi1 - lo1;
+  const std::vector<std::string> names = layout_region_names(layout);
+  g.region_count = 0;
+  if (!validate_layout(layout).empty()) return;
+  const auto add = [&](const std::string& name, double r0_min, double r0_max, double r1_min, double r1_max) {
+    RegionBox& b = g.regions[static_cast<std::size_t>(g.region_count++)];
+    b = RegionBox{};
+    b.set_name(name);
+    b.rho0_min_mm = r0_min;
+    b.rho0_max_mm = r0_max;
+    b.rho1_min_mm = r1_min;
+    b.rho1_max_mm = r1_max;
+    const double mid = 0.5 * (lo0 + hi0);
+    const double extent = r0_max - r0_min;
+    double share = extent > 0.0 ? std::clamp((std::min(r0_max, mid) - r0_min) / extent, 0.0, 1.0) : 0.0;
+    if (share < 1e-9) share = 0.0;  // a border on the midline, up to rounding
+    if (share > 1.0 - 1e-9) share = 1.0;
+    b.abdominal_share = share;
+  };
+  switch (layout.kind) {
+    case RegionLayoutKind::kHalves:
+    case RegionLayoutKind::kGrid: {
+      const int rows = layout.kind == RegionLayoutKind::kHalves ? 2 : layout.grid_rows;
+      const int cols = layout.kind == RegionLayoutKind::kHalves ? 1 : layout.grid_cols;
+      std::size_t k = 0;
+      for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+          // Row 0 at the head end (high rho0); exact shared borders: the same expression on
+          // both sides of a border.
+          const double top = hi0 - length * static_cast<double>(r) / rows;
+          const double bottom = r + 1 == rows ? lo0 : hi0 - length * static_cast<double>(r + 1) / rows;
+          const double left = lo1 + width * static_cast<double>(c) / cols;
+          const double right = c + 1 == cols ? hi1 : lo1 + width * static_cast<double>(c + 1) / cols;
+          add(names[k++], bottom, top, left, right);
+        }
+      break;
+    }
+    case RegionLayoutKind::kCustom:
+      for (const CustomRegion& c : layout.custom) {
+        if (c.unit == RegionUnit::kFraction)
+          add(c.name, hi0 - c.along_max * length, hi0 - c.along_min * length, lo1 + c.across_min * width,
+              lo1 + c.across_max * width);
+        else
+          add(c.name, hi0 - c.along_max, hi0 - c.along_min, 0.5 * (lo1 + hi1) + c.across_min,
+              0.5 * (lo1 + hi1) + c.across_max);
+      }
+      break;
+  }
+}
+
 }  // namespace
+
+int SessionGeometry::region_index(const char* n) const {
+  for (int r = 0; r < region_count; ++r)
+    if (std::strncmp(regions[static_cast<std::size_t>(r)].name.data(), n, kRegionNameCapacity) == 0) return r;
+  return -1;
+}
+
+std::vector<std::string> layout_region_names(const RegionLayout& layout) {
+  std::vector<std::string> names;
+  switch (layout.kind) {
+    case RegionLayoutKind::kHalves: names = {"thorax", "abdomen"}; break;
+    case RegionLayoutKind::kGrid:
+      for (int r = 0; r < layout.grid_rows; ++r)
+        for (int c = 0; c < layout.grid_cols; ++c) names.push_back("r" + std::to_string(r) + "c" + std::to_string(c));
+      break;
+    case RegionLayoutKind::kCustom:
+      for (const auto& c : layout.custom) names.push_back(c.name);
+      break;
+  }
+  return names;
+}
+
+std::string validate_layout(const RegionLayout& layout) {
+  if (layout.kind == RegionLayoutKind::kGrid) {
+    if (layout.grid_rows < 1 || layout.grid_cols < 1) return "a grid needs at least one row and one column";
+    if (layout.grid_rows * layout.grid_cols > kMaxRegions)
+      return "a grid of " + std::to_string(layout.grid_rows) + " x " + std::to_string(layout.grid_cols) + " has more than " +
+             std::to_string(kMaxRegions) + " regions";
+  }
+  if (layout.kind == RegionLayoutKind::kCustom) {
+    if (layout.custom.empty()) return "a custom layout needs at least one region";
+    if (layout.custom.size() > static_cast<std::size_t>(kMaxRegions))
+      return std::to_string(layout.custom.size()) + " regions, at most " + std::to_string(kMaxRegions);
+    for (std::size_t i = 0; i < layout.custom.size(); ++i) {
+      const CustomRegion& c = layout.custom[i];
+      if (c.name.empty() || c.name.size() >= kRegionNameCapacity)
+        return "region " + std::to_string(i) + ": the name must be 1 to " + std::to_string(kRegionNameCapacity - 1) + " characters";
+      for (std::size_t j = 0; j < i; ++j)
+        if (layout.custom[j].name == c.name) return "region name \"" + c.name + "\" is used twice";
+      if (!(c.along_min < c.along_max) || !(c.across_min < c.across_max))
+        return "region \"" + c.name + "\": each minimum must be below its maximum";
+      if (c.unit == RegionUnit::kFraction &&
+          (c.along_min < 0.0 || c.along_max > 1.0 || c.across_min < 0.0 || c.across_max > 1.0))
+        return "region \"" + c.name + "\": fractions must lie in [0, 1]";
+    }
+  }
+  return {};
+}
 
 SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane& couch, SessionGeometry& out) {
   // A provisional in-plane basis (e1, e2) so that heights and plane positions are cheap.
@@ -134,20 +236,14 @@ SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane
   const double width_lo = percentile(scratch_, 0.01) - 20.0;  // margin: the flanks breathe too
   const double width_hi = percentile(scratch_, 0.99) + 20.0;
 
-  const double mid = 0.5 * (torso_lo + torso_hi);
-  out.region_count = 2;
-  out.regions[0].set_name("thorax");
-  out.regions[0].rho0_min_mm = mid;
-  out.regions[0].rho0_max_mm = torso_hi;
-  out.regions[1].set_name("abdomen");
-  out.regions[1].rho0_min_mm = torso_lo;
-  out.regions[1].rho0_max_mm = mid;
-  for (int r = 0; r < 2; ++r) {
-    out.regions[static_cast<std::size_t>(r)].rho1_min_mm = width_lo;
-    out.regions[static_cast<std::size_t>(r)].rho1_max_mm = width_hi;
-  }
+  out.torso_rho0_min_mm = torso_lo;
+  out.torso_rho0_max_mm = torso_hi;
+  out.torso_rho1_min_mm = width_lo;
+  out.torso_rho1_max_mm = width_hi;
   out.torso_length_mm = torso_hi - torso_lo;
   out.torso_width_mm = width_hi - width_lo;
+  lay_out_regions(params_.layout, out);
+  if (out.region_count == 0) return SegmentationResult::kNoPatient;
   return SegmentationResult::kOk;
 }
 

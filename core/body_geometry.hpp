@@ -37,6 +37,9 @@ struct CouchFrame {
 struct RegionBox {
   std::array<char, kRegionNameCapacity> name{};
   double rho0_min_mm = 0, rho0_max_mm = 0, rho1_min_mm = 0, rho1_max_mm = 0;
+  // Share (0..1) of the box's rho0 extent on the feet-side half of the torso: the weight of
+  // the region in the abdominal energy of the breathing analysis (abdomen 1, thorax 0).
+  double abdominal_share = 0.0;
 
   [[nodiscard]] bool contains(double rho0, double rho1) const {
     return rho0 >= rho0_min_mm && rho0 < rho0_max_mm && rho1 >= rho1_min_mm && rho1 < rho1_max_mm;
@@ -52,7 +55,44 @@ struct SessionGeometry {
   int region_count = 0;
   std::size_t patient_points = 0;
   double torso_length_mm = 0, torso_width_mm = 0;
+  // The torso box the regions are laid out in (couch coordinates, mm; width with margins).
+  double torso_rho0_min_mm = 0, torso_rho0_max_mm = 0, torso_rho1_min_mm = 0, torso_rho1_max_mm = 0;
+
+  // Index of the region with this name, or -1.
+  [[nodiscard]] int region_index(const char* name) const;
 };
+
+// How the torso is divided into regions (fixed in couch coordinates once established).
+//  - kHalves: two equal halves along rho0, "thorax" (head side) then "abdomen";
+//  - kGrid: grid_rows x grid_cols equal cells; row 0 at the head end, column 0 at the torso's
+//    rho1_min side; named "r<row>c<col>" and ordered row by row from the head (body order);
+//  - kCustom: the boxes of `custom`, in their order.
+enum class RegionLayoutKind { kHalves, kGrid, kCustom };
+
+// A configured region, in body coordinates relative to the torso:
+//   along: from the torso's head end towards the feet; across: along rho1.
+//   kFraction: along in [0, 1] of the torso length (0 head end, 1 feet end), across in [0, 1]
+//              of the torso width (0 the rho1_min side, 1 the rho1_max side);
+//   kMillimetres: along in mm from the torso's head end towards the feet, across in mm from
+//              the torso's midline along rho1 (negative: the rho1_min side).
+// rho1 = up x rho0: for a supine patient, head first, it points to the patient's right.
+enum class RegionUnit { kFraction, kMillimetres };
+struct CustomRegion {
+  std::string name;
+  RegionUnit unit = RegionUnit::kFraction;
+  double along_min = 0, along_max = 1, across_min = 0, across_max = 1;
+};
+
+struct RegionLayout {
+  RegionLayoutKind kind = RegionLayoutKind::kHalves;
+  int grid_rows = 2, grid_cols = 1;
+  std::vector<CustomRegion> custom;
+};
+
+// The region names a layout gives, in session order (known before any frame).
+std::vector<std::string> layout_region_names(const RegionLayout& layout);
+// Empty when the layout is usable, otherwise what is wrong with it.
+std::string validate_layout(const RegionLayout& layout);
 
 struct SegmentationParams {
   double min_height_mm = 30.0;    // points higher than this above the couch are the patient
@@ -61,6 +101,7 @@ struct SegmentationParams {
   double torso_profile_share = 0.6;  // torso: cross-section at least this share of the widest
   double profile_bin_mm = 10.0;
   HeadDirection head = HeadDirection::kImageTop;
+  RegionLayout layout;
 };
 
 enum class SegmentationResult { kOk, kNoPatient };
@@ -68,8 +109,8 @@ enum class SegmentationResult { kOk, kNoPatient };
 class BodySegmenter {
  public:
   explicit BodySegmenter(SegmentationParams params = {}) : params_(params) {}
-  // Segments the patient above the couch, finds the body axes, and splits the upper body
-  // into two equal halves along rho0: thorax (head side) and abdomen.
+  // Segments the patient above the couch, finds the body axes and the torso, and lays the
+  // regions of params().layout out over the torso (two halves, thorax then abdomen, by default).
   SegmentationResult establish(const PointCloud& cloud, const Plane& couch, SessionGeometry& out);
   [[nodiscard]] const SegmentationParams& params() const { return params_; }
 

@@ -1,0 +1,67 @@
+#pragma once
+// Breathing type: chest or abdominal breathing, from the energy of the regions' signals.
+//
+// Per region k, the energy F_k is the sum, over the samples of the last T seconds
+// (energy_window_s), of the mean-corrected displacement squared (mm^2): F_k = sum (x - mean)^2.
+// alpha = F_abdomen / F_all, where F_all sums all regions and F_abdomen weighs each region by
+// its abdominal share (RegionBox::abdominal_share, the share of its extent along the body on
+// the feet-side half of the torso): for the two halves alpha = F_abdomen / (F_abdomen +
+// F_thorax); for a grid the feet-side rows count as abdominal and a row across the midline
+// counts half; custom regions by the same rule. Abdominal breathing if alpha > lambda, else
+// chest. Unknown until T seconds of samples have been seen since the session geometry was
+// set, when a region has valid displacements for less than half of the window's samples, or
+// when there is no energy at all (alpha NaN).
+//
+// Fixed rings sized at construction (energy_window_s * max_frame_rate_hz samples): update()
+// allocates nothing. At a higher frame rate the oldest samples fall out early (the window
+// is then shorter than T). Same samples, same results (no running sums that drift).
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "core/body_geometry.hpp"
+#include "core/region_signals.hpp"
+
+namespace respgate {
+
+enum class BreathingType : std::uint8_t { kUnknown, kChest, kAbdominal };
+const char* breathing_type_name(BreathingType t);  // "unknown", "chest", "abdominal"
+
+struct BreathingAnalysisParams {
+  double energy_window_s = 20.0;   // T
+  double lambda = 0.7;             // abdominal if alpha > lambda
+  double max_frame_rate_hz = 100.0;  // sizes the rings
+};
+
+struct BreathingAnalysisResult {
+  std::array<float, kMaxRegions> energy_mm2{};  // F_k over the window (0 while unknown)
+  float alpha = std::numeric_limits<float>::quiet_NaN();  // F_abdomen / F_all; NaN while unknown
+  BreathingType type = BreathingType::kUnknown;
+};
+
+class BreathingAnalyzer {
+ public:
+  explicit BreathingAnalyzer(BreathingAnalysisParams params = {});
+  // Starts over with the regions of a (new) session geometry.
+  void configure(const SessionGeometry& geometry);
+  void reset();
+  // One frame's signals (displacement_mm; NaN counts as missing).
+  const BreathingAnalysisResult& update(std::int64_t t_ns, const std::array<RegionSignal, kMaxRegions>& signals);
+  [[nodiscard]] const BreathingAnalysisResult& result() const { return result_; }
+  [[nodiscard]] const BreathingAnalysisParams& params() const { return params_; }
+
+ private:
+  BreathingAnalysisParams params_;
+  std::size_t capacity_ = 0;
+  std::vector<std::int64_t> t_ns_;  // ring of sample times
+  std::vector<float> x_;            // ring of samples, kMaxRegions per entry
+  std::size_t head_ = 0, size_ = 0;  // head_: oldest
+  std::int64_t first_t_ns_ = 0;
+  bool have_first_ = false;
+  int region_count_ = 0;
+  std::array<double, kMaxRegions> abdominal_share_{};
+  BreathingAnalysisResult result_;
+};
+
+}  // namespace respgate
