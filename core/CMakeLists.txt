@@ -3,12 +3,20 @@ add_library(respgate_core STATIC
   amplitude_gate.cpp
   beam_permit.cpp
   body_geometry.cpp
+  breathing_analysis.cpp
   breathing_cycles.cpp
   breathing_rate.cpp
   camera_model.cpp
   couch_detection.cpp
   couch_monitor.cpp
   gate.cpp
+  distance_calibration.cpp
+  filters/bilateral_filter.cpp
+  filters/filter_chain.cpp
+  filters/invalid_mask.cpp
+  filters/mean_filter.cpp
+  filters/temporal_average.cpp
+  filters/temporal_variance.cpp
   hold_reasons.cpp
   periodicity_filter.cpp
   pipeline.cpp
@@ -17,5 +25,6 @@ add_library(respgate_core STATIC
   ray_table.cpp
   signal_predictor.cpp
   region_signals.cpp
+  tof_decode.cpp
 )
 target_link_libraries(respgate_core PUBLIC Eigen3::Eigen PRIVATE respgate_warnings)

@@ -1,6 +1,8 @@
 #include "core/pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace respgate {
 
@@ -11,9 +13,29 @@ Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& con
       segmenter_(config.segmentation),
       extractor_(config.signals),
       rate_(config.rate_min_hysteresis),
-      gate_(config.gate) {
+      gate_(config.gate),
+      analysis_(config.analysis),  // [regions/issue 3]
+      filters_(config.filters, intrinsics.width, intrinsics.height) {  // [filters/issue 3]
+  filtered_.resize(intrinsics.width, intrinsics.height);             // [filters/issue 3]
   cloud_.resize(intrinsics.width, intrinsics.height);
   couch_pixels_.reserve(cloud_.points.size());
+  if (config_.calibration) {  // [tof/issue 3]
+    if (config_.calibration->width() != intrinsics.width || config_.calibration->height() != intrinsics.height)
+      throw std::invalid_argument("Pipeline: the distance calibration is for another image size");
+    calibrated_.resize(intrinsics.width, intrinsics.height);
+  }
+}
+
+// [tof/issue 3] The distance calibration stage: a corrected copy in a preallocated frame.
+const Frame& Pipeline::calibrated(const Frame& frame) {
+  if (!config_.calibration) return frame;
+  std::copy(frame.depth.begin(), frame.depth.end(), calibrated_.depth.begin());
+  std::copy(frame.amplitude.begin(), frame.amplitude.end(), calibrated_.amplitude.begin());
+  calibrated_.seq = frame.seq;
+  calibrated_.capture_ns = frame.capture_ns;
+  calibrated_.depth_unit_mm = frame.depth_unit_mm;
+  config_.calibration->apply(calibrated_);
+  return calibrated_;
 }
 
 std::vector<std::string> Pipeline::region_names() const {
@@ -34,10 +56,14 @@ bool Pipeline::establish_geometry(const Frame& frame, HoldMask& reasons) {
     reasons |= kHoldNoPatient;
     return false;
   }
-  if (config_.gate.region_index >= g.region_count) {
+  // [regions/issue 3] The gating region by name against this session's regions.
+  const int gate_region = config_.gate_region_name.empty() ? config_.gate.region_index
+                                                          : g.region_index(config_.gate_region_name.c_str());
+  if (gate_region < 0 || gate_region >= g.region_count) {
     reasons |= kHoldNoPatient;
     return false;
   }
+  gate_region_index_ = gate_region;
   couch_pixels_.clear();
   const auto& mask = couch_detector_.couch_mask();
   for (std::size_t i = 0; i < mask.size(); ++i)
@@ -45,6 +71,7 @@ bool Pipeline::establish_geometry(const Frame& frame, HoldMask& reasons) {
   couch_tolerance_mm_ = std::max(4.0 * couch->fit.rms_mm, config_.couch.inlier_mm);
   geometry_ = g;
   extractor_.reset_reference();
+  analysis_.configure(g);  // [regions/issue 3]
   return true;
 }
 
@@ -78,15 +105,18 @@ void Pipeline::process(const Frame& frame, bool armed, HoldMask upstream, FrameR
     decide(frame.capture_ns, armed, reasons, out);
     return;
   }
-  cloud_.fill(frame, rays_, config_.min_amplitude);
+  const Frame& corrected = calibrated(frame);  // [tof/issue 3]
+  filters_.apply(corrected, filtered_);        // [filters/issue 3] sizes checked above
+  cloud_.fill(filtered_, rays_, config_.min_amplitude);
 
-  if (!geometry_ && !establish_geometry(frame, reasons)) {
+  if (!geometry_ && !establish_geometry(filtered_, reasons)) {
     out.region_count = 0;
     decide(frame.capture_ns, armed, reasons, out);
     return;
   }
   if (!couch_still_there()) reasons |= kHoldNoCouch;
   extractor_.compute(cloud_, *geometry_, out.regions);
+  analysis_.update(frame.capture_ns, out.regions);  // [regions/issue 3]
   out.region_count = geometry_->region_count;
   last_regions_ = out.regions;
   decide(frame.capture_ns, armed, reasons, out);
@@ -107,8 +137,9 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
   in.t_ns = t_ns;
   in.armed = armed;
   in.upstream = reasons;
-  const auto r = static_cast<std::size_t>(config_.gate.region_index);
-  if (out.has_frame && out.region_count > config_.gate.region_index) {
+  out.breathing = analysis_.result();  // [regions/issue 3] the last one when no frame came
+  const auto r = static_cast<std::size_t>(gate_region_index_);  // [regions/issue 3]
+  if (out.has_frame && out.region_count > gate_region_index_) {
     const RegionSignal& s = out.regions[r];
     in.signal = config_.gate.quantity == GatingQuantity::kDisplacement ? s.displacement_mm : s.volume_ml;
     in.region_points = s.valid_points;

@@ -6,14 +6,18 @@
 // the detection runs on those first frames only. After that, process() allocates nothing.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/amplitude_gate.hpp"
 #include "core/body_geometry.hpp"
+#include "core/breathing_analysis.hpp"  // [regions/issue 3]
 #include "core/breathing_rate.hpp"
 #include "core/couch_detection.hpp"
+#include "core/distance_calibration.hpp"  // [tof/issue 3]
+#include "core/filters/filter_chain.hpp"  // [filters/issue 3]
 #include "core/frame.hpp"
 #include "core/point_cloud.hpp"
 #include "core/ray_table.hpp"
@@ -27,8 +31,21 @@ struct PipelineConfig {
   SegmentationParams segmentation;
   SignalParams signals;
   AmplitudeGateConfig gate;
+  // [regions/issue 3] The gating region by name, resolved against the session's regions when
+  // the geometry is established (a name the layout lacks holds with no_patient). Empty: use
+  // gate.region_index.
+  std::string gate_region_name;
+  BreathingAnalysisParams analysis;  // [regions/issue 3]
   double rate_min_hysteresis = 0.2;  // breathing-rate crossings, in the gating signal's unit
   double couch_check_share = 0.5;    // share of couch pixels that must still lie on the couch
+  // [tof/issue 3] Optional distance calibration, applied to every frame before the point cloud
+  // (null: none). Must match the camera size (the constructor throws std::invalid_argument).
+  std::shared_ptr<const DistanceCalibration> calibration;
+  // [filters/issue 3] Depth filters, applied after the calibration and before the point cloud,
+  // to a preallocated working copy (the caller's frame is not modified). Defaults and why:
+  // core/filters/filter_chain.hpp. The constructor throws std::invalid_argument when
+  // filters.check() is not empty.
+  FilterConfig filters;
 };
 
 // Everything the daemon publishes and records about one frame. Plain data, fixed size.
@@ -44,6 +61,7 @@ struct FrameResult {
   double baseline = 0.0;
   double window_lower = 0.0, window_upper = 0.0;
   double breathing_rate_bpm = 0.0;
+  BreathingAnalysisResult breathing;  // [regions/issue 3] per-region energy, alpha, type
   std::array<float, kMaxTruthChannels> truth{};
   int truth_count = 0;
 };
@@ -66,6 +84,7 @@ class Pipeline {
   bool establish_geometry(const Frame& frame, HoldMask& reasons);
   [[nodiscard]] bool couch_still_there() const;
   void decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResult& out);
+  const Frame& calibrated(const Frame& frame);  // [tof/issue 3] frame itself when no calibration
 
   PipelineConfig config_;
   RayTable rays_;
@@ -75,12 +94,17 @@ class Pipeline {
   RegionSignalExtractor extractor_;
   BreathingRateEstimator rate_;
   AmplitudeGate gate_;
+  BreathingAnalyzer analysis_;  // [regions/issue 3]
+  int gate_region_index_ = 0;   // [regions/issue 3] resolved from the name at session start
   std::optional<SessionGeometry> geometry_;
   std::vector<std::uint32_t> couch_pixels_;  // for the per-frame plausibility check
   double couch_tolerance_mm_ = 0.0;
   std::array<RegionSignal, kMaxRegions> last_regions_{};
   std::uint64_t last_seq_ = 0;
   bool have_seq_ = false;
+  Frame calibrated_;  // [tof/issue 3] sized at construction when a calibration is set
+  FilterChain filters_;  // [filters/issue 3]
+  Frame filtered_;       // [filters/issue 3] the working copy, sized at construction
 };
 
 }  // namespace respgate

@@ -63,6 +63,8 @@ struct LatestSample {
   uint64_t frame_seq;
   float breathing_rate_bpm;
   std::vector<RegionRow> regions;
+  float alpha;                 // abdominal share of the breathing energy (NaN: unknown)
+  std::string breathing_type;  // "unknown", "chest", "abdominal"
 };
 
 // Everything the view shows, updated from the three readers.
@@ -117,7 +119,8 @@ void on_decision(MonitorState& st, const respgate_v1_GatingDecision& d) {
 }
 
 void on_sample(MonitorState& st, const respgate_v1_RespiratorySample& s) {
-  LatestSample latest{s.frame_seq, s.breathing_rate_bpm, {}};
+  LatestSample latest{s.frame_seq, s.breathing_rate_bpm, {}, s.alpha,
+                      std::string(ipc::bounded_view(s.breathing_type))};
   for (uint32_t i = 0; i < s.regions._length; ++i) {
     const respgate_v1_RegionSignal& r = s.regions._buffer[i];
     latest.regions.push_back({std::string(ipc::bounded_view(r.name)), r.displacement_mm,
@@ -227,9 +230,10 @@ std::vector<std::string> terminal_lines(const MonitorState& st, const GlobalOpti
   lines.push_back(strf("writers     %d alive, %d not alive (decision topic, all rooms)",
                        st.liveliness.alive_count, st.liveliness.not_alive_count));
   if (st.sample) {
-    lines.push_back(strf("breathing   %.1f /min (frame %llu)",
+    lines.push_back(strf("breathing   %.1f /min (frame %llu), type %s (alpha %.2f)",
                          static_cast<double>(st.sample->breathing_rate_bpm),
-                         static_cast<unsigned long long>(st.sample->frame_seq)));
+                         static_cast<unsigned long long>(st.sample->frame_seq),
+                         st.sample->breathing_type.c_str(), static_cast<double>(st.sample->alpha)));
     lines.push_back(strf("  %-20s %16s %10s %8s %12s", "region", "displacement_mm", "volume_ml",
                          "points", "residual_mm"));
     for (const RegionRow& r : st.sample->regions) {

@@ -170,6 +170,15 @@ const std::vector<KeySpec>& key_specs() {
                      -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.hang_after_s = v; }));
     s.push_back(real("sim.hang_duration_s", "2.0", "Fault test: how long that block lasts", 0.0, 60.0,
                      [](DaemonConfig& c, double v) { c.sim.hang_duration_s = v; }));
+    // [sim] ToF raw samples and distance error (issue 3)
+    s.push_back(boolean("sim.raw_phase", "false",
+                        "Render the four raw correlation samples per pixel and decode them with core's ToF decode",
+                        [](DaemonConfig& c, bool v) { c.sim.raw_phase = v; }));
+    s.push_back(real("sim.modulation_hz", "20000000.0", "Modulation frequency of the raw samples (range c / 2f: 7.49 m at 20 MHz)",
+                     1e6, 200e6, [](DaemonConfig& c, double v) { c.sim.modulation_hz = v; }));
+    s.push_back(real("sim.intensity_bias_mm", "0.0",
+                     "Scale of the simulated intensity-related distance error (0: none; respgate-calibrate --simulate uses 30)",
+                     0.0, 200.0, [](DaemonConfig& c, double v) { c.sim.intensity_bias_mm = v; }));
     // [pipeline]
     s.push_back(integer("pipeline.min_amplitude", "40", "Pixels with a lower amplitude are invalid", 0, 65535,
                         [](DaemonConfig& c, std::int64_t v) { c.pipeline.min_amplitude = static_cast<std::uint16_t>(v); }));
@@ -178,9 +187,106 @@ const std::vector<KeySpec>& key_specs() {
                        [](DaemonConfig& c, const std::string& v) { c.pipeline.segmentation.head = parse_head(v); }));
     s.push_back(real("pipeline.patient_min_height_mm", "30.0", "Points this far above the couch belong to the patient", 5.0,
                      200.0, [](DaemonConfig& c, double v) { c.pipeline.segmentation.min_height_mm = v; }));
+    // [tof/issue 3] The distance calibration file, loaded and validated here.
+    s.push_back({"pipeline.calibration_file", "\"\"",
+                 "Distance calibration file written by respgate-calibrate (empty: no calibration); a file that cannot be "
+                 "loaded, or is for another image size, refuses the configuration",
+                 [](const toml::node& n, DaemonConfig& c) -> std::string {
+                   if (!n.is_string()) return "expected a string, got " + type_name(n);
+                   const std::string path = n.as_string()->get();
+                   c.calibration_file = path;
+                   c.pipeline.calibration.reset();
+                   if (path.empty()) return {};
+                   std::string why;
+                   auto cal = DistanceCalibration::load(path, why);
+                   if (!cal) return "cannot use calibration file \"" + path + "\": " + why;
+                   c.pipeline.calibration = std::make_shared<const DistanceCalibration>(std::move(*cal));
+                   return {};
+                 }});
+    // [regions] (issue 3; the custom regions, [[regions.custom]], are read by read_custom_regions)
+    s.push_back(choice("regions.layout", "halves",
+                       "How the torso is divided: two halves (thorax, abdomen), a grid of grid_rows x grid_cols "
+                       "(\"r<row>c<col>\", row 0 at the head end), or the [[regions.custom]] tables",
+                       {"halves", "grid", "custom"}, [](DaemonConfig& c, const std::string& v) {
+                         c.pipeline.segmentation.layout.kind = v == "grid"     ? RegionLayoutKind::kGrid
+                                                               : v == "custom" ? RegionLayoutKind::kCustom
+                                                                               : RegionLayoutKind::kHalves;
+                       }));
+    s.push_back(integer("regions.grid_rows", "2", "Grid layout: rows along the body (rows x cols at most 16)", 1, kMaxRegions,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_rows = static_cast<int>(v); }));
+    s.push_back(integer("regions.grid_cols", "1", "Grid layout: columns across the body (rows x cols at most 16)", 1,
+                        kMaxRegions,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_cols = static_cast<int>(v); }));
+    // [analysis] (issue 3)
+    s.push_back(real("analysis.energy_window_s", "20.0",
+                     "Breathing type: the regions' energies are summed over this long; the type is unknown before", 5.0,
+                     120.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.energy_window_s = v; }));
+    s.push_back(real("analysis.lambda", "0.7", "Breathing type: abdominal when the abdominal share of the energy exceeds this",
+                     0.0, 1.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.lambda = v; }));
+    // [filters] (issue 3) Depth filters before the point cloud; defaults and why: core/filters/filter_chain.hpp.
+    s.push_back(boolean("filters.mask_enabled", "true", "Invalid-pixel mask: dark, saturated and out-of-range pixels",
+                        [](DaemonConfig& c, bool v) { c.pipeline.filters.mask.enabled = v; }));
+    s.push_back(integer("filters.mask_min_amplitude", "40", "Mask: pixels with a lower amplitude are invalid", 0, 65535,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.mask.min_amplitude = static_cast<std::uint16_t>(v); }));
+    s.push_back(integer("filters.mask_saturation_amplitude", "65535",
+                        "Mask: pixels with this amplitude or more are saturated, invalid", 1, 65535, [](DaemonConfig& c, std::int64_t v) {
+                          c.pipeline.filters.mask.saturation_amplitude = static_cast<std::uint16_t>(v);
+                        }));
+    s.push_back(real("filters.mask_min_depth_mm", "100.0", "Mask: nearer pixels are invalid (radial distance)", 0.0, 16000.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.filters.mask.min_depth_mm = v; }));
+    s.push_back(real("filters.mask_max_depth_mm", "7500.0", "Mask: farther pixels are invalid (radial distance)", 1.0, 16384.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.filters.mask.max_depth_mm = v; }));
+    s.push_back(boolean("filters.variance_enabled", "true",
+                        "Temporal-variance filter: pixels whose depth varies too much over the last frames (flying pixels) are invalid",
+                        [](DaemonConfig& c, bool v) { c.pipeline.filters.temporal_variance.enabled = v; }));
+    s.push_back(integer("filters.variance_frames", "8", "Temporal variance: window, frames", 2, 64,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_variance.frames = static_cast<int>(v); }));
+    s.push_back(integer("filters.variance_min_samples", "3",
+                        "Temporal variance: a pixel with fewer valid samples in the window passes (at most variance_frames)", 2, 64,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_variance.min_samples = static_cast<int>(v); }));
+    s.push_back(choice("filters.variance_mode", "relative",
+                       "Temporal variance: threshold relative to the expected noise at the pixel's amplitude, or absolute",
+                       {"relative", "absolute"}, [](DaemonConfig& c, const std::string& v) {
+                         c.pipeline.filters.temporal_variance.mode =
+                             v == "absolute" ? VarianceThreshold::kAbsolute : VarianceThreshold::kRelative;
+                       }));
+    s.push_back(real("filters.variance_relative_threshold", "4.0",
+                     "Temporal variance, relative: invalid when the variance exceeds this many times sigma(amplitude)^2", 1.0,
+                     1000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.relative_threshold = v; }));
+    s.push_back(real("filters.variance_absolute_mm2", "400.0", "Temporal variance, absolute: invalid above this variance, mm^2",
+                     0.01, 1e6, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.absolute_threshold_mm2 = v; }));
+    s.push_back(real("filters.noise_sigma_mm", "6.0",
+                     "Noise model: depth noise sigma at noise_ref_amplitude (sigma falls as 1/amplitude); measure it per camera",
+                     0.01, 100.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.noise.sigma_mm_at_ref = v; }));
+    s.push_back(real("filters.noise_ref_amplitude", "3000.0", "Noise model: the amplitude where noise_sigma_mm was measured", 1.0,
+                     65535.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.noise.ref_amplitude = v; }));
+    s.push_back(boolean("filters.mean_enabled", "true", "Edge-preserving mean of the depth over a (2 radius + 1)^2 window",
+                        [](DaemonConfig& c, bool v) { c.pipeline.filters.mean.enabled = v; }));
+    s.push_back(integer("filters.mean_radius", "2", "Mean: window radius, pixels (2: 5x5)", 1, 7,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.mean.radius = static_cast<int>(v); }));
+    s.push_back(real("filters.mean_edge_mm", "30.0", "Mean: neighbours differing by more are across an edge and left out", 0.0,
+                     1000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.mean.edge_mm = v; }));
+    s.push_back(boolean("filters.bilateral_enabled", "false", "Bilateral filter of the depth",
+                        [](DaemonConfig& c, bool v) { c.pipeline.filters.bilateral.enabled = v; }));
+    s.push_back(integer("filters.bilateral_radius", "2", "Bilateral: window radius, pixels (2: 5x5)", 1, 7,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.bilateral.radius = static_cast<int>(v); }));
+    s.push_back(real("filters.bilateral_sigma_spatial_px", "1.5", "Bilateral: spatial sigma, pixels", 0.1, 10.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.filters.bilateral.sigma_spatial_px = v; }));
+    s.push_back(real("filters.bilateral_sigma_range_mm", "12.0", "Bilateral: range sigma, mm", 0.1, 1000.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.filters.bilateral.sigma_range_mm = v; }));
+    s.push_back(boolean("filters.average_enabled", "false",
+                        "Temporal average of the depth over the last frames (delays the signals by (frames - 1) / 2 frames)",
+                        [](DaemonConfig& c, bool v) { c.pipeline.filters.temporal_average.enabled = v; }));
+    s.push_back(integer("filters.average_frames", "4", "Temporal average: window, frames", 1, 64,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_average.frames = static_cast<int>(v); }));
+    s.push_back(real("filters.average_reset_mm", "50.0",
+                     "Temporal average: a pixel further than this from its average restarts from its current depth (0: never)",
+                     0.0, 10000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_average.reset_mm = v; }));
     // [gate]
-    s.push_back(choice("gate.region", "abdomen", "Region whose signal gates the beam", {"thorax", "abdomen"},
-                       [](DaemonConfig& c, const std::string& v) { c.gate_region = v; }));
+    s.push_back(text("gate.region", "abdomen",
+                     "Region whose signal gates the beam: one of the layout's region names (halves: \"thorax\", "
+                     "\"abdomen\"; grid: \"r<row>c<col>\"; custom: the names given)",
+                     kRegionNameCapacity - 1, [](DaemonConfig& c, const std::string& v) { c.gate_region = v; }));
     s.push_back(choice("gate.quantity", "displacement_mm", "Signal of that region", {"displacement_mm", "volume_ml"},
                        [](DaemonConfig& c, const std::string& v) {
                          c.pipeline.gate.quantity = v == "volume_ml" ? GatingQuantity::kVolume : GatingQuantity::kDisplacement;
@@ -200,9 +306,120 @@ const std::vector<KeySpec>& key_specs() {
   return specs;
 }
 
+// [[regions.custom]]: one table per region. Errors name "regions.custom[i].<key>".
+constexpr const char* kCustomRegionsKey = "regions.custom";
+
+void read_custom_regions(const toml::node& node, DaemonConfig& config, std::vector<ConfigError>& errors) {
+  const std::string key = kCustomRegionsKey;
+  const toml::array* array = node.as_array();
+  if (!array || !array->is_array_of_tables()) {
+    errors.push_back({key, "expected an array of tables, one [[regions.custom]] per region, got " + type_name(node)});
+    return;
+  }
+  if (array->size() > static_cast<std::size_t>(kMaxRegions)) {
+    errors.push_back({key, std::to_string(array->size()) + " regions, at most " + std::to_string(kMaxRegions)});
+    return;
+  }
+  auto& custom = config.pipeline.segmentation.layout.custom;
+  custom.clear();
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    const std::string item = key + "[" + std::to_string(i) + "]";
+    const toml::table& t = *array->get(i)->as_table();
+    CustomRegion region;
+    bool ok = true, have_name = false;
+    bool have[4] = {false, false, false, false};
+    const char* bound_keys[4] = {"along_min", "along_max", "across_min", "across_max"};
+    double* bounds[4] = {&region.along_min, &region.along_max, &region.across_min, &region.across_max};
+    for (auto&& [k, v] : t) {
+      const std::string sub = std::string(k.str());
+      const std::string full = item + "." + sub;
+      if (sub == "name") {
+        if (!v.is_string()) {
+          errors.push_back({full, "expected a string, got " + type_name(v)});
+          ok = false;
+          continue;
+        }
+        const std::string name = v.as_string()->get();
+        std::string reason;
+        if (name.empty() || name.size() >= kRegionNameCapacity)
+          reason = "must be 1 to " + std::to_string(kRegionNameCapacity - 1) + " characters";
+        for (const char ch : name)
+          if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.'))
+            reason = "\"" + name + "\" may contain only letters, digits, '-', '_' and '.'";
+        for (const auto& other : custom)
+          if (other.name == name) reason = "\"" + name + "\" is already the name of another region";
+        if (!reason.empty()) {
+          errors.push_back({full, reason});
+          ok = false;
+          continue;
+        }
+        region.name = name;
+        have_name = true;
+      } else if (sub == "unit") {
+        if (!v.is_string() || (v.as_string()->get() != "fraction" && v.as_string()->get() != "mm")) {
+          errors.push_back({full, "expected \"fraction\" or \"mm\""});
+          ok = false;
+          continue;
+        }
+        region.unit = v.as_string()->get() == "mm" ? RegionUnit::kMillimetres : RegionUnit::kFraction;
+      } else {
+        int b = 0;
+        while (b < 4 && sub != bound_keys[b]) ++b;
+        if (b == 4) {
+          errors.push_back({full, "unknown key (a custom region has name, unit, along_min, along_max, across_min, across_max)"});
+          ok = false;
+          continue;
+        }
+        if (!v.is_number()) {
+          errors.push_back({full, "expected a number, got " + type_name(v)});
+          ok = false;
+          continue;
+        }
+        const double x = v.is_integer() ? static_cast<double>(v.as_integer()->get()) : v.as_floating_point()->get();
+        if (!std::isfinite(x)) {
+          errors.push_back({full, "expected a finite number, got " + show(x)});
+          ok = false;
+          continue;
+        }
+        *bounds[b] = x;
+        have[b] = true;
+      }
+    }
+    if (!have_name && ok) {
+      errors.push_back({item + ".name", "missing: every custom region needs a name"});
+      ok = false;
+    }
+    for (int b = 0; b < 4 && ok; ++b)
+      if (!have[b]) {
+        errors.push_back({item + "." + bound_keys[b], "missing: a custom region needs along_min, along_max, across_min and across_max"});
+        ok = false;
+      }
+    if (!ok) continue;
+    const bool fraction = region.unit == RegionUnit::kFraction;
+    const double lo = fraction ? 0.0 : -3000.0, hi = fraction ? 1.0 : 3000.0;
+    for (int b = 0; b < 4 && ok; ++b)
+      if (*bounds[b] < lo || *bounds[b] > hi) {
+        errors.push_back({item + "." + bound_keys[b], "value " + show(*bounds[b]) + " is outside [" + show(lo) + ", " +
+                                                          show(hi) + "]" + (fraction ? " (unit = \"fraction\")" : " (mm)")});
+        ok = false;
+      }
+    for (int b = 0; b < 4 && ok; b += 2)
+      if (!(*bounds[b] < *bounds[b + 1])) {
+        errors.push_back({item + "." + bound_keys[b + 1], "must be greater than " + std::string(bound_keys[b]) + " (" +
+                                                              show(*bounds[b]) + "), got " + show(*bounds[b + 1])});
+        ok = false;
+      }
+    if (ok) custom.push_back(region);
+  }
+}
+
 void walk(const toml::table& table, const std::string& prefix, DaemonConfig& config, std::vector<ConfigError>& errors) {
   for (auto&& [k, node] : table) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (key == kCustomRegionsKey) {  // [regions/issue 3] the only array of tables
+      read_custom_regions(node, config, errors);
+      continue;
+    }
     if (const toml::table* sub = node.as_table()) {
       walk(*sub, key, config, errors);
       continue;
@@ -224,14 +441,59 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
                                                "), got " + show(c.pipeline.gate.window_upper)});
   if (c.arm_at_start && c.source_kind != "sim")
     errors.push_back({"gate.arm_at_start", "allowed only with the simulated source; a clinical source is armed by the operator"});
-  const auto& names = region_names_by_index();
-  for (std::size_t i = 0; i < names.size(); ++i)
-    if (names[i] == c.gate_region) c.pipeline.gate.region_index = static_cast<int>(i);
+  // [regions/issue 3] The layout, then the gating region by name against its region names.
+  RegionLayout& layout = c.pipeline.segmentation.layout;
+  if (layout.kind != RegionLayoutKind::kCustom && !layout.custom.empty())
+    errors.push_back({kCustomRegionsKey, "custom regions are given, but regions.layout is not \"custom\""});
+  bool layout_ok = true;
+  if (layout.kind == RegionLayoutKind::kCustom && layout.custom.empty()) {
+    // Only when no [[regions.custom]] table was refused already (that one is named).
+    bool custom_error = false;
+    for (const auto& e : errors) custom_error = custom_error || e.key.rfind(kCustomRegionsKey, 0) == 0;
+    if (!custom_error)
+      errors.push_back({kCustomRegionsKey, "regions.layout = \"custom\" needs at least one [[regions.custom]] table"});
+    layout_ok = false;
+  }
+  if (layout.kind == RegionLayoutKind::kGrid && layout.grid_rows * layout.grid_cols > kMaxRegions) {
+    errors.push_back({"regions.grid_cols", "a grid of " + std::to_string(layout.grid_rows) + " x " +
+                                               std::to_string(layout.grid_cols) + " has more than " +
+                                               std::to_string(kMaxRegions) + " regions"});
+    layout_ok = false;
+  }
+  if (layout_ok) {
+    if (const std::string why = validate_layout(layout); !why.empty()) {
+      errors.push_back({"regions.layout", why});
+    } else {
+      const std::vector<std::string> names = layout_region_names(layout);
+      std::string list;
+      int index = -1;
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        list += (list.empty() ? "" : ", ") + ("\"" + names[i] + "\"");
+        if (names[i] == c.gate_region) index = static_cast<int>(i);
+      }
+      if (index < 0) {
+        errors.push_back({"gate.region", "\"" + c.gate_region + "\" is not one of " + list + " (the regions of regions.layout)"});
+      } else {
+        c.pipeline.gate.region_index = index;
+        c.pipeline.gate_region_name = c.gate_region;
+      }
+    }
+  }
   c.sim.depth_unit_mm = 0.25f;
+  // [filters/issue 3] Keys that only make sense together (each is range-checked on its own above).
+  if (const std::string why = c.pipeline.filters.check(); !why.empty()) errors.push_back({"filters", why});
+  // [tof/issue 3] The calibration must be for the camera's image size.
+  if (c.pipeline.calibration && c.source_kind == "sim" &&
+      (c.pipeline.calibration->width() != c.sim.width || c.pipeline.calibration->height() != c.sim.height))
+    errors.push_back({"pipeline.calibration_file",
+                      "calibration file \"" + c.calibration_file + "\" is for " + std::to_string(c.pipeline.calibration->width()) +
+                          "x" + std::to_string(c.pipeline.calibration->height()) + " pixels, the camera has " +
+                          std::to_string(c.sim.width) + "x" + std::to_string(c.sim.height)});
 }
 
 }  // namespace
 
+// The default (halves) layout's names; the configured layout's: layout_region_names().
 const std::vector<std::string>& region_names_by_index() {
   static const std::vector<std::string> names = {"thorax", "abdomen"};
   return names;
@@ -284,6 +546,19 @@ std::string default_config_toml() {
     }
     out += "# " + s.doc + "\n" + s.key.substr(dot + 1) + " = " + s.default_toml + "\n";
   }
+  // [regions/issue 3] The custom regions: an array of tables, none by default.
+  out += "\n# With regions.layout = \"custom\": one table per region, in the session's order. Boxes in body\n"
+         "# coordinates relative to the torso. unit = \"fraction\" (default): along 0 (head end of the torso)\n"
+         "# .. 1 (feet end), across 0 (the rho1_min side) .. 1 (the rho1_max side); unit = \"mm\": along in mm\n"
+         "# from the torso's head end towards the feet, across in mm from the torso's midline along rho1\n"
+         "# (rho1 = up x head direction: the patient's right when supine, head first).\n"
+         "# [[regions.custom]]\n"
+         "# name = \"sternum\"\n"
+         "# unit = \"fraction\"\n"
+         "# along_min = 0.0\n"
+         "# along_max = 0.4\n"
+         "# across_min = 0.3\n"
+         "# across_max = 0.7\n";
   return out;
 }
 

@@ -21,6 +21,7 @@ struct DaemonConfig {
   std::string source_kind = "sim";
   PhantomConfig sim;
   PipelineConfig pipeline;
+  std::string calibration_file;  // [tof/issue 3] pipeline.calibration_file; loaded into pipeline.calibration
   std::string gate_region = "abdomen";
   bool arm_at_start = false;  // only with the simulated source (demos, tests)
 };

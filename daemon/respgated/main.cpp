@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
     pub_options.source_description = source->describe();
     pub_options.gating_region = cfg.gate_region;
     pub_options.gating_quantity = quantity_name(cfg.pipeline.gate.quantity);
-    pub_options.region_names = region_names_by_index();
+    pub_options.region_names = layout_region_names(cfg.pipeline.segmentation.layout);  // [regions/issue 3]
     pub_options.version = RESPGATE_VERSION;
     pub_options.frame_period_ns = period_ns;
     pub_options.status_period_ns = static_cast<std::int64_t>(cfg.status_period_ms) * 1'000'000;

@@ -1,3 +1,9 @@
 # Benchmarks print figures; they are built with the tests but not run by CTest.
 add_executable(bench_pipeline bench_pipeline.cpp)
 target_link_libraries(bench_pipeline PRIVATE respgate_drivers respgate_core respgate_warnings)
+# Depth filters: time per filter, flying pixels removed, signals with and without (issue 3).
+add_executable(bench_filters bench_filters.cpp)
+target_link_libraries(bench_filters PRIVATE respgate_drivers respgate_core respgate_warnings)
+# Distance calibration on the phantom, with and without (issue 3).
+add_executable(bench_calibration bench_calibration.cpp)
+target_link_libraries(bench_calibration PRIVATE respgate_drivers respgate_core respgate_warnings)
