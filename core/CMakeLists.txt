@@ -1,11 +1,9 @@
 # core/: the domain, pure computation. Depends on Eigen only: no threads, DDS, sockets or I/O.
 add_library(respgate_core STATIC
-  amplitude_gate.cpp
   beam_permit.cpp
   body_geometry.cpp
   breathing_analysis.cpp
   breathing_cycles.cpp
-  breathing_rate.cpp
   camera_model.cpp
   couch_detection.cpp
   couch_monitor.cpp

@@ -33,9 +33,13 @@
 namespace respgate {
 
 enum class GateMode { kAmplitude, kPhase };
+enum class GatingQuantity { kDisplacement, kVolume };
 enum class WindowUnit { kSignal, kPercentOfAmplitude };
 
 struct GateConfig {
+  // The surrogate: a region's displacement or volume (the pipeline picks the value).
+  int region_index = 1;  // into the session's regions (1 = abdomen by default)
+  GatingQuantity quantity = GatingQuantity::kDisplacement;
   GateMode mode = GateMode::kAmplitude;
   WindowUnit window_unit = WindowUnit::kSignal;
   double window_lower = -1.0;   // relative to the baseline

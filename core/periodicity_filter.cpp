@@ -32,13 +32,19 @@ Regularity PeriodicityFilter::update(const CycleDetector& cycles, bool completed
   if (have_reference && std::isfinite(value)) {
     const double margin = params_.outlier_share * reference_amplitude_;
     bool outlier = value > cycles.last_inhale_end() + margin || value < cycles.last_exhale_end() - margin;
-    const std::int64_t then_ns = t_ns - static_cast<std::int64_t>(reference_period_s_ * 1e9);
+    // The previous cycle around the same phase: within +-10% of a period of t - T, so that
+    // ordinary cycle-to-cycle variation of the period is not taken for a cough.
+    const auto period_ns = static_cast<std::int64_t>(reference_period_s_ * 1e9);
+    const std::int64_t from_ns = t_ns - period_ns - period_ns / 10, to_ns = t_ns - period_ns + period_ns / 10;
+    double closest = -1.0;
     for (std::size_t k = 0; k < history_count_ && k < kHistory; ++k) {
       const Sample& s = history_[(history_count_ - 1 - k) % kHistory];
-      if (s.t_ns > then_ns) continue;
-      outlier = outlier || std::abs(value - s.value) > margin;
-      break;
+      if (s.t_ns > to_ns) continue;
+      if (s.t_ns < from_ns) break;
+      const double d = std::abs(value - s.value);
+      if (closest < 0.0 || d < closest) closest = d;
     }
+    outlier = outlier || closest > margin;
     if (outlier) {
       irregular_ = true;
       regular_in_a_row_ = 0;

@@ -4,8 +4,9 @@
 //   - a completed cycle whose period or amplitude departs from the median of the recent
 //     regular cycles by more than the configured share is irregular;
 //   - a sample far outside the expected course of the cycle (beyond the recent ends of inhale
-//     and exhale, or away from the value one period earlier, by more than outlier_share of the
-//     amplitude: a cough, a movement) is irregular at once, in the same frame;
+//     and exhale, or away from every value of the previous cycle within +-10% of a period of
+//     the same phase, by more than outlier_share of the amplitude: a cough, a movement) is
+//     irregular at once, in the same frame;
 //   - no end of inhale for longer than max_period_factor median periods is irregular (apnoea,
 //     breath hold that was not planned);
 //   - after anything irregular, required_regular_cycles regular cycles release the hold; if

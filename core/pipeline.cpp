@@ -12,7 +12,6 @@ Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& con
       couch_detector_(config.couch),
       segmenter_(config.segmentation),
       extractor_(config.signals),
-      rate_(config.rate_min_hysteresis),
       gate_(config.gate),
       analysis_(config.analysis),  // [regions/issue 3]
       filters_(config.filters, intrinsics.width, intrinsics.height) {  // [filters/issue 3]
@@ -147,14 +146,14 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
     in.signal = std::nan("");
   }
   const GateOutput g = gate_.update(in);
-  if (out.has_frame && std::isfinite(in.signal)) rate_.update(t_ns, in.signal);
   out.beam_enable = g.beam_enable;
   out.hold_reasons = g.hold_reasons;
   out.gating_signal = g.relative_signal;
   out.baseline = g.baseline;
   out.window_lower = config_.gate.window_lower;
   out.window_upper = config_.gate.window_upper;
-  out.breathing_rate_bpm = rate_.rate_bpm();
+  out.breathing_rate_bpm = g.rate_bpm;
+  out.phase = g.phase;
 }
 
 }  // namespace respgate

@@ -1,7 +1,7 @@
 #pragma once
 // The per-frame computation, from a depth frame to a gating decision:
 //   frame -> points -> (session start: couch, patient, body axes, regions frozen)
-//         -> per-region signals -> breathing rate -> amplitude gate -> FrameResult
+//         -> per-region signals -> breathing analysis -> gate (core/gate.hpp) -> FrameResult
 // Until the session geometry is established every frame holds (no couch / no patient);
 // the detection runs on those first frames only. After that, process() allocates nothing.
 #include <array>
@@ -11,14 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "core/amplitude_gate.hpp"
 #include "core/body_geometry.hpp"
 #include "core/breathing_analysis.hpp"  // [regions/issue 3]
-#include "core/breathing_rate.hpp"
 #include "core/couch_detection.hpp"
 #include "core/distance_calibration.hpp"  // [tof/issue 3]
 #include "core/filters/filter_chain.hpp"  // [filters/issue 3]
 #include "core/frame.hpp"
+#include "core/gate.hpp"
 #include "core/point_cloud.hpp"
 #include "core/ray_table.hpp"
 #include "core/region_signals.hpp"
@@ -30,13 +29,12 @@ struct PipelineConfig {
   CouchDetectionParams couch;
   SegmentationParams segmentation;
   SignalParams signals;
-  AmplitudeGateConfig gate;
+  GateConfig gate;
   // [regions/issue 3] The gating region by name, resolved against the session's regions when
   // the geometry is established (a name the layout lacks holds with no_patient). Empty: use
   // gate.region_index.
   std::string gate_region_name;
   BreathingAnalysisParams analysis;  // [regions/issue 3]
-  double rate_min_hysteresis = 0.2;  // breathing-rate crossings, in the gating signal's unit
   double couch_check_share = 0.5;    // share of couch pixels that must still lie on the couch
   // [tof/issue 3] Optional distance calibration, applied to every frame before the point cloud
   // (null: none). Must match the camera size (the constructor throws std::invalid_argument).
@@ -61,6 +59,7 @@ struct FrameResult {
   double baseline = 0.0;
   double window_lower = 0.0, window_upper = 0.0;
   double breathing_rate_bpm = 0.0;
+  double phase = 0.0;  // breathing phase 0..1, 0 = end of inhale; NaN while unknown
   BreathingAnalysisResult breathing;  // [regions/issue 3] per-region energy, alpha, type
   std::array<float, kMaxTruthChannels> truth{};
   int truth_count = 0;
@@ -92,8 +91,7 @@ class Pipeline {
   CouchDetector couch_detector_;
   BodySegmenter segmenter_;
   RegionSignalExtractor extractor_;
-  BreathingRateEstimator rate_;
-  AmplitudeGate gate_;
+  Gate gate_;
   BreathingAnalyzer analysis_;  // [regions/issue 3]
   int gate_region_index_ = 0;   // [regions/issue 3] resolved from the name at session start
   std::optional<SessionGeometry> geometry_;

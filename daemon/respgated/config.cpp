@@ -295,8 +295,41 @@ const std::vector<KeySpec>& key_specs() {
                      -1000.0, 1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.window_lower = v; }));
     s.push_back(real("gate.window_upper", "2.5", "Upper edge of the beam window, relative to the end-exhale baseline (mm or ml)",
                      -1000.0, 1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.window_upper = v; }));
-    s.push_back(real("gate.baseline_window_s", "12.0", "The baseline is the minimum of the signal over this long", 2.0, 60.0,
-                     [](DaemonConfig& c, double v) { c.pipeline.gate.baseline_window_s = v; }));
+    s.push_back(choice("gate.mode", "amplitude", "Amplitude (displacement) gating or phase gating", {"amplitude", "phase"},
+                       [](DaemonConfig& c, const std::string& v) {
+                         c.pipeline.gate.mode = v == "phase" ? GateMode::kPhase : GateMode::kAmplitude;
+                       }));
+    s.push_back(choice("gate.window_unit", "signal",
+                       "Unit of the amplitude window: the signal's own (mm or ml) or percent of the recent amplitude",
+                       {"signal", "percent"}, [](DaemonConfig& c, const std::string& v) {
+                         c.pipeline.gate.window_unit = v == "percent" ? WindowUnit::kPercentOfAmplitude : WindowUnit::kSignal;
+                       }));
+    s.push_back(real("gate.hysteresis", "0.2",
+                     "At the window edges: entering needs the window shrunk by this, leaving it widened by this (window unit)",
+                     0.0, 100.0, [](DaemonConfig& c, double v) { c.pipeline.gate.hysteresis = v; }));
+    s.push_back(real("gate.phase_lower", "0.35", "Phase window, lower edge (0 = end of inhale, as in 4-D CT)", 0.0, 1.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.phase_lower = v; }));
+    s.push_back(real("gate.phase_upper", "0.65", "Phase window, upper edge (lower > upper: a window across end of inhale)", 0.0,
+                     1.0, [](DaemonConfig& c, double v) { c.pipeline.gate.phase_upper = v; }));
+    s.push_back(real("gate.max_baseline_drift", "3.0",
+                     "The end-exhale baseline may move this far from where tracking started (signal units; more: baseline_drift)",
+                     0.1, 1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.max_baseline_drift = v; }));
+    s.push_back(real("gate.prediction_horizon_ms", "0.0",
+                     "Decide on the surrogate predicted this far ahead: the LINAC's beam-on delay (0: no prediction)", 0.0, 500.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.prediction_horizon_s = v * 1e-3; }));
+    s.push_back(real("gate.min_cycle_amplitude", "1.0", "Smaller swings are not breaths (signal units)", 0.01, 1000.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.cycles.min_amplitude = v; }));
+    s.push_back(integer("gate.required_regular_cycles", "3",
+                        "Regular cycles needed before the beam may be on, at the start and after irregular breathing", 1, 20,
+                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.periodicity.required_regular_cycles = static_cast<int>(v); }));
+    s.push_back(real("gate.max_period_deviation", "0.3", "A cycle whose period departs more from the recent median is irregular (share)",
+                     0.05, 2.0, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.max_period_deviation = v; }));
+    s.push_back(real("gate.max_amplitude_deviation", "0.3",
+                     "A cycle whose amplitude departs more from the recent median is irregular (share)", 0.05, 2.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.max_amplitude_deviation = v; }));
+    s.push_back(real("gate.outlier_share", "0.5",
+                     "A sample this share of the amplitude off the cycle's expected course is irregular at once (a cough)", 0.1, 5.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.outlier_share = v; }));
     s.push_back(integer("gate.min_region_points", "200", "Fewer valid points in the gating region hold (low_quality)", 3,
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));
     s.push_back(boolean("gate.arm_at_start", "false", "Start armed; allowed only with source.kind = \"sim\" (demos and tests)",
@@ -436,6 +469,8 @@ void walk(const toml::table& table, const std::string& prefix, DaemonConfig& con
 }
 
 void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
+  if (c.pipeline.gate.phase_lower == c.pipeline.gate.phase_upper)
+    errors.push_back({"gate.phase_upper", "must differ from gate.phase_lower (an empty phase window)"});
   if (!(c.pipeline.gate.window_lower < c.pipeline.gate.window_upper))
     errors.push_back({"gate.window_upper", "must be greater than gate.window_lower (" + show(c.pipeline.gate.window_lower) +
                                                "), got " + show(c.pipeline.gate.window_upper)});

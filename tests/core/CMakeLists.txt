@@ -1,5 +1,4 @@
 respgate_add_test(test_core SOURCES
-  test_amplitude_gate.cpp
   test_couch_detection.cpp
   test_pipeline.cpp
   test_ray_table.cpp

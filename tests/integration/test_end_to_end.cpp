@@ -44,7 +44,9 @@ struct Received {
 constexpr double kRateHz = 20.0;
 constexpr std::int64_t kPeriodNs = 50'000'000;
 constexpr double kStopAfterS = 30.0;
+constexpr std::uint64_t kLastFrameSeq = static_cast<std::uint64_t>(kStopAfterS * kRateHz);  // frames 1..600
 constexpr double kWindowLower = -1.0, kWindowUpper = 3.0;
+constexpr double kHysteresis = 0.2;  // the gate's default: staying on is allowed this far outside
 
 const char* kConfig = R"(
 [daemon]
@@ -59,7 +61,7 @@ stop_after_s = 30.0
 region = "abdomen"
 window_lower = -1.0
 window_upper = 3.0
-baseline_window_s = 6.0
+required_regular_cycles = 2
 arm_at_start = true
 )";
 
@@ -85,7 +87,8 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
     decisions.take_each(std::chrono::milliseconds(100), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
       if (ipc::bounded_view(d.room_id) != "e2e") return;
       got.push_back({d, now_ns()});
-      if ((d.hold_reasons & kHoldNoFreshFrame) && stale_seen_ns == 0) stale_seen_ns = now_ns();
+      // The phantom's stop (a late frame on a loaded machine also holds, earlier: not that one).
+      if ((d.hold_reasons & kHoldNoFreshFrame) && stale_seen_ns == 0 && d.frame_seq >= kLastFrameSeq) stale_seen_ns = now_ns();
     });
     if (stale_seen_ns && now_ns() - stale_seen_ns > 1'000'000'000) break;
   }
@@ -172,8 +175,8 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
       CHECK(d.beam_enable == (d.hold_reasons == 0));
       if (d.beam_enable) {
         ++on;
-        CHECK(d.gating_signal >= kWindowLower);
-        CHECK(d.gating_signal <= kWindowUpper);
+        CHECK(d.gating_signal >= kWindowLower - kHysteresis);
+        CHECK(d.gating_signal <= kWindowUpper + kHysteresis);
         on_truth_max = std::max(on_truth_max, truth_mm[d.frame_seq]);
         on_truth_sum += truth_mm[d.frame_seq];
       } else if (d.hold_reasons == kHoldOutOfWindow) {
@@ -203,7 +206,7 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
     const respgate_v1_GatingDecision* last_framed = &framed.back();
     const respgate_v1_GatingDecision* first_stale = nullptr;
     for (const auto& r : got)
-      if (r.decision.hold_reasons & kHoldNoFreshFrame) {
+      if ((r.decision.hold_reasons & kHoldNoFreshFrame) && r.decision.frame_seq >= kLastFrameSeq) {
         first_stale = &r.decision;
         break;
       }
@@ -213,7 +216,7 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
     const double hold_after_ms = static_cast<double>(first_stale->decision_ns - last_framed->capture_ns) * 1e-6;
     INFO("HOLD " << hold_after_ms << " ms after the last frame's capture");
     CHECK(hold_after_ms <= 2.0 * static_cast<double>(kPeriodNs) * 1e-6);
-    CHECK(last_framed->frame_seq >= static_cast<std::uint64_t>(kStopAfterS * kRateHz) - 1);
+    CHECK(last_framed->frame_seq == kLastFrameSeq);
     std::printf("e2e: HOLD %.1f ms after the last frame (frame period %.0f ms)\n", hold_after_ms,
                 static_cast<double>(kPeriodNs) * 1e-6);
   }

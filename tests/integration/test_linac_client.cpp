@@ -44,7 +44,8 @@ TEST_CASE("respgate-linac: permit on with the gate, off within the deadline afte
   const std::string config = test::temp_path("linac.toml");
   // A window wide enough that the beam stays on once the baseline is learnt.
   test::write_file(config, "[daemon]\nroom_id = \"linac\"\n[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
-                           "baseline_window_s = 2.0\narm_at_start = true\n");
+                           "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
+                           "max_period_deviation = 1.0\narm_at_start = true\n");
   test::ChildProcess linac({test::binary_dir() + "/daemon/respgate-linac/respgate-linac", "--room", "linac", "--deadline-ms",
                             "150"},
                            {env}, test::temp_path("linac.log"));
