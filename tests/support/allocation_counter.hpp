@@ -15,8 +15,8 @@
 #endif
 
 namespace {
-thread_local bool t_count_allocations = false;
-thread_local long t_allocations = 0;
+[[maybe_unused]] thread_local bool t_count_allocations = false;
+[[maybe_unused]] thread_local long t_allocations = 0;
 }  // namespace
 
 #ifndef RESPGATE_TEST_SANITIZED
