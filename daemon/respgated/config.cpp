@@ -170,6 +170,17 @@ const std::vector<KeySpec>& key_specs() {
                      -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.hang_after_s = v; }));
     s.push_back(real("sim.hang_duration_s", "2.0", "Fault test: how long that block lasts", 0.0, 60.0,
                      [](DaemonConfig& c, double v) { c.sim.hang_duration_s = v; }));
+    s.push_back(real("sim.cough_at_s", "-1.0", "Event: the patient coughs at this session time (negative: never)", -1.0, 1e7,
+                     [](DaemonConfig& c, double v) { c.sim.cough_at_s = v; }));
+    s.push_back(real("sim.cough_mm", "12.0", "Event: how far the surface jumps in the cough", 0.0, 50.0,
+                     [](DaemonConfig& c, double v) { c.sim.cough_mm = v; }));
+    s.push_back(real("sim.switch_breathing_after_s", "-1.0",
+                     "Event: thorax and abdomen amplitudes swap at this session time (negative: never)", -1.0, 1e7,
+                     [](DaemonConfig& c, double v) { c.sim.switch_breathing_after_s = v; }));
+    s.push_back(real("sim.couch_shift_after_s", "-1.0", "Event: the couch goes down at this session time (negative: never)",
+                     -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.couch_shift_after_s = v; }));
+    s.push_back(real("sim.couch_shift_mm", "10.0", "Event: how far the couch goes down", -100.0, 100.0,
+                     [](DaemonConfig& c, double v) { c.sim.couch_shift_mm = v; }));
     // [sim] ToF raw samples and distance error (issue 3)
     s.push_back(boolean("sim.raw_phase", "false",
                         "Render the four raw correlation samples per pixel and decode them with core's ToF decode",

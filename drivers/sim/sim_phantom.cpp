@@ -108,12 +108,22 @@ void validate(const PhantomConfig& c) {
   require(c.flying_pixel_share >= 0.0 && c.flying_pixel_share <= 1.0, "flying_pixel_share out of range");
   require(c.dropout_share >= 0.0 && c.dropout_share < 1.0, "dropout_share out of range");
   require(c.hang_duration_s >= 0.0 && c.hang_duration_s <= 60.0, "hang_duration_s out of range");
+  require(c.cough_mm >= 0.0 && c.cough_mm <= 50.0, "cough_mm out of range");
+  require(c.cough_duration_s >= 0.05 && c.cough_duration_s <= 5.0, "cough_duration_s out of range");
+  require(std::abs(c.couch_shift_mm) <= 100.0, "couch_shift_mm out of range");
   require(c.modulation_hz >= 1e6 && c.modulation_hz <= 200e6, "modulation_hz out of range");
   require(c.intensity_bias_mm >= 0.0 && c.intensity_bias_mm <= 200.0, "intensity_bias_mm out of range");
   require(c.scene == "patient" || c.scene == "board", "scene must be \"patient\" or \"board\"");
   require(c.board_distance_mm >= 300.0 && c.board_distance_mm <= 5000.0, "board_distance_mm out of range");
   require(c.board_stripe_width_mm >= 5.0 && c.board_stripe_width_mm <= 2000.0, "board_stripe_width_mm out of range");
   require(std::abs(c.board_shift_stripes) <= 1000.0, "board_shift_stripes out of range");
+}
+
+// The highest the surface can rise: breathing (either amplitude once the breathing type may
+// switch) plus a cough. The renderer brackets every moving pixel between exhale and this.
+double max_rise_mm(const PhantomConfig& c, double amplitude_mm) {
+  const double a = c.switch_breathing_after_s >= 0.0 ? std::max(c.thorax_amplitude_mm, c.abdomen_amplitude_mm) : amplitude_mm;
+  return a * sim::BreathingCycles::max_rise(c.cycle_variation) + (c.cough_at_s >= 0.0 ? c.cough_mm : 0.0);
 }
 
 PhantomConfig validated(const PhantomConfig& c) {
@@ -261,6 +271,15 @@ struct SimPhantom::Impl {
   bool stopped = false;
   std::atomic<int> injected{static_cast<int>(Fault::kNone)};
   bool hung = false;  // the hang fault has happened
+  std::vector<double> down_share;  // per pixel: cosine between its ray and straight down
+  double couch_shift_now_mm = 0.0;
+  // A cough: up to cough_mm in the first fifth of cough_duration_s (abrupt, as a cough is),
+  // back down over the rest.
+  [[nodiscard]] double cough_mm_at(double t_s) const {
+    if (cfg.cough_at_s < 0.0 || t_s < cfg.cough_at_s || t_s > cfg.cough_at_s + cfg.cough_duration_s) return 0.0;
+    const double x = (t_s - cfg.cough_at_s) / cfg.cough_duration_s;
+    return cfg.cough_mm * (x < 0.2 ? x / 0.2 : (1.0 - x) / 0.8);
+  }
 
   // Issue 3.
   bool board = false;                   // scene "board"
@@ -278,8 +297,8 @@ SimPhantom::Impl::Impl(const PhantomConfig& c)
       pose(make_pose(c)),
       thorax_cycles(c.rate_bpm, c.cycle_variation, c.seed, -(std::abs(c.abdomen_lag_s) + 1.0)),
       abdomen_cycles(c.rate_bpm, c.cycle_variation, c.seed, -(std::abs(c.abdomen_lag_s) + 1.0)),
-      max_thorax_mm(c.thorax_amplitude_mm * sim::BreathingCycles::max_rise(c.cycle_variation)),
-      max_abdomen_mm(c.abdomen_amplitude_mm * sim::BreathingCycles::max_rise(c.cycle_variation)),
+      max_thorax_mm(max_rise_mm(c, c.thorax_amplitude_mm)),
+      max_abdomen_mm(max_rise_mm(c, c.abdomen_amplitude_mm)),
       body_top_z_mm(sim::PhantomBody::max_height_mm(max_thorax_mm, max_abdomen_mm) + kBodyLayerMargin_mm),
       reference_amplitude(kAmplitudeScale * kAlbedoCouch / std::pow(c.camera_height_mm / 1000.0, 2)),
       min_valid_amplitude(kMinValidAmplitudeShare * reference_amplitude),
@@ -351,6 +370,8 @@ void SimPhantom::Impl::build_static_scene() {
     dirs[i] = pose.linear() * rays.ray(i).cast<double>();
     require(dirs[i].z() < -0.05, "camera sees the horizon (tilt or field of view too large)");
   }
+  down_share.resize(n);
+  for (std::size_t i = 0; i < n; ++i) down_share[i] = -dirs[i].z();
   std::vector<double> inhaled_t_mm(n);
   body.set_breathing(max_thorax_mm, max_abdomen_mm);
   for (std::size_t i = 0; i < n; ++i) inhaled_t_mm[i] = cast_ray(dirs[i], kStaticMarchStep_mm).t_mm;
@@ -427,6 +448,7 @@ void SimPhantom::Impl::render_camera_effects(Frame& out) {
         }
       }
       if (bias_on) px.t_mm += bias_mm(i, px.amp, px.t_mm);
+      if (couch_shift_now_mm != 0.0) px.t_mm += static_cast<float>(couch_shift_now_mm / down_share[i]);
       out.amplitude[i] = quantise(px.amp + px.amp_sigma * gauss(bits >> 16), 1.0);
       bool valid = px.depth_sigma_mm >= 0.0f;
       if (i == next_dropout) {
@@ -463,8 +485,11 @@ void SimPhantom::Impl::render_scene(std::uint64_t seq, Frame& out) {
   const double t_s = static_cast<double>(seq) / cfg.frame_rate_hz;
   const sim::BreathingSample thorax = thorax_cycles.sample(t_s);
   const sim::BreathingSample abdomen = abdomen_cycles.sample(t_s - cfg.abdomen_lag_s);
-  const double thorax_mm = cfg.thorax_amplitude_mm * thorax.rise;
-  const double abdomen_mm = cfg.abdomen_amplitude_mm * abdomen.rise;
+  const bool switched = cfg.switch_breathing_after_s >= 0.0 && t_s >= cfg.switch_breathing_after_s;
+  const double cough = cough_mm_at(t_s);
+  const double thorax_mm = (switched ? cfg.abdomen_amplitude_mm : cfg.thorax_amplitude_mm) * thorax.rise + cough;
+  const double abdomen_mm = (switched ? cfg.thorax_amplitude_mm : cfg.abdomen_amplitude_mm) * abdomen.rise + cough;
+  couch_shift_now_mm = cfg.couch_shift_after_s >= 0.0 && t_s >= cfg.couch_shift_after_s ? cfg.couch_shift_mm : 0.0;
 
   // Each frame's noise depends on (seed, seq) only, not on the frames before it.
   rng.seed(sim::splitmix64(cfg.seed ^ sim::splitmix64(seq)));

@@ -104,6 +104,13 @@ struct PhantomConfig {
   double garbage_after_s = -1.0;  // frames become garbage (random depth and amplitude)
   double hang_after_s = -1.0;     // read() blocks once for hang_duration_s, ignoring its timeout
   double hang_duration_s = 2.0;   //   (a driver stuck inside a USB call: the watchdog's case)
+  // events in the patient's breathing and the room (session time; negative = never)
+  double cough_at_s = -1.0;        // a cough: both halves jump up by cough_mm and back
+  double cough_mm = 12.0;
+  double cough_duration_s = 0.5;
+  double switch_breathing_after_s = -1.0;  // chest and abdominal amplitudes swap (breathing type changes)
+  double couch_shift_after_s = -1.0;       // the couch, with the patient, goes down by couch_shift_mm
+  double couch_shift_mm = 10.0;            //   (depth path only; every depth grows by shift / cos of the ray)
   // ToF raw samples and distance errors (issue 3; see "Raw samples, intensity bias, board" above)
   bool raw_phase = false;          // render c0..c3 and decode them with core/tof_decode
   double modulation_hz = 20e6;     // with raw_phase: unambiguous range c / (2 f) = 7.49 m at 20 MHz

@@ -1,5 +1,6 @@
 respgate_add_test(test_core SOURCES
   test_couch_detection.cpp
+  test_events.cpp
   test_pipeline.cpp
   test_ray_table.cpp
   test_region_signals.cpp

@@ -13,3 +13,6 @@ add_dependencies(test_watchdog respgated)
 
 respgate_add_test(test_linac_client SOURCES test_linac_client.cpp LIBS respgate_core TIMEOUT 90 LABELS integration)
 add_dependencies(test_linac_client respgated respgate-linac)
+
+respgate_add_test(test_couch_moved SOURCES test_couch_moved.cpp LIBS respgate_ipc respgate_core TIMEOUT 90 LABELS integration)
+add_dependencies(test_couch_moved respgated)
