@@ -29,6 +29,7 @@ Eigen::Vector2d head_image_direction(HeadDirection head) {
     case HeadDirection::kImageBottom: return {0.0, 1.0};
     case HeadDirection::kImageLeft: return {-1.0, 0.0};
     case HeadDirection::kImageRight: return {1.0, 0.0};
+    case HeadDirection::kAuto: break;
   }
   return {0.0, -1.0};
 }
@@ -137,6 +138,70 @@ std::string validate_layout(const RegionLayout& layout) {
   return {};
 }
 
+std::pair<double, double> BodySegmenter::torso_run(double r0_min, double r0_max, const std::vector<double>& along) {
+  // The longest run of profile bins whose summed height (a cross-section proxy) is at least
+  // torso_profile_share of the largest bin's.
+  const auto bins = static_cast<std::size_t>(std::ceil((r0_max - r0_min) / params_.profile_bin_mm)) + 1;
+  profile_.assign(bins, 0.0);
+  for (std::size_t i = 0; i < patient_.size(); ++i)
+    profile_[static_cast<std::size_t>((along[i] - r0_min) / params_.profile_bin_mm)] += patient_[i].z();
+  const double peak = *std::max_element(profile_.begin(), profile_.end());
+  std::size_t best_start = 0, best_len = 0;
+  for (std::size_t i = 0; i < bins;) {
+    if (profile_[i] < params_.torso_profile_share * peak) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < bins && profile_[j] >= params_.torso_profile_share * peak) ++j;
+    if (j - i > best_len) {
+      best_len = j - i;
+      best_start = i;
+    }
+    i = j;
+  }
+  const double lo = r0_min + static_cast<double>(best_start) * params_.profile_bin_mm;
+  return {lo, lo + static_cast<double>(best_len) * params_.profile_bin_mm};
+}
+
+int BodySegmenter::head_side_along(const Eigen::Vector2d& mean, const Eigen::Vector2d& axis) {
+  // Beyond the shoulders come the neck and the head, narrower than the torso; beyond the
+  // pelvis the two thighs, nearly as wide. So: the torso end with the smaller cross-section
+  // just beyond it is the head. An end cut off by the image has nothing beyond it and tells
+  // nothing by itself: then a narrow continuation at the other end is the head, a wide one
+  // the legs. Returns +1 (head towards +axis), -1, or 0 when the shape cannot tell.
+  along_.resize(patient_.size());
+  double r0_min = 1e300, r0_max = -1e300;
+  for (std::size_t i = 0; i < patient_.size(); ++i) {
+    along_[i] = (patient_[i].head<2>() - mean).dot(axis);
+    r0_min = std::min(r0_min, along_[i]);
+    r0_max = std::max(r0_max, along_[i]);
+  }
+  const auto [lo, hi] = torso_run(r0_min, r0_max, along_);
+  const double reach = params_.head_probe_mm;
+  double beyond_hi = 0.0, beyond_lo = 0.0, inside = 0.0;
+  for (std::size_t i = 0; i < patient_.size(); ++i) {
+    const double a = along_[i], h = patient_[i].z();
+    if (a >= hi && a < hi + reach) beyond_hi += h;
+    else if (a < lo && a >= lo - reach) beyond_lo += h;
+    else if (a >= lo && a < hi) inside += h;
+  }
+  // Cross-sections per mm of length, relative to the torso's.
+  const double torso_per_mm = inside / std::max(hi - lo, 1.0);
+  const double hi_share = beyond_hi / reach / std::max(torso_per_mm, 1e-9);
+  const double lo_share = beyond_lo / reach / std::max(torso_per_mm, 1e-9);
+  constexpr double kSeen = 0.05;   // below this, that end is cut off (or bare couch)
+  constexpr double kClear = 0.15;  // the two ends must differ by this much to decide
+  const bool hi_seen = hi_share > kSeen, lo_seen = lo_share > kSeen;
+  if (hi_seen && lo_seen) {
+    if (std::abs(hi_share - lo_share) < kClear) return 0;
+    return hi_share < lo_share ? +1 : -1;
+  }
+  if (hi_seen) return hi_share < params_.narrow_share ? +1 : -1;
+  if (lo_seen) return lo_share < params_.narrow_share ? -1 : +1;
+  return 0;
+}
+
 SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane& couch, SessionGeometry& out) {
   // A provisional in-plane basis (e1, e2) so that heights and plane positions are cheap.
   const Eigen::Vector3d up = couch.normal;  // towards the camera
@@ -175,14 +240,27 @@ SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane
   Eigen::Vector2d axis = eig.eigenvectors().col(1);  // largest eigenvalue
 
   // Sign the long axis towards the head: moving along +axis must move the pixel towards the
-  // configured image direction of the head.
-  const Eigen::Vector2d head_dir = head_image_direction(params_.head);
-  double agreement = 0.0;
-  for (std::size_t i = 0; i < patient_.size(); ++i) {
-    const double along = (patient_[i].head<2>() - mean).dot(axis);
-    agreement += along * (pixels_[i].cast<double>() - pixel_mean).dot(head_dir);
+  // image direction of the head, configured or (kAuto) found from the body's shape.
+  bool sign_known = false;
+  out.head_found_automatically = false;
+  if (params_.head == HeadDirection::kAuto) {
+    const int head_side = head_side_along(mean, axis);
+    if (head_side != 0) {
+      if (head_side < 0) axis = -axis;
+      sign_known = true;
+      out.head_found_automatically = true;
+    }
   }
-  if (agreement < 0.0) axis = -axis;
+  if (!sign_known) {
+    const Eigen::Vector2d head_dir =
+        head_image_direction(params_.head == HeadDirection::kAuto ? params_.head_fallback : params_.head);
+    double agreement = 0.0;
+    for (std::size_t i = 0; i < patient_.size(); ++i) {
+      const double along = (patient_[i].head<2>() - mean).dot(axis);
+      agreement += along * (pixels_[i].cast<double>() - pixel_mean).dot(head_dir);
+    }
+    if (agreement < 0.0) axis = -axis;
+  }
 
   const Eigen::Vector3d rho0 = (axis.x() * e1 + axis.y() * e2).normalized();
   const Eigen::Vector3d rho1 = up.cross(rho0);
@@ -200,34 +278,15 @@ SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane
     const double r1 = d.x() * -axis.y() + d.y() * axis.x();  // rho1 = up x rho0 in plane terms
     p = Eigen::Vector3d(r0, r1, p.z());
   }
-  // Sanity of the rho1 sign convention above: rho1 = up x rho0 equals (-a_y, a_x) in (e1, e2)
-  // because e2 = up x e1.
+  // rho1 = up x rho0 is (-a_y, a_x) in (e1, e2) because e2 = up x e1.
 
-  // Torso extent along rho0: the longest run of profile bins whose summed height
-  // (a cross-section proxy) is at least torso_profile_share of the largest bin's.
+  // Torso extent along rho0.
   scratch_.clear();
   for (const auto& p : patient_) scratch_.push_back(p.x());
   const double r0_min = percentile(scratch_, 0.0), r0_max = percentile(scratch_, 1.0);
-  const auto bins = static_cast<std::size_t>(std::ceil((r0_max - r0_min) / params_.profile_bin_mm)) + 1;
-  profile_.assign(bins, 0.0);
-  for (const auto& p : patient_) profile_[static_cast<std::size_t>((p.x() - r0_min) / params_.profile_bin_mm)] += p.z();
-  const double peak = *std::max_element(profile_.begin(), profile_.end());
-  std::size_t best_start = 0, best_len = 0;
-  for (std::size_t i = 0; i < bins;) {
-    if (profile_[i] < params_.torso_profile_share * peak) {
-      ++i;
-      continue;
-    }
-    std::size_t j = i;
-    while (j < bins && profile_[j] >= params_.torso_profile_share * peak) ++j;
-    if (j - i > best_len) {
-      best_len = j - i;
-      best_start = i;
-    }
-    i = j;
-  }
-  const double torso_lo = r0_min + static_cast<double>(best_start) * params_.profile_bin_mm;
-  const double torso_hi = torso_lo + static_cast<double>(best_len) * params_.profile_bin_mm;
+  along_.resize(patient_.size());
+  for (std::size_t i = 0; i < patient_.size(); ++i) along_[i] = patient_[i].x();
+  const auto [torso_lo, torso_hi] = torso_run(r0_min, r0_max, along_);
 
   scratch_.clear();
   for (const auto& p : patient_)

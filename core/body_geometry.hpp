@@ -9,6 +9,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -22,7 +23,8 @@ inline constexpr int kMaxRegions = 16;
 inline constexpr std::size_t kRegionNameCapacity = 32;
 
 // Where the patient's head lies in the image (fixed by the room's set-up).
-enum class HeadDirection { kImageTop, kImageBottom, kImageLeft, kImageRight };
+// kAuto: found from the body's shape (see BodySegmenter::establish).
+enum class HeadDirection { kAuto, kImageTop, kImageBottom, kImageLeft, kImageRight };
 
 struct CouchFrame {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // rows: rho0, rho1, rho2 in camera coordinates
@@ -57,6 +59,8 @@ struct SessionGeometry {
   double torso_length_mm = 0, torso_width_mm = 0;
   // The torso box the regions are laid out in (couch coordinates, mm; width with margins).
   double torso_rho0_min_mm = 0, torso_rho0_max_mm = 0, torso_rho1_min_mm = 0, torso_rho1_max_mm = 0;
+  // How the head end was found: from the body's shape, or the configured (fallback) direction.
+  bool head_found_automatically = false;
 
   // Index of the region with this name, or -1.
   [[nodiscard]] int region_index(const char* name) const;
@@ -100,7 +104,10 @@ struct SegmentationParams {
   std::size_t min_patient_points = 500;
   double torso_profile_share = 0.6;  // torso: cross-section at least this share of the widest
   double profile_bin_mm = 10.0;
-  HeadDirection head = HeadDirection::kImageTop;
+  HeadDirection head = HeadDirection::kAuto;
+  HeadDirection head_fallback = HeadDirection::kImageTop;  // when kAuto cannot tell
+  double head_probe_mm = 150.0;  // kAuto: how far beyond each torso end to look
+  double narrow_share = 0.5;     // kAuto: a continuation narrower than this share of the torso is the neck
   RegionLayout layout;
 };
 
@@ -120,6 +127,12 @@ class BodySegmenter {
   std::vector<Eigen::Vector2i> pixels_;
   std::vector<double> scratch_;
   std::vector<double> profile_;
+  std::vector<double> along_;  // position of each patient point along the body axis
+
+  // [lo, hi) of the torso along the axis, given each point's position on it.
+  std::pair<double, double> torso_run(double r0_min, double r0_max, const std::vector<double>& along);
+  // +1: the head is towards +axis, -1: towards -axis, 0: the shape cannot tell.
+  int head_side_along(const Eigen::Vector2d& mean, const Eigen::Vector2d& axis);
 };
 
 }  // namespace respgate

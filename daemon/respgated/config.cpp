@@ -108,6 +108,7 @@ KeySpec text(const std::string& key, const std::string& default_value, const std
 }
 
 HeadDirection parse_head(const std::string& s) {
+  if (s == "auto") return HeadDirection::kAuto;
   if (s == "image_bottom") return HeadDirection::kImageBottom;
   if (s == "image_left") return HeadDirection::kImageLeft;
   if (s == "image_right") return HeadDirection::kImageRight;
@@ -193,8 +194,10 @@ const std::vector<KeySpec>& key_specs() {
     // [pipeline]
     s.push_back(integer("pipeline.min_amplitude", "40", "Pixels with a lower amplitude are invalid", 0, 65535,
                         [](DaemonConfig& c, std::int64_t v) { c.pipeline.min_amplitude = static_cast<std::uint16_t>(v); }));
-    s.push_back(choice("pipeline.head_direction", "image_top", "Where the patient's head lies in the image",
-                       {"image_top", "image_bottom", "image_left", "image_right"},
+    s.push_back(choice("pipeline.head_direction", "auto",
+                       "Where the patient's head lies in the image; auto: found from the body's shape (neck narrower than the thighs), "
+                       "image_top when the shape cannot tell",
+                       {"auto", "image_top", "image_bottom", "image_left", "image_right"},
                        [](DaemonConfig& c, const std::string& v) { c.pipeline.segmentation.head = parse_head(v); }));
     s.push_back(real("pipeline.patient_min_height_mm", "30.0", "Points this far above the couch belong to the patient", 5.0,
                      200.0, [](DaemonConfig& c, double v) { c.pipeline.segmentation.min_height_mm = v; }));

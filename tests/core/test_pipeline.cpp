@@ -2,6 +2,7 @@
 // and process() allocates nothing once the session geometry is established.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -137,4 +138,36 @@ TEST_CASE("pipeline: process() allocates nothing once the session geometry is es
   t_count_allocations = false;
   CHECK(t_allocations == 0);
 #endif
+}
+
+TEST_CASE("pipeline: the head end is found from the body's shape, whichever way the camera is turned") {
+  for (const bool turned : {false, true}) {
+    PhantomConfig pc;
+    pc.realtime_pacing = false;
+    pc.p1 = pc.p2 = 0.0;  // radially symmetric optics: turning the image by 180 degrees is a camera rotation
+    SimPhantom phantom(pc);
+    PipelineConfig cfg;
+    cfg.segmentation.head = HeadDirection::kAuto;
+    cfg.segmentation.head_fallback = HeadDirection::kImageBottom;  // wrong for the unturned camera
+    Pipeline pipeline(phantom.intrinsics(), cfg);
+    Frame frame;
+    frame.resize(pc.width, pc.height);
+    FrameResult r;
+    for (int k = 0; k < 3; ++k) {
+      REQUIRE(phantom.read(frame, std::chrono::milliseconds(10)) == ReadStatus::kFrame);
+      if (turned) {  // the camera turned by 180 degrees about its axis: the head at the image bottom
+        std::reverse(frame.depth.begin(), frame.depth.end());
+        std::reverse(frame.amplitude.begin(), frame.amplitude.end());
+      }
+      pipeline.process(frame, true, 0, r);
+    }
+    const auto& g = pipeline.geometry();
+    REQUIRE(g.has_value());
+    CHECK(g->head_found_automatically);
+    Eigen::Vector3d head = phantom.camera_to_world().linear().transpose() * Eigen::Vector3d::UnitX();
+    if (turned) head = Eigen::Vector3d(-head.x(), -head.y(), head.z());
+    INFO((turned ? "turned" : "upright") << ": rho0 . head = " << g->frame.rotation.row(0).dot(head.transpose()));
+    CHECK(g->frame.rotation.row(0).dot(head.transpose()) > 0.99);
+    CHECK(g->regions[0].name_str() == "thorax");
+  }
 }
