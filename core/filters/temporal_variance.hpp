@@ -38,7 +38,11 @@ struct TemporalVarianceParams {
   int frames = 8;                   // window: 0.4 s at 20 Hz
   int min_samples = 3;              // fewer valid samples in the window: the pixel passes
   VarianceThreshold mode = VarianceThreshold::kRelative;
-  double relative_threshold = 4.0;  // kRelative: variance / sigma(a)^2 (4: std dev over 2 sigma)
+  // kRelative: variance / sigma(a)^2. 16 (std dev over 4 sigma) rather than a tighter 4: with
+  // a camera noisier than its noise model, a tight threshold drops random valid pixels every
+  // frame, and the holes make the volume signal noisy (measured: volume correlation ~0 at 10 mm
+  // noise with 4, 0.95 with 16; see tests/eval).
+  double relative_threshold = 16.0;
   double absolute_threshold_mm2 = 400.0;  // kAbsolute: variance in mm^2
   DepthNoiseModel noise;
   static constexpr int kMaxFrames = 64;

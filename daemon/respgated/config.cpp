@@ -264,7 +264,7 @@ const std::vector<KeySpec>& key_specs() {
                          c.pipeline.filters.temporal_variance.mode =
                              v == "absolute" ? VarianceThreshold::kAbsolute : VarianceThreshold::kRelative;
                        }));
-    s.push_back(real("filters.variance_relative_threshold", "4.0",
+    s.push_back(real("filters.variance_relative_threshold", "16.0",
                      "Temporal variance, relative: invalid when the variance exceeds this many times sigma(amplitude)^2", 1.0,
                      1000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.relative_threshold = v; }));
     s.push_back(real("filters.variance_absolute_mm2", "400.0", "Temporal variance, absolute: invalid above this variance, mm^2",

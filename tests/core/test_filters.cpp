@@ -325,7 +325,12 @@ TEST_CASE("filters: the temporal-variance filter removes most flying pixels of t
   const int w = pc.width, h = pc.height;
   Frame in, ref_flying, ref, out;
   in.resize(w, h), ref_flying.resize(w, h), ref.resize(w, h), out.resize(w, h);
-  FilterChain chain(FilterConfig{}, w, h);  // the defaults: mask + temporal variance
+  // The defaults, with the threshold at 4 sigma^2: the phantom's noise matches the noise model
+  // exactly here. (The default, 16, leaves room for a camera noisier than its model: random
+  // valid pixels lost every frame would riddle the volume signal with holes.)
+  FilterConfig config;
+  config.temporal_variance.relative_threshold = 4.0;
+  FilterChain chain(config, w, h);
   const DepthNoiseModel noise;
   long flying = 0, flying_removed = 0, flying_big = 0, flying_big_removed = 0;
   long surface = 0, surface_lost = 0, edge_calm = 0, edge_calm_lost = 0;

@@ -113,6 +113,35 @@ int main(int argc, char** argv) {
     // At 3/min a 60 s session holds three breaths: use at least four.
     row(name, "> 0.8", run_session(pc, std::max(seconds, 4.0 * 60.0 / bpm)));
   }
+  {
+    // Chest breathing that turns abdominal half-way; the breathing type after a 20 s warm-up.
+    PhantomConfig pc = base;
+    pc.realtime_pacing = false;
+    pc.rate_bpm = 15.0;
+    pc.thorax_amplitude_mm = 10.0;
+    pc.abdomen_amplitude_mm = 3.0;
+    const double session_s = std::max(2.0 * seconds, 80.0);
+    pc.switch_breathing_after_s = session_s / 2.0;
+    SimPhantom phantom(pc);
+    Pipeline pipeline(phantom.intrinsics(), PipelineConfig{});
+    Frame frame;
+    frame.resize(pc.width, pc.height);
+    FrameResult result;
+    int judged = 0, correct = 0, unknown = 0;
+    for (int k = 0; k < static_cast<int>(session_s * pc.frame_rate_hz); ++k) {
+      if (phantom.read(frame, std::chrono::milliseconds(100)) != ReadStatus::kFrame) break;
+      pipeline.process(frame, true, 0, result);
+      const double t_s = static_cast<double>(frame.seq) / pc.frame_rate_hz;
+      if (t_s < 20.0) continue;
+      const BreathingType truth = t_s < pc.switch_breathing_after_s ? BreathingType::kChest : BreathingType::kAbdominal;
+      ++judged;
+      correct += result.breathing.type == truth ? 1 : 0;
+      unknown += result.breathing.type == BreathingType::kUnknown ? 1 : 0;
+    }
+    std::printf("\nBreathing type, %.0f s session switching from chest (10 mm vs 3 mm) to abdominal at %.0f s, after a 20 s "
+                "warm-up: %.1f%% of %d frames correct (%d unknown)\n",
+                session_s, pc.switch_breathing_after_s, 100.0 * correct / std::max(judged, 1), judged, unknown);
+  }
   PhantomConfig rigid = base;
   rigid.thorax_amplitude_mm = rigid.abdomen_amplitude_mm = 0.0;
   const Stats s = run_session(rigid, seconds);
