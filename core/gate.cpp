@@ -13,6 +13,33 @@ void Gate::reset() { *this = Gate(config_); }
 
 void Gate::reset_baseline() { have_reference_ = false; }
 
+// [commands/issue 4] Parameter setters.
+bool Gate::set_amplitude_window(double lower, double upper) {
+  if (!std::isfinite(lower) || !std::isfinite(upper) || !(lower < upper)) return false;
+  config_.window_lower = lower;
+  config_.window_upper = upper;
+  config_.mode = GateMode::kAmplitude;
+  inside_ = false;
+  return true;
+}
+
+bool Gate::set_phase_window(double lower, double upper) {
+  const auto unit = [](double v) { return std::isfinite(v) && v >= 0.0 && v <= 1.0; };
+  if (!unit(lower) || !unit(upper) || lower == upper) return false;
+  config_.phase_lower = lower;
+  config_.phase_upper = upper;
+  config_.mode = GateMode::kPhase;
+  return true;
+}
+
+bool Gate::set_surrogate(int region_index, GatingQuantity quantity) {
+  if (region_index < 0) return false;
+  config_.region_index = region_index;
+  config_.quantity = quantity;
+  reset();
+  return true;
+}
+
 bool Gate::in_window(double relative, double amplitude) {
   double lower = config_.window_lower, upper = config_.window_upper, h = config_.hysteresis;
   if (config_.window_unit == WindowUnit::kPercentOfAmplitude) {

@@ -80,6 +80,16 @@ class Gate {
   GateOutput update(const GateInput& in);
   void reset();           // forget everything: learning again
   void reset_baseline();  // the next baseline becomes the reference (after a couch shift)
+  // [commands/issue 4] Parameter changes (operator commands, applied between frames).
+  // Each returns false and changes nothing when the values are invalid. None allocates.
+  // Amplitude window (GateConfig::window_unit), lower < upper, finite; switches to amplitude
+  // gating; the beam must enter the new window through its inner (hysteresis) edge again.
+  bool set_amplitude_window(double lower, double upper);
+  // Phase window in 0..1, lower != upper (lower > upper: across end of inhale); switches to
+  // phase gating.
+  bool set_phase_window(double lower, double upper);
+  // A new surrogate: the gate forgets everything and learns its cycles anew (reset()).
+  bool set_surrogate(int region_index, GatingQuantity quantity);
   [[nodiscard]] State state() const { return state_; }
   [[nodiscard]] const GateConfig& config() const { return config_; }
 

@@ -131,6 +131,31 @@ void Pipeline::process_missing_frame(std::int64_t now_ns, bool armed, HoldMask r
   decide(now_ns, armed, reasons | kHoldNoFreshFrame, out);
 }
 
+// [commands/issue 4] Operator commands. config_.gate follows the gate's own configuration.
+bool Pipeline::set_amplitude_window(double lower, double upper) {
+  if (!gate_.set_amplitude_window(lower, upper)) return false;
+  config_.gate = gate_.config();
+  return true;
+}
+
+bool Pipeline::set_phase_window(double lower, double upper) {
+  if (!gate_.set_phase_window(lower, upper)) return false;
+  config_.gate = gate_.config();
+  return true;
+}
+
+bool Pipeline::set_surrogate(int region_index, GatingQuantity quantity) {
+  const int count = geometry_ ? geometry_->region_count : kMaxRegions;
+  if (region_index < 0 || region_index >= count) return false;
+  if (!gate_.set_surrogate(region_index, quantity)) return false;
+  config_.gate = gate_.config();
+  config_.gate_region_name.clear();  // the index rules from now on (clear() keeps the buffer)
+  gate_region_index_ = region_index;
+  return true;
+}
+
+void Pipeline::reset_baseline() { gate_.reset_baseline(); }
+
 void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResult& out) {
   GateInput in;
   in.t_ns = t_ns;
@@ -152,6 +177,9 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
   out.baseline = g.baseline;
   out.window_lower = config_.gate.window_lower;
   out.window_upper = config_.gate.window_upper;
+  // [commands/issue 4] Before the geometry, a region still known only by name is unresolved (-1).
+  out.gating_region_index = geometry_ || config_.gate_region_name.empty() ? (geometry_ ? gate_region_index_ : config_.gate.region_index) : -1;
+  out.gating_quantity = config_.gate.quantity;
   out.breathing_rate_bpm = g.rate_bpm;
   out.phase = g.phase;
 }

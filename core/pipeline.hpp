@@ -63,6 +63,10 @@ struct FrameResult {
   BreathingAnalysisResult breathing;  // [regions/issue 3] per-region energy, alpha, type
   std::array<float, kMaxTruthChannels> truth{};
   int truth_count = 0;
+  // [commands/issue 4] The surrogate this decision used (it can change by command);
+  // -1: not from the pipeline (a hold decided by the daemon).
+  int gating_region_index = -1;
+  GatingQuantity gating_quantity = GatingQuantity::kDisplacement;
 };
 
 class Pipeline {
@@ -73,6 +77,19 @@ class Pipeline {
   void process(const Frame& frame, bool armed, HoldMask upstream, FrameResult& out);
   // No frame arrived in time: a decision that holds, keeping the last signals.
   void process_missing_frame(std::int64_t now_ns, bool armed, HoldMask reasons, FrameResult& out);
+
+  // [commands/issue 4] Operator commands, applied between frames (never during process()).
+  // Each returns false and changes nothing when the values are invalid; none allocates.
+  // See Gate::set_amplitude_window / set_phase_window.
+  bool set_amplitude_window(double lower, double upper);
+  bool set_phase_window(double lower, double upper);
+  // The gating region (index into the session's regions, the layout's order) and quantity;
+  // the gate learns the new surrogate's cycles from scratch. Also before the session geometry
+  // is established (the index then replaces gate_region_name).
+  bool set_surrogate(int region_index, GatingQuantity quantity);
+  void reset_baseline();
+  [[nodiscard]] const GateConfig& gate_config() const { return gate_.config(); }
+  [[nodiscard]] int gating_region_index() const { return gate_region_index_; }
 
   [[nodiscard]] const std::optional<SessionGeometry>& geometry() const { return geometry_; }
   [[nodiscard]] std::vector<std::string> region_names() const;

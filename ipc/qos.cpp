@@ -70,6 +70,26 @@ QosPtr sample() {
   return q;
 }
 
+// [commands/issue 4]
+constexpr dds_duration_t kCommandMaxBlocking_ns = DDS_MSECS(100);
+constexpr int32_t kCommandAckDepth = 16;
+
+QosPtr command() {
+  QosPtr q = make_qos();
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kCommandMaxBlocking_ns);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+  // Per writer, samples in the order written (the default, stated).
+  dds_qset_destination_order(q.get(), DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
+  return q;
+}
+
+QosPtr command_ack() {
+  QosPtr q = reliable_keep_last(kCommandAckDepth);
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+  return q;
+}
+
 }  // namespace
 
 QosPtr decision_writer(std::chrono::nanoseconds frame_period) { return decision(frame_period); }
@@ -81,5 +101,10 @@ QosPtr sample_reader() { return sample(); }
 
 QosPtr status_writer() { return status(); }
 QosPtr status_reader() { return status(); }
+
+QosPtr command_writer() { return command(); }
+QosPtr command_reader() { return command(); }
+QosPtr command_ack_writer() { return command_ack(); }
+QosPtr command_ack_reader() { return command_ack(); }
 
 }  // namespace respgate::ipc::qos

@@ -39,5 +39,17 @@ QosPtr sample_reader();
 QosPtr status_writer();
 QosPtr status_reader();
 
+// [commands/issue 4] Command: reliable, keep-all, volatile. Commands are events: none may be
+// lost in a burst and each issuer's (each instance's) commands arrive in order. The writer
+// blocks at most kCommandMaxBlocking (100 ms) when the daemon does not take them.
+// Volatile: a command written before the daemon's reader matched is not delivered (the
+// sender waits for the match first, see respgatectl).
+QosPtr command_writer();
+QosPtr command_reader();
+// CommandAck: reliable, keep-last 16 per (room, issuer) instance, volatile: an issuer's burst
+// of acks is not overwritten before it takes them.
+QosPtr command_ack_writer();
+QosPtr command_ack_reader();
+
 }  // namespace qos
 }  // namespace respgate::ipc

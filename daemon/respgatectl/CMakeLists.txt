@@ -1,6 +1,7 @@
 # respgatectl: the operator's and physicist's tool. One source file per subcommand
 # (see command.hpp); the rest are small shared helpers.
 add_executable(respgatectl
+  commands.cpp
   main.cpp
   monitor.cpp
   status.cpp

@@ -17,12 +17,19 @@ using AddCommand = respgate::ctl::Command (*)(CLI::App&);
 constexpr AddCommand kCommands[] = {
     respgate::ctl::add_monitor_command,
     respgate::ctl::add_status_command,
+    // [commands/issue 4]
+    respgate::ctl::add_arm_command,
+    respgate::ctl::add_disarm_command,
+    respgate::ctl::add_set_window_command,
+    respgate::ctl::add_set_phase_window_command,
+    respgate::ctl::add_set_surrogate_command,
+    respgate::ctl::add_reset_baseline_command,
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"respgatectl: monitor and query respgated, the respiratory gating daemon"};
+  CLI::App app{"respgatectl: monitor, query and command respgated, the respiratory gating daemon"};
   respgate::ctl::GlobalOptions globals;
   app.add_option("--room", globals.room, "treatment room (DDS key room_id)")
       ->capture_default_str();

@@ -1,6 +1,8 @@
 # respgated: the library holds everything but main(), so tests can use the pieces.
 add_library(respgated_lib STATIC
   acquisition_loop.cpp
+  command_loop.cpp
+  commands.cpp
   config.cpp
   couch_check_loop.cpp
   dds_messages.cpp

@@ -2,6 +2,8 @@
 // DDS, logging, signals and systemd together; the computation itself lives in core/.
 //
 //   acquisition (RT) -> [frame pool rings] -> processing (RT) -> [result ring] -> publisher -> DDS
+//   DDS Command -> command thread -> [command ring] -> processing (between frames) -> [outcome
+//   ring] -> command thread -> DDS CommandAck                     [commands/issue 4]
 //   main thread: signals, systemd notify/watchdog, duration
 #include <csignal>
 #include <cstdio>
@@ -16,6 +18,7 @@
 #include <systemd/sd-daemon.h>
 
 #include "daemon/respgated/acquisition_loop.hpp"
+#include "daemon/respgated/command_loop.hpp"  // [commands/issue 4]
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/couch_check_loop.hpp"
@@ -111,6 +114,7 @@ int main(int argc, char** argv) {
     auto timings = std::make_unique<TimingRing>();
     auto snapshots = std::make_unique<SnapshotPool>(source->intrinsics().width, source->intrinsics().height);
     auto couch_monitor = std::make_unique<CouchMonitor>(source->intrinsics(), cfg.pipeline.couch);
+    auto command_channel = std::make_unique<CommandChannel>();  // [commands/issue 4]
     SharedState state;
     state.armed = cfg.arm_at_start;
     PublisherHealth health;
@@ -137,6 +141,14 @@ int main(int argc, char** argv) {
     proc_options.frame_timeout_periods = cfg.frame_timeout_periods;
     proc_options.snapshot_every_frames = static_cast<std::uint64_t>(std::max(1.0, cfg.couch_check_period_s * frame_rate_hz));
 
+    // [commands/issue 4]
+    CommandLoopOptions cmd_options;
+    cmd_options.context.room_id = cfg.room_id;
+    cmd_options.context.region_names = pub_options.region_names;
+    cmd_options.context.window_unit = cfg.pipeline.gate.window_unit;
+    cmd_options.context.hysteresis = cfg.pipeline.gate.hysteresis;
+    cmd_options.initial_state = snapshot_gate_state(*pipeline, cfg.arm_at_start);
+
     AcquisitionOptions acq_options;
     acq_options.realtime = cfg.realtime;
     acq_options.rt_priority = cfg.rt_priority;
@@ -149,7 +161,9 @@ int main(int argc, char** argv) {
     state.processing.beat(monotonic_ns());
     state.acquisition.beat(monotonic_ns());
     std::thread publisher([&] { run_publisher(participant, *results, *timings, state, health, pub_options); });
-    std::thread processing([&] { run_processing(*pipeline, *pool, *results, *timings, *snapshots, state, proc_options); });
+    std::thread processing(
+        [&] { run_processing(*pipeline, *pool, *results, *timings, *snapshots, *command_channel, state, proc_options); });
+    std::thread commands([&] { run_commands(participant, *command_channel, state, cmd_options); });  // [commands/issue 4]
     std::thread couch_check([&] { run_couch_check(*couch_monitor, *snapshots, state); });
     std::thread acquisition([&] { run_acquisition(*source, *pool, state, acq_options); });
 
@@ -201,11 +215,15 @@ int main(int argc, char** argv) {
     acquisition.join();
     processing.join();
     couch_check.join();
+    commands.join();  // [commands/issue 4]
     publisher.join();
     spdlog::info("stopped: {} frames received, {} dropped, {} processed, {} decisions published ({} without a frame), "
                  "{} results dropped",
                  state.frames_received.load(), state.frames_dropped.load(), state.frames_processed.load(),
                  state.decisions_published.load(), state.missing_frame_decisions.load(), state.results_dropped.load());
+    spdlog::info("commands: {} received, {} accepted, {} refused; {} for other rooms ignored",  // [commands/issue 4]
+                 state.commands_received.load(), state.commands_accepted.load(), state.commands_refused.load(),
+                 state.commands_other_room.load());
   } catch (const std::exception& e) {
     spdlog::critical("fatal: {}", e.what());
     spdlog::shutdown();

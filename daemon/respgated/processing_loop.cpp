@@ -6,7 +6,8 @@
 namespace respgate {
 
 void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
-                    SnapshotPool& snapshots, SharedState& state, const ProcessingOptions& options) {
+                    SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
+                    const ProcessingOptions& options) {
   name_this_thread("rg-process");
   if (options.realtime) state.realtime_processing = make_this_thread_realtime(options.rt_priority);
 
@@ -18,9 +19,22 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     if (!results.try_push(r)) state.results_dropped.fetch_add(1, std::memory_order_relaxed);
   };
 
+  // [commands/issue 4] Between frames only: every command waiting is applied before the next
+  // decision, judged against the newest decision's beam state.
+  bool beam_enabled = false;
+  const auto apply_commands = [&](std::int64_t now_ns) {
+    GateCommand command;
+    while (commands.commands.try_pop(command)) {
+      const CommandOutcome outcome = apply_gate_command(pipeline, state.armed, beam_enabled, command, now_ns);
+      // Cannot fail: the command thread never has more commands outstanding than the ring holds.
+      static_cast<void>(commands.outcomes.try_push(outcome));
+    }
+  };
+
   while (state.running.load(std::memory_order_relaxed)) {
     const std::int64_t now = monotonic_ns();
     state.processing.beat(now);
+    apply_commands(now);  // [commands/issue 4]
     DaemonFramePool::Index slot = 0;
     if (pool.take_filled(slot)) {
       const Frame& frame = pool.frame(slot);
@@ -40,6 +54,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
         snapshots.publish_filled(snap);
       }
       pool.release(slot);  // cannot fail: the free ring holds every slot
+      beam_enabled = result.beam_enable;  // [commands/issue 4]
       push(result);
       if (!timings.try_push(static_cast<std::uint32_t>(std::min<std::int64_t>(t1 - t0, UINT32_MAX))))
         state.timings_dropped.fetch_add(1, std::memory_order_relaxed);
@@ -51,6 +66,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     if (now - last_frame_ns > timeout_ns && now - last_decision_ns >= options.frame_period_ns) {
       HoldMask reasons = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
       pipeline.process_missing_frame(now, state.armed.load(std::memory_order_relaxed), reasons, result);
+      beam_enabled = result.beam_enable;  // [commands/issue 4]
       push(result);
       state.missing_frame_decisions.fetch_add(1, std::memory_order_relaxed);
       last_decision_ns = now;

@@ -3,7 +3,10 @@
 // pushes one FrameResult per frame to the publisher. When no frame arrives within the frame
 // timeout it decides HOLD (no_fresh_frame) once per frame period, so the gate never goes
 // silent. Never allocates, locks or logs in steady state.
+// [commands/issue 4] Operator commands from commands.commands are applied between frames
+// (before the next frame or missing-frame decision) and answered on commands.outcomes.
 #include "core/pipeline.hpp"
+#include "daemon/respgated/commands.hpp"  // [commands/issue 4]
 #include "daemon/respgated/shared_state.hpp"
 
 namespace respgate {
@@ -18,6 +21,7 @@ struct ProcessingOptions {
 };
 
 void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
-                    SnapshotPool& snapshots, SharedState& state, const ProcessingOptions& options);
+                    SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
+                    const ProcessingOptions& options);
 
 }  // namespace respgate

@@ -28,12 +28,19 @@ class Publisher {
         status_qos_(ipc::qos::status_writer()),
         decisions_(participant, decision_qos_.get()),
         samples_(participant, sample_qos_.get()),
-        status_(participant, status_qos_.get()) {
+        status_(participant, status_qos_.get()),
+        gating_region_(options.gating_region),      // [commands/issue 4]
+        gating_quantity_(options.gating_quantity) {
     timings_ns_.reserve(4096);
   }
 
   void publish(const FrameResult& r, std::int64_t now_ns) {
-    DecisionContext ctx{options_.room_id, options_.gating_region, options_.gating_quantity, ++decision_seq_, now_ns, utc_ns()};
+    // [commands/issue 4] The surrogate can change by command: the result names the one it used.
+    if (r.gating_region_index >= 0 && static_cast<std::size_t>(r.gating_region_index) < options_.region_names.size()) {
+      gating_region_ = options_.region_names[static_cast<std::size_t>(r.gating_region_index)];
+      gating_quantity_ = r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
+    }
+    DecisionContext ctx{options_.room_id, gating_region_, gating_quantity_, ++decision_seq_, now_ns, utc_ns()};
     const respgate_v1_GatingDecision d = to_decision(r, ctx);
     try {
       decisions_.write(d);
@@ -121,6 +128,7 @@ class Publisher {
   ipc::Writer<respgate_v1_GatingDecision> decisions_;
   ipc::Writer<respgate_v1_RespiratorySample> samples_;
   ipc::Writer<respgate_v1_DaemonStatus> status_;
+  std::string gating_region_, gating_quantity_;  // [commands/issue 4] of the newest pipeline result
   std::array<respgate_v1_RegionSignal, kMaxRegions> region_storage_{};
   std::vector<std::uint32_t> timings_ns_;
   std::uint64_t decision_seq_ = 0;

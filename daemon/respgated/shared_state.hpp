@@ -45,6 +45,13 @@ struct SharedState {
   std::atomic<std::int64_t> last_decision_published_ns{0};
   std::atomic<std::uint32_t> last_hold_reasons{0};
 
+  // [commands/issue 4] Operator commands (command thread). armed above is written by the
+  // processing thread (an arm/disarm command, between frames) once the threads run.
+  std::atomic<std::uint64_t> commands_received{0};    // of this room
+  std::atomic<std::uint64_t> commands_accepted{0};
+  std::atomic<std::uint64_t> commands_refused{0};
+  std::atomic<std::uint64_t> commands_other_room{0};  // ignored silently
+
   // The couch plane the session's regions were frozen on: written once by processing, before
   // session_couch_ready is set (release); read by the couch re-check after it (acquire).
   Plane session_couch;

@@ -16,3 +16,10 @@ add_dependencies(test_linac_client respgated respgate-linac)
 
 respgate_add_test(test_couch_moved SOURCES test_couch_moved.cpp LIBS respgate_ipc respgate_core TIMEOUT 90 LABELS integration)
 add_dependencies(test_couch_moved respgated)
+
+# [commands/issue 4] Operator commands: validation (pure) and end to end (daemon + respgatectl).
+respgate_add_test(test_command_validation SOURCES test_command_validation.cpp LIBS respgated_lib TIMEOUT 30)
+
+respgate_add_test(test_commands SOURCES test_commands.cpp
+  LIBS respgate_ipc respgate_core TIMEOUT 180 LABELS integration)
+add_dependencies(test_commands respgated respgatectl)

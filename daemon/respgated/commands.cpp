@@ -1,0 +1,211 @@
+// [commands/issue 4] Validation (command thread) and application (processing thread).
+#include "daemon/respgated/commands.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <string_view>
+
+#include "core/pipeline.hpp"
+#include "ipc/topics.hpp"
+
+namespace respgate {
+
+namespace {
+
+struct KindName {
+  CommandKind kind;
+  const char* name;
+};
+constexpr KindName kKinds[] = {
+    {CommandKind::kArm, "arm"},
+    {CommandKind::kDisarm, "disarm"},
+    {CommandKind::kSetAmplitudeWindow, "set_amplitude_window"},
+    {CommandKind::kSetPhaseWindow, "set_phase_window"},
+    {CommandKind::kSetSurrogate, "set_surrogate"},
+    {CommandKind::kResetBaseline, "reset_baseline"},
+};
+
+std::string show(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string quoted(std::string_view s) {
+  std::string out = "\"";
+  for (const char ch : s) out += (ch >= 0x20 && ch < 0x7f) ? ch : '?';  // never echo control bytes
+  return out + "\"";
+}
+
+// An amplitude window: finite, lower < upper, within range, wider than twice the hysteresis.
+std::string check_amplitude_window(double lower, double upper, const CommandContext& context) {
+  if (!std::isfinite(lower) || !std::isfinite(upper)) return "window edges must be finite numbers (got NaN or infinity)";
+  if (std::abs(lower) > kMaxWindowMagnitude || std::abs(upper) > kMaxWindowMagnitude)
+    return "window edges must lie within +-" + show(kMaxWindowMagnitude) + ", got [" + show(lower) + ", " + show(upper) + "]";
+  if (!(lower < upper)) return "window lower (" + show(lower) + ") must be below upper (" + show(upper) + ")";
+  // The gate enters through the window shrunk by the hysteresis at both edges.
+  if (context.window_unit == WindowUnit::kSignal && upper - lower <= 2.0 * context.hysteresis)
+    return "window [" + show(lower) + ", " + show(upper) + "] is not wider than twice the hysteresis (" +
+           show(context.hysteresis) + "): the beam could never enter";
+  return {};
+}
+
+std::string check_phase_window(double lower, double upper) {
+  if (!std::isfinite(lower) || !std::isfinite(upper)) return "phase window edges must be finite numbers (got NaN or infinity)";
+  if (lower < 0.0 || lower > 1.0 || upper < 0.0 || upper > 1.0)
+    return "phase window edges must lie in 0..1, got [" + show(lower) + ", " + show(upper) + "]";
+  if (lower == upper) return "phase window is empty (lower == upper == " + show(lower) + ")";
+  return {};  // lower > upper: a window across end of inhale, as in the configuration
+}
+
+}  // namespace
+
+const char* command_kind_name(CommandKind kind) {
+  for (const auto& k : kKinds)
+    if (k.kind == kind) return k.name;
+  return "?";
+}
+
+const char* gate_mode_name(GateMode mode) { return mode == GateMode::kPhase ? "phase" : "amplitude"; }
+
+const char* gating_quantity_name(GatingQuantity q) { return q == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm"; }
+
+const char* apply_refusal_text(ApplyRefusal r) {
+  switch (r) {
+    case ApplyRefusal::kNone: return "";
+    case ApplyRefusal::kBeamEnabled: return "beam enabled: disarm first";
+    case ApplyRefusal::kInvalidForSession: return "not valid for this session's regions";
+    case ApplyRefusal::kExpired: return "not applied within 1 s (processing busy); nothing changed";
+  }
+  return "refused";
+}
+
+bool CommandIdHistory::insert(const std::string& issuer, std::uint64_t id) {
+  ++clock_;
+  auto it = issuers_.find(issuer);
+  if (it == issuers_.end()) {
+    if (issuers_.size() >= kMaxIssuers) {
+      auto oldest = issuers_.begin();
+      for (auto i = issuers_.begin(); i != issuers_.end(); ++i)
+        if (i->second.last_heard < oldest->second.last_heard) oldest = i;
+      issuers_.erase(oldest);
+    }
+    it = issuers_.emplace(issuer, Issuer{}).first;
+  }
+  Issuer& entry = it->second;
+  entry.last_heard = clock_;
+  for (const std::uint64_t seen : entry.ids)
+    if (seen == id) return false;
+  if (entry.ids.size() >= kMaxIds) entry.ids.pop_front();
+  entry.ids.push_back(id);
+  return true;
+}
+
+std::string describe_command(const respgate_v1_Command& c) {
+  const std::string kind(ipc::bounded_view(c.kind));
+  if (kind == "set_amplitude_window" || kind == "set_phase_window")
+    return kind + " [" + show(c.lower) + ", " + show(c.upper) + "]";
+  if (kind == "set_surrogate")
+    return kind + " " + quoted(ipc::bounded_view(c.region)) + " " + quoted(ipc::bounded_view(c.quantity));
+  return quoted(kind).substr(1, kind.size());  // the kind itself, control bytes masked
+}
+
+Validation validate_command(const respgate_v1_Command& c, const CommandContext& context, CommandIdHistory& history) {
+  Validation v;
+  const std::string issuer(ipc::bounded_view(c.issuer));
+  if (issuer.empty()) {
+    v.reason = "issuer is empty: every command must name its issuer";
+    return v;
+  }
+  if (!history.insert(issuer, c.command_id)) {
+    v.reason = "duplicate command_id " + std::to_string(c.command_id) + " from this issuer: ignored";
+    return v;
+  }
+  const std::string_view kind = ipc::bounded_view(c.kind);
+  bool known = false;
+  for (const auto& k : kKinds)
+    if (kind == k.name) {
+      v.command.kind = k.kind;
+      known = true;
+    }
+  if (!known) {
+    v.reason = "unknown command kind " + quoted(kind.substr(0, 31)) +
+               " (arm, disarm, set_amplitude_window, set_phase_window, set_surrogate, reset_baseline)";
+    return v;
+  }
+  switch (v.command.kind) {
+    case CommandKind::kArm:
+    case CommandKind::kDisarm:
+    case CommandKind::kResetBaseline:
+      break;
+    case CommandKind::kSetAmplitudeWindow:
+      v.reason = check_amplitude_window(c.lower, c.upper, context);
+      break;
+    case CommandKind::kSetPhaseWindow:
+      v.reason = check_phase_window(c.lower, c.upper);
+      break;
+    case CommandKind::kSetSurrogate: {
+      const std::string_view region = ipc::bounded_view(c.region), quantity = ipc::bounded_view(c.quantity);
+      int index = -1;
+      for (std::size_t i = 0; i < context.region_names.size(); ++i)
+        if (context.region_names[i] == region) index = static_cast<int>(i);
+      if (index < 0) {
+        std::string list;
+        for (const auto& n : context.region_names) list += (list.empty() ? "" : ", ") + n;
+        v.reason = "unknown region " + quoted(region) + " (regions: " + list + ")";
+      } else if (quantity != "displacement_mm" && quantity != "volume_ml") {
+        v.reason = "unknown quantity " + quoted(quantity) + " (displacement_mm or volume_ml)";
+      } else {
+        v.command.region_index = index;
+        v.command.quantity = quantity == "volume_ml" ? GatingQuantity::kVolume : GatingQuantity::kDisplacement;
+      }
+      break;
+    }
+  }
+  if (!v.reason.empty()) return v;
+  v.command.lower = c.lower;
+  v.command.upper = c.upper;
+  v.valid = true;
+  return v;
+}
+
+GateStateSnapshot snapshot_gate_state(const Pipeline& pipeline, bool armed) {
+  const GateConfig& g = pipeline.gate_config();
+  GateStateSnapshot s;
+  s.armed = armed;
+  s.mode = g.mode;
+  s.window_lower = g.window_lower;
+  s.window_upper = g.window_upper;
+  s.phase_lower = g.phase_lower;
+  s.phase_upper = g.phase_upper;
+  s.region_index = g.region_index;
+  s.quantity = g.quantity;
+  return s;
+}
+
+CommandOutcome apply_gate_command(Pipeline& pipeline, std::atomic<bool>& armed, bool beam_enabled, const GateCommand& command,
+                                  std::int64_t now_ns) {
+  CommandOutcome out;
+  out.token = command.token;
+  const bool parameter = command.kind != CommandKind::kArm && command.kind != CommandKind::kDisarm;
+  if (now_ns - command.queued_ns > kCommandExpiry_ns) {
+    out.refusal = ApplyRefusal::kExpired;
+  } else if (parameter && beam_enabled) {
+    out.refusal = ApplyRefusal::kBeamEnabled;  // DESIGN.md principle 4: not under an enabled beam
+  } else {
+    bool ok = true;
+    switch (command.kind) {
+      case CommandKind::kArm: armed.store(true, std::memory_order_relaxed); break;
+      case CommandKind::kDisarm: armed.store(false, std::memory_order_relaxed); break;
+      case CommandKind::kSetAmplitudeWindow: ok = pipeline.set_amplitude_window(command.lower, command.upper); break;
+      case CommandKind::kSetPhaseWindow: ok = pipeline.set_phase_window(command.lower, command.upper); break;
+      case CommandKind::kSetSurrogate: ok = pipeline.set_surrogate(command.region_index, command.quantity); break;
+      case CommandKind::kResetBaseline: pipeline.reset_baseline(); break;
+    }
+    if (!ok) out.refusal = ApplyRefusal::kInvalidForSession;
+  }
+  out.state = snapshot_gate_state(pipeline, armed.load(std::memory_order_relaxed));
+  return out;
+}
+
+}  // namespace respgate

@@ -1,0 +1,160 @@
+// [commands/issue 4] The command validation (pure: no DDS, no threads) and the gate's setters.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/gate.hpp"
+#include "daemon/respgated/commands.hpp"
+#include "ipc/topics.hpp"
+
+using namespace respgate;
+
+namespace {
+
+CommandContext context() {
+  CommandContext c;
+  c.room_id = "r1";
+  c.region_names = {"thorax", "abdomen"};
+  c.window_unit = WindowUnit::kSignal;
+  c.hysteresis = 0.2;
+  return c;
+}
+
+respgate_v1_Command command(const char* kind, std::uint64_t id, double lower = 0.0, double upper = 0.0, const char* region = "",
+                            const char* quantity = "") {
+  respgate_v1_Command c{};
+  ipc::copy_bounded(c.room_id, "r1");
+  ipc::copy_bounded(c.issuer, "tester");
+  c.command_id = id;
+  ipc::copy_bounded(c.kind, kind);
+  c.lower = lower;
+  c.upper = upper;
+  ipc::copy_bounded(c.region, region);
+  ipc::copy_bounded(c.quantity, quantity);
+  return c;
+}
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+}  // namespace
+
+TEST_CASE("valid commands pass with their arguments") {
+  const CommandContext ctx = context();
+  CommandIdHistory h;
+  auto v = validate_command(command("arm", 1), ctx, h);
+  CHECK(v.valid);
+  CHECK(v.command.kind == CommandKind::kArm);
+  CHECK(validate_command(command("disarm", 2), ctx, h).command.kind == CommandKind::kDisarm);
+  CHECK(validate_command(command("reset_baseline", 3), ctx, h).valid);
+  v = validate_command(command("set_amplitude_window", 4, -1.5, 3.0), ctx, h);
+  REQUIRE(v.valid);
+  CHECK(v.command.kind == CommandKind::kSetAmplitudeWindow);
+  CHECK(v.command.lower == -1.5);
+  CHECK(v.command.upper == 3.0);
+  CHECK(validate_command(command("set_phase_window", 5, 0.3, 0.7), ctx, h).valid);
+  CHECK(validate_command(command("set_phase_window", 6, 0.9, 0.1), ctx, h).valid);  // across end of inhale
+  CHECK(validate_command(command("set_phase_window", 7, 0.0, 1.0), ctx, h).valid);
+  v = validate_command(command("set_surrogate", 8, 0, 0, "thorax", "volume_ml"), ctx, h);
+  REQUIRE(v.valid);
+  CHECK(v.command.region_index == 0);
+  CHECK(v.command.quantity == GatingQuantity::kVolume);
+  v = validate_command(command("set_surrogate", 9, 0, 0, "abdomen", "displacement_mm"), ctx, h);
+  REQUIRE(v.valid);
+  CHECK(v.command.region_index == 1);
+  CHECK(v.command.quantity == GatingQuantity::kDisplacement);
+}
+
+TEST_CASE("invalid commands are refused with a readable reason") {
+  const CommandContext ctx = context();
+  CommandIdHistory h;
+  std::uint64_t id = 100;
+  const auto refused = [&](const respgate_v1_Command& c, const std::string& part) {
+    const Validation v = validate_command(c, ctx, h);
+    INFO("reason: " << v.reason);
+    CHECK_FALSE(v.valid);
+    CHECK(v.reason.find(part) != std::string::npos);
+    CHECK(v.reason.size() < 127);  // fits CommandAck.reason
+  };
+  refused(command("explode", ++id), "unknown command kind \"explode\"");
+  refused(command("", ++id), "unknown command kind");
+  refused(command("ARM", ++id), "unknown command kind");
+  refused(command("set_amplitude_window", ++id, 3.0, -1.0), "must be below upper");
+  refused(command("set_amplitude_window", ++id, 2.0, 2.0), "must be below upper");
+  refused(command("set_amplitude_window", ++id, kNaN, 3.0), "finite");
+  refused(command("set_amplitude_window", ++id, -1.0, kInf), "finite");
+  refused(command("set_amplitude_window", ++id, -1.0, 1e6), "within +-1000");
+  refused(command("set_amplitude_window", ++id, -2000.0, 1.0), "within +-1000");
+  refused(command("set_amplitude_window", ++id, 1.0, 1.3), "twice the hysteresis");
+  refused(command("set_phase_window", ++id, -0.1, 0.5), "0..1");
+  refused(command("set_phase_window", ++id, 0.2, 1.5), "0..1");
+  refused(command("set_phase_window", ++id, 0.4, 0.4), "empty");
+  refused(command("set_phase_window", ++id, kNaN, 0.4), "finite");
+  refused(command("set_surrogate", ++id, 0, 0, "belly", "displacement_mm"), "unknown region \"belly\" (regions: thorax, abdomen)");
+  refused(command("set_surrogate", ++id, 0, 0, "thorax", "pressure"), "unknown quantity \"pressure\"");
+  refused(command("set_surrogate", ++id, 0, 0, "thorax", ""), "unknown quantity");
+  auto anonymous = command("arm", ++id);
+  anonymous.issuer[0] = '\0';
+  refused(anonymous, "issuer is empty");
+  auto control = command("a\x01rm", ++id);
+  const Validation v = validate_command(control, ctx, h);
+  CHECK(v.reason.find('\x01') == std::string::npos);  // never echoed
+}
+
+TEST_CASE("a command id is used once per issuer, whatever the first outcome") {
+  const CommandContext ctx = context();
+  CommandIdHistory h;
+  CHECK(validate_command(command("arm", 7), ctx, h).valid);
+  const Validation dup = validate_command(command("disarm", 7), ctx, h);
+  CHECK_FALSE(dup.valid);
+  CHECK(dup.reason.find("duplicate command_id 7") != std::string::npos);
+  // A refused command's id is used as well.
+  CHECK_FALSE(validate_command(command("explode", 8), ctx, h).valid);
+  CHECK(validate_command(command("arm", 8), ctx, h).reason.find("duplicate") != std::string::npos);
+  // Another issuer may use the same id.
+  auto other = command("arm", 7);
+  ipc::copy_bounded(other.issuer, "someone else");
+  CHECK(validate_command(other, ctx, h).valid);
+}
+
+TEST_CASE("the command id history is bounded") {
+  CommandIdHistory h;
+  for (std::uint64_t i = 0; i < CommandIdHistory::kMaxIds + 10; ++i) REQUIRE(h.insert("a", i));
+  CHECK_FALSE(h.insert("a", CommandIdHistory::kMaxIds + 5));  // recent ones are remembered
+  CHECK(h.insert("a", 0));                                      // the oldest were forgotten
+  for (std::size_t i = 0; i < CommandIdHistory::kMaxIssuers + 5; ++i) REQUIRE(h.insert("issuer" + std::to_string(i), 1));
+  CHECK_FALSE(h.insert("issuer" + std::to_string(CommandIdHistory::kMaxIssuers + 4), 1));
+}
+
+TEST_CASE("the gate's setters refuse invalid values and change nothing then") {
+  GateConfig config;
+  config.window_lower = -1.0;
+  config.window_upper = 2.5;
+  Gate gate(config);
+  CHECK_FALSE(gate.set_amplitude_window(3.0, 1.0));
+  CHECK_FALSE(gate.set_amplitude_window(kNaN, 1.0));
+  CHECK(gate.config().window_lower == -1.0);
+  CHECK(gate.config().window_upper == 2.5);
+  CHECK(gate.set_amplitude_window(-2.0, 4.0));
+  CHECK(gate.config().window_lower == -2.0);
+  CHECK(gate.config().window_upper == 4.0);
+  CHECK(gate.config().mode == GateMode::kAmplitude);
+
+  CHECK_FALSE(gate.set_phase_window(0.5, 0.5));
+  CHECK_FALSE(gate.set_phase_window(-0.5, 0.5));
+  CHECK(gate.config().mode == GateMode::kAmplitude);
+  CHECK(gate.set_phase_window(0.8, 0.2));
+  CHECK(gate.config().mode == GateMode::kPhase);
+  CHECK(gate.config().phase_lower == 0.8);
+
+  CHECK_FALSE(gate.set_surrogate(-1, GatingQuantity::kVolume));
+  CHECK(gate.config().quantity == GatingQuantity::kDisplacement);
+  CHECK(gate.set_surrogate(0, GatingQuantity::kVolume));
+  CHECK(gate.config().region_index == 0);
+  CHECK(gate.config().quantity == GatingQuantity::kVolume);
+  CHECK(gate.state() == Gate::State::kLearning);
+  // The new parameters survive the reset that set_surrogate does.
+  CHECK(gate.config().mode == GateMode::kPhase);
+}
