@@ -22,29 +22,13 @@
 #include "core/filters/filter_chain.hpp"
 #include "core/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
+#include "tests/support/statistics.hpp"
 
 using namespace respgate;
 
 namespace {
 
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
 
-double pearson(const std::vector<double>& a, const std::vector<double>& b) {
-  const auto n = static_cast<double>(a.size());
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
-  ma /= n, mb /= n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
-}
 
 // The part of the measured signal that the truth does not explain (mm): the RMS residual
 // of the best linear fit measured ~ truth, std(measured) * sqrt(1 - r^2).
@@ -54,7 +38,7 @@ double unexplained_mm(const std::vector<double>& measured, const std::vector<dou
   m /= static_cast<double>(measured.size());
   double s = 0;
   for (const double x : measured) s += (x - m) * (x - m);
-  const double r = pearson(measured, truth);
+  const double r = test::pearson(measured, truth);
   return std::sqrt(s / static_cast<double>(measured.size()) * (1.0 - r * r));
 }
 
@@ -113,7 +97,7 @@ void timings(int frames) {
         us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       }
       us.erase(us.begin(), us.begin() + 5);  // warm-up
-      std::printf(" %7.0f / %-7.0f  ", percentile(us, 0.5), percentile(us, 0.99));
+      std::printf(" %7.0f / %-7.0f  ", test::percentile(us, 0.5), test::percentile(us, 0.99));
     }
     std::printf("\n");
   }
@@ -236,9 +220,9 @@ void signals(int frames) {
         std::printf("%-26s no geometry\n", cfg.name);
         continue;
       }
-      std::printf("%-26s %9.4f %9.3f %9.4f %9.3f %10.0f %9.0f\n", cfg.name, pearson(truth[0], measured[0]),
-                  unexplained_mm(measured[0], truth[0]), pearson(truth[1], measured[1]), unexplained_mm(measured[1], truth[1]),
-                  percentile(us, 0.5), points / static_cast<double>(truth[1].size()));
+      std::printf("%-26s %9.4f %9.3f %9.4f %9.3f %10.0f %9.0f\n", cfg.name, test::pearson(truth[0], measured[0]),
+                  unexplained_mm(measured[0], truth[0]), test::pearson(truth[1], measured[1]), unexplained_mm(measured[1], truth[1]),
+                  test::percentile(us, 0.5), points / static_cast<double>(truth[1].size()));
     }
   }
 }

@@ -12,27 +12,11 @@
 
 #include "core/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
+#include "tests/support/statistics.hpp"
 
 using namespace respgate;
 
 namespace {
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
-double pearson(const std::vector<double>& a, const std::vector<double>& b) {
-  const auto n = static_cast<double>(a.size());
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
-  ma /= n, mb /= n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -69,10 +53,10 @@ int main(int argc, char** argv) {
         measured[2 + r].push_back(result.regions[static_cast<std::size_t>(r)].volume_ml);
       }
     }
-    const double med = percentile(times_us, 0.5), p99 = percentile(times_us, 0.99), mx = percentile(times_us, 1.0);
+    const double med = test::percentile(times_us, 0.5), p99 = test::percentile(times_us, 0.99), mx = test::percentile(times_us, 1.0);
     std::printf("%4dx%-4d %8zu %10.1f %10.1f %10.1f %11.2f%% %8.3f %8.3f %8.3f %8.3f\n", s[0], s[1], times_us.size(), med,
-                p99, mx, 100.0 * med / 50'000.0, pearson(truth[0], measured[0]), pearson(truth[1], measured[1]),
-                pearson(truth[2], measured[2]), pearson(truth[3], measured[3]));
+                p99, mx, 100.0 * med / 50'000.0, test::pearson(truth[0], measured[0]), test::pearson(truth[1], measured[1]),
+                test::pearson(truth[2], measured[2]), test::pearson(truth[3], measured[3]));
   }
   return 0;
 }

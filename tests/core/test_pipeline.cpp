@@ -9,6 +9,7 @@
 #include "core/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/statistics.hpp"
 
 using namespace respgate;
 
@@ -34,15 +35,6 @@ struct Session {
   }
 };
 
-double correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
-  ma /= static_cast<double>(a.size()), mb /= static_cast<double>(a.size());
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    sab += (a[i] - ma) * (b[i] - mb), saa += (a[i] - ma) * (a[i] - ma), sbb += (b[i] - mb) * (b[i] - mb);
-  return sab / std::sqrt(saa * sbb);
-}
 
 }  // namespace
 
@@ -81,7 +73,7 @@ TEST_CASE("pipeline: the displacement signals follow the phantom's truth") {
       measured[r].push_back(s.result.regions[r].displacement_mm);
     }
   }
-  const double r_thorax = correlation(truth[0], measured[0]), r_abdomen = correlation(truth[1], measured[1]);
+  const double r_thorax = test::pearson(truth[0], measured[0]), r_abdomen = test::pearson(truth[1], measured[1]);
   INFO("correlation thorax " << r_thorax << ", abdomen " << r_abdomen);
   CHECK(r_thorax > 0.9);   // 4 mm breath in 6 mm per-pixel noise
   CHECK(r_abdomen > 0.97); // 8 mm breath

@@ -17,6 +17,7 @@
 #include "drivers/sim/sim_phantom.hpp"
 
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/statistics.hpp"
 
 namespace respgate {
 namespace {
@@ -72,18 +73,6 @@ double rms_plane_residual_mm(const std::vector<Eigen::Vector3d>& pts) {
   return std::sqrt(eig.eigenvalues()(0) / static_cast<double>(pts.size()));  // smallest
 }
 
-double correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  const double n = static_cast<double>(a.size());
-  const double ma = std::accumulate(a.begin(), a.end(), 0.0) / n;
-  const double mb = std::accumulate(b.begin(), b.end(), 0.0) / n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
-}
 
 }  // namespace
 
@@ -212,8 +201,8 @@ TEST_CASE("truth channels follow the configured breathing", "[sim][truth]") {
   CHECK(wraps <= 17);
 
   // Volumes move with the displacements, by a plausible tidal volume.
-  CHECK(correlation(thorax, v_thorax) > 0.9999);
-  CHECK(correlation(abdomen, v_abdomen) > 0.9999);
+  CHECK(test::pearson(thorax, v_thorax) > 0.9999);
+  CHECK(test::pearson(abdomen, v_abdomen) > 0.9999);
   const double tidal_thorax_ml = *std::max_element(v_thorax.begin(), v_thorax.end()) -
                                  *std::min_element(v_thorax.begin(), v_thorax.end());
   CHECK(tidal_thorax_ml > 50.0);
@@ -230,7 +219,7 @@ TEST_CASE("truth channels follow the configured breathing", "[sim][truth]") {
       a.push_back(thorax[static_cast<std::size_t>(k)]);
       b.push_back(abdomen[static_cast<std::size_t>(k + lag)]);
     }
-    const double r = correlation(a, b);
+    const double r = test::pearson(a, b);
     if (r > best_corr) {
       best_corr = r;
       best_lag = lag;
@@ -311,8 +300,8 @@ TEST_CASE("the rendered thorax crest rises by the truth displacement", "[sim][ge
     truth_thorax.push_back(f.truth[0]);
     truth_abdomen.push_back(f.truth[1]);
   }
-  CHECK(correlation(crest_z, truth_thorax) > 0.99);
-  CHECK(correlation(belly_z, truth_abdomen) > 0.99);
+  CHECK(test::pearson(crest_z, truth_thorax) > 0.99);
+  CHECK(test::pearson(belly_z, truth_abdomen) > 0.99);
   // Relative to exhale the surface point rises by the displacement (the pixel sees almost
   // the crest point itself; quantisation 0.25 mm along the ray).
   const auto i_min = static_cast<std::size_t>(std::min_element(truth_thorax.begin(), truth_thorax.end()) - truth_thorax.begin());

@@ -13,6 +13,7 @@
 
 #include "core/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
+#include "tests/support/statistics.hpp"
 
 using namespace respgate;
 
@@ -23,16 +24,6 @@ struct Stats {
   double rms[2][2] = {{0, 0}, {0, 0}};  // RMS about the mean
 };
 
-double pearson(const std::vector<double>& a, const std::vector<double>& b) {
-  const auto n = static_cast<double>(a.size());
-  double ma = 0, mb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
-  ma /= n, mb /= n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    sab += (a[i] - ma) * (b[i] - mb), saa += (a[i] - ma) * (a[i] - ma), sbb += (b[i] - mb) * (b[i] - mb);
-  return sab / std::sqrt(saa * sbb);
-}
 
 double rms_about_mean(const std::vector<double>& a) {
   double m = 0;
@@ -41,6 +32,12 @@ double rms_about_mean(const std::vector<double>& a) {
   double s = 0;
   for (double x : a) s += (x - m) * (x - m);
   return std::sqrt(s / static_cast<double>(a.size()));
+}
+
+// Unpaced frames carry the time they were rendered; time-based stages (breathing analysis,
+// the gate) need the session's own clock.
+std::int64_t session_ns(const Frame& f, const PhantomConfig& pc) {
+  return static_cast<std::int64_t>(static_cast<double>(f.seq) / pc.frame_rate_hz * 1e9);
 }
 
 Stats run_session(PhantomConfig pc, double seconds) {
@@ -54,6 +51,7 @@ Stats run_session(PhantomConfig pc, double seconds) {
   const auto frames = static_cast<int>(seconds * pc.frame_rate_hz);
   for (int k = 0; k < frames; ++k) {
     if (phantom.read(frame, std::chrono::milliseconds(100)) != ReadStatus::kFrame) break;
+    frame.capture_ns = session_ns(frame, pc);  // unpaced: give the pipeline session time
     pipeline.process(frame, true, 0, result);
     if (result.region_count < 2) continue;
     for (std::size_t r = 0; r < 2; ++r) {
@@ -68,7 +66,7 @@ Stats run_session(PhantomConfig pc, double seconds) {
   Stats st;
   for (int r = 0; r < 2; ++r)
     for (int q = 0; q < 2; ++q) {
-      st.r[r][q] = pearson(truth[r][q], measured[r][q]);
+      st.r[r][q] = test::pearson(truth[r][q], measured[r][q]);
       st.rms[r][q] = rms_about_mean(measured[r][q]);
     }
   return st;
@@ -130,6 +128,7 @@ int main(int argc, char** argv) {
     int judged = 0, correct = 0, unknown = 0;
     for (int k = 0; k < static_cast<int>(session_s * pc.frame_rate_hz); ++k) {
       if (phantom.read(frame, std::chrono::milliseconds(100)) != ReadStatus::kFrame) break;
+      frame.capture_ns = session_ns(frame, pc);
       pipeline.process(frame, true, 0, result);
       const double t_s = static_cast<double>(frame.seq) / pc.frame_rate_hz;
       if (t_s < 20.0) continue;

@@ -2,6 +2,8 @@
 // Starts respgated (or any binary) as a child process for integration tests: own DDS domain,
 // the project's loopback Cyclone configuration, stderr captured in a file.
 #include <chrono>
+#include <cstdint>
+#include <ctime>
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
@@ -18,6 +20,13 @@
 extern char** environ;
 
 namespace respgate::test {
+
+// CLOCK_MONOTONIC, the clock of the daemon's *_ns timestamps on this host.
+inline std::int64_t now_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
 
 inline std::string binary_dir() {
   const char* d = std::getenv("RESPGATE_BINARY_DIR");

@@ -28,11 +28,7 @@ using namespace respgate;
 
 namespace {
 
-std::int64_t now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using test::now_ns;
 
 constexpr std::int64_t kPeriodNs = 50'000'000;
 constexpr double kLower = -30.0, kUpper = 30.0;  // wide: once tracking, the beam stays on

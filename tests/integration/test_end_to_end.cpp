@@ -20,21 +20,14 @@
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"
 #include "ipc/topics.hpp"
+#include "tests/support/statistics.hpp"
 
 using namespace respgate;
 
 namespace {
 
-std::int64_t now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using test::now_ns;
 
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
 
 struct Received {
   respgate_v1_GatingDecision decision;
@@ -222,5 +215,5 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
   }
 
   std::printf("e2e: capture-to-subscriber latency over %zu decisions: median %.2f ms, p99 %.2f ms, max %.2f ms\n",
-              latency_ms.size(), percentile(latency_ms, 0.5), percentile(latency_ms, 0.99), percentile(latency_ms, 1.0));
+              latency_ms.size(), test::percentile(latency_ms, 0.5), test::percentile(latency_ms, 0.99), test::percentile(latency_ms, 1.0));
 }

@@ -22,11 +22,7 @@ using namespace respgate;
 
 namespace {
 
-std::int64_t now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using test::now_ns;
 
 struct Notification {
   std::string text;
