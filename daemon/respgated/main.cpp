@@ -218,9 +218,10 @@ int main(int argc, char** argv) {
     commands.join();  // [commands/issue 4]
     publisher.join();
     spdlog::info("stopped: {} frames received, {} dropped, {} processed, {} decisions published ({} without a frame), "
-                 "{} results dropped",
+                 "{} results dropped, {} frames decided late (processing_overrun)",
                  state.frames_received.load(), state.frames_dropped.load(), state.frames_processed.load(),
-                 state.decisions_published.load(), state.missing_frame_decisions.load(), state.results_dropped.load());
+                 state.decisions_published.load(), state.missing_frame_decisions.load(), state.results_dropped.load(),
+                 state.overruns.load());
     spdlog::info("commands: {} received, {} accepted, {} refused; {} for other rooms ignored",  // [commands/issue 4]
                  state.commands_received.load(), state.commands_accepted.load(), state.commands_refused.load(),
                  state.commands_other_room.load());

@@ -41,6 +41,12 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
       HoldMask upstream = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
       if (state.couch_moved.load(std::memory_order_relaxed)) upstream |= kHoldCouchMoved;
       const std::int64_t t0 = monotonic_ns();
+      // Processing fell behind: this frame waited longer than a frame period, or frames are
+      // queued behind it. A decision on an old frame would gate on where the patient was.
+      if (t0 - frame.capture_ns > options.frame_period_ns || pool.filled_approx() > 0) {
+        upstream |= kHoldOverrun;
+        state.overruns.fetch_add(1, std::memory_order_relaxed);
+      }
       pipeline.process(frame, state.armed.load(std::memory_order_relaxed), upstream, result);
       const std::int64_t t1 = monotonic_ns();
       if (!state.session_couch_ready.load(std::memory_order_relaxed) && pipeline.geometry()) {

@@ -37,6 +37,7 @@ struct SharedState {
   std::atomic<std::uint64_t> source_timeouts{0};
   std::atomic<std::uint64_t> source_faults{0};
   std::atomic<std::uint64_t> frames_processed{0};
+  std::atomic<std::uint64_t> overruns{0};  // frames decided late (processing_overrun)
   std::atomic<std::uint64_t> missing_frame_decisions{0};
   std::atomic<std::uint64_t> results_dropped{0};    // result ring full: publisher fell behind
   std::atomic<std::uint64_t> timings_dropped{0};

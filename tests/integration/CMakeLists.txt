@@ -23,3 +23,6 @@ respgate_add_test(test_command_validation SOURCES test_command_validation.cpp LI
 respgate_add_test(test_commands SOURCES test_commands.cpp
   LIBS respgate_ipc respgate_core TIMEOUT 180 LABELS integration)
 add_dependencies(test_commands respgated respgatectl)
+
+respgate_add_test(test_overrun SOURCES test_overrun.cpp LIBS respgate_ipc respgate_core TIMEOUT 90 LABELS integration)
+add_dependencies(test_overrun respgated)

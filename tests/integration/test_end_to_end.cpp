@@ -109,6 +109,11 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
     latency_ms.push_back(static_cast<double>(r.received_ns - r.decision.capture_ns) * 1e-6);
   }
   REQUIRE(framed.size() > 400);
+  // At 200x200 and 20 Hz processing keeps up: late frames (processing_overrun) are rare.
+  std::size_t late = 0;
+  for (const auto& d : framed) late += (d.hold_reasons & kHoldOverrun) ? 1 : 0;
+  INFO(late << " of " << framed.size() << " frames decided late");
+  CHECK(late < framed.size() / 10);
 
   {  // one decision per frame at the frame rate, none missing
     for (std::size_t i = 1; i < framed.size(); ++i) {

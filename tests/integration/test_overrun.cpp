@@ -1,0 +1,47 @@
+// processing_overrun: a camera faster than the pipeline can follow. Frames decided late (or
+// with frames queued behind them) hold the beam with their own reason; dropped frames are
+// counted, and the beam never comes on with the overrun bit set.
+#include <catch2/catch.hpp>
+
+#include "core/hold_reasons.hpp"
+#include "daemon_process.hpp"
+#include "ipc/participant.hpp"
+#include "ipc/qos.hpp"
+#include "ipc/reader.hpp"
+#include "ipc/topics.hpp"
+
+using namespace respgate;
+
+TEST_CASE("respgated holds with processing_overrun when frames come faster than it can process them") {
+  const int domain = 100 + static_cast<int>((getpid() + 19) % 100);
+  const std::string config = test::temp_path("overrun.toml");
+  // 640x480 at 80 Hz: rendering and processing a frame take longer than its 12.5 ms period.
+  test::write_file(config, "[daemon]\nroom_id = \"overrun\"\n[sim]\nwidth = 640\nheight = 480\nframe_rate_hz = 80.0\n"
+                           "[gate]\narm_at_start = true\n");
+  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  const auto qos = ipc::qos::decision_monitor_reader();
+  ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
+  test::ChildProcess daemon({test::respgated_path(), "--config", config}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
+                            test::temp_path("overrun.log"));
+  REQUIRE(daemon.started());
+  std::uint64_t overrun = 0, total = 0, enabled_with_overrun = 0;
+  const std::int64_t start = test::now_ns();
+  while (test::now_ns() - start < 8'000'000'000) {
+    decisions.take_each(std::chrono::milliseconds(50), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+      ++total;
+      if (d.hold_reasons & kHoldOverrun) {
+        ++overrun;
+        if (d.beam_enable) ++enabled_with_overrun;
+      }
+    });
+  }
+  daemon.signal(SIGTERM);
+  CHECK(daemon.wait_exit(std::chrono::seconds(10)) == 0);
+  const std::string log = daemon.log();
+  INFO("daemon log:\n" << log);
+  INFO(overrun << " of " << total << " decisions held with processing_overrun");
+  REQUIRE(total > 50);
+  CHECK(overrun > total / 4);
+  CHECK(enabled_with_overrun == 0);
+  CHECK(log.find("frames decided late (processing_overrun)") != std::string::npos);
+}
