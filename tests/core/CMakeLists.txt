@@ -22,3 +22,6 @@ respgate_add_test(test_regions SOURCES test_regions.cpp LIBS respgate_drivers re
 respgate_add_test(test_breathing_cycles SOURCES test_breathing_cycles.cpp LIBS respgate_core)
 
 respgate_add_test(test_gate SOURCES test_gate.cpp LIBS respgate_core)
+
+# A long randomised run through pipeline and gate (about a minute; not in the sanitizer run).
+respgate_add_test(test_gating_safety SOURCES test_gating_safety.cpp LIBS respgate_drivers respgate_core TIMEOUT 300)
