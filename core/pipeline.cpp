@@ -156,7 +156,22 @@ bool Pipeline::set_surrogate(int region_index, GatingQuantity quantity) {
 
 void Pipeline::reset_baseline() { gate_.reset_baseline(); }
 
+void Pipeline::choose_surrogate_automatically() {
+  if (!config_.auto_surrogate || !geometry_ || last_beam_enable_) return;  // never under an enabled beam
+  const BreathingAnalysisResult& a = analysis_.result();
+  int best = -1;
+  for (int k = 0; k < geometry_->region_count; ++k)
+    if (best < 0 || a.energy_mm2[static_cast<std::size_t>(k)] > a.energy_mm2[static_cast<std::size_t>(best)]) best = k;
+  if (best < 0 || best == gate_region_index_ || !(a.energy_mm2[static_cast<std::size_t>(best)] > 0.0f)) return;
+  const float current = gate_region_index_ >= 0 ? a.energy_mm2[static_cast<std::size_t>(gate_region_index_)] : 0.0f;
+  if (a.energy_mm2[static_cast<std::size_t>(best)] <= config_.auto_surrogate_margin * current) return;
+  gate_region_index_ = best;
+  config_.gate.region_index = best;
+  gate_.reset();  // a new surrogate learns its own cycles
+}
+
 void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResult& out) {
+  choose_surrogate_automatically();
   GateInput in;
   in.t_ns = t_ns;
   in.armed = armed;
@@ -171,6 +186,7 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
     in.signal = std::nan("");
   }
   const GateOutput g = gate_.update(in);
+  last_beam_enable_ = g.beam_enable;
   out.beam_enable = g.beam_enable;
   out.hold_reasons = g.hold_reasons;
   out.gating_signal = g.relative_signal;

@@ -34,6 +34,11 @@ struct PipelineConfig {
   // the geometry is established (a name the layout lacks holds with no_patient). Empty: use
   // gate.region_index.
   std::string gate_region_name;
+  // The surrogate chosen automatically: the region with the most breathing energy (the
+  // breathing analysis' F_k). It changes only while the beam is held, and only to a region
+  // with clearly more energy (auto_surrogate_margin times), and the gate learns again.
+  bool auto_surrogate = false;
+  double auto_surrogate_margin = 1.25;
   BreathingAnalysisParams analysis;  // [regions/issue 3]
   double couch_check_share = 0.5;    // share of couch pixels that must still lie on the couch
   // [tof/issue 3] Optional distance calibration, applied to every frame before the point cloud
@@ -109,6 +114,8 @@ class Pipeline {
   BodySegmenter segmenter_;
   RegionSignalExtractor extractor_;
   Gate gate_;
+  bool last_beam_enable_ = false;
+  void choose_surrogate_automatically();
   BreathingAnalyzer analysis_;  // [regions/issue 3]
   int gate_region_index_ = 0;   // [regions/issue 3] resolved from the name at session start
   std::optional<SessionGeometry> geometry_;

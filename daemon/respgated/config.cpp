@@ -299,7 +299,8 @@ const std::vector<KeySpec>& key_specs() {
     // [gate]
     s.push_back(text("gate.region", "abdomen",
                      "Region whose signal gates the beam: one of the layout's region names (halves: \"thorax\", "
-                     "\"abdomen\"; grid: \"r<row>c<col>\"; custom: the names given)",
+                     "\"abdomen\"; grid: \"r<row>c<col>\"; custom: the names given), or \"auto\": the region with the "
+                     "most breathing energy, changed only while the beam is held",
                      kRegionNameCapacity - 1, [](DaemonConfig& c, const std::string& v) { c.gate_region = v; }));
     s.push_back(choice("gate.quantity", "displacement_mm", "Signal of that region", {"displacement_mm", "volume_ml"},
                        [](DaemonConfig& c, const std::string& v) {
@@ -520,8 +521,13 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
         list += (list.empty() ? "" : ", ") + ("\"" + names[i] + "\"");
         if (names[i] == c.gate_region) index = static_cast<int>(i);
       }
-      if (index < 0) {
-        errors.push_back({"gate.region", "\"" + c.gate_region + "\" is not one of " + list + " (the regions of regions.layout)"});
+      if (c.gate_region == "auto") {
+        // The region with the most breathing energy; until that is known, the default's.
+        c.pipeline.auto_surrogate = true;
+        c.pipeline.gate.region_index = std::max(0, std::min(1, static_cast<int>(names.size()) - 1));
+        c.pipeline.gate_region_name.clear();
+      } else if (index < 0) {
+        errors.push_back({"gate.region", "\"" + c.gate_region + "\" is not one of " + list + ", or \"auto\" (the regions of regions.layout)"});
       } else {
         c.pipeline.gate.region_index = index;
         c.pipeline.gate_region_name = c.gate_region;

@@ -163,3 +163,34 @@ TEST_CASE("pipeline: the head end is found from the body's shape, whichever way 
     CHECK(g->regions[0].name_str() == "thorax");
   }
 }
+
+TEST_CASE("pipeline: the automatic surrogate moves to the region that breathes most, only while the beam is held") {
+  PhantomConfig pc;
+  pc.realtime_pacing = false;
+  pc.thorax_amplitude_mm = 12.0;  // chest breathing: the thorax has the energy
+  pc.abdomen_amplitude_mm = 2.0;
+  SimPhantom phantom(pc);
+  PipelineConfig cfg;
+  cfg.auto_surrogate = true;
+  cfg.gate.region_index = 1;  // starts on the abdomen
+  Pipeline pipeline(phantom.intrinsics(), cfg);
+  Frame frame;
+  frame.resize(pc.width, pc.height);
+  FrameResult r;
+  int switches = 0, last_region = -2;
+  bool last_enable = false, switched_under_beam = false;
+  for (int k = 0; k < 20 * 45; ++k) {
+    REQUIRE(phantom.read(frame, std::chrono::milliseconds(10)) == ReadStatus::kFrame);
+    frame.capture_ns = static_cast<std::int64_t>(static_cast<double>(frame.seq) / pc.frame_rate_hz * 1e9);
+    pipeline.process(frame, true, 0, r);
+    if (last_region >= 0 && r.gating_region_index != last_region) {
+      ++switches;
+      switched_under_beam = switched_under_beam || last_enable;
+    }
+    last_region = r.gating_region_index;
+    last_enable = r.beam_enable;
+  }
+  CHECK(r.gating_region_index == 0);  // thorax
+  CHECK(switches == 1);
+  CHECK_FALSE(switched_under_beam);
+}
