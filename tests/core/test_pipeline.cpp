@@ -8,6 +8,7 @@
 
 #include "core/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
+#include "synthetic_scene.hpp"
 #include "tests/support/allocation_counter.hpp"
 #include "tests/support/statistics.hpp"
 
@@ -105,6 +106,8 @@ TEST_CASE("pipeline: garbage frames, lost frames and wrong sizes hold") {
   s.pipeline->process(small, true, 0, s.result);
   CHECK((s.result.hold_reasons & kHoldCameraFault) != 0);
   CHECK_FALSE(s.result.beam_enable);
+  s.step();  // a good frame again: the camera fault is gone (the gap it left is reported)
+  CHECK((s.result.hold_reasons & kHoldCameraFault) == 0);
 
   s.pipeline->process_missing_frame(s.frame.capture_ns + 100'000'000, true, 0, s.result);
   CHECK((s.result.hold_reasons & kHoldNoFreshFrame) != 0);
@@ -193,4 +196,37 @@ TEST_CASE("pipeline: the automatic surrogate moves to the region that breathes m
   CHECK(r.gating_region_index == 0);  // thorax
   CHECK(switches == 1);
   CHECK_FALSE(switched_under_beam);
+}
+
+TEST_CASE("pipeline: an empty couch holds with no_patient; a patient lying down releases it") {
+  test::SyntheticScene scene;  // the couch plane alone
+  scene.noise_mm = 4.0;
+  Pipeline pipeline(scene.intrinsics, PipelineConfig{});
+  Frame frame;
+  FrameResult r;
+  for (std::uint64_t k = 1; k <= 3; ++k) {
+    scene.seed = k;
+    scene.render(frame);
+    frame.seq = k;
+    pipeline.process(frame, true, 0, r);
+    CHECK((r.hold_reasons & kHoldNoPatient) != 0);
+    CHECK((r.hold_reasons & kHoldNoCouch) == 0);  // the couch itself is seen
+    CHECK_FALSE(r.beam_enable);
+  }
+  scene.has_box = true;  // someone lies down
+  scene.box = {{-250, -170, 0}, {300, 170, 210}};
+  // The temporal-variance filter distrusts pixels that just changed by 21 cm, for up to its
+  // window (8 frames): the patient is found once the new scene is steady.
+  std::uint64_t found_at = 0;
+  for (std::uint64_t k = 4; k < 16 && !found_at; ++k) {
+    scene.seed = k;
+    scene.render(frame);
+    frame.seq = k;
+    pipeline.process(frame, true, 0, r);
+    if ((r.hold_reasons & kHoldNoPatient) == 0) found_at = k;
+  }
+  INFO("patient found at frame " << found_at);
+  CHECK(found_at != 0);
+  CHECK(found_at <= 4 + 9);
+  REQUIRE(pipeline.geometry().has_value());
 }

@@ -45,3 +45,36 @@ TEST_CASE("respgated holds with processing_overrun when frames come faster than 
   CHECK(enabled_with_overrun == 0);
   CHECK(log.find("frames decided late (processing_overrun)") != std::string::npos);
 }
+
+TEST_CASE("processing_overrun is released once processing has caught up") {
+  // The camera driver blocks for 0.5 s once; the frames that were due meanwhile then arrive in
+  // a burst, late: those hold with processing_overrun, and the frames after them do not.
+  const int domain = 100 + static_cast<int>((getpid() + 23) % 100);
+  const std::string config = test::temp_path("overrun2.toml");
+  test::write_file(config, "[daemon]\nroom_id = \"overrun2\"\n[sim]\nhang_after_s = 5.0\nhang_duration_s = 0.5\n"
+                           "[gate]\narm_at_start = true\n");
+  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  const auto qos = ipc::qos::decision_monitor_reader();
+  ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
+  test::ChildProcess daemon({test::respgated_path(), "--config", config}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
+                            test::temp_path("overrun2.log"));
+  REQUIRE(daemon.started());
+  std::uint64_t first_late = 0, last_late = 0, last_seq = 0;
+  const std::int64_t start = test::now_ns();
+  while (test::now_ns() - start < 9'000'000'000) {
+    decisions.take_each(std::chrono::milliseconds(50), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+      if (d.hold_reasons & kHoldNoFreshFrame) return;
+      last_seq = d.frame_seq;
+      if (d.frame_seq > 100 && (d.hold_reasons & kHoldOverrun)) {  // after the hang at 5 s (frame 101)
+        if (!first_late) first_late = d.frame_seq;
+        last_late = d.frame_seq;
+      }
+    });
+  }
+  daemon.signal(SIGTERM);
+  CHECK(daemon.wait_exit(std::chrono::seconds(10)) == 0);
+  INFO("late frames " << first_late << " .. " << last_late << ", last frame " << last_seq << "\n" << daemon.log());
+  REQUIRE(first_late != 0);
+  CHECK(last_late - first_late < 20);   // the burst only
+  CHECK(last_seq > last_late + 40);     // and two seconds of frames decided in time after it
+}
