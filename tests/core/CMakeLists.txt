@@ -1,10 +1,14 @@
 respgate_add_test(test_core SOURCES
   test_couch_detection.cpp
-  test_events.cpp
-  test_pipeline.cpp
   test_ray_table.cpp
   test_region_signals.cpp
   LIBS respgate_drivers respgate_core)
+
+# The whole pipeline on simulated sessions of up to a minute or so: too slow for the sanitizer run.
+respgate_add_test(test_pipeline SOURCES
+  test_events.cpp
+  test_pipeline.cpp
+  LIBS respgate_drivers respgate_core TIMEOUT 300)
 
 respgate_add_test(test_filters SOURCES test_filters.cpp LIBS respgate_drivers respgate_core)
 
