@@ -26,3 +26,5 @@ add_dependencies(test_commands respgated respgatectl)
 
 respgate_add_test(test_overrun SOURCES test_overrun.cpp LIBS respgate_ipc respgate_core TIMEOUT 90 LABELS integration)
 add_dependencies(test_overrun respgated)
+# It overloads the machine on purpose: never beside the timing-sensitive tests.
+set_tests_properties(test_overrun PROPERTIES RUN_SERIAL TRUE)
