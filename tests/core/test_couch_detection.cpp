@@ -11,6 +11,15 @@ namespace {
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
 }
+// Renders the scene and runs the detector on it (the detector keeps its diagnostics).
+std::optional<CouchDetection> detect_in(const test::SyntheticScene& scene, CouchDetector& detector) {
+  Frame frame;
+  scene.render(frame);
+  const RayTable rays(scene.intrinsics);
+  PointCloud cloud;
+  cloud.fill(frame, rays, 1);
+  return detector.detect(cloud, frame);
+}
 }  // namespace
 
 TEST_CASE("a tilted noisy plane is found within 0.5 degrees and 1 mm") {
@@ -22,13 +31,8 @@ TEST_CASE("a tilted noisy plane is found within 0.5 degrees and 1 mm") {
     // Something on the plane that is not the plane.
     scene.has_box = true;
     scene.box = {{-150, -120, 0}, {150, 120, 180}};
-    Frame frame;
-    scene.render(frame);
-    const RayTable rays(scene.intrinsics);
-    PointCloud cloud;
-    cloud.fill(frame, rays, 1);
     CouchDetector detector;
-    const auto found = detector.detect(cloud, frame);
+    const auto found = detect_in(scene, detector);
     REQUIRE(found);
     const Plane truth = scene.couch_plane_in_camera();
     const double err_deg = angle_deg(found->fit.plane.normal, truth.normal);
@@ -64,13 +68,8 @@ TEST_CASE("the couch is found when the floor beside it is the largest plane in v
   scene.tilt_deg = 3.0;
   scene.extra_boxes = {{{-2000, -265, 0}, {2000, 265, 900}},  // couch
                        {{-250, -170, 900}, {300, 170, 1110}}};  // patient
-  Frame frame;
-  scene.render(frame);
-  const RayTable rays(scene.intrinsics);
-  PointCloud cloud;
-  cloud.fill(frame, rays, 1);
   CouchDetector detector;
-  const auto found = detector.detect(cloud, frame);
+  const auto found = detect_in(scene, detector);
   REQUIRE(found);
   Plane couch = scene.couch_plane_in_camera();
   couch.offset = scene.camera_height_mm - 900.0;
@@ -88,13 +87,8 @@ TEST_CASE("a flat torso top larger and brighter than the visible couch is not ta
   scene.tilt_deg = 2.0;
   scene.has_box = true;
   scene.box = {{-330, -200, 0}, {330, 200, 230}};
-  Frame frame;
-  scene.render(frame);
-  const RayTable rays(scene.intrinsics);
-  PointCloud cloud;
-  cloud.fill(frame, rays, 1);
   CouchDetector detector;
-  const auto found = detector.detect(cloud, frame);
+  const auto found = detect_in(scene, detector);
   REQUIRE(found);
   const Plane truth = scene.couch_plane_in_camera();
   INFO("found offset " << found->fit.plane.offset << " mm (couch " << truth.offset << ", block top "
@@ -128,7 +122,12 @@ TEST_CASE("couch re-check: a still couch passes, a lowered or tilted couch is re
   INFO("lowered: shift " << c.shift_mm << " mm");
   CHECK(c.moved);
   CHECK(c.shift_mm == Approx(15.0).margin(2.0));
-  scene.camera_height_mm -= 15.0;
+  scene.camera_height_mm -= 15.0;  // back in place: the re-check passes again (couch_moved released)
+  scene.render(frame);
+  c = monitor.check(frame, session);
+  INFO("back: tilt " << c.tilt_deg << " deg, shift " << c.shift_mm << " mm");
+  CHECK(c.found);
+  CHECK_FALSE(c.moved);
 
   scene.tilt_deg = 2.5;  // the couch (relative to the camera) tilted
   scene.render(frame);
