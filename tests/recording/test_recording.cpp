@@ -1,0 +1,568 @@
+// The session recording format (issue 5): the writer's bytes against the spec, round trips of
+// the header and of every record type, no allocation in the writer and none per record in the
+// reader. Robustness: test_recording_robustness.cpp; the independent Python implementation:
+// test_recording_python.cpp.
+#include <catch2/catch.hpp>
+
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "tests/recording/recording_test_support.hpp"
+#include "tests/support/allocation_counter.hpp"
+
+using namespace respgate;
+using namespace respgate::recording;
+using namespace respgate::recording::test;
+
+namespace {
+
+bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+void check_same_header(const SessionHeader& a, const SessionHeader& b) {
+  CHECK(a.format_version == b.format_version);
+  CHECK(a.created_utc == b.created_utc);
+  CHECK(a.room_id == b.room_id);
+  CHECK(a.source.kind == b.source.kind);
+  CHECK(a.source.model == b.source.model);
+  CHECK(a.source.serial == b.source.serial);
+  CHECK(a.source.notes == b.source.notes);
+  CHECK(a.camera.width == b.camera.width);
+  CHECK(a.camera.height == b.camera.height);
+  CHECK(same_bits(a.camera.fx, b.camera.fx));
+  CHECK(same_bits(a.camera.fy, b.camera.fy));
+  CHECK(same_bits(a.camera.cx, b.camera.cx));
+  CHECK(same_bits(a.camera.cy, b.camera.cy));
+  CHECK(same_bits(a.camera.k1, b.camera.k1));
+  CHECK(same_bits(a.camera.k2, b.camera.k2));
+  CHECK(same_bits(a.camera.k3, b.camera.k3));
+  CHECK(same_bits(a.camera.p1, b.camera.p1));
+  CHECK(same_bits(a.camera.p2, b.camera.p2));
+  CHECK(std::bit_cast<std::uint32_t>(a.depth_unit_mm) == std::bit_cast<std::uint32_t>(b.depth_unit_mm));
+  CHECK(a.depth_kind == b.depth_kind);
+  REQUIRE(a.modulation_hz.has_value() == b.modulation_hz.has_value());
+  if (a.modulation_hz) CHECK(same_bits(*a.modulation_hz, *b.modulation_hz));
+  CHECK(same_bits(a.frame_rate_hz, b.frame_rate_hz));
+  CHECK(a.truth_channels == b.truth_channels);
+}
+
+std::uint32_t le32(const std::uint8_t* p) { return p[0] | p[1] << 8 | p[2] << 16 | static_cast<std::uint32_t>(p[3]) << 24; }
+
+}  // namespace
+
+TEST_CASE("recording: CRC-32 is zlib's") {
+  const char* check = "123456789";
+  CHECK(crc32(reinterpret_cast<const std::uint8_t*>(check), 9) == 0xCBF43926u);  // the standard check value
+  // Continued CRCs equal one CRC over the whole.
+  const auto* p = reinterpret_cast<const std::uint8_t*>(check);
+  CHECK(crc32(p + 4, 5, crc32(p, 4)) == 0xCBF43926u);
+  CHECK(crc32(p, 0) == 0u);
+}
+
+TEST_CASE("recording: record type names") {
+  CHECK(std::string(record_type_name(1)) == "FRAME");
+  CHECK(std::string(record_type_name(2)) == "TRUTH");
+  CHECK(std::string(record_type_name(3)) == "EVENT");
+  CHECK(std::string(record_type_name(4)) == "SIGNALS");
+  CHECK(std::string(record_type_name(5)) == "RAW_PHASE");
+  CHECK(std::string(record_type_name(0)) == "unknown");
+  CHECK(std::string(record_type_name(77)) == "unknown");
+}
+
+TEST_CASE("recording: header JSON round trip, bit for bit") {
+  const SessionHeader h = test_header();
+  const std::string json = header_to_json(h);
+  std::string error;
+  const auto back = header_from_json(json, ReaderLimits{}, error);
+  INFO(json << "\n" << error);
+  REQUIRE(back);
+  check_same_header(h, *back);
+  CHECK(std::signbit(back->camera.k3));  // -0.0 stays negative
+  CHECK(header_to_json(*back) == json);  // equal headers give equal bytes
+
+  // The keys the spec lists, in the camera object.
+  const auto j = nlohmann::json::parse(json);
+  for (const char* key : {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2", "depth_unit_mm",
+                          "depth_kind", "modulation_hz"}) {
+    INFO(key);
+    CHECK(j.at("camera").contains(key));
+  }
+  for (const char* key : {"format_version", "created_utc", "room_id", "source", "camera", "frame_rate_hz", "truth_channels"}) {
+    INFO(key);
+    CHECK(j.contains(key));
+  }
+  CHECK(j.at("format_version") == 1);
+
+  SECTION("modulation_hz is optional") {
+    SessionHeader no_mod = h;
+    no_mod.modulation_hz.reset();
+    const std::string text = header_to_json(no_mod);
+    CHECK(text.find("modulation_hz") == std::string::npos);
+    const auto parsed = header_from_json(text, ReaderLimits{}, error);
+    REQUIRE(parsed);
+    CHECK_FALSE(parsed->modulation_hz);
+  }
+  SECTION("UTF-8 strings") {
+    SessionHeader u = h;
+    u.room_id = "Bestrahlungsraum \xc3\xbc \xe2\x9c\x93";
+    u.source.notes = "line 1\nline \"2\"\t\\";
+    const auto parsed = header_from_json(header_to_json(u), ReaderLimits{}, error);
+    REQUIRE(parsed);
+    CHECK(parsed->room_id == u.room_id);
+    CHECK(parsed->source.notes == u.source.notes);
+  }
+  SECTION("a non-finite number is not written") {
+    SessionHeader bad = h;
+    bad.camera.k1 = std::nan("");
+    CHECK_THROWS_AS(header_to_json(bad), std::invalid_argument);
+    Bytes out;
+    CHECK_THROWS_AS(append_file_header(out, bad), std::invalid_argument);
+    CHECK(out.empty());
+  }
+}
+
+TEST_CASE("recording: header JSON checks, naming the key") {
+  const auto base = nlohmann::json::parse(header_to_json(test_header()));
+  auto check_error = [](const nlohmann::json& j, const std::string& expected) {
+    std::string error;
+    const auto h = header_from_json(j.dump(), ReaderLimits{}, error);
+    INFO(j.dump() << "\n-> " << error);
+    CHECK_FALSE(h);
+    CHECK(error.find(expected) != std::string::npos);
+  };
+  auto with = [&](const char* pointer, const nlohmann::json& value) {
+    auto j = base;
+    j[nlohmann::json::json_pointer(pointer)] = value;
+    return j;
+  };
+  auto without = [&](const char* key, const char* sub = nullptr) {
+    auto j = base;
+    if (sub != nullptr) {
+      j[key].erase(sub);
+    } else {
+      j.erase(key);
+    }
+    return j;
+  };
+  check_error(with("/format_version", 2), "format_version");
+  check_error(with("/format_version", "1"), "format_version");
+  check_error(without("format_version"), "format_version");
+  check_error(without("camera"), "camera");
+  check_error(with("/camera", 5), "camera");
+  check_error(with("/camera/width", 0), "camera.width");
+  check_error(with("/camera/width", 4097), "camera.width");
+  check_error(with("/camera/height", -3), "camera.height");
+  check_error(with("/camera/width", 200.5), "camera.width");
+  check_error(with("/camera/width", 18446744073709551615ull), "camera.width");
+  check_error(with("/camera/fx", -1.0), "camera.fx");
+  check_error(with("/camera/fy", 0), "camera.fy");
+  check_error(with("/camera/cx", "99.5"), "camera.cx");
+  check_error(without("camera", "k2"), "camera.k2");
+  check_error(with("/camera/depth_unit_mm", 0.0), "camera.depth_unit_mm");
+  check_error(with("/camera/depth_unit_mm", 1e300), "camera.depth_unit_mm");
+  check_error(with("/camera/depth_unit_mm", 1e-300), "camera.depth_unit_mm");  // 0 as a float
+  check_error(with("/camera/depth_kind", "cartesian"), "camera.depth_kind");
+  check_error(with("/camera/modulation_hz", -20e6), "camera.modulation_hz");
+  check_error(with("/frame_rate_hz", 0), "frame_rate_hz");
+  check_error(without("frame_rate_hz"), "frame_rate_hz");
+  check_error(with("/truth_channels", "phase"), "truth_channels");
+  check_error(with("/truth_channels/1", 3), "truth_channels[1]");
+  check_error(with("/room_id", 12), "room_id");
+  check_error(with("/source/serial", nullptr), "source.serial");
+  check_error(nlohmann::json::array({1, 2}), "not a JSON object");
+
+  std::string error;
+  CHECK_FALSE(header_from_json("{\"format_version\": 1,", ReaderLimits{}, error));
+  CHECK(error.find("not valid JSON") != std::string::npos);
+  CHECK_FALSE(header_from_json("", ReaderLimits{}, error));
+  ReaderLimits small;
+  small.max_width = 5;
+  CHECK_FALSE(header_from_json(base.dump(), small, error));  // width 6
+  CHECK(error.find("camera.width") != std::string::npos);
+
+  SECTION("unknown keys are ignored, optional ones may be absent, null modulation_hz is none") {
+    auto j = base;
+    j["future_key"] = {{"nested", {1, 2, 3}}};
+    j["camera"]["lens"] = "C-mount";
+    j["camera"]["modulation_hz"] = nullptr;
+    j.erase("created_utc");
+    j.erase("room_id");
+    j.erase("source");
+    j.erase("truth_channels");
+    const auto h = header_from_json(j.dump(), ReaderLimits{}, error);
+    INFO(error);
+    REQUIRE(h);
+    CHECK_FALSE(h->modulation_hz);
+    CHECK(h->truth_channels.empty());
+    CHECK(h->room_id.empty());
+    CHECK(h->source.kind == "sim");
+    CHECK(h->camera.width == 6);
+  }
+  SECTION("integers where doubles are expected") {
+    const auto h = header_from_json(with("/camera/fx", 275).dump(), ReaderLimits{}, error);
+    REQUIRE(h);
+    CHECK(h->camera.fx == 275.0);
+  }
+}
+
+TEST_CASE("recording: the writer's bytes are the spec's") {
+  Bytes out;
+  const SessionHeader h = test_header();
+  append_file_header(out, h);
+  const std::string json = header_to_json(h);
+  REQUIRE(out.size() == 8 + 4 + json.size() + 4);
+  CHECK(std::memcmp(out.data(), "RGREC1\r\n", 8) == 0);
+  CHECK(le32(out.data() + 8) == json.size());
+  CHECK(std::memcmp(out.data() + 12, json.data(), json.size()) == 0);
+  CHECK(le32(out.data() + 12 + json.size()) == crc32(reinterpret_cast<const std::uint8_t*>(json.data()), json.size()));
+
+  SECTION("TRUTH, byte by byte") {
+    Bytes r;
+    const float values[2] = {1.0f, -2.5f};
+    append_truth(r, 0x0102030405060708ull, -2, values, 2);
+    const std::vector<std::uint8_t> expected_head = {
+        'G', 'R', 'E', 'C',                      // sync word 0x43455247, little-endian
+        2, 0,                                    // type TRUTH
+        0, 0,                                    // flags
+        20, 0, 0, 0,                             // payload_len = 8 + 4 + 2 * 4
+        0xfe, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff,  // t_ns = -2
+        8, 7, 6, 5, 4, 3, 2, 1,                  // seq
+        2, 0, 0, 0,                              // n
+        0x00, 0x00, 0x80, 0x3f,                  // 1.0f
+        0x00, 0x00, 0x20, 0xc0,                  // -2.5f
+    };
+    REQUIRE(r.size() == expected_head.size() + 4);
+    CHECK(std::equal(expected_head.begin(), expected_head.end(), r.begin()));
+    CHECK(le32(r.data() + r.size() - 4) == crc32(r.data() + 4, r.size() - 8));  // type .. end of payload
+  }
+  SECTION("FRAME and RAW_PHASE layout") {
+    Bytes r;
+    const Frame f = pattern_frame(5, 123456789, 3, 2);
+    append_frame(r, f);
+    REQUIRE(r.size() == 20 + 16 + 3 * 2 * 4 + 4);
+    CHECK(le32(r.data()) == kSyncWord);
+    CHECK(le32(r.data() + 8) == 16 + 24);
+    CHECK(le32(r.data() + 28) == 3);
+    CHECK(le32(r.data() + 32) == 2);
+    for (std::size_t i = 0; i < 6; ++i) {
+      CHECK((r[36 + 2 * i] | r[37 + 2 * i] << 8) == f.depth[i]);
+      CHECK((r[48 + 2 * i] | r[49 + 2 * i] << 8) == f.amplitude[i]);
+    }
+    Bytes raw_bytes;
+    const RawPhaseFrame raw = pattern_raw(5, 1, 3, 2);
+    append_raw_phase(raw_bytes, raw);
+    REQUIRE(raw_bytes.size() == 20 + 16 + 3 * 2 * 8 + 4);
+    CHECK(le32(raw_bytes.data() + 4) == 5);  // type 5, flags 0
+    for (std::size_t k = 0; k < 4; ++k) {
+      for (std::size_t i = 0; i < 6; ++i) {
+        const std::size_t at = 36 + 12 * k + 2 * i;
+        CHECK((raw_bytes[at] | raw_bytes[at + 1] << 8) == raw.samples[k][i]);
+      }
+    }
+  }
+  SECTION("EVENT: the JSON bytes as given") {
+    Bytes r;
+    const std::string_view text = R"({"kind":"note","text":"x"})";
+    append_event(r, 42, text);
+    REQUIRE(r.size() == 20 + text.size() + 4);
+    CHECK(r[4] == 3);
+    CHECK(std::string_view(reinterpret_cast<const char*>(r.data() + 20), text.size()) == text);
+  }
+}
+
+TEST_CASE("recording: the writer refuses what a reader would refuse") {
+  Bytes out = {1, 2, 3};
+  Frame f = pattern_frame(1, 0, 4, 4);
+  f.amplitude.pop_back();
+  CHECK_THROWS_AS(append_frame(out, f), std::invalid_argument);
+  Frame empty;
+  CHECK_THROWS_AS(append_frame(out, empty), std::invalid_argument);
+  Frame huge;
+  huge.width = 5000;
+  huge.height = 1;
+  CHECK_THROWS_AS(append_frame(out, huge), std::invalid_argument);
+  f = pattern_frame(1, 0, 4, 4);
+  f.truth_count = 17;
+  CHECK_THROWS_AS(append_truth(out, f), std::invalid_argument);
+  CHECK_THROWS_AS(append_truth(out, 1, 0, nullptr, 3), std::invalid_argument);
+  RawPhaseFrame raw = pattern_raw(1, 0, 2, 2);
+  raw.samples[3].resize(3);
+  CHECK_THROWS_AS(append_raw_phase(out, raw), std::invalid_argument);
+  CHECK_THROWS_AS(append_event(out, 0, std::string((1u << 20) + 1, ' ')), std::invalid_argument);
+  CHECK(out == Bytes{1, 2, 3});  // unchanged
+}
+
+TEST_CASE("recording: round trip of every record type, t_ns and seq preserved") {
+  const SmallFile file = small_file(5, 3);
+  for (const std::size_t chunk : {std::size_t{0}, std::size_t{1}, std::size_t{7}}) {
+    INFO("chunk " << chunk);
+    MemoryByteSource memory(file.bytes);
+    ChunkedByteSource chunked(file.bytes, chunk == 0 ? 1 : chunk);
+    ByteSource& source = chunk == 0 ? static_cast<ByteSource&>(memory) : chunked;
+    RecordingReader reader(source);
+    REQUIRE(reader.open());
+    CHECK(reader.error().empty());
+    SessionHeader expected_header = test_header();
+    expected_header.camera.width = 5;
+    expected_header.camera.height = 3;
+    check_same_header(reader.header(), expected_header);
+
+    RecordView r;
+    std::string error;
+    Frame frame;
+    TruthValues truth;
+    RawPhaseFrame raw;
+    raw.modulation_hz = 12e6;
+
+    for (const std::uint64_t seq : {7u, 8u}) {
+      const Frame expected = pattern_frame(seq, seq == 7 ? -5'000'000'000 : -4'966'666'667, 5, 3);
+      REQUIRE(reader.next(r));
+      CHECK(r.type == 1);
+      CHECK(r.flags == 0);
+      CHECK(r.t_ns == expected.capture_ns);
+      REQUIRE(decode_frame(r, reader.limits(), reader.header().depth_unit_mm, frame, error));
+      CHECK(frame.seq == seq);
+      CHECK(frame.capture_ns == expected.capture_ns);
+      CHECK(frame.width == 5);
+      CHECK(frame.height == 3);
+      CHECK(frame.depth == expected.depth);
+      CHECK(frame.amplitude == expected.amplitude);
+      CHECK(frame.depth_unit_mm == 0.1f);
+      CHECK(frame.truth_count == 0);
+
+      REQUIRE(reader.next(r));
+      CHECK(r.type == 2);
+      CHECK(r.t_ns == expected.capture_ns);
+      REQUIRE(decode_truth(r, reader.limits(), truth, error));
+      CHECK(truth.seq == seq);
+      REQUIRE(truth.count == 3);
+      for (std::size_t i = 0; i < 3; ++i) CHECK(std::bit_cast<std::uint32_t>(truth.values[i]) == std::bit_cast<std::uint32_t>(expected.truth[i]));
+      CHECK(truth.values[3] == 0.0f);
+      if (seq == 8) break;
+
+      REQUIRE(reader.next(r));
+      CHECK(r.type == 3);
+      CHECK(r.t_ns == -4'990'000'000);
+      CHECK(payload_text(r) == R"({"kind":"cough","note":"strong"})");
+      CHECK_FALSE(decode_frame(r, reader.limits(), 1.0f, frame, error));  // wrong type
+      CHECK(error.find("EVENT") != std::string::npos);
+
+      REQUIRE(reader.next(r));
+      CHECK(r.type == 4);
+      CHECK(r.t_ns == -4'980'000'000);
+      CHECK(payload_text(r) == R"({"seq":7,"gate":true,"signal_mm":1.25})");
+
+      REQUIRE(reader.next(r));
+      CHECK(r.type == 5);
+      CHECK(r.t_ns == -4'975'000'000);
+      REQUIRE(decode_raw_phase(r, reader.limits(), raw, error));
+      const RawPhaseFrame expected_raw = pattern_raw(7, -4'975'000'000, 5, 3);
+      CHECK(raw.seq == 7);
+      CHECK(raw.capture_ns == -4'975'000'000);
+      CHECK(raw.width == 5);
+      CHECK(raw.height == 3);
+      CHECK(raw.samples == expected_raw.samples);
+      CHECK(raw.modulation_hz == 12e6);  // the header's, left to the caller
+
+      REQUIRE(reader.next(r));  // unknown types come back, CRC-checked, for the caller to skip
+      CHECK(r.type == 77);
+      CHECK(std::string(record_type_name(r.type)) == "unknown");
+      CHECK(r.payload.size() == 6);
+      CHECK(r.payload[3] == 0xff);
+    }
+    CHECK_FALSE(reader.next(r));
+    CHECK_FALSE(reader.next(r));  // stays at the end
+    CHECK(reader.issues().empty());
+    CHECK(reader.records_read() == 8);
+    CHECK(reader.records_skipped() == 0);
+    CHECK(reader.position() == file.bytes.size());
+  }
+}
+
+TEST_CASE("recording: extreme t_ns and seq, empty payloads") {
+  Bytes bytes;
+  append_file_header(bytes, test_header());
+  Frame f = pattern_frame(~0ull, std::numeric_limits<std::int64_t>::min(), 1, 1);
+  append_frame(bytes, f);
+  f.seq = 0;
+  f.capture_ns = std::numeric_limits<std::int64_t>::max();
+  append_frame(bytes, f);
+  append_truth(bytes, 0x8000000000000001ull, 1, nullptr, 0);
+  append_event(bytes, 2, "");
+  append_record(bytes, 0xffff, 0, 3, nullptr, 0);
+  const ReadResult result = read_all(bytes);
+  REQUIRE(result.opened);
+  REQUIRE(result.records.size() == 5);
+  CHECK(result.issues.empty());
+  CHECK(result.records[0].t_ns == std::numeric_limits<std::int64_t>::min());
+  CHECK(result.records[1].t_ns == std::numeric_limits<std::int64_t>::max());
+  std::string error;
+  Frame back;
+  RecordView view{result.records[0].offset, 1, 0, result.records[0].t_ns, result.records[0].payload};
+  REQUIRE(decode_frame(view, ReaderLimits{}, 0.25f, back, error));
+  CHECK(back.seq == ~0ull);
+  TruthValues truth;
+  truth.values.fill(9.0f);
+  view = {result.records[2].offset, 2, 0, 1, result.records[2].payload};
+  REQUIRE(decode_truth(view, ReaderLimits{}, truth, error));
+  CHECK(truth.seq == 0x8000000000000001ull);
+  CHECK(truth.count == 0);
+  CHECK(truth.values[0] == 0.0f);
+  CHECK(result.records[3].payload.empty());
+  CHECK(result.records[4].type == 0xffff);
+}
+
+TEST_CASE("recording: decoders check the payload against its own fields") {
+  std::string error;
+  Frame frame;
+  TruthValues truth;
+  RawPhaseFrame raw;
+  Bytes bytes;
+  append_frame(bytes, pattern_frame(1, 0, 4, 4));
+  std::vector<std::uint8_t> payload(bytes.begin() + 20, bytes.end() - 4);
+  RecordView view{0, 1, 0, 0, payload};
+  REQUIRE(decode_frame(view, ReaderLimits{}, 0.25f, frame, error));
+  ReaderLimits small;
+  small.max_width = 3;
+  CHECK_FALSE(decode_frame(view, small, 0.25f, frame, error));
+  CHECK(error.find("size 4x4") != std::string::npos);
+  view.payload = view.payload.first(view.payload.size() - 2);
+  CHECK_FALSE(decode_frame(view, ReaderLimits{}, 0.25f, frame, error));
+  CHECK(error.find("payload_len") != std::string::npos);
+  view.payload = view.payload.first(10);
+  CHECK_FALSE(decode_frame(view, ReaderLimits{}, 0.25f, frame, error));
+  CHECK(error.find("too short") != std::string::npos);
+  view.type = 5;
+  CHECK_FALSE(decode_raw_phase(view, ReaderLimits{}, raw, error));
+  view.type = 2;
+  CHECK_FALSE(decode_truth(view, ReaderLimits{}, truth, error));
+  std::vector<std::uint8_t> truth_payload(12, 0);
+  truth_payload[8] = 0x01;
+  truth_payload[9] = 0x01;  // n = 257, over the 256 a TruthValues holds
+  view.payload = truth_payload;
+  CHECK_FALSE(decode_truth(view, ReaderLimits{}, truth, error));
+  CHECK(error.find("TRUTH n") != std::string::npos);
+}
+
+TEST_CASE("recording: the writer allocates nothing once the vector has capacity") {
+#ifdef RESPGATE_TEST_SANITIZED
+  WARN("allocation counting is off under sanitizers");
+#else
+  const Frame f = pattern_frame(1, 2, 64, 48);
+  const RawPhaseFrame raw = pattern_raw(1, 2, 64, 48);
+  const std::uint8_t payload[3] = {1, 2, 3};
+  Bytes out;
+  out.reserve(1 << 20);
+  t_allocations = 0;
+  t_count_allocations = true;
+  for (int i = 0; i < 3; ++i) {
+    out.clear();
+    append_frame(out, f);
+    append_truth(out, f);
+    append_event(out, 3, R"({"kind":"note"})");
+    append_signals(out, 3, R"({"gate":false})");
+    append_raw_phase(out, raw);
+    append_record(out, 9, 0, 4, payload, 3);
+  }
+  t_count_allocations = false;
+  CHECK(t_allocations == 0);
+#endif
+}
+
+TEST_CASE("recording: the reader allocates nothing per record once its buffer has grown") {
+#ifdef RESPGATE_TEST_SANITIZED
+  WARN("allocation counting is off under sanitizers");
+#else
+  Bytes bytes;
+  append_file_header(bytes, test_header());
+  for (std::uint64_t seq = 0; seq < 40; ++seq) {
+    const Frame f = pattern_frame(seq, static_cast<std::int64_t>(seq) * 50'000'000, 200, 150);
+    append_frame(bytes, f);
+    append_truth(bytes, f);
+    append_signals(bytes, f.capture_ns, R"({"seq":1,"gate":true,"phase":0.25,"decision":"on"})");
+    if (seq % 10 == 3) append_event(bytes, f.capture_ns, R"({"kind":"note"})");
+    if (seq % 10 == 5) append_raw_phase(bytes, pattern_raw(seq, f.capture_ns, 100, 80));
+  }
+  for (const std::size_t chunk : {std::size_t{0}, std::size_t{4096}}) {
+    MemoryByteSource memory(bytes);
+    ChunkedByteSource chunked(bytes, chunk);
+    RecordingReader reader(chunk == 0 ? static_cast<ByteSource&>(memory) : chunked);
+    REQUIRE(reader.open());
+    RecordView r;
+    Frame frame;
+    TruthValues truth;
+    RawPhaseFrame raw;
+    std::string error;
+    int frames = 0, bad = 0;
+    auto read_one = [&] {
+      if (!reader.next(r)) return false;
+      if (r.type == 1) {
+        bad += !decode_frame(r, reader.limits(), 0.25f, frame, error);
+        ++frames;
+      }
+      if (r.type == 2) bad += !decode_truth(r, reader.limits(), truth, error);
+      if (r.type == 5) bad += !decode_raw_phase(r, reader.limits(), raw, error);
+      return true;
+    };
+    for (int i = 0; i < 20; ++i) REQUIRE(read_one());  // grows the buffer, sizes frame and raw (seq 5)
+    t_allocations = 0;
+    t_count_allocations = true;
+    while (read_one()) {
+    }
+    t_count_allocations = false;
+    CHECK(bad == 0);
+    CHECK(t_allocations == 0);
+    CHECK(frames == 40);
+    CHECK(reader.issues().empty());
+  }
+#endif
+}
+
+// Not run by ctest (hidden tag); for the figures: test_recording "[.bench]".
+TEST_CASE("recording: reader and writer throughput", "[.bench]") {
+  const Frame f = pattern_frame(1, 0, 320, 240);
+  const char* signals = R"({"seq":1,"gate":true,"phase":0.25,"decision":"on"})";
+  Bytes bytes;
+  append_file_header(bytes, test_header());
+  for (int i = 0; i < 400; ++i) {
+    append_frame(bytes, f);
+    append_truth(bytes, f);
+    append_signals(bytes, 0, signals);
+  }
+  // The recorder's way: one vector, cleared per frame.
+  Bytes out;
+  std::size_t written = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 400; ++i) {
+    out.clear();
+    append_frame(out, f);
+    append_truth(out, f);
+    append_signals(out, 0, signals);
+    written += out.size();
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  std::size_t n = 0;
+  for (const std::size_t chunk : {std::size_t{0}, std::size_t{1} << 16}) {
+    const auto r0 = std::chrono::steady_clock::now();
+    MemoryByteSource memory(bytes);
+    ChunkedByteSource chunked(bytes, chunk);
+    RecordingReader reader(chunk == 0 ? static_cast<ByteSource&>(memory) : chunked);
+    REQUIRE(reader.open());
+    RecordView r;
+    Frame frame;
+    std::string error;
+    n = 0;
+    while (reader.next(r)) {
+      if (r.type == 1) REQUIRE(decode_frame(r, reader.limits(), 0.25f, frame, error));
+      ++n;
+    }
+    const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    WARN("read+decode of " << static_cast<double>(bytes.size()) / 1e6 << " MB, " << n << " records, "
+                           << (chunk == 0 ? "memory" : "64 KiB reads") << ": "
+                           << static_cast<double>(bytes.size()) / 1e6 / read_s << " MB/s");
+  }
+  const double write_s = std::chrono::duration<double>(t1 - t0).count();
+  WARN("write (reused vector): " << static_cast<double>(written) / 1e6 / write_s << " MB/s");
+  CHECK(n == 1200);
+}
