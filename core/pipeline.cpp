@@ -1,10 +1,36 @@
 #include "core/pipeline.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
 namespace respgate {
+
+namespace {
+// [speed/issue 3] Laps of the optional stage timing: nothing when times is null.
+class StageClock {
+ public:
+  explicit StageClock(PipelineStageTimes* times) : times_(times) {
+    if (times_) times_->ns.fill(0), last_ = std::chrono::steady_clock::now();
+  }
+  void lap(int stage) {
+    if (!times_) return;
+    const auto now = std::chrono::steady_clock::now();
+    times_->ns[static_cast<std::size_t>(stage)] = std::chrono::duration_cast<std::chrono::nanoseconds>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  PipelineStageTimes* times_;
+  std::chrono::steady_clock::time_point last_{};
+};
+}  // namespace
+
+void Pipeline::set_stage_times(PipelineStageTimes* times) {  // [speed/issue 3]
+  stage_times_ = times;
+  filters_.set_stage_times(times ? &times->filters : nullptr);
+}
 
 Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& config)
     : config_(config),
@@ -104,9 +130,13 @@ void Pipeline::process(const Frame& frame, bool armed, HoldMask upstream, FrameR
     decide(frame.capture_ns, armed, reasons, out);
     return;
   }
+  StageClock clock(stage_times_);              // [speed/issue 3]
   const Frame& corrected = calibrated(frame);  // [tof/issue 3]
+  if (config_.calibration) clock.lap(PipelineStageTimes::kCalibration);
   filters_.apply(corrected, filtered_);        // [filters/issue 3] sizes checked above
+  clock.lap(PipelineStageTimes::kFilters);
   cloud_.fill(filtered_, rays_, config_.min_amplitude);
+  clock.lap(PipelineStageTimes::kPointCloud);
 
   if (!geometry_ && !establish_geometry(filtered_, reasons)) {
     out.region_count = 0;
@@ -114,11 +144,15 @@ void Pipeline::process(const Frame& frame, bool armed, HoldMask upstream, FrameR
     return;
   }
   if (!couch_still_there()) reasons |= kHoldNoCouch;
+  clock.lap(PipelineStageTimes::kCouchCheck);
   extractor_.compute(cloud_, *geometry_, out.regions);
+  clock.lap(PipelineStageTimes::kRegions);
   analysis_.update(frame.capture_ns, out.regions);  // [regions/issue 3]
+  clock.lap(PipelineStageTimes::kAnalysis);
   out.region_count = geometry_->region_count;
   last_regions_ = out.regions;
   decide(frame.capture_ns, armed, reasons, out);
+  clock.lap(PipelineStageTimes::kGate);
 }
 
 void Pipeline::process_missing_frame(std::int64_t now_ns, bool armed, HoldMask reasons, FrameResult& out) {

@@ -74,6 +74,16 @@ struct FrameResult {
   GatingQuantity gating_quantity = GatingQuantity::kDisplacement;
 };
 
+// [speed/issue 3] Optional per-stage timing of process() for benchmarks (Pipeline::
+// set_stage_times): nanoseconds of each stage of the last process(), 0 for a stage not
+// reached (a camera fault, a frame before the session geometry) or off (no calibration). On
+// the frame that establishes the geometry, kCouchCheck includes the detection.
+struct PipelineStageTimes {
+  enum Stage : int { kCalibration, kFilters, kPointCloud, kCouchCheck, kRegions, kAnalysis, kGate, kStageCount };
+  std::array<std::int64_t, kStageCount> ns{};
+  FilterStageTimes filters;  // the filters stage, per filter
+};
+
 class Pipeline {
  public:
   Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& config);
@@ -100,6 +110,9 @@ class Pipeline {
   [[nodiscard]] std::vector<std::string> region_names() const;
   [[nodiscard]] const PipelineConfig& config() const { return config_; }
   [[nodiscard]] const RayTable& rays() const { return rays_; }
+  // [speed/issue 3] Benchmarks: when not null, process() writes its stage times there (a clock
+  // read per stage); null (the default) costs nothing. No allocation either way.
+  void set_stage_times(PipelineStageTimes* times);
 
  private:
   bool establish_geometry(const Frame& frame, HoldMask& reasons);
@@ -127,6 +140,7 @@ class Pipeline {
   Frame calibrated_;  // [tof/issue 3] sized at construction when a calibration is set
   FilterChain filters_;  // [filters/issue 3]
   Frame filtered_;       // [filters/issue 3] the working copy, sized at construction
+  PipelineStageTimes* stage_times_ = nullptr;  // [speed/issue 3]
 };
 
 }  // namespace respgate

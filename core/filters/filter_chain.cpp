@@ -1,6 +1,7 @@
 #include "core/filters/filter_chain.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -8,7 +9,30 @@ namespace respgate {
 
 namespace {
 bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+// Laps of the optional step timing: one clock read per step when timing, nothing otherwise.
+class StepClock {
+ public:
+  explicit StepClock(FilterStageTimes* times) : times_(times) {
+    if (times_) times_->ns.fill(0), last_ = std::chrono::steady_clock::now();
+  }
+  void lap(int step) {
+    if (!times_) return;
+    const auto now = std::chrono::steady_clock::now();
+    times_->ns[static_cast<std::size_t>(step)] = std::chrono::duration_cast<std::chrono::nanoseconds>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  FilterStageTimes* times_;
+  std::chrono::steady_clock::time_point last_{};
+};
 }  // namespace
+
+const char* FilterStageTimes::name(int step) {
+  static constexpr const char* kNames[kStepCount] = {"copy", "mask", "temporal_variance", "temporal_average", "mean", "bilateral"};
+  return step >= 0 && step < kStepCount ? kNames[step] : "?";
+}
 
 std::string FilterConfig::check() const {
   if (!(std::isfinite(mask.min_depth_mm) && std::isfinite(mask.max_depth_mm) && mask.min_depth_mm >= 0.0 &&
@@ -27,7 +51,8 @@ std::string FilterConfig::check() const {
   if (ta.frames < 1 || ta.frames > TemporalAverageParams::kMaxFrames)
     return "temporal average: frames must be in [1, " + std::to_string(TemporalAverageParams::kMaxFrames) + "]";
   if (!(std::isfinite(ta.reset_mm) && ta.reset_mm >= 0.0)) return "temporal average: reset_mm must be >= 0";
-  if (mean.radius < 1 || mean.radius > 7) return "mean: radius must be in [1, 7]";
+  if (mean.radius < 1 || mean.radius > MeanFilterParams::kMaxRadius)
+    return "mean: radius must be in [1, " + std::to_string(MeanFilterParams::kMaxRadius) + "]";
   if (!(std::isfinite(mean.edge_mm) && mean.edge_mm >= 0.0)) return "mean: edge_mm must be >= 0";
   if (bilateral.radius < 1 || bilateral.radius > BilateralParams::kMaxRadius)
     return "bilateral: radius must be in [1, " + std::to_string(BilateralParams::kMaxRadius) + "]";
@@ -75,6 +100,7 @@ bool FilterChain::apply(const Frame& in, Frame& out) {
   if (in.width != width_ || in.height != height_ || in.depth.size() != n || in.amplitude.size() != n) return false;
   if (out.width != width_ || out.height != height_ || out.depth.size() != n || out.amplitude.size() != n)
     out.resize(width_, height_);
+  StepClock clock(times_);
   out.seq = in.seq;
   out.capture_ns = in.capture_ns;
   out.depth_unit_mm = in.depth_unit_mm;
@@ -82,6 +108,7 @@ bool FilterChain::apply(const Frame& in, Frame& out) {
   out.truth_count = in.truth_count;
   std::copy(in.depth.begin(), in.depth.end(), out.depth.begin());
   std::copy(in.amplitude.begin(), in.amplitude.end(), out.amplitude.begin());
+  clock.lap(FilterStageTimes::kCopy);
 
   if (have_seq_) {
     const int window = std::max(variance_ ? config_.temporal_variance.frames : 0,
@@ -92,10 +119,11 @@ bool FilterChain::apply(const Frame& in, Frame& out) {
   have_seq_ = true;
 
   last_masked_ = config_.mask.enabled ? mask_.apply(out) : 0;
-  if (variance_) variance_->apply(out);
-  if (average_) average_->apply(out);
-  if (mean_) mean_->apply(out);
-  if (bilateral_) bilateral_->apply(out);
+  if (config_.mask.enabled) clock.lap(FilterStageTimes::kMask);
+  if (variance_) variance_->apply(out), clock.lap(FilterStageTimes::kTemporalVariance);
+  if (average_) average_->apply(out), clock.lap(FilterStageTimes::kTemporalAverage);
+  if (mean_) mean_->apply(out), clock.lap(FilterStageTimes::kMean);
+  if (bilateral_) bilateral_->apply(out), clock.lap(FilterStageTimes::kBilateral);
   return true;
 }
 

@@ -36,6 +36,7 @@
 // The chain owns every buffer (sized at construction for one image size); apply() does not
 // allocate. Same input sequence, same output (integer arithmetic except the bilateral's
 // float weights, which are deterministic on one build).
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -62,6 +63,14 @@ struct FilterConfig {
   [[nodiscard]] static FilterConfig none();
 };
 
+// Optional per-step timing of apply() (benchmarks): nanoseconds of each step of the last
+// apply(), 0 for a step that is off. kCopy is the copy of the input into the output frame.
+struct FilterStageTimes {
+  enum Step : int { kCopy, kMask, kTemporalVariance, kTemporalAverage, kMean, kBilateral, kStepCount };
+  std::array<std::int64_t, kStepCount> ns{};
+  static const char* name(int step);
+};
+
 class FilterChain {
  public:
   // Throws std::invalid_argument when config.check() is not empty.
@@ -80,6 +89,9 @@ class FilterChain {
   // Pixels invalidated in the last apply(): by the mask, by the temporal-variance filter.
   [[nodiscard]] std::size_t last_masked() const { return last_masked_; }
   [[nodiscard]] std::size_t last_flying_removed() const;
+  // Benchmarks: when times is not null, apply() writes the time of each step there (a clock
+  // read per step; nothing when null, the default). No allocation either way.
+  void set_stage_times(FilterStageTimes* times) { times_ = times; }
 
  private:
   FilterConfig config_;
@@ -92,6 +104,7 @@ class FilterChain {
   std::uint64_t last_seq_ = 0;
   bool have_seq_ = false;
   std::size_t last_masked_ = 0;
+  FilterStageTimes* times_ = nullptr;
 };
 
 }  // namespace respgate

@@ -7,3 +7,7 @@ target_link_libraries(bench_filters PRIVATE respgate_drivers respgate_core respg
 # Distance calibration on the phantom, with and without (issue 3).
 add_executable(bench_calibration bench_calibration.cpp)
 target_link_libraries(bench_calibration PRIVATE respgate_drivers respgate_core respgate_warnings)
+# Time of each pipeline stage (median, p99) per resolution, share of the frame period, and a
+# no-allocation check of the steady-state process() (issue 3, "Speed").
+add_executable(bench_stages bench_stages.cpp)
+target_link_libraries(bench_stages PRIVATE respgate_drivers respgate_core respgate_warnings)
