@@ -2,43 +2,137 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace respgate {
 
 MeanFilter::MeanFilter(const MeanFilterParams& params, int width, int height)
-    : p_(params), width_(width), height_(height),
-      scratch_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {}
+    : p_(params), width_(std::max(width, 0)), height_(std::max(height, 0)) {
+  p_.radius = std::clamp(p_.radius, 0, MeanFilterParams::kMaxRadius);
+  const int r = p_.radius, side = 2 * r + 1;
+  const int row = (width_ + 7) / 8 * 8;
+  stride_ = row + 2 * r;
+  scratch_.assign(static_cast<std::size_t>(stride_) * static_cast<std::size_t>(height_ + 2 * r), std::uint16_t{0});
+  row_sum_.assign(static_cast<std::size_t>(row), std::int16_t{0});
+  row_count_.assign(static_cast<std::size_t>(row), std::uint16_t{0});
+  reciprocal_.assign(static_cast<std::size_t>(side * side + 1), 0U);
+  for (std::uint64_t n = 1; n < reciprocal_.size(); ++n) reciprocal_[n] = ((std::uint64_t{1} << 32) + n - 1) / n;
+}
+
+void MeanFilter::row_plain(int v, int edge, std::uint16_t* out) const {
+  const int r = p_.radius;
+  const auto stride = static_cast<std::size_t>(stride_);
+  const std::uint16_t* centre = scratch_.data() + static_cast<std::size_t>(v + r) * stride + static_cast<std::size_t>(r);
+  for (int u = 0; u < width_; ++u) {
+    const int c = centre[u];
+    if (c == 0) continue;  // invalid stays invalid (out is already 0 there)
+    std::uint32_t sum = 0, count = 0;
+    // The window's top-left in the padded scratch: rows v .. v + 2r, columns u .. u + 2r.
+    const std::uint16_t* top = scratch_.data() + static_cast<std::size_t>(v) * stride + static_cast<std::size_t>(u);
+    for (int y = 0; y <= 2 * r; ++y) {
+      const std::uint16_t* row = top + static_cast<std::size_t>(y) * stride;
+      for (int x = 0; x <= 2 * r; ++x) {
+        // Branch-free: |d - c| <= edge as one unsigned compare; invalid (0) never counts.
+        const int d = row[x];
+        const std::uint32_t ok = (d != 0) & (static_cast<std::uint32_t>(d - c + edge) <= static_cast<std::uint32_t>(2 * edge));
+        sum += ok * static_cast<std::uint32_t>(d);
+        count += ok;
+      }
+    }
+    // count >= 1 (the centre itself); rounded to the nearest LSB, never 0.
+    out[u] = static_cast<std::uint16_t>((sum + count / 2) / count);
+  }
+}
+
+#if defined(__SSE2__)
+template <bool kCheckZero, int kRadius>
+void MeanFilter::row_sse2(int v, int edge, std::uint16_t* out) {
+  // kRadius >= 0: the radius known at compile time (the taps unrolled), else p_.radius.
+  const int r = kRadius >= 0 ? kRadius : p_.radius, side = 2 * r + 1;
+  const auto stride = static_cast<std::size_t>(stride_);
+  const std::uint16_t* top = scratch_.data() + static_cast<std::size_t>(v) * stride;  // window row 0 of pixel 0
+  const std::uint16_t* centre = top + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(r);
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i edge_v = _mm_set1_epi16(static_cast<short>(edge));
+  for (int u = 0; u < width_; u += 8) {
+    const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(centre + u));
+    __m128i sum = zero, count = zero;
+    for (int y = 0; y < side; ++y) {
+      const std::uint16_t* row = top + static_cast<std::size_t>(y) * stride + static_cast<std::size_t>(u);
+      for (int x = 0; x < side; ++x) {
+        const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x));
+        // |d - c| <= edge, unsigned and saturating: exact for any pair of u16.
+        const __m128i diff = _mm_or_si128(_mm_subs_epu16(d, c), _mm_subs_epu16(c, d));
+        __m128i ok = _mm_cmpeq_epi16(_mm_subs_epu16(diff, edge_v), zero);
+        if constexpr (kCheckZero) ok = _mm_andnot_si128(_mm_cmpeq_epi16(d, zero), ok);
+        // d - c of a kept neighbour is within +-edge; their sum within +-(2r+1)^2 edge < 2^15.
+        sum = _mm_add_epi16(sum, _mm_and_si128(ok, _mm_sub_epi16(d, c)));
+        count = _mm_sub_epi16(count, ok);  // ok is -1 where kept
+      }
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(row_sum_.data() + u), sum);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(row_count_.data() + u), count);
+  }
+  const std::uint64_t* recip = reciprocal_.data();
+  for (int u = 0; u < width_; ++u) {
+    const std::uint32_t c = centre[u];
+    if (c == 0) continue;  // invalid stays invalid
+    const std::uint32_t n = row_count_[static_cast<std::size_t>(u)];  // >= 1: the centre itself
+    // The sum of the kept depths, n c + sum(d - c), is positive and below 2^24.
+    const auto total = static_cast<std::uint32_t>(static_cast<std::int32_t>(n * c) + row_sum_[static_cast<std::size_t>(u)]);
+    out[u] = static_cast<std::uint16_t>((static_cast<std::uint64_t>(total + n / 2) * recip[n]) >> 32);
+  }
+}
+#endif
 
 bool MeanFilter::apply(Frame& frame) {
-  if (frame.width != width_ || frame.height != height_ || frame.depth.size() != scratch_.size()) return false;
-  std::copy(frame.depth.begin(), frame.depth.end(), scratch_.begin());
+  const auto n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+  if (frame.width != width_ || frame.height != height_ || frame.depth.size() != n) return false;
   const double edge_lsb = std::floor(p_.edge_mm / static_cast<double>(frame.depth_unit_mm));
   const int edge = edge_lsb >= 65535.0 ? 65535 : static_cast<int>(std::max(edge_lsb, 0.0));
-  const int r = p_.radius;
-  const std::uint16_t* in = scratch_.data();
-  std::uint16_t* out = frame.depth.data();
+  const int r = p_.radius, side = 2 * r + 1;
+  const auto stride = static_cast<std::size_t>(stride_);
   const auto w = static_cast<std::size_t>(width_);
+  // The padded copy (its borders stay 0), and whether a valid depth is within edge of 0
+  // (then a neighbour of depth 0 could pass the edge test and is excluded explicitly).
+  [[maybe_unused]] bool zero_can_pass = false;
   for (int v = 0; v < height_; ++v) {
-    const int v0 = std::max(v - r, 0), v1 = std::min(v + r, height_ - 1);
-    for (int u = 0; u < width_; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * w + static_cast<std::size_t>(u);
-      const int c = in[i];
-      if (c == 0) continue;  // invalid stays invalid (out[i] is already 0)
-      const int u0 = std::max(u - r, 0), u1 = std::min(u + r, width_ - 1);
-      std::uint32_t sum = 0, count = 0;
-      for (int y = v0; y <= v1; ++y) {
-        const std::uint16_t* row = in + static_cast<std::size_t>(y) * w;
-        for (int x = u0; x <= u1; ++x) {
-          // Branch-free: |d - c| <= edge as one unsigned compare; invalid (0) never counts.
-          const int d = row[x];
-          const std::uint32_t ok = (d != 0) & (static_cast<std::uint32_t>(d - c + edge) <= static_cast<std::uint32_t>(2 * edge));
-          sum += ok * static_cast<std::uint32_t>(d);
-          count += ok;
-        }
-      }
-      // count >= 1 (the centre itself); rounded to the nearest LSB, never 0.
-      out[i] = static_cast<std::uint16_t>((sum + count / 2) / count);
+    const std::uint16_t* src = frame.depth.data() + static_cast<std::size_t>(v) * w;
+    std::memcpy(scratch_.data() + static_cast<std::size_t>(v + r) * stride + static_cast<std::size_t>(r), src,
+                w * sizeof(std::uint16_t));
+  }
+  {
+    const std::uint16_t* d = frame.depth.data();
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    // d in [1, edge]  <=>  (d - 1) mod 2^16 < edge  <=>  edge -sat (d - 1) != 0.
+    const __m128i one = _mm_set1_epi16(1), edge_v = _mm_set1_epi16(static_cast<short>(std::min(edge, 65535)));
+    __m128i any = _mm_setzero_si128();
+    for (; i + 8 <= n; i += 8) {
+      const __m128i x = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(d + i)), one);
+      any = _mm_or_si128(any, _mm_subs_epu16(edge_v, x));
     }
+    zero_can_pass = _mm_movemask_epi8(_mm_cmpeq_epi16(any, _mm_setzero_si128())) != 0xffff;
+#endif
+    for (; i < n; ++i) zero_can_pass = zero_can_pass || (d[i] != 0 && d[i] <= edge);
+  }
+  [[maybe_unused]] const bool fits_16_bits = side * side * edge <= 32767;
+  for (int v = 0; v < height_; ++v) {
+    std::uint16_t* out = frame.depth.data() + static_cast<std::size_t>(v) * w;
+#if defined(__SSE2__)
+    if (fits_16_bits) {
+      if (r == 2)  // the default 5x5, unrolled
+        zero_can_pass ? row_sse2<true, 2>(v, edge, out) : row_sse2<false, 2>(v, edge, out);
+      else
+        zero_can_pass ? row_sse2<true, -1>(v, edge, out) : row_sse2<false, -1>(v, edge, out);
+      continue;
+    }
+#endif
+    row_plain(v, edge, out);
   }
   return true;
 }

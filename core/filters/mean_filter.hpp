@@ -14,6 +14,18 @@
 // Integer arithmetic (sums of depth LSB, rounded): the same input gives the same output
 // on every machine. Amplitude is not changed. apply() works in place through a scratch
 // copy sized at construction: no allocation.
+//
+// How it is fast (issue 3, "Speed"). The edge test depends on the centre pixel, so the
+// window sum is not separable (a box sum with a min/max pre-check would help only where the
+// whole window lies within edge_mm; on the phantom that is 42 % of the pixels, the floor's
+// and the couch's noise put the rest out of it). Instead every window tap is computed for 8
+// pixels at once (SSE2, part of every x86-64; a plain loop elsewhere), in 16-bit lanes: the
+// sum of (d - c) over the kept neighbours is at most (2 radius + 1)^2 edge in magnitude, so
+// it fits when that is below 2^15 (the default 25 * 120 LSB does; larger edges take the plain
+// per-pixel loop). Borders: the scratch copy has radius columns and rows of zeros (invalid)
+// around the image, so the clamped window needs no special case. The time per frame does
+// not depend on the content. The output is bit for bit the definition above (tests/core/
+// test_filters.cpp compares it with a plain implementation on random frames with holes).
 #include <cstdint>
 #include <vector>
 
@@ -25,6 +37,7 @@ struct MeanFilterParams {
   bool enabled = true;  // on by default: see core/filters/filter_chain.hpp
   int radius = 2;         // window (2 radius + 1)^2: 2 = 5x5
   double edge_mm = 30.0;  // neighbours differing by more are on the other side of an edge
+  static constexpr int kMaxRadius = 7;  // MeanFilter clamps radius to [0, kMaxRadius]
 };
 
 class MeanFilter {
@@ -35,9 +48,23 @@ class MeanFilter {
   bool apply(Frame& frame);
 
  private:
+  // One row by the per-pixel loop over the window (edges too large for 16-bit sums, or no
+  // SSE2); v is the image row.
+  void row_plain(int v, int edge, std::uint16_t* out) const;
+  // One row, 8 pixels at a time (SSE2). check_zero: whether a neighbour of depth 0 could pass
+  // the edge test (a valid centre within edge of 0) and has to be excluded explicitly.
+  template <bool kCheckZero, int kRadius>
+  void row_sse2(int v, int edge, std::uint16_t* out);
+
   MeanFilterParams p_;
   int width_, height_;
-  std::vector<std::uint16_t> scratch_;
+  int stride_;                          // of scratch_: the row length rounded up to 8, + 2 radius
+  std::vector<std::uint16_t> scratch_;  // (height + 2 radius) rows of stride_, zero around the image
+  std::vector<std::int16_t> row_sum_;   // per pixel of a row: sum of (d - c) over the kept neighbours
+  std::vector<std::uint16_t> row_count_;  // and their count
+  // Exact division by a count n in [1, (2 radius + 1)^2] of a value x below 2^24:
+  // floor(x / n) = (x * reciprocal_[n]) >> 32 with reciprocal_[n] = ceil(2^32 / n).
+  std::vector<std::uint64_t> reciprocal_;
 };
 
 }  // namespace respgate

@@ -169,6 +169,66 @@ TEST_CASE("filters: 5x5 mean of a known pattern, with invalid pixels and an edge
   }
 }
 
+namespace {
+// The mean filter's definition, plainly: each valid pixel becomes the rounded mean of the
+// valid pixels of its clamped window within edge LSB of it.
+std::vector<std::uint16_t> reference_mean(const Frame& f, int r, int edge) {
+  std::vector<std::uint16_t> out = f.depth;
+  for (int v = 0; v < f.height; ++v)
+    for (int u = 0; u < f.width; ++u) {
+      const int c = f.depth[f.index(u, v)];
+      if (c == 0) continue;
+      long sum = 0, count = 0;
+      for (int y = std::max(v - r, 0); y <= std::min(v + r, f.height - 1); ++y)
+        for (int x = std::max(u - r, 0); x <= std::min(u + r, f.width - 1); ++x) {
+          const int d = f.depth[f.index(x, y)];
+          if (d != 0 && std::abs(d - c) <= edge) sum += d, ++count;
+        }
+      out[f.index(u, v)] = static_cast<std::uint16_t>((sum + count / 2) / count);
+    }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("filters: the fast mean filter equals the plain definition on random frames with holes and edges") {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> size(1, 40), radius(0, MeanFilterParams::kMaxRadius), pct(0, 100);
+  const double edges_mm[] = {0.0, 0.25, 5.0, 30.0, 200.0, 1e6};
+  int frames = 0, edge_pixels = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int w = size(rng), h = size(rng), r = trial < 30 ? 2 : radius(rng);
+    MeanFilterParams p;
+    p.radius = r;
+    p.edge_mm = edges_mm[trial % 6];
+    Frame f = constant_frame(w, h, 0.0);
+    // A tilted surface with noise, one or two depth steps, holes, and now and then extreme
+    // depths (1 and 65535 LSB) so that sums, wrap-around and the edge compare are exercised.
+    const double base = 500.0 + 5000.0 * pct(rng) / 100.0, noise = 0.1 * pct(rng), step = 2.0 * pct(rng);
+    const int hole_pct = trial % 5 == 0 ? 60 : pct(rng) / 4, step_u = size(rng) % std::max(w, 1);
+    std::normal_distribution<double> n(0.0, noise);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        double d = base + 0.7 * u - 0.4 * v + n(rng) + (u >= step_u ? step : 0.0) + (v > h / 2 ? -0.5 * step : 0.0);
+        std::uint16_t q = lsb(std::clamp(d, 0.25, 16000.0));
+        if (pct(rng) < hole_pct) q = 0;
+        if (trial % 7 == 0 && pct(rng) < 3) q = pct(rng) < 50 ? 1 : 65535;
+        f.depth[f.index(u, v)] = q;
+      }
+    const int edge = static_cast<int>(std::min(std::floor(p.edge_mm / kUnit), 65535.0));
+    const std::vector<std::uint16_t> expected = reference_mean(f, r, edge);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u)
+        if (f.depth[f.index(u, v)] != 0 && step > 4.0 * p.edge_mm) ++edge_pixels;
+    MeanFilter filter(p, w, h);
+    REQUIRE(filter.apply(f));
+    INFO("trial " << trial << ": " << w << "x" << h << ", radius " << r << ", edge " << p.edge_mm << " mm");
+    CHECK(f.depth == expected);
+    ++frames;
+  }
+  CHECK(frames == 300);
+  CHECK(edge_pixels > 0);  // some frames had steps well beyond the edge threshold
+}
+
 TEST_CASE("filters: bilateral keeps a step edge within 1 mm and smooths flat noise by the expected factor") {
   BilateralParams p;
   p.enabled = true;
