@@ -26,3 +26,6 @@ add_library(respgate_core STATIC
   tof_decode.cpp
 )
 target_link_libraries(respgate_core PUBLIC Eigen3::Eigen PRIVATE respgate_warnings)
+
+# The session recording format (encoder, decoder): also pure computation, on bytes.
+add_subdirectory(recording)

@@ -25,9 +25,10 @@ enum HoldReason : HoldMask {
   kHoldIrregular = 1u << 12,     // periodicity filter: irregular breathing (cough, motion, odd cycle)
   kHoldBaselineDrift = 1u << 13, // the end-exhale baseline drifted: the patient has moved
   kHoldOverrun = 1u << 14,       // processing fell behind the frame rate
+  kHoldRecordingFailed = 1u << 15,  // audit mode: decisions cannot be recorded (disk full, write error)
 };
 
-inline constexpr HoldMask kAllKnownHoldReasons = (1u << 15) - 1;
+inline constexpr HoldMask kAllKnownHoldReasons = (1u << 16) - 1;
 
 // "not_armed|out_of_window"; "none" for an empty mask; unknown bits as "bit<n>".
 std::string describe_hold_reasons(HoldMask mask);

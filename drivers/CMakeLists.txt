@@ -7,3 +7,10 @@ add_library(respgate_drivers STATIC
   sim/sim_calibration.cpp
 )
 target_link_libraries(respgate_drivers PUBLIC respgate_core PRIVATE respgate_warnings)
+
+# drivers/replay/: a recorded session (.rgrec) as a frame source.
+add_library(respgate_replay STATIC
+  replay/file_byte_source.cpp
+  replay/replay_source.cpp
+)
+target_link_libraries(respgate_replay PUBLIC respgate_recording respgate_core PRIVATE respgate_warnings)

@@ -13,7 +13,12 @@ packages=(
   libtomlplusplus-dev                    # daemon/: TOML configuration
   libcli11-dev                           # daemon/: command line
   libsystemd-dev                         # daemon/: sd_notify, watchdog
-  python3 python3-numpy                  # tests/: independent reader of the recording format
+  zlib1g-dev                             # core/recording: CRC-32 of the session format
+  nlohmann-json3-dev                     # core/recording: JSON session header and records
+  python3 python3-numpy                  # tests/: independent writer of the recording format
+  python3-matplotlib                     # scripts/: plots of sessions and replays
+  clang libclang-rt-14-dev               # tests/: libFuzzer target of the recording reader
+  util-linux                             # tests/: prlimit (a disk that fills mid-session)
   systemd                                # tests/: systemd-analyze verify of the unit
 )
 

@@ -4,9 +4,11 @@ add_executable(respgatectl
   commands.cpp
   main.cpp
   monitor.cpp
+  replay.cpp
+  replay_csv.cpp
   status.cpp
   stop_signal.cpp
   text.cpp
 )
-target_link_libraries(respgatectl PRIVATE respgate_ipc respgate_core CLI11::CLI11 respgate_warnings)
+target_link_libraries(respgatectl PRIVATE respgated_lib respgate_replay respgate_ipc respgate_core CLI11::CLI11 respgate_warnings)
 install(TARGETS respgatectl RUNTIME DESTINATION bin)

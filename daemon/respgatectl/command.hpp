@@ -35,5 +35,7 @@ Command add_set_window_command(CLI::App& parent);
 Command add_set_phase_window_command(CLI::App& parent);
 Command add_set_surrogate_command(CLI::App& parent);
 Command add_reset_baseline_command(CLI::App& parent);
+// [replay/issue 5] replay.cpp: offline replay of a session file, no DDS.
+Command add_replay_command(CLI::App& parent);
 
 }  // namespace respgate::ctl

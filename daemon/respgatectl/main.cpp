@@ -24,6 +24,7 @@ constexpr AddCommand kCommands[] = {
     respgate::ctl::add_set_phase_window_command,
     respgate::ctl::add_set_surrogate_command,
     respgate::ctl::add_reset_baseline_command,
+    respgate::ctl::add_replay_command,  // [replay/issue 5]
 };
 
 }  // namespace

@@ -48,6 +48,12 @@ void print_status(const respgate_v1_DaemonStatus& s) {
   std::printf("  processing p50       %.0f us\n", static_cast<double>(s.processing_p50_us));
   std::printf("  processing max       %.0f us\n", static_cast<double>(s.processing_max_us));
   std::printf("  real-time scheduling %s\n", s.realtime_scheduling ? "yes (SCHED_FIFO)" : "no");
+  // [recording/issue 5]
+  std::printf("  recording            %s\n", str(bounded_view(s.recording)).c_str());
+  std::printf("  recording file       %s\n", str(bounded_view(s.recording_file)).c_str());
+  std::printf("  recorded bytes       %llu\n", static_cast<unsigned long long>(s.recording_bytes));
+  std::printf("  frames not recorded  %llu\n", static_cast<unsigned long long>(s.frames_not_recorded));
+  std::printf("  decisions not recorded %llu\n", static_cast<unsigned long long>(s.decisions_not_recorded));
 }
 
 int run_status(const StatusOptions& options, const GlobalOptions& globals) {

@@ -9,10 +9,13 @@ add_library(respgated_lib STATIC
   processing_loop.cpp
   publisher_loop.cpp
   realtime.cpp
+  recorder_loop.cpp
+  signals_record.cpp
 )
+find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(respgated_lib
-  PUBLIC respgate_core respgate_drivers respgate_ipc tomlplusplus::tomlplusplus spdlog::spdlog Threads::Threads
-  PRIVATE respgate_warnings)
+  PUBLIC respgate_core respgate_drivers respgate_replay respgate_recording respgate_ipc tomlplusplus::tomlplusplus spdlog::spdlog Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
 
 add_executable(respgated main.cpp)
 target_compile_definitions(respgated PRIVATE RESPGATE_VERSION="${PROJECT_VERSION}")

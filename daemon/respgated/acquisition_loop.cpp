@@ -19,6 +19,11 @@ void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& st
   while (state.running.load(std::memory_order_relaxed)) {
     state.acquisition.beat(monotonic_ns());
     if (!have_slot) have_slot = pool.acquire_free(slot);
+    // [replay/issue 5] A recorded session waits for processing instead of losing frames.
+    if (!have_slot && options.wait_for_free_slot) {
+      sleep_for_ns(250'000);
+      continue;
+    }
     Frame& target = have_slot ? pool.frame(slot) : spare;
     switch (source.read(target, timeout)) {
       case ReadStatus::kFrame:

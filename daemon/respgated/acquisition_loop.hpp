@@ -11,6 +11,9 @@ struct AcquisitionOptions {
   bool realtime = false;
   int rt_priority = 70;
   std::int64_t read_timeout_ns = 100'000'000;
+  // [replay/issue 5] Wait for a free slot instead of reading into the spare (and dropping):
+  // for a recorded session, which can wait; never for a camera, which cannot.
+  bool wait_for_free_slot = false;
 };
 
 void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& state, const AcquisitionOptions& options);

@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -107,6 +108,19 @@ KeySpec text(const std::string& key, const std::string& default_value, const std
           }};
 }
 
+// A file or directory path: any non-empty text without control characters, or "" (unset).
+KeySpec path_key(const std::string& key, const std::string& doc, std::function<void(DaemonConfig&, const std::string&)> set) {
+  return {key, "\"\"", doc, [=](const toml::node& n, DaemonConfig& c) -> std::string {
+            if (!n.is_string()) return "expected a string, got " + type_name(n);
+            const std::string v = n.as_string()->get();
+            if (v.size() > 4000) return "a path of at most 4000 characters";
+            for (const char ch : v)
+              if (static_cast<unsigned char>(ch) < 0x20) return "the path contains a control character";
+            set(c, v);
+            return {};
+          }};
+}
+
 HeadDirection parse_head(const std::string& s) {
   if (s == "auto") return HeadDirection::kAuto;
   if (s == "image_bottom") return HeadDirection::kImageBottom;
@@ -137,8 +151,33 @@ const std::vector<KeySpec>& key_specs() {
                      "The couch is detected again this often, off the real-time path; moved or tilted holds (couch_moved)",
                      0.5, 600.0, [](DaemonConfig& c, double v) { c.couch_check_period_s = v; }));
     // [source]
-    s.push_back(choice("source.kind", "sim", "Frame source: the simulated breathing phantom", {"sim"},
-                       [](DaemonConfig& c, const std::string& v) { c.source_kind = v; }));
+    s.push_back(choice("source.kind", "sim",
+                       "Frame source: the simulated breathing phantom, or a recorded session (source.replay_file)",
+                       {"sim", "replay"}, [](DaemonConfig& c, const std::string& v) { c.source_kind = v; }));
+    // [replay/issue 5]
+    s.push_back(path_key("source.replay_file", "The session file (.rgrec) source.kind = \"replay\" plays",
+                         [](DaemonConfig& c, const std::string& v) { c.replay_file = v; }));
+    s.push_back(choice("source.replay_pacing", "realtime",
+                       "Replay at the recorded frame times, or as fast as processing goes (QA, soak tests)",
+                       {"realtime", "fast"},
+                       [](DaemonConfig& c, const std::string& v) { c.replay_realtime_pacing = v == "realtime"; }));
+    s.push_back(integer("source.replay_loops", "1",
+                        "How many times the file is played, each pass continuing the last one's time (0: for ever)", 0,
+                        1'000'000, [](DaemonConfig& c, std::int64_t v) { c.replay_loops = static_cast<int>(v); }));
+    // [recording] (issue 5)
+    s.push_back(path_key("recording.directory",
+                         "Directory of the session files (one per run); empty: $STATE_DIRECTORY/sessions under systemd, "
+                         "otherwise nothing is recorded",
+                         [](DaemonConfig& c, const std::string& v) { c.recording.directory = v; }));
+    s.push_back(boolean("recording.frames", "false",
+                        "Record the depth frames too (about 160 kB each at 200x200), not only signals and decisions",
+                        [](DaemonConfig& c, bool v) { c.recording.frames = v; }));
+    s.push_back(boolean("recording.audit_required", "false",
+                        "Hold the beam (recording_failed) whenever decisions cannot be recorded",
+                        [](DaemonConfig& c, bool v) { c.recording.audit_required = v; }));
+    s.push_back(integer("recording.audit_max_lag_ms", "1000",
+                        "A decision not written to the file within this long counts as not recorded", 100, 60'000,
+                        [](DaemonConfig& c, std::int64_t v) { c.recording.audit_max_lag_ms = static_cast<int>(v); }));
     // [sim]
     s.push_back(integer("sim.width", "200", "Simulated camera width, pixels", 32, 1024,
                         [](DaemonConfig& c, std::int64_t v) { c.sim.width = static_cast<int>(v); }));
@@ -489,8 +528,16 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
   if (!(c.pipeline.gate.window_lower < c.pipeline.gate.window_upper))
     errors.push_back({"gate.window_upper", "must be greater than gate.window_lower (" + show(c.pipeline.gate.window_lower) +
                                                "), got " + show(c.pipeline.gate.window_upper)});
-  if (c.arm_at_start && c.source_kind != "sim")
-    errors.push_back({"gate.arm_at_start", "allowed only with the simulated source; a clinical source is armed by the operator"});
+  if (c.arm_at_start && c.source_kind != "sim" && c.source_kind != "replay")
+    errors.push_back({"gate.arm_at_start", "allowed only with the simulated or replayed source; a clinical source is armed by the operator"});
+  // [replay/issue 5]
+  if (c.source_kind == "replay" && c.replay_file.empty())
+    errors.push_back({"source.replay_file", "source.kind = \"replay\" needs the session file to play"});
+  if (c.source_kind != "replay" && !c.replay_file.empty())
+    errors.push_back({"source.replay_file", "a session file is given, but source.kind is not \"replay\""});
+  // [recording/issue 5] Audit mode without anywhere to record would hold for ever: refuse it now.
+  if (c.recording.audit_required && c.recording.directory.empty() && std::getenv("STATE_DIRECTORY") == nullptr)
+    errors.push_back({"recording.audit_required", "needs recording.directory (or systemd's StateDirectory=)"});
   // [regions/issue 3] The layout, then the gating region by name against its region names.
   RegionLayout& layout = c.pipeline.segmentation.layout;
   if (layout.kind != RegionLayoutKind::kCustom && !layout.custom.empty())

@@ -10,6 +10,14 @@
 
 namespace respgate {
 
+// [recording/issue 5] Where and what respgated records (daemon/respgated/recorder_loop.hpp).
+struct RecordingConfig {
+  std::string directory;  // "" : $STATE_DIRECTORY/sessions under systemd, otherwise no recording
+  bool frames = false;    // also the depth frames (about 160 kB each at 200x200), not only signals
+  bool audit_required = false;  // hold the beam (recording_failed) when decisions cannot be recorded
+  int audit_max_lag_ms = 1000;  // a decision not written within this long counts as not recorded
+};
+
 struct DaemonConfig {
   std::string room_id = "room1";
   std::string log_level = "info";
@@ -23,7 +31,12 @@ struct DaemonConfig {
   PipelineConfig pipeline;
   std::string calibration_file;  // [tof/issue 3] pipeline.calibration_file; loaded into pipeline.calibration
   std::string gate_region = "abdomen";
-  bool arm_at_start = false;  // only with the simulated source (demos, tests)
+  bool arm_at_start = false;  // only with the simulated or replayed source (demos, tests)
+  RecordingConfig recording;  // [recording/issue 5]
+  // [replay/issue 5] source.kind = "replay": a recorded session instead of a camera.
+  std::string replay_file;
+  bool replay_realtime_pacing = true;
+  int replay_loops = 1;  // 0: for ever
 };
 
 struct ConfigError {

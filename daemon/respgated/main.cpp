@@ -4,6 +4,8 @@
 //   acquisition (RT) -> [frame pool rings] -> processing (RT) -> [result ring] -> publisher -> DDS
 //   DDS Command -> command thread -> [command ring] -> processing (between frames) -> [outcome
 //   ring] -> command thread -> DDS CommandAck                     [commands/issue 4]
+//   publisher -> [record ring] -> recorder -> session file; processing -> [record frame pool]
+//   -> recorder (frames, when recorded)                            [recording/issue 5]
 //   main thread: signals, systemd notify/watchdog, duration
 #include <csignal>
 #include <cstdio>
@@ -25,6 +27,8 @@
 #include "daemon/respgated/processing_loop.hpp"
 #include "daemon/respgated/publisher_loop.hpp"
 #include "daemon/respgated/realtime.hpp"
+#include "daemon/respgated/recorder_loop.hpp"  // [recording/issue 5]
+#include "drivers/replay/replay_source.hpp"     // [replay/issue 5]
 #include "drivers/sim/sim_phantom.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/participant.hpp"
@@ -53,6 +57,52 @@ const char* quantity_name(respgate::GatingQuantity q) {
   return q == respgate::GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
 }
 
+// [replay/issue 5] The configured frame source: the phantom, or a recorded session.
+std::unique_ptr<respgate::FrameSource> make_source(const respgate::DaemonConfig& cfg) {
+  if (cfg.source_kind == "replay") {
+    respgate::ReplayOptions replay;
+    replay.path = cfg.replay_file;
+    replay.realtime_pacing = cfg.replay_realtime_pacing;
+    replay.loops = cfg.replay_loops;
+    return std::make_unique<respgate::ReplaySource>(replay);
+  }
+  return std::make_unique<respgate::SimPhantom>(cfg.sim);
+}
+
+// [recording/issue 5] "2026-12-13T03:56:01Z" and "20261213T035601Z" (for file names).
+std::string utc_text(const char* format) {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, format, &tm);
+  return text;
+}
+
+std::string recording_directory(const respgate::DaemonConfig& cfg) {
+  if (!cfg.recording.directory.empty()) return cfg.recording.directory;
+  const char* state = std::getenv("STATE_DIRECTORY");  // systemd's StateDirectory= (may list several)
+  if (state == nullptr || *state == '\0') return {};
+  std::string dir = state;
+  dir = dir.substr(0, dir.find(':'));
+  return dir + "/sessions";
+}
+
+respgate::recording::SessionHeader session_header(const respgate::DaemonConfig& cfg, const respgate::FrameSource& source) {
+  respgate::recording::SessionHeader h;
+  h.created_utc = utc_text("%Y-%m-%dT%H:%M:%SZ");
+  h.room_id = cfg.room_id;
+  h.source.kind = cfg.source_kind;
+  h.source.model = source.describe();
+  h.source.notes = std::string("respgated ") + RESPGATE_VERSION;
+  h.camera = source.intrinsics();
+  h.depth_unit_mm = source.depth_unit_mm();
+  h.frame_rate_hz = source.frame_rate_hz();
+  h.truth_channels = source.truth_channels();
+  if (cfg.source_kind == "sim" && cfg.sim.raw_phase) h.modulation_hz = cfg.sim.modulation_hz;
+  return h;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -65,7 +115,17 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s, "Stop after this many seconds (0: run until SIGINT/SIGTERM)")->check(CLI::NonNegativeNumber);
   app.add_flag("--print-config", print_config, "Print every configuration key with its default and exit");
   app.add_flag("--check-config", check_only, "Validate the configuration and exit");
-  app.add_flag("--arm-at-start", arm_at_start, "Start armed (simulated source only: demos and tests)");
+  app.add_flag("--arm-at-start", arm_at_start, "Start armed (simulated or replayed source only: demos and tests)");
+  // [replay/issue 5]
+  std::string replay_file;
+  bool replay_fast = false;
+  int replay_loops = -1;
+  app.add_option("--replay", replay_file, "Run a recorded session file instead of the configured source");
+  app.add_flag("--replay-fast", replay_fast, "With --replay: as fast as processing goes, not at the recorded pace");
+  app.add_option("--replay-loops", replay_loops, "With --replay: play the file this many times (0: for ever)")
+      ->check(CLI::NonNegativeNumber);
+  std::string record_dir;
+  app.add_option("--record-dir", record_dir, "Record the session into this directory (recording.directory)");
   CLI11_PARSE(app, argc, argv);
 
   if (print_config) {
@@ -73,9 +133,18 @@ int main(int argc, char** argv) {
     return 0;
   }
   ConfigResult loaded = config_path.empty() ? parse_config("", "<built-in>") : load_config_file(config_path);
+  if (loaded.ok() && !replay_file.empty()) {  // [replay/issue 5]
+    loaded.config.source_kind = "replay";
+    loaded.config.replay_file = replay_file;
+    if (replay_fast) loaded.config.replay_realtime_pacing = false;
+    if (replay_loops >= 0) loaded.config.replay_loops = replay_loops;
+  } else if (loaded.ok() && (replay_fast || replay_loops >= 0)) {
+    loaded.errors.push_back({"source.replay_file", "--replay-fast and --replay-loops need --replay FILE"});
+  }
+  if (loaded.ok() && !record_dir.empty()) loaded.config.recording.directory = record_dir;
   if (loaded.ok() && arm_at_start) {
-    if (loaded.config.source_kind != "sim") {
-      loaded.errors.push_back({"gate.arm_at_start", "--arm-at-start is allowed only with the simulated source"});
+    if (loaded.config.source_kind != "sim" && loaded.config.source_kind != "replay") {
+      loaded.errors.push_back({"gate.arm_at_start", "--arm-at-start is allowed only with the simulated or replayed source"});
     } else {
       loaded.config.arm_at_start = true;
     }
@@ -98,14 +167,17 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // [recording/issue 5] A file-size limit must give the recorder EFBIG (a write error it
+  // reports and survives), not kill the daemon beside the LINAC.
+  std::signal(SIGXFSZ, SIG_IGN);
 
   if (cfg.realtime) {
     if (const std::string err = lock_memory(); !err.empty()) spdlog::warn("mlockall refused ({}); memory is not locked", err);
   }
 
   try {
-    PhantomConfig sim = cfg.sim;
-    auto source = std::make_unique<SimPhantom>(sim);
+    auto source = make_source(cfg);
+    const bool replay = cfg.source_kind == "replay";
     const double frame_rate_hz = source->frame_rate_hz();
     const auto period_ns = static_cast<std::int64_t>(1e9 / frame_rate_hz);
     auto pipeline = std::make_unique<Pipeline>(source->intrinsics(), cfg.pipeline);
@@ -118,6 +190,35 @@ int main(int argc, char** argv) {
     SharedState state;
     state.armed = cfg.arm_at_start;
     PublisherHealth health;
+
+    // [recording/issue 5] The session file, opened before the threads start.
+    auto record_ring = std::make_unique<RecordDecisionRing>();
+    std::unique_ptr<RecordFramePool> record_frames;
+    if (cfg.recording.frames)
+      record_frames = std::make_unique<RecordFramePool>(source->intrinsics().width, source->intrinsics().height);
+    const std::string record_dir_path = recording_directory(cfg);
+    std::string recording_path, recording_error;
+    std::unique_ptr<RecordSink> record_sink;
+    if (!record_dir_path.empty()) {
+      record_sink = open_session_file(record_dir_path, cfg.room_id + "_" + utc_text("%Y%m%dT%H%M%SZ"), recording_path,
+                                      recording_error);
+      if (record_sink) {
+        spdlog::info("recording the session to {} ({})", recording_path,
+                     cfg.recording.frames ? "frames, signals and decisions" : "signals and decisions");
+      } else {
+        spdlog::error("recording: {}{}", recording_error,
+                      cfg.recording.audit_required ? "; audit required: the beam is held (recording_failed)" : "");
+      }
+    } else {
+      spdlog::warn("recording off: no recording.directory, and not started by systemd (StateDirectory=)");
+    }
+    RecorderOptions rec_options;
+    rec_options.header = session_header(cfg, *source);
+    rec_options.region_names = layout_region_names(cfg.pipeline.segmentation.layout);
+    rec_options.frames = cfg.recording.frames;
+    rec_options.audit_max_lag_ns = static_cast<std::int64_t>(cfg.recording.audit_max_lag_ms) * 1'000'000;
+    const bool recording_on = !record_dir_path.empty();
+    std::atomic<bool> recorder_stop{false};
 
     // The participant is created on the main (non-real-time) thread: Cyclone's own threads
     // inherit its scheduling.
@@ -133,6 +234,8 @@ int main(int argc, char** argv) {
     pub_options.frame_period_ns = period_ns;
     pub_options.status_period_ns = static_cast<std::int64_t>(cfg.status_period_ms) * 1'000'000;
     pub_options.heartbeat_timeout_ns = std::max<std::int64_t>(10 * period_ns, 500'000'000);
+    pub_options.record = recording_on ? record_ring.get() : nullptr;  // [recording/issue 5]
+    pub_options.recording_file = recording_path;
 
     ProcessingOptions proc_options;
     proc_options.realtime = cfg.realtime;
@@ -140,6 +243,10 @@ int main(int argc, char** argv) {
     proc_options.frame_period_ns = period_ns;
     proc_options.frame_timeout_periods = cfg.frame_timeout_periods;
     proc_options.snapshot_every_frames = static_cast<std::uint64_t>(std::max(1.0, cfg.couch_check_period_s * frame_rate_hz));
+    proc_options.replay = replay;  // [replay/issue 5]
+    proc_options.record_frames = recording_on ? record_frames.get() : nullptr;  // [recording/issue 5]
+    proc_options.audit_required = cfg.recording.audit_required;
+    if (!recording_on) state.recording = static_cast<int>(SharedState::Recording::kOff);
 
     // [commands/issue 4]
     CommandLoopOptions cmd_options;
@@ -153,6 +260,7 @@ int main(int argc, char** argv) {
     acq_options.realtime = cfg.realtime;
     acq_options.rt_priority = cfg.rt_priority;
     acq_options.read_timeout_ns = 2 * period_ns;
+    acq_options.wait_for_free_slot = replay;  // [replay/issue 5]
 
     spdlog::info("respgated {} room {}: {}; gate on {}.{} window [{}, {}], {}", RESPGATE_VERSION, cfg.room_id,
                  source->describe(), cfg.gate_region, pub_options.gating_quantity, cfg.pipeline.gate.window_lower,
@@ -165,6 +273,10 @@ int main(int argc, char** argv) {
         [&] { run_processing(*pipeline, *pool, *results, *timings, *snapshots, *command_channel, state, proc_options); });
     std::thread commands([&] { run_commands(participant, *command_channel, state, cmd_options); });  // [commands/issue 4]
     std::thread couch_check([&] { run_couch_check(*couch_monitor, *snapshots, state); });
+    std::thread recorder;  // [recording/issue 5]
+    if (recording_on)
+      recorder = std::thread(
+          [&] { run_recorder(record_sink.get(), *record_ring, record_frames.get(), state, rec_options, recorder_stop); });
     std::thread acquisition([&] { run_acquisition(*source, *pool, state, acq_options); });
 
     const std::int64_t start_ns = monotonic_ns();
@@ -217,6 +329,8 @@ int main(int argc, char** argv) {
     couch_check.join();
     commands.join();  // [commands/issue 4]
     publisher.join();
+    recorder_stop.store(true, std::memory_order_release);  // [recording/issue 5] after the last decision
+    if (recorder.joinable()) recorder.join();
     spdlog::info("stopped: {} frames received, {} dropped, {} processed, {} decisions published ({} without a frame), "
                  "{} results dropped, {} frames decided late (processing_overrun)",
                  state.frames_received.load(), state.frames_dropped.load(), state.frames_processed.load(),
@@ -225,6 +339,17 @@ int main(int argc, char** argv) {
     spdlog::info("commands: {} received, {} accepted, {} refused; {} for other rooms ignored",  // [commands/issue 4]
                  state.commands_received.load(), state.commands_accepted.load(), state.commands_refused.load(),
                  state.commands_other_room.load());
+    if (recording_on)  // [recording/issue 5]
+      spdlog::info("recording: {} decisions and {} frames recorded to {}; {} decisions and {} frames not recorded, "
+                   "{} bytes",
+                   state.decisions_recorded.load(), state.frames_recorded.load(),
+                   recording_path.empty() ? "(no file)" : recording_path, state.decisions_not_recorded.load(),
+                   state.frames_not_recorded.load(), state.recording_bytes.load());
+    if (auto* replay_source = dynamic_cast<ReplaySource*>(source.get())) {  // [replay/issue 5]
+      for (const auto& issue : replay_source->issues())
+        spdlog::warn("replay: {} at byte {}: {}", replay_file.empty() ? cfg.replay_file : replay_file, issue.offset, issue.message);
+      spdlog::info("replay: {} frames in {} passes", replay_source->frames_delivered(), replay_source->loops_completed());
+    }
   } catch (const std::exception& e) {
     spdlog::critical("fatal: {}", e.what());
     spdlog::shutdown();

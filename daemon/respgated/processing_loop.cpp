@@ -16,7 +16,20 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
   std::int64_t last_frame_ns = last_decision_ns;
   FrameResult result;
   const auto push = [&](const FrameResult& r) {
+    if (options.replay) {
+      while (!results.try_push(r) && state.running.load(std::memory_order_relaxed)) {
+        state.processing.beat(monotonic_ns());
+        sleep_for_ns(options.idle_poll_ns);
+      }
+      return;
+    }
     if (!results.try_push(r)) state.results_dropped.fetch_add(1, std::memory_order_relaxed);
+  };
+  // [recording/issue 5] Reasons the daemon adds to every decision of its own.
+  const auto daemon_reasons = [&]() -> HoldMask {
+    HoldMask m = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+    if (options.audit_required && !state.recording_healthy.load(std::memory_order_relaxed)) m |= kHoldRecordingFailed;
+    return m;
   };
 
   // [commands/issue 4] Between frames only: every command waiting is applied before the next
@@ -38,12 +51,12 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     DaemonFramePool::Index slot = 0;
     if (pool.take_filled(slot)) {
       const Frame& frame = pool.frame(slot);
-      HoldMask upstream = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+      HoldMask upstream = daemon_reasons();
       if (state.couch_moved.load(std::memory_order_relaxed)) upstream |= kHoldCouchMoved;
       const std::int64_t t0 = monotonic_ns();
       // Processing fell behind: this frame waited longer than a frame period, or frames are
       // queued behind it. A decision on an old frame would gate on where the patient was.
-      if (t0 - frame.capture_ns > options.frame_period_ns || pool.filled_approx() > 0) {
+      if (!options.replay && (t0 - frame.capture_ns > options.frame_period_ns || pool.filled_approx() > 0)) {
         upstream |= kHoldOverrun;
         state.overruns.fetch_add(1, std::memory_order_relaxed);
       }
@@ -59,6 +72,16 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
         snapshots.frame(snap) = frame;
         snapshots.publish_filled(snap);
       }
+      // [recording/issue 5] A copy for the recorder; none free: the disk is behind, count it.
+      if (options.record_frames) {
+        RecordFramePool::Index rec = 0;
+        if (options.record_frames->acquire_free(rec)) {
+          options.record_frames->frame(rec) = frame;
+          options.record_frames->publish_filled(rec);
+        } else {
+          state.frames_not_recorded.fetch_add(1, std::memory_order_relaxed);
+        }
+      }
       pool.release(slot);  // cannot fail: the free ring holds every slot
       beam_enabled = result.beam_enable;  // [commands/issue 4]
       push(result);
@@ -69,8 +92,8 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
       continue;
     }
     // No frame: once the timeout has passed since the last frame, hold every frame period.
-    if (now - last_frame_ns > timeout_ns && now - last_decision_ns >= options.frame_period_ns) {
-      HoldMask reasons = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+    if (!options.replay && now - last_frame_ns > timeout_ns && now - last_decision_ns >= options.frame_period_ns) {
+      HoldMask reasons = daemon_reasons();
       pipeline.process_missing_frame(now, state.armed.load(std::memory_order_relaxed), reasons, result);
       beam_enabled = result.beam_enable;  // [commands/issue 4]
       push(result);

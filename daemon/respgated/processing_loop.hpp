@@ -18,6 +18,15 @@ struct ProcessingOptions {
   double frame_timeout_periods = 1.5;
   std::int64_t idle_poll_ns = 250'000;  // sleep between polls of an empty ring
   std::uint64_t snapshot_every_frames = 100;  // a frame copy for the couch re-check this often
+  // [replay/issue 5] A recorded session instead of a camera: its frames carry their recorded
+  // times, so there is no lateness to judge (no processing_overrun) and no frame timeout (a
+  // gap in the file is the file's); a full result ring is waited for, never dropped, so the
+  // replay publishes every decision. Not for a live camera.
+  bool replay = false;
+  // [recording/issue 5] Frame copies for the recorder (null: frames are not recorded), and
+  // whether decisions that cannot be recorded hold the beam (recording_failed).
+  RecordFramePool* record_frames = nullptr;
+  bool audit_required = false;
 };
 
 void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,

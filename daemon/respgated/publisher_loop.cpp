@@ -58,12 +58,17 @@ class Publisher {
       state_.publish_errors.fetch_add(1, std::memory_order_relaxed);
       spdlog::error("publishing decision {}: {}", decision_seq_, e.what());
     }
+    // [recording/issue 5] Recorded whether or not DDS took it: the file says what was decided.
+    last_capture_ns_ = r.capture_ns;
+    if (options_.record && !options_.record->try_push(r))
+      state_.decisions_not_recorded.fetch_add(1, std::memory_order_relaxed);
   }
 
   // A decision made here, not by processing: watchdog or shutdown.
   void publish_hold(HoldMask reasons, std::int64_t now_ns) {
     FrameResult r;
     r.seq = last_seq_;
+    r.capture_ns = last_capture_ns_;  // keeps the recorded times monotonic
     r.has_frame = false;
     r.hold_reasons = reasons;
     r.beam_enable = false;
@@ -104,6 +109,14 @@ class Publisher {
     }
     s.hold_reasons = state_.last_hold_reasons.load();
     s.realtime_scheduling = state_.realtime_acquisition.load() && state_.realtime_processing.load();
+    // [recording/issue 5]
+    static constexpr const char* kRecordingNames[] = {"off", "ok", "failed"};
+    const int recording = std::clamp(state_.recording.load(), 0, 2);
+    ipc::copy_bounded(s.recording, kRecordingNames[recording]);
+    ipc::copy_bounded(s.recording_file, options_.recording_file);
+    s.frames_not_recorded = state_.frames_not_recorded.load();
+    s.decisions_not_recorded = state_.decisions_not_recorded.load();
+    s.recording_bytes = state_.recording_bytes.load();
     try {
       status_.write(s);
     } catch (const ipc::DdsError& e) {
@@ -133,6 +146,7 @@ class Publisher {
   std::vector<std::uint32_t> timings_ns_;
   std::uint64_t decision_seq_ = 0;
   std::uint64_t last_seq_ = 0;
+  std::int64_t last_capture_ns_ = 0;
   std::uint64_t last_received_ = 0;
   std::int64_t last_status_ns_ = 0;
   HoldMask last_logged_reasons_ = 0;

@@ -22,6 +22,9 @@ struct PublisherOptions {
   std::int64_t frame_period_ns = 50'000'000;
   std::int64_t status_period_ns = 1'000'000'000;
   std::int64_t heartbeat_timeout_ns = 500'000'000;
+  // [recording/issue 5] Every decision published also goes to the recorder (null: none).
+  RecordDecisionRing* record = nullptr;
+  std::string recording_file;  // for DaemonStatus
 };
 
 struct PublisherHealth {

@@ -16,6 +16,11 @@ using DaemonFramePool = FramePool<kFrameSlots>;
 using ResultRing = SpscRing<FrameResult, 64>;
 using TimingRing = SpscRing<std::uint32_t, 1024>;  // processing time per frame, ns
 using SnapshotPool = FramePool<2>;                 // frames for the couch re-check thread
+// [recording/issue 5] To the recorder thread: every published decision (from the publisher),
+// and frame copies (from processing, when frames are recorded). The recorder drains the
+// decision ring into memory of its own at once, so a slow disk never fills it.
+using RecordDecisionRing = SpscRing<FrameResult, 1024>;
+using RecordFramePool = FramePool<16>;
 
 struct Heartbeat {
   std::atomic<std::int64_t> last_ns{0};
@@ -59,6 +64,18 @@ struct SharedState {
   std::atomic<bool> session_couch_ready{false};
   std::atomic<bool> couch_moved{false};  // set by the re-check, read by processing
   std::atomic<std::uint64_t> couch_checks{0};
+
+  // [recording/issue 5] Written by the recorder thread (recorder_loop.hpp), except
+  // frames_not_recorded (processing: no free frame slot) and decisions_not_recorded (also the
+  // publisher: the ring was full).
+  enum class Recording : int { kOff = 0, kOk = 1, kFailed = 2 };
+  std::atomic<int> recording{0};
+  std::atomic<bool> recording_healthy{true};  // false: decisions are not being recorded (audit holds)
+  std::atomic<std::uint64_t> frames_recorded{0};
+  std::atomic<std::uint64_t> frames_not_recorded{0};
+  std::atomic<std::uint64_t> decisions_recorded{0};
+  std::atomic<std::uint64_t> decisions_not_recorded{0};
+  std::atomic<std::uint64_t> recording_bytes{0};
 };
 
 }  // namespace respgate

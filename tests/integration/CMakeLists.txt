@@ -28,3 +28,9 @@ respgate_add_test(test_overrun SOURCES test_overrun.cpp LIBS respgate_ipc respga
 add_dependencies(test_overrun respgated)
 # It overloads the machine on purpose: never beside the timing-sensitive tests.
 set_tests_properties(test_overrun PROPERTIES RUN_SERIAL TRUE)
+
+# [recording, replay/issue 5] Session files through the daemon and respgatectl replay.
+find_package(nlohmann_json 3 REQUIRED)
+respgate_add_test(test_replay SOURCES test_replay.cpp
+  LIBS respgate_ipc respgate_recording respgate_core nlohmann_json::nlohmann_json TIMEOUT 180 LABELS integration)
+add_dependencies(test_replay respgated respgatectl respgate-sim-session)

@@ -1,0 +1,102 @@
+// respgatectl replay FILE [--csv OUT] [--config TOML] [--loops N] [--disarmed]
+// [replay/issue 5] Runs a recorded session through the same pipeline and gate as respgated,
+// offline and as fast as the machine goes, and writes one CSV row per frame (replay_csv.hpp).
+// The configuration is the daemon's (--config, else its defaults). The gate is armed from the
+// first frame unless --disarmed: respgated started with --replay FILE --arm-at-start publishes
+// exactly these decisions. Problems in the file are reported on stderr with their byte offsets.
+#include "command.hpp"
+#include "replay_csv.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "core/pipeline.hpp"
+#include "daemon/respgated/config.hpp"
+#include "drivers/replay/replay_source.hpp"
+
+namespace respgate::ctl {
+
+namespace {
+
+struct ReplayCommandOptions {
+  std::string file;
+  std::string csv;
+  std::string config;
+  int loops = 1;
+  bool disarmed = false;
+};
+
+int run_replay(const ReplayCommandOptions& o) {
+  ConfigResult loaded = o.config.empty() ? parse_config("", "<built-in>") : load_config_file(o.config);
+  if (!loaded.ok()) {
+    std::cerr << loaded.describe_errors(o.config.empty() ? "<built-in>" : o.config);
+    return 78;
+  }
+  const DaemonConfig& cfg = loaded.config;
+
+  ReplayOptions replay;
+  replay.path = o.file;
+  replay.realtime_pacing = false;
+  replay.loops = o.loops;
+  ReplaySource source(replay);  // throws with the path and offset when the file is unusable
+
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> out(nullptr, std::fclose);
+  if (!o.csv.empty()) {
+    out.reset(o.csv == "-" ? stdout : std::fopen(o.csv.c_str(), "w"));
+    if (!out) {
+      std::cerr << "respgatectl replay: cannot write \"" << o.csv << "\"\n";
+      return 1;
+    }
+    if (o.csv == "-") out.get_deleter() = [](std::FILE*) { return 0; };
+  }
+  std::vector<std::string> regions = layout_region_names(cfg.pipeline.segmentation.layout);
+  ReplayCsvWriter csv(out.get(), regions, source.truth_channels());
+  if (out) csv.write_header();
+
+  Pipeline pipeline(source.intrinsics(), cfg.pipeline);
+  Frame frame;
+  frame.resize(source.intrinsics().width, source.intrinsics().height);
+  FrameResult result;
+  std::uint64_t frames = 0, beam_on = 0;
+  const auto start = std::chrono::steady_clock::now();
+  while (true) {
+    const ReadStatus status = source.read(frame, std::chrono::seconds(1));
+    if (status == ReadStatus::kEnd) break;
+    if (status != ReadStatus::kFrame) continue;  // cannot happen without pacing
+    pipeline.process(frame, !o.disarmed, 0, result);
+    ++frames;
+    beam_on += result.beam_enable ? 1 : 0;
+    if (out) csv.write_row(result);
+  }
+  const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const auto& issue : source.issues())
+    std::cerr << o.file << ": byte " << issue.offset << ": " << issue.message << '\n';
+  std::fprintf(stderr, "replayed %llu frames (%dx%d, %d passes) in %.2f s: %.0f frames/s; beam on in %llu frames\n",
+               static_cast<unsigned long long>(frames), source.intrinsics().width, source.intrinsics().height,
+               source.loops_completed(), elapsed_s, elapsed_s > 0 ? static_cast<double>(frames) / elapsed_s : 0.0,
+               static_cast<unsigned long long>(beam_on));
+  if (out && std::fflush(out.get()) != 0) {
+    std::cerr << "respgatectl replay: writing \"" << o.csv << "\" failed\n";
+    return 1;
+  }
+  return frames > 0 ? 0 : 1;
+}
+
+}  // namespace
+
+Command add_replay_command(CLI::App& parent) {
+  auto options = std::make_shared<ReplayCommandOptions>();
+  CLI::App* app = parent.add_subcommand("replay", "Replay a session file offline through the pipeline and gate");
+  app->add_option("file", options->file, "Session file (.rgrec)")->required()->check(CLI::ExistingFile);
+  app->add_option("--csv", options->csv, "Write one row per frame to this CSV file (- for standard output)");
+  app->add_option("-c,--config", options->config, "respgated configuration (default: the daemon's defaults)");
+  app->add_option("--loops", options->loops, "Play the file this many times, time continuing (0 is refused here)")
+      ->check(CLI::PositiveNumber);
+  app->add_flag("--disarmed", options->disarmed, "Do not arm the gate (every decision holds with not_armed)");
+  return {app, [options](const GlobalOptions&) { return run_replay(*options); }};
+}
+
+}  // namespace respgate::ctl

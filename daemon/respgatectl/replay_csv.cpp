@@ -1,0 +1,71 @@
+#include "replay_csv.hpp"
+
+#include <charconv>
+#include <cmath>
+
+#include "core/breathing_analysis.hpp"
+
+namespace respgate::ctl {
+
+ReplayCsvWriter::ReplayCsvWriter(std::FILE* out, std::vector<std::string> region_names,
+                                 std::vector<std::string> truth_channels)
+    : out_(out), region_names_(std::move(region_names)), truth_channels_(std::move(truth_channels)) {}
+
+void ReplayCsvWriter::put(const char* text) { line_ += text; }
+
+void ReplayCsvWriter::put_number(double value) {
+  if (std::isnan(value)) {
+    line_ += "nan";
+    return;
+  }
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof text, value);
+  line_.append(text, r.ptr);
+}
+
+void ReplayCsvWriter::put_number(float value) {
+  if (std::isnan(value)) {
+    line_ += "nan";
+    return;
+  }
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof text, value);
+  line_.append(text, r.ptr);
+}
+
+void ReplayCsvWriter::write_header() {
+  line_ = "seq,t_ns";
+  for (const auto& name : region_names_) line_ += "," + name + ".displacement_mm," + name + ".volume_ml";
+  line_ += ",gating_signal,phase,breathing_type,beam_enable,hold_reasons";
+  for (const auto& channel : truth_channels_) line_ += ",truth." + channel;
+  line_ += '\n';
+  std::fputs(line_.c_str(), out_);
+}
+
+void ReplayCsvWriter::write_row(const FrameResult& r) {
+  line_ = std::to_string(r.seq);
+  line_ += ',';
+  line_ += std::to_string(r.capture_ns);
+  for (std::size_t i = 0; i < region_names_.size(); ++i) {
+    line_ += ',';
+    if (static_cast<int>(i) < r.region_count) put_number(r.regions[i].displacement_mm);
+    line_ += ',';
+    if (static_cast<int>(i) < r.region_count) put_number(r.regions[i].volume_ml);
+  }
+  line_ += ',';
+  put_number(r.gating_signal);
+  line_ += ',';
+  put_number(r.phase);
+  line_ += ',';
+  put(breathing_type_name(r.breathing.type));
+  put(r.beam_enable ? ",1," : ",0,");
+  line_ += std::to_string(r.hold_reasons);
+  for (std::size_t i = 0; i < truth_channels_.size(); ++i) {
+    line_ += ',';
+    if (static_cast<int>(i) < r.truth_count) put_number(r.truth[i]);
+  }
+  line_ += '\n';
+  std::fputs(line_.c_str(), out_);
+}
+
+}  // namespace respgate::ctl

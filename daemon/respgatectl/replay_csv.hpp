@@ -1,0 +1,32 @@
+#pragma once
+// [replay/issue 5] The CSV of `respgatectl replay`: one row per frame, columns
+//   seq, t_ns, <region>.displacement_mm, <region>.volume_ml (every region, layout order),
+//   gating_signal, phase, breathing_type, beam_enable, hold_reasons, truth.<channel>...
+// Numbers are written in their shortest exact form (std::to_chars), so equal results give
+// byte-identical files and a reader gets back the very values computed; NaN is "nan", and a
+// region's cells are empty before the session's regions exist.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "core/pipeline.hpp"
+
+namespace respgate::ctl {
+
+class ReplayCsvWriter {
+ public:
+  ReplayCsvWriter(std::FILE* out, std::vector<std::string> region_names, std::vector<std::string> truth_channels);
+  void write_header();
+  void write_row(const FrameResult& result);
+
+ private:
+  void put(const char* text);
+  void put_number(double value);
+  void put_number(float value);
+  std::FILE* out_;
+  std::vector<std::string> region_names_;
+  std::vector<std::string> truth_channels_;
+  std::string line_;
+};
+
+}  // namespace respgate::ctl

@@ -1,0 +1,298 @@
+#include "daemon/respgated/recorder_loop.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "core/recording/recording_writer.hpp"
+#include "daemon/respgated/clock.hpp"
+#include "daemon/respgated/realtime.hpp"
+#include "daemon/respgated/signals_record.hpp"
+
+namespace respgate {
+
+namespace {
+
+// A session file. A write that fails is undone (the file is cut back to its last whole
+// write), so a retry appends after whole records only.
+class FileSink final : public RecordSink {
+ public:
+  explicit FileSink(int fd) : fd_(fd) {}
+  ~FileSink() override { ::close(fd_); }
+  FileSink(const FileSink&) = delete;
+  FileSink& operator=(const FileSink&) = delete;
+
+  bool write(const std::uint8_t* data, std::size_t size, std::string& error) override {
+    std::size_t done = 0;
+    while (done < size) {
+      const ssize_t n = ::write(fd_, data + done, size - done);
+      if (n > 0) {
+        done += static_cast<std::size_t>(n);
+        continue;
+      }
+      if (n < 0 && errno == EINTR) continue;
+      error = n == 0 ? std::string("no progress") : std::strerror(errno);
+      static_cast<void>(::ftruncate(fd_, static_cast<off_t>(size_)));
+      static_cast<void>(::lseek(fd_, static_cast<off_t>(size_), SEEK_SET));
+      return false;
+    }
+    size_ += size;
+    return true;
+  }
+  bool sync(std::string& error) override {
+    if (::fdatasync(fd_) == 0) return true;
+    error = std::strerror(errno);
+    return false;
+  }
+
+ private:
+  int fd_;
+  std::uint64_t size_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<RecordSink> open_session_file(const std::string& directory, const std::string& file_stem,
+                                              std::string& path, std::string& error) {
+  std::error_code ec;
+  std::filesystem::create_directories(directory, ec);
+  if (ec) {
+    error = "cannot create the recording directory \"" + directory + "\": " + ec.message();
+    return nullptr;
+  }
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    path = directory + "/" + file_stem + (attempt == 0 ? "" : "-" + std::to_string(attempt)) + ".rgrec";
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
+    if (fd >= 0) return std::make_unique<FileSink>(fd);
+    if (errno != EEXIST) {
+      error = "cannot create the session file \"" + path + "\": " + std::strerror(errno);
+      return nullptr;
+    }
+  }
+  error = "cannot create a new session file in \"" + directory + "\": 100 names taken";
+  return nullptr;
+}
+
+namespace {
+
+class Recorder {
+ public:
+  Recorder(RecordSink* sink, RecordDecisionRing& ring, RecordFramePool* frames, SharedState& state,
+           const RecorderOptions& options)
+      : sink_(sink), ring_(ring), frames_(frames), state_(state), options_(options) {
+    buffer_.reserve(2u << 20);
+    state_.recording = static_cast<int>(sink_ ? SharedState::Recording::kOk : SharedState::Recording::kFailed);
+    state_.recording_healthy = sink_ != nullptr;
+  }
+
+  // Moves everything waiting on the rings into memory of our own.
+  void drain(std::int64_t now) {
+    FrameResult r;
+    while (ring_.try_pop(r)) {
+      if (decisions_.size() >= options_.max_pending_decisions) {
+        lose_decisions(1, now);
+        continue;
+      }
+      decisions_.push_back({r, now});
+    }
+    RecordFramePool::Index slot = 0;
+    while (frames_ && frames_->take_filled(slot)) frame_slots_.push_back({slot, now});
+  }
+
+  // Writes what is waiting, a batch at a time, until nothing is left or a write fails.
+  void flush(std::int64_t now, bool final_flush) {
+    if (!sink_) {
+      lose_decisions(decisions_.size(), now);
+      decisions_.clear();
+      while (!frame_slots_.empty()) drop_front_frame();
+      return;
+    }
+    if (failed_ && now < next_retry_ns_) {
+      // Frames must not wait for a disk that fails: processing needs the slots back.
+      while (!frame_slots_.empty()) drop_front_frame();
+      return;
+    }
+    while (compose_batch(now, final_flush)) {
+      std::string error;
+      if (sink_->write(buffer_.data(), buffer_.size(), error)) {
+        if (failed_) spdlog::warn("recording: writing to the session file again ({} decisions waited in memory)", decisions_.size());
+        failed_ = false;
+        header_written_ = true;
+        state_.recording_bytes.fetch_add(buffer_.size(), std::memory_order_relaxed);
+        state_.decisions_recorded.fetch_add(batch_decisions_, std::memory_order_relaxed);
+        state_.frames_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);
+        decisions_.erase(decisions_.begin(), decisions_.begin() + static_cast<std::ptrdiff_t>(batch_decisions_));
+      } else {
+        if (!failed_)
+          spdlog::error("recording: write failed ({}); decisions wait in memory, retried every {} ms", error,
+                        options_.retry_period_ns / 1'000'000);
+        failed_ = true;
+        next_retry_ns_ = now + options_.retry_period_ns;
+        state_.frames_not_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);  // their slots are back
+        break;
+      }
+    }
+    if (!failed_ && now - last_sync_ns_ >= options_.sync_period_ns) {
+      std::string error;
+      if (!sink_->sync(error)) spdlog::warn("recording: fdatasync failed: {}", error);
+      last_sync_ns_ = now;
+    }
+  }
+
+  void update_health(std::int64_t now) {
+    const bool lagging = !decisions_.empty() && now - decisions_.front().arrival_ns > options_.audit_max_lag_ns;
+    const bool lost_recently = last_loss_ns_ != 0 && now - last_loss_ns_ <= options_.audit_max_lag_ns;
+    const bool healthy = sink_ && !failed_ && !lagging && !lost_recently;
+    if (!healthy && state_.recording_healthy.load() && sink_)
+      spdlog::warn("recording: decisions are not reaching the session file ({})",
+                   failed_ ? "write failed" : lagging ? "the disk is too slow" : "decisions were lost");
+    state_.recording_healthy.store(healthy);
+    state_.recording.store(static_cast<int>(sink_ && !failed_ ? SharedState::Recording::kOk : SharedState::Recording::kFailed));
+    const std::uint64_t lost_frames = state_.frames_not_recorded.load(std::memory_order_relaxed);
+    if (lost_frames != reported_lost_frames_ && now - last_frame_warning_ns_ > 10'000'000'000) {
+      spdlog::warn("recording: {} frames could not be recorded so far (disk too slow or failing)", lost_frames);
+      reported_lost_frames_ = lost_frames;
+      last_frame_warning_ns_ = now;
+    }
+  }
+
+  // The last record: what the session's counters say, for whoever reads the file later.
+  void finish(std::int64_t now) {
+    if (!sink_ || failed_ || !header_written_) return;
+    nlohmann::ordered_json end;
+    end["kind"] = "session_end";
+    end["frames_received"] = state_.frames_received.load();
+    end["frames_dropped"] = state_.frames_dropped.load();
+    end["frames_processed"] = state_.frames_processed.load();
+    end["decisions_published"] = state_.decisions_published.load();
+    end["decisions_recorded"] = state_.decisions_recorded.load();
+    end["decisions_not_recorded"] = state_.decisions_not_recorded.load();
+    end["frames_recorded"] = state_.frames_recorded.load();
+    end["frames_not_recorded"] = state_.frames_not_recorded.load();
+    buffer_.clear();
+    recording::append_event(buffer_, now, end.dump());
+    std::string error;
+    if (sink_->write(buffer_.data(), buffer_.size(), error)) state_.recording_bytes.fetch_add(buffer_.size());
+  }
+
+  [[nodiscard]] bool idle() const { return decisions_.empty() && frame_slots_.empty(); }
+  [[nodiscard]] std::size_t waiting() const { return decisions_.size(); }
+
+ private:
+  struct PendingDecision {
+    FrameResult result;
+    std::int64_t arrival_ns;
+  };
+  struct PendingFrame {
+    RecordFramePool::Index slot;
+    std::int64_t arrival_ns;
+  };
+
+  void lose_decisions(std::size_t n, std::int64_t now) {
+    if (n == 0) return;
+    state_.decisions_not_recorded.fetch_add(n, std::memory_order_relaxed);
+    last_loss_ns_ = now;
+  }
+  void drop_front_frame() {
+    frames_->release(frame_slots_.front().slot);
+    frame_slots_.pop_front();
+    state_.frames_not_recorded.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  // Up to about 1 MB of records in time order: each frame before the decision made on it.
+  // Frames are copied out and their slots released; decisions stay queued until written.
+  bool compose_batch(std::int64_t now, bool final_flush) {
+    buffer_.clear();
+    batch_decisions_ = batch_frames_ = 0;
+    if (!header_written_) {
+      recording::append_file_header(buffer_, options_.header);
+      nlohmann::ordered_json start;
+      start["kind"] = "session_start";
+      start["region_names"] = options_.region_names;
+      start["frames_recorded"] = options_.frames;
+      recording::append_event(buffer_, monotonic_ns(), start.dump());
+    }
+    constexpr std::size_t kBatchBytes = 1u << 20;
+    std::size_t next_decision = 0;
+    while (buffer_.size() < kBatchBytes) {
+      const bool have_decision = next_decision < decisions_.size();
+      if (!frame_slots_.empty()) {
+        const Frame& f = frames_->frame(frame_slots_.front().slot);
+        const bool due = have_decision ? f.seq <= decisions_[next_decision].result.seq
+                                       : final_flush || now - frame_slots_.front().arrival_ns > options_.frame_wait_ns;
+        if (due) {
+          recording::append_frame(buffer_, f);
+          if (f.truth_count > 0) recording::append_truth(buffer_, f);
+          frames_->release(frame_slots_.front().slot);
+          frame_slots_.pop_front();
+          ++batch_frames_;
+          continue;
+        }
+      }
+      if (!have_decision) break;
+      const FrameResult& r = decisions_[next_decision].result;
+      recording::append_signals(buffer_, r.capture_ns, signals_record_json(r, options_.region_names));
+      ++next_decision;
+    }
+    batch_decisions_ = next_decision;
+    return !buffer_.empty();
+  }
+
+  RecordSink* sink_;
+  RecordDecisionRing& ring_;
+  RecordFramePool* frames_;
+  SharedState& state_;
+  const RecorderOptions& options_;
+  std::deque<PendingDecision> decisions_;
+  std::deque<PendingFrame> frame_slots_;
+  recording::Bytes buffer_;
+  std::size_t batch_decisions_ = 0, batch_frames_ = 0;
+  bool header_written_ = false;
+  bool failed_ = false;
+  std::int64_t next_retry_ns_ = 0;
+  std::int64_t last_sync_ns_ = 0;
+  std::int64_t last_loss_ns_ = 0;
+  std::uint64_t reported_lost_frames_ = 0;
+  std::int64_t last_frame_warning_ns_ = 0;
+};
+
+}  // namespace
+
+void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePool* frames, SharedState& state,
+                  const RecorderOptions& options, const std::atomic<bool>& stop) {
+  name_this_thread("rg-record");
+  Recorder recorder(sink, decisions, frames, state, options);
+  while (!stop.load(std::memory_order_acquire)) {
+    const std::int64_t now = monotonic_ns();
+    recorder.drain(now);
+    recorder.flush(now, false);
+    recorder.update_health(now);
+    if (recorder.idle()) sleep_for_ns(5'000'000);
+  }
+  // Everything left (the publisher's last decisions are in by now); a failing disk gets a few
+  // retries, bounded.
+  const std::int64_t give_up_ns = monotonic_ns() + 3'000'000'000;
+  while (true) {
+    const std::int64_t now = monotonic_ns();
+    recorder.drain(now);
+    recorder.flush(now, true);
+    if (recorder.idle() || now > give_up_ns) break;
+    sleep_for_ns(50'000'000);
+  }
+  if (!recorder.idle()) spdlog::error("recording: {} decisions could not be written before stopping", recorder.waiting());
+  recorder.finish(monotonic_ns());
+  if (sink) {
+    std::string error;
+    if (!sink->sync(error)) spdlog::warn("recording: fdatasync failed: {}", error);
+  }
+}
+
+}  // namespace respgate

@@ -1,0 +1,57 @@
+#pragma once
+// [recording/issue 5] The recorder thread: writes the session file (core/recording/) off the
+// real-time path. Every published decision arrives on a ring from the publisher and is moved
+// at once into memory of the recorder's own, so a slow or full disk never fills the ring and
+// never slows the gate: decisions wait in memory (up to max_pending_decisions, about an hour)
+// until the disk takes them. Frames (when recorded) arrive as copies in a small pool; when
+// the disk is slow the pool runs full and processing counts the frames it could not hand
+// over (frames_not_recorded), it never waits.
+//
+// A write that fails (disk full, I/O error) is reported once and retried every second; the
+// file stays readable up to its last whole record (the reader resynchronises after a partial
+// one). recording_healthy goes false while decisions are not reaching the file: a write
+// failed, decisions were lost, or the oldest decision waiting is older than audit_max_lag.
+// With recording.audit_required, processing then holds the beam (recording_failed).
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/recording/recording_format.hpp"
+#include "daemon/respgated/shared_state.hpp"
+
+namespace respgate {
+
+// Where the bytes go. The file sink in production; tests give slow or failing ones.
+class RecordSink {
+ public:
+  virtual ~RecordSink() = default;
+  // All of the bytes, or false with error set (nothing is known about a partial write).
+  virtual bool write(const std::uint8_t* data, std::size_t size, std::string& error) = 0;
+  virtual bool sync(std::string& error) = 0;  // to stable storage
+};
+
+// Creates the directory (mode 0750) if needed and a new file in it, never overwriting one.
+// Returns null with error set when that fails.
+std::unique_ptr<RecordSink> open_session_file(const std::string& directory, const std::string& file_stem,
+                                              std::string& path, std::string& error);
+
+struct RecorderOptions {
+  recording::SessionHeader header;
+  std::vector<std::string> region_names;  // of the session's regions, in order
+  bool frames = false;
+  std::int64_t audit_max_lag_ns = 1'000'000'000;
+  std::size_t max_pending_decisions = 72'000;  // an hour at 20 Hz
+  std::int64_t sync_period_ns = 1'000'000'000;
+  std::int64_t retry_period_ns = 1'000'000'000;
+  std::int64_t frame_wait_ns = 1'000'000'000;  // a frame whose decision does not come is written anyway
+};
+
+// Runs until stop is set (after the publisher has stopped: its last decisions are recorded
+// too), then writes what is left (a bounded time) and a session_end EVENT, and returns.
+// sink null: the file could not be opened; every decision counts as not recorded.
+void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePool* frames, SharedState& state,
+                  const RecorderOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace respgate

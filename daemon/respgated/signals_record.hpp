@@ -1,0 +1,17 @@
+#pragma once
+// [recording/issue 5] The SIGNALS record of a session file: one published decision and the
+// signals it was made from, as the JSON object ../shared/spec/recording-format.md asks for.
+// Keys: seq, t_ns, has_frame, beam_enable, hold_reasons (the mask), hold (its names),
+// regions [{name, displacement_mm, volume_ml, valid_points, fit_residual_mm, coverage,
+// energy_mm2}], gating_region, gating_quantity, gating_signal, baseline, window_lower,
+// window_upper, breathing_rate_bpm, phase, alpha, breathing_type. NaN is written as null.
+#include <string>
+#include <vector>
+
+#include "core/pipeline.hpp"
+
+namespace respgate {
+
+[[nodiscard]] std::string signals_record_json(const FrameResult& result, const std::vector<std::string>& region_names);
+
+}  // namespace respgate

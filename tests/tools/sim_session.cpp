@@ -1,0 +1,89 @@
+// respgate-sim-session: writes a session file (.rgrec) of the simulated phantom, as fast as
+// it renders, with the phantom's ground truth (TRUTH records). Frame times are the session's
+// own (seq x frame period), so the file replays at the recorded breathing rate.
+//   respgate-sim-session --out FILE [--seconds S] [--width W] [--height H] [--seed N] [--raw-phase]
+// Used by the replay, recording and soak tests, and to make QA sessions for commissioning.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "core/camera_model.hpp"
+#include "core/recording/recording_writer.hpp"
+#include "drivers/sim/sim_phantom.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"respgate-sim-session: a session file of the simulated breathing phantom"};
+  std::string out_path;
+  double seconds = 30.0;
+  int width = 200, height = 200;
+  std::uint64_t seed = 1;
+  bool raw_phase = false;
+  app.add_option("--out", out_path, "Session file to write")->required();
+  app.add_option("--seconds", seconds, "Session length")->check(CLI::Range(0.1, 86400.0));
+  app.add_option("--width", width, "Camera width, pixels")->check(CLI::Range(32, 1024));
+  app.add_option("--height", height, "Camera height, pixels")->check(CLI::Range(32, 1024));
+  app.add_option("--seed", seed, "Noise seed");
+  app.add_flag("--raw-phase", raw_phase, "Record the raw correlation samples (RAW_PHASE) instead of frames");
+  CLI11_PARSE(app, argc, argv);
+
+  using namespace respgate;
+  PhantomConfig cfg;
+  cfg.width = width;
+  cfg.height = height;
+  cfg.seed = seed;
+  cfg.realtime_pacing = false;
+  cfg.raw_phase = raw_phase;
+  SimPhantom sim(cfg);
+
+  recording::SessionHeader header;
+  header.created_utc = "2026-01-01T00:00:00Z";  // fixed: equal arguments give equal files
+  header.room_id = "sim";
+  header.source.kind = "sim";
+  header.source.model = sim.describe();
+  header.source.notes = "respgate-sim-session";
+  header.camera = sim.intrinsics();
+  header.depth_unit_mm = sim.depth_unit_mm();
+  header.frame_rate_hz = sim.frame_rate_hz();
+  header.truth_channels = sim.truth_channels();
+  if (raw_phase) header.modulation_hz = cfg.modulation_hz;
+
+  std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
+  if (!out) {
+    std::cerr << "respgate-sim-session: cannot write " << out_path << '\n';
+    return 1;
+  }
+  recording::Bytes bytes;
+  recording::append_file_header(bytes, header);
+  const auto period_ns = static_cast<std::int64_t>(1e9 / sim.frame_rate_hz());
+  const auto frames = static_cast<std::uint64_t>(seconds * sim.frame_rate_hz());
+  Frame frame;
+  frame.resize(width, height);
+  for (std::uint64_t i = 0; i < frames; ++i) {
+    if (sim.read(frame, std::chrono::seconds(1)) != ReadStatus::kFrame) {
+      std::cerr << "respgate-sim-session: the phantom failed at frame " << i << '\n';
+      return 1;
+    }
+    frame.capture_ns = static_cast<std::int64_t>(frame.seq) * period_ns;  // session time, not render time
+    if (raw_phase) {
+      RawPhaseFrame raw = *sim.last_raw_phase();
+      raw.capture_ns = frame.capture_ns;
+      recording::append_raw_phase(bytes, raw);
+    } else {
+      recording::append_frame(bytes, frame);
+    }
+    recording::append_truth(bytes, frame);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    bytes.clear();
+  }
+  out.close();
+  if (!out) {
+    std::cerr << "respgate-sim-session: writing " << out_path << " failed\n";
+    return 1;
+  }
+  std::fprintf(stderr, "wrote %llu frames (%.1f s at %.0f Hz, %dx%d) to %s\n", static_cast<unsigned long long>(frames),
+               static_cast<double>(frames) / sim.frame_rate_hz(), sim.frame_rate_hz(), width, height, out_path.c_str());
+  return 0;
+}
