@@ -96,6 +96,51 @@ DistanceCalibration::DistanceCalibration(int width, int height, int block_size, 
       layer_distance_mm(b, l) = 1000.0f * static_cast<float>(l + 1);
       for (int k = 0; k < levels; ++k) knot_amplitude(b, l)[k] = 1000.0f * static_cast<float>(k + 1);
     }
+  prepare();
+}
+
+void DistanceCalibration::prepare() {
+  const std::size_t stride = seg_stride();
+  const int n = levels_;
+  segments_.assign(static_cast<std::size_t>(blocks_x_ * blocks_y_) * static_cast<std::size_t>(layers_) * stride, 0.0);
+  for (int b = 0; b < blocks_x_ * blocks_y_; ++b) {
+    for (int l = 0; l < layers_; ++l) {
+      double* out = segments_.data() + (static_cast<std::size_t>(b) * static_cast<std::size_t>(layers_) + static_cast<std::size_t>(l)) * stride;
+      const float* x = &table_[slot(b, l) + 1];
+      const float* y = x + n;
+      const double d = table_[slot(b, l)];
+      out[0] = d;
+      out[1] = l + 1 < layers_ ? 1.0 / (static_cast<double>(table_[slot(b, l + 1)]) - d) : 0.0;
+      out[2] = y[0];
+      out[3] = y[n - 1];
+      for (int k = 0; k < n; ++k) out[4 + k] = x[k];
+      // The same Hermite form as kochanek_bartels() (T = C = B = 0, its phantom end knots),
+      // per segment, expanded in t = a - x_k.
+      const auto X = [&](int i) -> double {
+        if (i < 0) return 2.0 * x[0] - static_cast<double>(x[1]);
+        if (i >= n) return 2.0 * x[n - 1] - static_cast<double>(x[n - 2]);
+        return x[i];
+      };
+      const auto Y = [&](int i) -> double {
+        if (i < 0) return 2.0 * y[0] - static_cast<double>(y[1]);
+        if (i >= n) return 2.0 * y[n - 1] - static_cast<double>(y[n - 2]);
+        return y[i];
+      };
+      for (int k = 0; k + 1 < n; ++k) {
+        const double n_prev = X(k) - X(k - 1), n_k = X(k + 1) - X(k), n_next = X(k + 2) - X(k + 1);
+        const double y0 = Y(k), y1 = Y(k + 1);
+        const double d_out = (0.5 * (y0 - Y(k - 1)) + 0.5 * (y1 - y0)) * (2.0 * n_k / (n_prev + n_k));
+        const double d_in = (0.5 * (y1 - y0) + 0.5 * (Y(k + 2) - y1)) * (2.0 * n_k / (n_k + n_next));
+        // y(s) = y0 + s d_out + s^2 (3 (y1 - y0) - 2 d_out - d_in) + s^3 (2 (y0 - y1) + d_out + d_in), s = t / n_k.
+        double* c = out + 4 + n + 4 * k;
+        c[0] = y0;
+        c[1] = d_out / n_k;
+        c[2] = (3.0 * (y1 - y0) - 2.0 * d_out - d_in) / (n_k * n_k);
+        c[3] = (2.0 * (y0 - y1) + d_out + d_in) / (n_k * n_k * n_k);
+      }
+    }
+  }
+  prepared_ = true;
 }
 
 double DistanceCalibration::block_kappa_mm(int block, double amplitude, double distance_mm) const {
@@ -117,11 +162,94 @@ double DistanceCalibration::kappa_mm(int u, int v, double amplitude, double dist
          static_cast<double>(pixel_offset_mm_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)]);
 }
 
+// kochanek_bartels() of one layer from its segments, without branches (amplitudes vary from
+// pixel to pixel: a search that branches mispredicts). The amplitude is clamped to the knots
+// (at the first knot segment 0 gives its value exactly, at the last one the last segment
+// gives it within rounding); the segment k has x_k <= a < x_k+1, the last one up to x_n-1.
+template <int kLevels>
+inline double DistanceCalibration::prepared_layer_kappa(const double* layer, double amplitude) const {
+  const double* x = layer + 4;
+  const int n = kLevels > 0 ? kLevels : levels_;
+  const double a = std::min(std::max(amplitude, x[0]), x[n - 1]);
+  int k = 0;
+#pragma GCC unroll 16
+  for (int j = 1; j + 1 < n; ++j) k += a >= x[j] ? 1 : 0;
+  const double* c = x + n + 4 * k;
+  const double t = a - x[k];
+  return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+}
+
+// Linear in distance between the layers around it, clamped to the first and last: also
+// without branches (w = 0 at and below the first layer, 1 at and above the last).
+template <int kLevels, int kLayers>
+inline double DistanceCalibration::prepared_block_kappa(const double* block, double amplitude, double distance_mm) const {
+  const int layers = kLayers > 0 ? kLayers : layers_;
+  if (layers == 1) return prepared_layer_kappa<kLevels>(block, amplitude);
+  const std::size_t stride = kLevels > 0 ? static_cast<std::size_t>(4 + kLevels + 4 * (kLevels - 1)) : seg_stride();
+  const double first = block[0], last = block[static_cast<std::size_t>(layers - 1) * stride];
+  const double d = std::min(std::max(distance_mm, first), last);
+  std::size_t j = 0;
+#pragma GCC unroll 8
+  for (int l = 1; l + 1 < layers; ++l) j += d >= block[static_cast<std::size_t>(l) * stride] ? 1 : 0;
+  const double* lo = block + j * stride;
+  const double w = (d - lo[0]) * lo[1];
+  return (1.0 - w) * prepared_layer_kappa<kLevels>(lo, amplitude) + w * prepared_layer_kappa<kLevels>(lo + stride, amplitude);
+}
+
+double DistanceCalibration::prepared_kappa_mm(int u, int v, double amplitude, double distance_mm) const {
+  if (!prepared_) return kappa_mm(u, v, amplitude, distance_mm);
+  const auto block = static_cast<std::size_t>((v / block_size_) * blocks_x_ + u / block_size_);
+  return prepared_block_kappa<0, 0>(segments_.data() + block * static_cast<std::size_t>(layers_) * seg_stride(), amplitude,
+                                    distance_mm) +
+         static_cast<double>(pixel_offset_mm_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)]);
+}
+
 bool DistanceCalibration::apply(Frame& frame) const {
   const std::size_t n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   if (frame.width != width_ || frame.height != height_ || frame.depth.size() != n || frame.amplitude.size() != n ||
       !(frame.depth_unit_mm > 0.0f))
     return false;
+  if (!prepared_)
+    apply_direct(frame);
+  else if (levels_ == 8 && layers_ == 3)  // the builder's defaults (8 grey levels, 3 distances)
+    apply_prepared<8, 3>(frame);
+  else
+    apply_prepared<0, 0>(frame);
+  return true;
+}
+
+template <int kLevels, int kLayers>
+void DistanceCalibration::apply_prepared(Frame& frame) const {
+  const double unit = frame.depth_unit_mm;
+  // x / unit as x * (1 / unit) where that is exact (unit a power of two, as the default 0.25).
+  int exponent = 0;
+  const bool power_of_two = std::frexp(unit, &exponent) == 0.5;
+  const double inv_unit = 1.0 / unit;
+  const std::size_t block_stride = static_cast<std::size_t>(layers_) * seg_stride();
+  const auto w = static_cast<std::size_t>(width_);
+  std::uint16_t* depth = frame.depth.data();
+  const std::uint16_t* amplitude = frame.amplitude.data();
+  const float* offset = pixel_offset_mm_.data();
+  for (int v = 0; v < height_; ++v) {
+    const double* blocks = segments_.data() + static_cast<std::size_t>((v / block_size_) * blocks_x_) * block_stride;
+    const std::size_t row = static_cast<std::size_t>(v) * w;
+    // Block by block along the row.
+    for (int u0 = 0; u0 < width_; u0 += block_size_, blocks += block_stride) {
+      const std::size_t end = row + static_cast<std::size_t>(std::min(u0 + block_size_, width_));
+      for (std::size_t i = row + static_cast<std::size_t>(u0); i < end; ++i) {
+        const std::uint16_t q = depth[i];
+        if (q == 0) continue;
+        const double d = static_cast<double>(q) * unit;
+        const double kappa =
+            prepared_block_kappa<kLevels, kLayers>(blocks, static_cast<double>(amplitude[i]), d) + static_cast<double>(offset[i]);
+        const double corrected = (power_of_two ? (d - kappa) * inv_unit : (d - kappa) / unit) + 0.5;
+        depth[i] = corrected >= 1.0 && corrected < 65535.0 ? static_cast<std::uint16_t>(corrected) : std::uint16_t{0};
+      }
+    }
+  }
+}
+
+void DistanceCalibration::apply_direct(Frame& frame) const {
   const double unit = frame.depth_unit_mm;
   std::size_t i = 0;
   for (int v = 0; v < height_; ++v) {
@@ -133,7 +261,6 @@ bool DistanceCalibration::apply(Frame& frame) const {
       frame.depth[i] = corrected >= 1.0 && corrected < 65535.0 ? static_cast<std::uint16_t>(corrected) : std::uint16_t{0};
     }
   }
-  return true;
 }
 
 std::vector<std::uint8_t> DistanceCalibration::to_bytes() const {
@@ -215,6 +342,7 @@ std::optional<DistanceCalibration> DistanceCalibration::from_bytes(const std::ve
     error = "invalid table: " + why;
     return std::nullopt;
   }
+  cal.prepare();
   return cal;
 }
 
@@ -412,6 +540,7 @@ std::optional<DistanceCalibration> CalibrationBuilder::build(std::string& error)
     error = "built table is invalid: " + why;
     return std::nullopt;
   }
+  cal.prepare();
   return cal;
 }
 

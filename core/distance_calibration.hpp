@@ -26,6 +26,16 @@
 //     (each layer's distance is the block's mean true radial distance to that board), clamped
 //     to the nearest layer outside their range.
 //
+// Speed (issue 3): prepare() turns every block's layers into cubic polynomials per spline
+// segment (coefficients in a - a_k, from the same Hermite form as kochanek_bartels()) and
+// the reciprocals of the layer spacings, once; apply() then finds the segment and evaluates
+// a polynomial per layer, walking the image block by block (no division per pixel to find
+// the block). Same result as the direct evaluation within float rounding (tests/core/
+// test_tof.cpp: kappa within 1e-3 mm on random tables; in practice ~1e-12 mm). load(),
+// from_bytes() and CalibrationBuilder::build() prepare; the non-const table accessors mark
+// the table changed, and apply() of a changed, unprepared table evaluates the splines
+// directly (right, only slower). Call prepare() after filling a table by hand.
+//
 // File format (little-endian, all sizes checked on load):
 //   offset  size  field
 //        0     8  magic "RGDCAL\r\n"  (0x52 0x47 0x44 0x43 0x41 0x4c 0x0d 0x0a)
@@ -75,10 +85,20 @@ class DistanceCalibration {
   [[nodiscard]] int levels() const { return levels_; }
   [[nodiscard]] int layers() const { return layers_; }
 
-  // Table access. block = by * blocks_x + bx.
-  [[nodiscard]] float& layer_distance_mm(int block, int layer) { return table_[slot(block, layer)]; }
-  [[nodiscard]] float* knot_amplitude(int block, int layer) { return &table_[slot(block, layer) + 1]; }
-  [[nodiscard]] float* knot_kappa_mm(int block, int layer) { return &table_[slot(block, layer) + 1 + static_cast<std::size_t>(levels_)]; }
+  // Table access. block = by * blocks_x + bx. The non-const ones mark the table changed
+  // (apply() evaluates directly until prepare() is called again).
+  [[nodiscard]] float& layer_distance_mm(int block, int layer) {
+    prepared_ = false;
+    return table_[slot(block, layer)];
+  }
+  [[nodiscard]] float* knot_amplitude(int block, int layer) {
+    prepared_ = false;
+    return &table_[slot(block, layer) + 1];
+  }
+  [[nodiscard]] float* knot_kappa_mm(int block, int layer) {
+    prepared_ = false;
+    return &table_[slot(block, layer) + 1 + static_cast<std::size_t>(levels_)];
+  }
   [[nodiscard]] const float* knot_amplitude(int block, int layer) const { return &table_[slot(block, layer) + 1]; }
   [[nodiscard]] const float* knot_kappa_mm(int block, int layer) const { return &table_[slot(block, layer) + 1 + static_cast<std::size_t>(levels_)]; }
   [[nodiscard]] float layer_distance_mm(int block, int layer) const { return table_[slot(block, layer)]; }
@@ -87,8 +107,17 @@ class DistanceCalibration {
 
   // The block table alone, K_block(a, d) (without the pixel offset).
   [[nodiscard]] double block_kappa_mm(int block, double amplitude, double distance_mm) const;
-  // kappa of pixel (u, v) at this amplitude and measured radial distance.
+  // kappa of pixel (u, v) at this amplitude and measured radial distance (the direct
+  // evaluation: kochanek_bartels() per layer).
   [[nodiscard]] double kappa_mm(int u, int v, double amplitude, double distance_mm) const;
+
+  // Precomputes the spline segments for apply() (allocates; not on the real-time path).
+  void prepare();
+  // Whether the precomputed segments match the table (prepare() since the last change).
+  [[nodiscard]] bool prepared() const { return prepared_; }
+  // kappa of pixel (u, v) as apply() computes it: from the precomputed segments when
+  // prepared(), else kappa_mm().
+  [[nodiscard]] double prepared_kappa_mm(int u, int v, double amplitude, double distance_mm) const;
 
   // Corrects frame.depth in place: d <- d - kappa(p, amplitude, d) for every valid pixel
   // (depth != 0); a corrected distance that falls outside (0, 65535) LSB becomes invalid.
@@ -109,9 +138,26 @@ class DistanceCalibration {
   [[nodiscard]] std::size_t slot(int block, int layer) const {
     return (static_cast<std::size_t>(block) * static_cast<std::size_t>(layers_) + static_cast<std::size_t>(layer)) * stride();
   }
+  // The precomputed form of one block's layer l, at segments_[(block * layers + l) * seg_stride()]:
+  //   [0] distance_mm, [1] 1 / (distance of layer l + 1 - distance_mm) (0 for the last layer),
+  //   [2] kappa below the first knot, [3] kappa above the last knot, [4 .. 4 + levels) knot
+  //   amplitudes, then per segment k = 0 .. levels - 2: c0, c1, c2, c3 with
+  //   kappa(a) = c0 + t (c1 + t (c2 + t c3)), t = a - a_k.
+  [[nodiscard]] std::size_t seg_stride() const { return 4 + static_cast<std::size_t>(levels_) + 4 * static_cast<std::size_t>(levels_ - 1); }
+  // kLevels, kLayers > 0: known at compile time (the loops unrolled), else levels_, layers_.
+  template <int kLevels>
+  [[nodiscard]] double prepared_layer_kappa(const double* layer, double amplitude) const;
+  template <int kLevels, int kLayers>
+  [[nodiscard]] double prepared_block_kappa(const double* block, double amplitude, double distance_mm) const;
+  template <int kLevels, int kLayers>
+  void apply_prepared(Frame& frame) const;
+  void apply_direct(Frame& frame) const;
+
   int width_, height_, block_size_, blocks_x_, blocks_y_, levels_, layers_;
   std::vector<float> table_;
   std::vector<float> pixel_offset_mm_;
+  std::vector<double> segments_;
+  bool prepared_ = false;
 };
 
 struct CalibrationBuildParams {

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <numbers>
+#include <random>
 
 #include "core/distance_calibration.hpp"
 #include "core/pipeline.hpp"
@@ -269,6 +270,9 @@ TEST_CASE("calibration: apply subtracts kappa, interpolating in distance; alloca
   CHECK(cal.kappa_mm(3, 3, 600.0, 1500.0) == Approx(22.5));
   CHECK(cal.kappa_mm(3, 3, 5000.0, 500.0) == Approx(10.0));   // clamped both ways
   CHECK(cal.kappa_mm(19, 9, 5000.0, 9000.0) == Approx(21.0));  // + the pixel offset
+  cal.prepare();  // as load() and the builder leave it: apply() uses the precomputed segments
+  CHECK(cal.prepared_kappa_mm(3, 3, 600.0, 1500.0) == Approx(22.5));
+  CHECK(cal.prepared_kappa_mm(19, 9, 5000.0, 9000.0) == Approx(21.0));
   Frame f;
   f.resize(20, 10);
   for (std::size_t i = 0; i < f.pixel_count(); ++i) f.depth[i] = 6000, f.amplitude[i] = 600;  // 1500 mm
@@ -287,6 +291,93 @@ TEST_CASE("calibration: apply subtracts kappa, interpolating in distance; alloca
   Frame other;
   other.resize(10, 20);
   CHECK_FALSE(cal.apply(other));
+}
+
+TEST_CASE("calibration: the precomputed segments give the direct evaluation's kappa within 1e-3 mm") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  double worst = 0.0;
+  long compared = 0, pixels = 0, same = 0, within_one = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int w = 1 + static_cast<int>(uni(rng) * 50), h = 1 + static_cast<int>(uni(rng) * 40);
+    const int block = 1 + static_cast<int>(uni(rng) * 15), levels = 2 + static_cast<int>(uni(rng) * 15);
+    const int layers = 1 + static_cast<int>(uni(rng) * 4);
+    DistanceCalibration cal(w, h, block, levels, layers);
+    for (int b = 0; b < cal.blocks_x() * cal.blocks_y(); ++b) {
+      double d = 600.0 + 400.0 * uni(rng);
+      for (int l = 0; l < layers; ++l) {
+        cal.layer_distance_mm(b, l) = static_cast<float>(d);
+        d += 50.0 + 400.0 * uni(rng);
+        double a = 20.0 + 200.0 * uni(rng);
+        for (int k = 0; k < levels; ++k) {
+          cal.knot_amplitude(b, l)[k] = static_cast<float>(a);
+          a += (uni(rng) < 0.2 ? 1.0 : 50.0) + 800.0 * uni(rng) * uni(rng);  // very uneven spacing
+          cal.knot_kappa_mm(b, l)[k] = static_cast<float>(-60.0 + 120.0 * uni(rng));
+        }
+      }
+    }
+    for (float& o : cal.pixel_offset_mm()) o = static_cast<float>(-5.0 + 10.0 * uni(rng));
+    REQUIRE(cal.check().empty());
+    CHECK_FALSE(cal.prepared());  // filled by hand
+    DistanceCalibration direct = cal;
+    cal.prepare();
+    REQUIRE(cal.prepared());
+    for (int k = 0; k < 400; ++k) {
+      const int u = static_cast<int>(uni(rng) * w), v = static_cast<int>(uni(rng) * h);
+      const int b = (v / block) * cal.blocks_x() + u / block;
+      // Amplitudes and distances inside, outside and exactly at the knots and layers.
+      double a = 10.0 + 12000.0 * uni(rng) * uni(rng), d = 400.0 + 2500.0 * uni(rng);
+      if (k % 4 == 1) a = cal.knot_amplitude(b, 0)[static_cast<int>(uni(rng) * levels)];
+      if (k % 4 == 2) d = cal.layer_distance_mm(b, static_cast<int>(uni(rng) * layers));
+      const double expect = direct.kappa_mm(u, v, a, d), got = cal.prepared_kappa_mm(u, v, a, d);
+      worst = std::max(worst, std::abs(expect - got));
+      CHECK(std::abs(expect - got) <= 1e-3);
+      ++compared;
+    }
+    // apply(): the prepared table against the direct evaluation, on a random frame.
+    Frame f;
+    f.resize(w, h);
+    for (std::size_t i = 0; i < f.pixel_count(); ++i) {
+      f.depth[i] = uni(rng) < 0.1 ? 0 : static_cast<std::uint16_t>(1600.0 + 9000.0 * uni(rng));
+      f.amplitude[i] = static_cast<std::uint16_t>(5000.0 * uni(rng) * uni(rng));
+    }
+    Frame g = f;
+    REQUIRE(cal.apply(f));
+    REQUIRE(direct.apply(g));
+    for (std::size_t i = 0; i < f.pixel_count(); ++i) {
+      ++pixels;
+      same += f.depth[i] == g.depth[i];
+      within_one += std::abs(static_cast<int>(f.depth[i]) - static_cast<int>(g.depth[i])) <= 1;
+    }
+  }
+  std::printf("test_tof: prepared calibration: largest kappa difference %.3g mm over %ld points; apply(): %ld of %ld pixels identical\n",
+              worst, compared, same, pixels);
+  CHECK(worst <= 1e-3);
+  CHECK(within_one == pixels);
+  CHECK(static_cast<double>(same) >= 0.999 * static_cast<double>(pixels));
+}
+
+TEST_CASE("calibration: changing the table after prepare() falls back to the direct evaluation") {
+  DistanceCalibration cal(20, 10, 10, 2, 1);
+  REQUIRE(cal.prepared());  // the neutral table
+  CHECK(cal.prepared_kappa_mm(3, 3, 1500.0, 1000.0) == Approx(0.0));
+  for (int b = 0; b < 2; ++b) cal.knot_kappa_mm(b, 0)[0] = 10.0f, cal.knot_kappa_mm(b, 0)[1] = 20.0f;
+  CHECK_FALSE(cal.prepared());
+  CHECK(cal.prepared_kappa_mm(3, 3, 1500.0, 1000.0) == Approx(15.0));
+  Frame f;
+  f.resize(20, 10);
+  for (std::size_t i = 0; i < f.pixel_count(); ++i) f.depth[i] = 4000, f.amplitude[i] = 1500;
+  Frame g = f;
+  REQUIRE(cal.apply(f));
+  CHECK(f.depth[7] == 4000 - 60);  // 15 mm
+  cal.prepare();
+  REQUIRE(cal.apply(g));
+  CHECK(g.depth == f.depth);
+  // load() and from_bytes() give a prepared table.
+  std::string error;
+  const auto back = DistanceCalibration::from_bytes(cal.to_bytes(), error);
+  REQUIRE(back.has_value());
+  CHECK(back->prepared());
 }
 
 TEST_CASE("calibration: file round trip, and every corruption is refused with a reason") {
