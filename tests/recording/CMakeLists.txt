@@ -6,5 +6,5 @@ find_package(nlohmann_json 3 REQUIRED)
 respgate_add_test(test_recording SOURCES
   test_recording.cpp
   test_recording_robustness.cpp
-  test_recording_python.cpp
+  test_recording_interop.cpp
   LIBS respgate_recording nlohmann_json::nlohmann_json)

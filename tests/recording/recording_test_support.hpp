@@ -2,11 +2,14 @@
 // Shared by the recording tests: a known session header, pattern frames, a small file with
 // every record type, and a reader loop that keeps copies of what it read.
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <span>
 #include <string>
 #include <vector>
+
+#include <catch2/catch.hpp>
 
 #include "core/recording/recording_reader.hpp"
 #include "core/recording/recording_writer.hpp"
@@ -192,6 +195,36 @@ inline std::size_t count_sync(std::span<const std::uint8_t> bytes, std::size_t f
   std::size_t n = 0;
   for (std::size_t i = from; i + 4 <= bytes.size(); ++i) n += std::memcmp(bytes.data() + i, "GREC", 4) == 0;
   return n;
+}
+
+// Field by field, doubles bit for bit.
+inline bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+inline void check_same_header(const SessionHeader& a, const SessionHeader& b) {
+  CHECK(a.format_version == b.format_version);
+  CHECK(a.created_utc == b.created_utc);
+  CHECK(a.room_id == b.room_id);
+  CHECK(a.source.kind == b.source.kind);
+  CHECK(a.source.model == b.source.model);
+  CHECK(a.source.serial == b.source.serial);
+  CHECK(a.source.notes == b.source.notes);
+  CHECK(a.camera.width == b.camera.width);
+  CHECK(a.camera.height == b.camera.height);
+  CHECK(same_bits(a.camera.fx, b.camera.fx));
+  CHECK(same_bits(a.camera.fy, b.camera.fy));
+  CHECK(same_bits(a.camera.cx, b.camera.cx));
+  CHECK(same_bits(a.camera.cy, b.camera.cy));
+  CHECK(same_bits(a.camera.k1, b.camera.k1));
+  CHECK(same_bits(a.camera.k2, b.camera.k2));
+  CHECK(same_bits(a.camera.k3, b.camera.k3));
+  CHECK(same_bits(a.camera.p1, b.camera.p1));
+  CHECK(same_bits(a.camera.p2, b.camera.p2));
+  CHECK(std::bit_cast<std::uint32_t>(a.depth_unit_mm) == std::bit_cast<std::uint32_t>(b.depth_unit_mm));
+  CHECK(a.depth_kind == b.depth_kind);
+  REQUIRE(a.modulation_hz.has_value() == b.modulation_hz.has_value());
+  if (a.modulation_hz) CHECK(same_bits(*a.modulation_hz, *b.modulation_hz));
+  CHECK(same_bits(a.frame_rate_hz, b.frame_rate_hz));
+  CHECK(a.truth_channels == b.truth_channels);
 }
 
 }  // namespace respgate::recording::test

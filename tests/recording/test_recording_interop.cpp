@@ -1,6 +1,8 @@
-// The recording format against an independent implementation (issue 5):
-// tests/recording/independent_writer.py, written from the spec with the Python standard library
-// and numpy, run as Debian's /usr/bin/python3. Python writes, C++ reads; C++ writes, Python reads.
+// The session header JSON (round trip bit for bit, the checks), and the recording format
+// against an independent implementation (issue 5): tests/recording/independent_writer.py,
+// written from the spec with the Python standard library and numpy, run as Debian's
+// /usr/bin/python3. Python writes, C++ reads; C++ writes, Python reads. (One translation unit
+// for everything that needs nlohmann/json.hpp: it is slow to compile.)
 #include <catch2/catch.hpp>
 
 #include <bit>
@@ -63,10 +65,145 @@ Bytes read_file(const std::filesystem::path& path) {
   return Bytes(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 bool same_bits(float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }
 
 }  // namespace
+
+TEST_CASE("recording: header JSON round trip, bit for bit") {
+  const SessionHeader h = test_header();
+  const std::string json = header_to_json(h);
+  std::string error;
+  const auto back = header_from_json(json, ReaderLimits{}, error);
+  INFO(json << "\n" << error);
+  REQUIRE(back);
+  check_same_header(h, *back);
+  CHECK(std::signbit(back->camera.k3));  // -0.0 stays negative
+  CHECK(header_to_json(*back) == json);  // equal headers give equal bytes
+
+  // The keys the spec lists, in the camera object.
+  const auto j = nlohmann::json::parse(json);
+  for (const char* key : {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2", "depth_unit_mm",
+                          "depth_kind", "modulation_hz"}) {
+    INFO(key);
+    CHECK(j.at("camera").contains(key));
+  }
+  for (const char* key : {"format_version", "created_utc", "room_id", "source", "camera", "frame_rate_hz", "truth_channels"}) {
+    INFO(key);
+    CHECK(j.contains(key));
+  }
+  CHECK(j.at("format_version") == 1);
+
+  SECTION("modulation_hz is optional") {
+    SessionHeader no_mod = h;
+    no_mod.modulation_hz.reset();
+    const std::string text = header_to_json(no_mod);
+    CHECK(text.find("modulation_hz") == std::string::npos);
+    const auto parsed = header_from_json(text, ReaderLimits{}, error);
+    REQUIRE(parsed);
+    CHECK_FALSE(parsed->modulation_hz);
+  }
+  SECTION("UTF-8 strings") {
+    SessionHeader u = h;
+    u.room_id = "Bestrahlungsraum \xc3\xbc \xe2\x9c\x93";
+    u.source.notes = "line 1\nline \"2\"\t\\";
+    const auto parsed = header_from_json(header_to_json(u), ReaderLimits{}, error);
+    REQUIRE(parsed);
+    CHECK(parsed->room_id == u.room_id);
+    CHECK(parsed->source.notes == u.source.notes);
+  }
+  SECTION("a non-finite number is not written") {
+    SessionHeader bad = h;
+    bad.camera.k1 = std::nan("");
+    CHECK_THROWS_AS(header_to_json(bad), std::invalid_argument);
+    Bytes out;
+    CHECK_THROWS_AS(append_file_header(out, bad), std::invalid_argument);
+    CHECK(out.empty());
+  }
+}
+
+TEST_CASE("recording: header JSON checks, naming the key") {
+  const auto base = nlohmann::json::parse(header_to_json(test_header()));
+  auto check_error = [](const nlohmann::json& j, const std::string& expected) {
+    std::string error;
+    const auto h = header_from_json(j.dump(), ReaderLimits{}, error);
+    INFO(j.dump() << "\n-> " << error);
+    CHECK_FALSE(h);
+    CHECK(error.find(expected) != std::string::npos);
+  };
+  auto with = [&](const char* pointer, const nlohmann::json& value) {
+    auto j = base;
+    j[nlohmann::json::json_pointer(pointer)] = value;
+    return j;
+  };
+  auto without = [&](const char* key, const char* sub = nullptr) {
+    auto j = base;
+    if (sub != nullptr) {
+      j[key].erase(sub);
+    } else {
+      j.erase(key);
+    }
+    return j;
+  };
+  check_error(with("/format_version", 2), "format_version");
+  check_error(with("/format_version", "1"), "format_version");
+  check_error(without("format_version"), "format_version");
+  check_error(without("camera"), "camera");
+  check_error(with("/camera", 5), "camera");
+  check_error(with("/camera/width", 0), "camera.width");
+  check_error(with("/camera/width", 4097), "camera.width");
+  check_error(with("/camera/height", -3), "camera.height");
+  check_error(with("/camera/width", 200.5), "camera.width");
+  check_error(with("/camera/width", 18446744073709551615ull), "camera.width");
+  check_error(with("/camera/fx", -1.0), "camera.fx");
+  check_error(with("/camera/fy", 0), "camera.fy");
+  check_error(with("/camera/cx", "99.5"), "camera.cx");
+  check_error(without("camera", "k2"), "camera.k2");
+  check_error(with("/camera/depth_unit_mm", 0.0), "camera.depth_unit_mm");
+  check_error(with("/camera/depth_unit_mm", 1e300), "camera.depth_unit_mm");
+  check_error(with("/camera/depth_unit_mm", 1e-300), "camera.depth_unit_mm");  // 0 as a float
+  check_error(with("/camera/depth_kind", "cartesian"), "camera.depth_kind");
+  check_error(with("/camera/modulation_hz", -20e6), "camera.modulation_hz");
+  check_error(with("/frame_rate_hz", 0), "frame_rate_hz");
+  check_error(without("frame_rate_hz"), "frame_rate_hz");
+  check_error(with("/truth_channels", "phase"), "truth_channels");
+  check_error(with("/truth_channels/1", 3), "truth_channels[1]");
+  check_error(with("/room_id", 12), "room_id");
+  check_error(with("/source/serial", nullptr), "source.serial");
+  check_error(nlohmann::json::array({1, 2}), "not a JSON object");
+
+  std::string error;
+  CHECK_FALSE(header_from_json("{\"format_version\": 1,", ReaderLimits{}, error));
+  CHECK(error.find("not valid JSON") != std::string::npos);
+  CHECK_FALSE(header_from_json("", ReaderLimits{}, error));
+  ReaderLimits small;
+  small.max_width = 5;
+  CHECK_FALSE(header_from_json(base.dump(), small, error));  // width 6
+  CHECK(error.find("camera.width") != std::string::npos);
+
+  SECTION("unknown keys are ignored, optional ones may be absent, null modulation_hz is none") {
+    auto j = base;
+    j["future_key"] = {{"nested", {1, 2, 3}}};
+    j["camera"]["lens"] = "C-mount";
+    j["camera"]["modulation_hz"] = nullptr;
+    j.erase("created_utc");
+    j.erase("room_id");
+    j.erase("source");
+    j.erase("truth_channels");
+    const auto h = header_from_json(j.dump(), ReaderLimits{}, error);
+    INFO(error);
+    REQUIRE(h);
+    CHECK_FALSE(h->modulation_hz);
+    CHECK(h->truth_channels.empty());
+    CHECK(h->room_id.empty());
+    CHECK(h->source.kind == "sim");
+    CHECK(h->camera.width == 6);
+  }
+  SECTION("integers where doubles are expected") {
+    const auto h = header_from_json(with("/camera/fx", 275).dump(), ReaderLimits{}, error);
+    REQUIRE(h);
+    CHECK(h->camera.fx == 275.0);
+  }
+}
 
 TEST_CASE("recording python: a file written by the independent implementation") {
   TempDir dir;
