@@ -28,16 +28,22 @@ bool TemporalAverageFilter::apply(Frame& frame) {
   const std::size_t frames = static_cast<std::size_t>(p_.frames);
   std::uint16_t* plane = ring_.data() + static_cast<std::size_t>(head_) * n_;
   std::uint16_t* depth = frame.depth.data();
-  for (std::size_t i = 0; i < n_; ++i) {
+  // Raw pointers: the count is stored as u8, which may alias anything, so through the
+  // vectors every iteration would reload their data pointers.
+  std::uint16_t* const ring = ring_.data();
+  std::uint32_t* const sum = sum_.data();
+  std::uint8_t* const count = count_.data();
+  const std::size_t n = n_;
+  for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t old = plane[i];
-    std::uint32_t s = sum_[i];
-    std::uint32_t c = count_[i];
+    std::uint32_t s = sum[i];
+    std::uint32_t c = count[i];
     if (old != 0) s -= old, --c;
     const std::uint32_t d = depth[i];
     // |d - s / c| > reset  <=>  |d c - s| > reset c
     if (d != 0 && c != 0 && reset >= 0 &&
         std::llabs(static_cast<std::int64_t>(d) * c - static_cast<std::int64_t>(s)) > reset * static_cast<std::int64_t>(c)) {
-      for (std::size_t k = 0; k < frames; ++k) ring_[k * n_ + i] = 0;
+      for (std::size_t k = 0; k < frames; ++k) ring[k * n + i] = 0;
       s = 0;
       c = 0;
     }
@@ -47,8 +53,8 @@ bool TemporalAverageFilter::apply(Frame& frame) {
       ++c;
       depth[i] = static_cast<std::uint16_t>((s + c / 2) / c);
     }
-    sum_[i] = s;
-    count_[i] = static_cast<std::uint8_t>(c);
+    sum[i] = s;
+    count[i] = static_cast<std::uint8_t>(c);
   }
   head_ = head_ + 1 == p_.frames ? 0 : head_ + 1;
   return true;

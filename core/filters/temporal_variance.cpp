@@ -36,12 +36,18 @@ bool TemporalVarianceFilter::apply(Frame& frame) {
   std::uint16_t* plane = ring_.data() + static_cast<std::size_t>(head_) * n_;
   std::uint16_t* depth = frame.depth.data();
   const std::uint16_t* amp = frame.amplitude.data();
+  // Raw pointers: the count is stored as u8, which may alias anything, so through the
+  // vectors every iteration would reload their data pointers.
+  std::uint32_t* const sum = sum_.data();
+  std::uint64_t* const sum2 = sum2_.data();
+  std::uint8_t* const count = count_.data();
+  const std::size_t n = n_;
   std::size_t removed = 0;
-  for (std::size_t i = 0; i < n_; ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t old = plane[i];
-    std::uint32_t s = sum_[i];
-    std::uint64_t s2 = sum2_[i];
-    std::uint32_t c = count_[i];
+    std::uint32_t s = sum[i];
+    std::uint64_t s2 = sum2[i];
+    std::uint32_t c = count[i];
     if (old != 0) s -= old, s2 -= static_cast<std::uint64_t>(old) * old, --c;
     const std::uint32_t d = depth[i];
     plane[i] = static_cast<std::uint16_t>(d);
@@ -58,9 +64,9 @@ bool TemporalVarianceFilter::apply(Frame& frame) {
         }
       }
     }
-    sum_[i] = s;
-    sum2_[i] = s2;
-    count_[i] = static_cast<std::uint8_t>(c);
+    sum[i] = s;
+    sum2[i] = s2;
+    count[i] = static_cast<std::uint8_t>(c);
   }
   head_ = head_ + 1 == p_.frames ? 0 : head_ + 1;
   last_removed_ = removed;
