@@ -18,4 +18,8 @@ echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (co
 asan_tests=(test_core test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit)
 build_preset asan "${asan_tests[@]}"
 (cd "$repo_root/build/asan" && ctest -R "^($(IFS='|'; echo "${asan_tests[*]}"))\$" -j "$jobs" --output-on-failure)
+echo "== libFuzzer: the recording reader (clang, ASan+UBSan), a bounded 30 s run"
+cmake -S "$repo_root/tests/fuzz" -B "$repo_root/build/fuzz" -DCMAKE_CXX_COMPILER=/usr/bin/clang++ >/dev/null
+cmake --build "$repo_root/build/fuzz" -j "$jobs"
+"$repo_root/tests/fuzz/run_fuzz.sh" "$repo_root/build/fuzz" 30
 echo "respgate: all tests passed"

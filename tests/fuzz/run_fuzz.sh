@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Bounded libFuzzer run of the recording reader: writes the seed corpus with the real writer,
+# then fuzzes for SECONDS (default 30) from it in a scratch corpus. Fails on any crash, sanitizer
+# report, broken invariant, slow input (-timeout), or allocation over -malloc_limit_mb; the
+# input that did it is kept as BUILD_DIR/crash-* (or leak-*, timeout-*, ...).
+#   tests/fuzz/run_fuzz.sh BUILD_DIR [SECONDS]
+set -euo pipefail
+build=$(cd "$1" && pwd)
+seconds=${2:-30}
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+work=$(mktemp -d /tmp/respgate_fuzz.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+
+"$build/recording_seeds" "$work/seeds"
+mkdir -p "$work/corpus"
+# Inputs up to 4 KiB (allowed at once: -len_control=0; the seeds are 0.3-0.7 KiB) hold several
+# records. The reader's buffer stays near the input's size: 64 MiB for one allocation is far
+# more than it needs, and far less than the limits' largest record (128 MiB).
+log="$build/fuzz.log"
+if ! "$build/fuzz_recording_reader" "$work/corpus" "$work/seeds" \
+  -max_total_time="$seconds" -max_len=4096 -len_control=0 -timeout=10 -rss_limit_mb=1024 -malloc_limit_mb=64 \
+  -dict="$here/recording.dict" -artifact_prefix="$build/" -print_final_stats=1 >"$log" 2>&1; then
+  tail -n 60 "$log" >&2
+  echo "fuzz_recording_reader failed (log: $log)" >&2
+  exit 1
+fi
+grep -E '^(#[0-9]+[[:space:]]+DONE|Done |stat::(number_of_executed_units|average_exec_per_sec|new_units_added|peak_rss_mb))' "$log" || true
+echo "corpus: $(ls "$work/corpus" | wc -l) inputs found in ${seconds}s"
