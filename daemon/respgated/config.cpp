@@ -535,9 +535,7 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
     errors.push_back({"source.replay_file", "source.kind = \"replay\" needs the session file to play"});
   if (c.source_kind != "replay" && !c.replay_file.empty())
     errors.push_back({"source.replay_file", "a session file is given, but source.kind is not \"replay\""});
-  // [recording/issue 5] Audit mode without anywhere to record would hold for ever: refuse it now.
-  if (c.recording.audit_required && c.recording.directory.empty() && std::getenv("STATE_DIRECTORY") == nullptr)
-    errors.push_back({"recording.audit_required", "needs recording.directory (or systemd's StateDirectory=)"});
+
   // [regions/issue 3] The layout, then the gating region by name against its region names.
   RegionLayout& layout = c.pipeline.segmentation.layout;
   if (layout.kind != RegionLayoutKind::kCustom && !layout.custom.empty())

@@ -142,6 +142,9 @@ int main(int argc, char** argv) {
     loaded.errors.push_back({"source.replay_file", "--replay-fast and --replay-loops need --replay FILE"});
   }
   if (loaded.ok() && !record_dir.empty()) loaded.config.recording.directory = record_dir;
+  // [recording/issue 5] Audit mode without anywhere to record would hold for ever: refuse it now.
+  if (loaded.ok() && loaded.config.recording.audit_required && recording_directory(loaded.config).empty())
+    loaded.errors.push_back({"recording.audit_required", "needs recording.directory (or systemd's StateDirectory=)"});
   if (loaded.ok() && arm_at_start) {
     if (loaded.config.source_kind != "sim" && loaded.config.source_kind != "replay") {
       loaded.errors.push_back({"gate.arm_at_start", "--arm-at-start is allowed only with the simulated or replayed source"});

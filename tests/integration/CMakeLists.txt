@@ -34,3 +34,8 @@ find_package(nlohmann_json 3 REQUIRED)
 respgate_add_test(test_replay SOURCES test_replay.cpp
   LIBS respgate_ipc respgate_recording respgate_core nlohmann_json::nlohmann_json TIMEOUT 180 LABELS integration)
 add_dependencies(test_replay respgated respgatectl respgate-sim-session)
+respgate_add_test(test_recorder SOURCES test_recorder.cpp
+  LIBS respgated_lib respgate_recording nlohmann_json::nlohmann_json TIMEOUT 60)
+respgate_add_test(test_daemon_recording SOURCES test_daemon_recording.cpp
+  LIBS respgate_ipc respgate_recording respgate_core nlohmann_json::nlohmann_json TIMEOUT 120 LABELS integration)
+add_dependencies(test_daemon_recording respgated respgatectl)

@@ -1,0 +1,149 @@
+// respgated's session recording (issue 5), end to end:
+//   - a session with frames: the file holds every published decision (SIGNALS), the frames
+//     and their truth, a session_start and a session_end whose counters add up; it reads back
+//     without a single issue, and replays offline;
+//   - a disk that fills up mid-session (RLIMIT_FSIZE through prlimit: writes fail with EFBIG):
+//     with recording.audit_required every decision after that holds with recording_failed;
+//     without it the gate goes on (no recording_failed) and the log says what failed;
+//     in both, the file stays readable up to its last whole record.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+
+#include "core/hold_reasons.hpp"
+#include "daemon_process.hpp"
+#include "ipc/participant.hpp"
+#include "ipc/qos.hpp"
+#include "ipc/reader.hpp"
+#include "ipc/topics.hpp"
+#include "session_files.hpp"
+
+using namespace respgate;
+
+namespace {
+
+std::string config(bool frames, bool audit) {
+  return std::string("[daemon]\nrealtime = false\n[recording]\nframes = ") + (frames ? "true" : "false") +
+         "\naudit_required = " + (audit ? "true" : "false") + "\naudit_max_lag_ms = 500\n";
+}
+
+struct DecisionLog {
+  std::vector<respgate_v1_GatingDecision> all;
+};
+
+// Runs respgated (prefixed by a launcher such as prlimit) for duration_s, collecting decisions.
+int run_daemon(const std::string& name, const std::vector<std::string>& launcher, const std::string& config_text,
+               const std::string& record_dir, double duration_s, DecisionLog& log, std::string& daemon_log) {
+  const int domain = 100 + static_cast<int>(getpid() % 100);
+  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
+  ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
+  const std::string config_path = test::temp_path(name + ".toml");
+  test::write_file(config_path, config_text);
+  std::filesystem::remove_all(record_dir);
+  std::vector<std::string> argv = launcher;
+  for (const std::string& a : {test::respgated_path(), std::string("--config"), config_path, std::string("--arm-at-start"),
+                               std::string("--record-dir"), record_dir, std::string("--duration"), std::to_string(duration_s)})
+    argv.push_back(a);
+  test::ChildProcess daemon(argv, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path(name + ".log"));
+  REQUIRE(daemon.started());
+  const std::int64_t start = test::now_ns();
+  int exit_code = -2;
+  while (test::now_ns() - start < static_cast<std::int64_t>((duration_s + 20) * 1e9)) {
+    decisions.take_each(std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+      log.all.push_back(d);
+    });
+    int status = 0;
+    if (waitpid(daemon.pid(), &status, WNOHANG) == daemon.pid()) {
+      exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      break;
+    }
+  }
+  daemon_log = daemon.log();
+  return exit_code;
+}
+
+}  // namespace
+
+TEST_CASE("respgated records every decision, the frames and their truth, and the file replays") {
+  const std::string dir = test::temp_path("rec-full");
+  DecisionLog decisions;
+  std::string log;
+  const int exit_code = run_daemon("rec-full", {}, config(true, false), dir, 5.0, decisions, log);
+  INFO(log);
+  REQUIRE(exit_code == 0);
+  const auto files = test::files_in(dir, ".rgrec");
+  REQUIRE(files.size() == 1);
+  const test::SessionContents s = test::read_session(files[0]);
+  REQUIRE(s.opened);
+  CHECK(s.issues.empty());
+  CHECK(s.header.room_id == "room1");
+  CHECK(s.header.camera.width == 200);
+  CHECK(s.header.truth_channels.size() == 5);
+  REQUIRE(s.events.size() == 2);
+  CHECK(s.events.front()["kind"] == "session_start");
+  const auto& end = s.events.back();
+  CHECK(end["kind"] == "session_end");
+  // Counters add up: every decision published is in the file, every frame received was
+  // processed, and every frame is recorded with its truth.
+  CHECK(end["decisions_recorded"].get<std::uint64_t>() == s.signals.size());
+  CHECK(end["decisions_published"].get<std::uint64_t>() == s.signals.size());
+  CHECK(end["decisions_not_recorded"].get<std::uint64_t>() == 0);
+  // (a frame or two can arrive while the daemon stops: received but never processed)
+  CHECK(end["frames_received"].get<std::uint64_t>() >= end["frames_processed"].get<std::uint64_t>());
+  CHECK(end["frames_received"].get<std::uint64_t>() <= end["frames_processed"].get<std::uint64_t>() + 2);
+  CHECK(end["frames_recorded"].get<std::uint64_t>() == s.frames);
+  CHECK(end["frames_recorded"].get<std::uint64_t>() + end["frames_not_recorded"].get<std::uint64_t>() ==
+        end["frames_processed"].get<std::uint64_t>());
+  CHECK(s.frames > 60);
+  CHECK(s.truths == s.frames);
+  // The last decision recorded is the shutdown hold.
+  CHECK((s.signals.back()["hold_reasons"].get<std::uint32_t>() & kHoldShuttingDown) != 0);
+
+  const std::string csv = test::temp_path("rec-full.csv");
+  REQUIRE(test::run(test::respgatectl_path() + " replay " + files[0] + " --csv " + csv + " 2>/dev/null") == 0);
+  CHECK(test::read_csv(csv).rows.size() == s.frames);
+}
+
+TEST_CASE("a disk that fills up mid-session holds the beam in audit mode, and only warns without it") {
+  for (const bool audit : {true, false}) {
+    DYNAMIC_SECTION((audit ? "audit required" : "audit not required")) {
+      const std::string name = audit ? "rec-audit" : "rec-noaudit";
+      const std::string dir = test::temp_path(name);
+      DecisionLog decisions;
+      std::string log;
+      // 1 MB: six frames, about a third of a second of recording with frames.
+      const int exit_code =
+          run_daemon(name, {"/usr/bin/prlimit", "--fsize=1000000", "--"}, config(true, audit), dir, 5.0, decisions, log);
+      INFO(log);
+      REQUIRE(exit_code == 0);  // EFBIG is an error the recorder survives; SIGXFSZ is ignored
+      CHECK(log.find("recording: write failed") != std::string::npos);
+      REQUIRE(decisions.all.size() > 20);
+      std::size_t held_for_recording = 0, later = 0;
+      for (const auto& d : decisions.all) {
+        if (d.frame_seq < 40) continue;  // the first two seconds: the disk may not have filled yet
+        if (d.hold_reasons & kHoldShuttingDown) continue;  // the publisher's own last word
+        ++later;
+        if (d.hold_reasons & kHoldRecordingFailed) {
+          ++held_for_recording;
+          CHECK_FALSE(d.beam_enable);
+        }
+      }
+      INFO(held_for_recording << " of " << later << " decisions after the first two seconds held with recording_failed");
+      if (audit) {
+        // Nearly all: between failures, a short signals-only write can still fit in what is
+        // left of the limit, and while it does, decisions are being recorded.
+        CHECK(held_for_recording >= later * 9 / 10);
+      } else {
+        CHECK(held_for_recording == 0);
+      }
+      // What was written is readable to its last whole record.
+      const auto files = test::files_in(dir, ".rgrec");
+      REQUIRE(files.size() == 1);
+      const test::SessionContents s = test::read_session(files[0]);
+      REQUIRE(s.opened);
+      CHECK(s.issues.empty());
+      CHECK(s.frames > 0);
+    }
+  }
+}

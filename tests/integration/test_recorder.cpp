@@ -1,0 +1,198 @@
+// The recorder thread (daemon/respgated/recorder_loop.hpp) against sinks that are slow, that
+// fail, or that are missing, playing the processing and publisher threads here:
+//   - a slow disk loses frames (counted) and never a decision; the file reads back complete,
+//     in time order;
+//   - a failing disk makes the recording unhealthy (audit holds), decisions wait in memory and
+//     are all written, in order, once the disk takes them again;
+//   - no file at all: unhealthy from the start, every decision counted as not recorded.
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+#include "core/recording/recording_reader.hpp"
+#include "daemon/respgated/recorder_loop.hpp"
+#include "session_files.hpp"
+
+using namespace respgate;
+
+namespace {
+
+constexpr int kWidth = 64, kHeight = 48;
+
+class TestSink final : public RecordSink {
+ public:
+  std::atomic<int> delay_ms{0};
+  std::atomic<bool> failing{false};
+  bool write(const std::uint8_t* data, std::size_t size, std::string& error) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms.load()));
+    if (failing) {
+      error = "No space left on device (test)";
+      return false;
+    }
+    const std::lock_guard<std::mutex> lock(mutex_);
+    bytes_.insert(bytes_.end(), data, data + size);
+    return true;
+  }
+  bool sync(std::string&) override { return true; }
+  std::vector<std::uint8_t> bytes() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return bytes_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::uint8_t> bytes_;
+};
+
+RecorderOptions options(bool frames) {
+  RecorderOptions o;
+  o.header.camera = CameraIntrinsics::with_fov(kWidth, kHeight, 40.0);
+  o.header.truth_channels = {"phase"};
+  o.region_names = {"thorax", "abdomen"};
+  o.frames = frames;
+  o.audit_max_lag_ns = 300'000'000;
+  o.retry_period_ns = 100'000'000;
+  return o;
+}
+
+// Processing and publisher for one frame: a frame copy when a slot is free, then the decision.
+void produce(std::uint64_t seq, RecordDecisionRing& ring, RecordFramePool* frames, SharedState& state) {
+  const std::int64_t t_ns = static_cast<std::int64_t>(seq) * 5'000'000;
+  RecordFramePool::Index slot = 0;
+  if (frames) {
+    if (frames->acquire_free(slot)) {
+      Frame& f = frames->frame(slot);
+      f.seq = seq;
+      f.capture_ns = t_ns;
+      std::fill(f.depth.begin(), f.depth.end(), static_cast<std::uint16_t>(seq));
+      f.truth_count = 1;
+      f.truth[0] = 0.5f;
+      frames->publish_filled(slot);
+    } else {
+      state.frames_not_recorded.fetch_add(1);
+    }
+  }
+  FrameResult r;
+  r.seq = seq;
+  r.capture_ns = t_ns;
+  r.has_frame = true;
+  r.region_count = 2;
+  r.gating_signal = static_cast<double>(seq) * 0.25;
+  REQUIRE(ring.try_push(r));  // the recorder drains the ring at once: it never fills
+}
+
+struct ReadBack {
+  std::vector<std::uint64_t> signal_seqs;
+  std::size_t frames = 0, truths = 0;
+  bool times_monotonic = true;
+  std::size_t issues = 0;
+};
+
+ReadBack read_back(const std::vector<std::uint8_t>& bytes) {
+  ReadBack out;
+  recording::MemoryByteSource source(bytes);
+  recording::RecordingReader reader(source);
+  REQUIRE(reader.open());
+  recording::RecordView r;
+  std::int64_t last_t = INT64_MIN;
+  while (reader.next(r)) {
+    const auto type = static_cast<recording::RecordType>(r.type);
+    if (type == recording::RecordType::kEvent) continue;  // session start/end: recorder clock
+    if (r.t_ns < last_t) out.times_monotonic = false;
+    last_t = r.t_ns;
+    if (type == recording::RecordType::kSignals)
+      out.signal_seqs.push_back(nlohmann::json::parse(recording::payload_text(r))["seq"].get<std::uint64_t>());
+    if (type == recording::RecordType::kFrame) ++out.frames;
+    if (type == recording::RecordType::kTruth) ++out.truths;
+  }
+  out.issues = reader.issues().size();
+  return out;
+}
+
+bool wait_for(const std::function<bool()>& condition, int timeout_ms) {
+  for (int i = 0; i < timeout_ms / 5; ++i) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return condition();
+}
+
+}  // namespace
+
+TEST_CASE("a slow disk loses frames, counted, and never a decision") {
+  SharedState state;
+  auto ring = std::make_unique<RecordDecisionRing>();
+  auto frames = std::make_unique<RecordFramePool>(kWidth, kHeight);
+  TestSink sink;
+  sink.delay_ms = 150;  // each write: far slower than the frames come
+  const RecorderOptions o = options(true);
+  std::atomic<bool> stop{false};
+  std::thread recorder([&] { run_recorder(&sink, *ring, frames.get(), state, o, stop); });
+  constexpr std::uint64_t kCount = 300;
+  for (std::uint64_t seq = 1; seq <= kCount; ++seq) {
+    produce(seq, *ring, frames.get(), state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  stop = true;
+  recorder.join();
+
+  const ReadBack back = read_back(sink.bytes());
+  CHECK(back.issues == 0);
+  CHECK(back.times_monotonic);
+  REQUIRE(back.signal_seqs.size() == kCount);
+  for (std::uint64_t i = 0; i < kCount; ++i) CHECK(back.signal_seqs[i] == i + 1);
+  CHECK(state.decisions_recorded.load() == kCount);
+  CHECK(state.decisions_not_recorded.load() == 0);
+  INFO(state.frames_recorded.load() << " frames recorded, " << state.frames_not_recorded.load() << " not");
+  CHECK(state.frames_not_recorded.load() > 0);
+  CHECK(state.frames_recorded.load() + state.frames_not_recorded.load() == kCount);
+  CHECK(back.frames == state.frames_recorded.load());
+  CHECK(back.truths == back.frames);
+}
+
+TEST_CASE("a failing disk: unhealthy while failing, decisions kept in memory and written in order once it recovers") {
+  SharedState state;
+  auto ring = std::make_unique<RecordDecisionRing>();
+  TestSink sink;
+  const RecorderOptions o = options(false);
+  std::atomic<bool> stop{false};
+  std::thread recorder([&] { run_recorder(&sink, *ring, nullptr, state, o, stop); });
+  std::uint64_t seq = 0;
+  for (; seq < 20; ++seq) produce(seq + 1, *ring, nullptr, state);
+  CHECK(wait_for([&] { return state.decisions_recorded.load() == 20; }, 2000));
+  CHECK(state.recording_healthy.load());
+
+  sink.failing = true;
+  for (; seq < 60; ++seq) {
+    produce(seq + 1, *ring, nullptr, state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  CHECK(wait_for([&] { return !state.recording_healthy.load(); }, 2000));
+  CHECK(state.recording.load() == static_cast<int>(SharedState::Recording::kFailed));
+  CHECK(state.decisions_recorded.load() == 20);
+
+  sink.failing = false;
+  CHECK(wait_for([&] { return state.recording_healthy.load() && state.decisions_recorded.load() == 60; }, 3000));
+  stop = true;
+  recorder.join();
+  const ReadBack back = read_back(sink.bytes());
+  CHECK(back.issues == 0);
+  REQUIRE(back.signal_seqs.size() == 60);
+  for (std::uint64_t i = 0; i < 60; ++i) CHECK(back.signal_seqs[i] == i + 1);
+  CHECK(state.decisions_not_recorded.load() == 0);
+}
+
+TEST_CASE("without a session file every decision counts as not recorded and the recording is unhealthy") {
+  SharedState state;
+  auto ring = std::make_unique<RecordDecisionRing>();
+  const RecorderOptions o = options(false);
+  std::atomic<bool> stop{false};
+  std::thread recorder([&] { run_recorder(nullptr, *ring, nullptr, state, o, stop); });
+  for (std::uint64_t seq = 1; seq <= 10; ++seq) produce(seq, *ring, nullptr, state);
+  CHECK(wait_for([&] { return state.decisions_not_recorded.load() == 10; }, 2000));
+  CHECK_FALSE(state.recording_healthy.load());
+  stop = true;
+  recorder.join();
+}
