@@ -23,12 +23,12 @@
 //     On the phantom (200x200, 60 s) it lowers the unexplained noise of the displacement
 //     from 0.197 to 0.170 mm (thorax) and 0.190 to 0.174 mm (abdomen), raises the thorax
 //     correlation at 1.5 mm from 0.787 to 0.837 and the volume correlations (bench_pipeline)
-//     at every size, with no delay and no smeared edges, for about 1 ms per frame at
-//     200x200 (15 ms at 640x480 on a loaded VM: switch it off there if time is short).
+//     at every size, with no delay and no smeared edges, for about 0.14 ms per frame at
+//     200x200 and 1.3 ms at 640x480 (tests/bench/bench_stages; SSE2, see mean_filter.hpp).
 //     Probably it helps although the regions fit planes to thousands of points because region
 //     membership (height above the couch) and the volume triangles are decided per pixel,
 //     and those decisions are less noisy on smoothed depth.
-//   bilateral off: it helps less than the mean (noise 0.180 vs 0.170 mm) at 8x the cost;
+//   bilateral off: it helps less than the mean (noise 0.180 vs 0.170 mm) at ~25x the cost;
 //     use it instead of the mean when edges must stay sharper than edge_mm.
 //   temporal average off: it delays the breathing curve by (N - 1) / 2 frames (75 ms at
 //     N = 4, 20 Hz) against the 100 ms budget for the gating chain; on the phantom it
