@@ -161,8 +161,14 @@ int main(int argc, char** argv) {
     std::cout << "configuration OK\n";
     return 0;
   }
+  // [replay/issue 5] A fast replay keeps a core busy by design: never under SCHED_FIFO, where it
+  // would starve everything else on that core.
+  const bool fast_replay_unscheduled = loaded.config.source_kind == "replay" && !loaded.config.replay_realtime_pacing &&
+                                       loaded.config.realtime;
+  if (fast_replay_unscheduled) loaded.config.realtime = false;
   const DaemonConfig cfg = loaded.config;
   setup_logging(cfg.log_level);
+  if (fast_replay_unscheduled) spdlog::info("fast replay: real-time scheduling not requested");
 
   // Signals are taken synchronously by the main thread only: block them before any thread starts.
   sigset_t signals;

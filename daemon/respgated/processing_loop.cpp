@@ -103,6 +103,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     }
     sleep_for_ns(options.idle_poll_ns);
   }
+  state.processing_stopped.store(true, std::memory_order_release);
 }
 
 }  // namespace respgate

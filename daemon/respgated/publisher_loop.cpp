@@ -189,7 +189,11 @@ void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRin
     }
     sleep_for_ns(1'000'000);
   }
-  // Last word of this daemon: an explicit HOLD, so the LINAC need not wait for a deadline.
+  // The decisions processing made before it stopped are published (and recorded) too, so
+  // that every counter adds up; then the last word of this daemon: an explicit HOLD, so the
+  // LINAC need not wait for a deadline.
+  for (int i = 0; i < 1000 && !state.processing_stopped.load(std::memory_order_acquire); ++i) sleep_for_ns(1'000'000);
+  while (results.try_pop(r)) pub.publish(r, monotonic_ns());
   pub.publish_hold(kHoldShuttingDown | kHoldNotArmed, monotonic_ns());
   pub.publish_status(monotonic_ns(), "stopping");
 }

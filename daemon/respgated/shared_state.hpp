@@ -32,6 +32,7 @@ struct SharedState {
   std::atomic<bool> armed{false};
   std::atomic<bool> source_fault{false};  // the source reported a fault on its newest read
   std::atomic<bool> source_ended{false};
+  std::atomic<bool> processing_stopped{false};  // set by processing as it returns (stop sequence)
   std::atomic<bool> realtime_acquisition{false};
   std::atomic<bool> realtime_processing{false};
 
