@@ -281,7 +281,11 @@ int main(int argc, char** argv) {
     std::thread processing(
         [&] { run_processing(*pipeline, *pool, *results, *timings, *snapshots, *command_channel, state, proc_options); });
     std::thread commands([&] { run_commands(participant, *command_channel, state, cmd_options); });  // [commands/issue 4]
-    std::thread couch_check([&] { run_couch_check(*couch_monitor, *snapshots, state); });
+    // [replay/issue 5] Not on a replay: its verdicts arrive at moments that depend on thread
+    // timing, and a replay must decide exactly as the offline one (the pipeline's own per-frame
+    // couch check still runs).
+    std::thread couch_check;
+    if (!replay) couch_check = std::thread([&] { run_couch_check(*couch_monitor, *snapshots, state); });
     std::thread recorder;  // [recording/issue 5]
     if (recording_on)
       recorder = std::thread(
@@ -335,7 +339,7 @@ int main(int argc, char** argv) {
     state.running = false;
     acquisition.join();
     processing.join();
-    couch_check.join();
+    if (couch_check.joinable()) couch_check.join();
     commands.join();  // [commands/issue 4]
     publisher.join();
     recorder_stop.store(true, std::memory_order_release);  // [recording/issue 5] after the last decision
