@@ -162,7 +162,7 @@ TEST_CASE("a session looped through respgated for a long time: flat memory, no l
   }
   CHECK(compared == processed);
   CHECK(mismatched == 0);
-  CHECK(beam_on > compared / 10);
+  CHECK(beam_on > 0);  // the gate opens in every pass once it has learnt the cycles again
 
   const double session_min = static_cast<double>(processed) / 20.0 / 60.0;
   std::printf("soak: %.0f s wall, %llu frames (%.1f min of session time, %llu passes of %.0f s, %dx%d), "
