@@ -1,5 +1,6 @@
 // Replay-driven soak (issue 5): a recorded session looped through respgated as fast as it
-// goes, for RESPGATE_SOAK_SECONDS of wall time (default 60; set it to hours for a real soak).
+// goes, for RESPGATE_SOAK_SECONDS of wall time (default 45: with the reference run, about 100 s of
+// the CI budget; set it to hours for a real soak).
 // Checks, at the end:
 //   - resident memory stays flat after the warm-up, and no file descriptor leaks;
 //   - no frame is dropped and every counter adds up (received, processed, published,
@@ -28,7 +29,7 @@ constexpr std::uint64_t kFramesPerPass = 600;
 
 double soak_seconds() {
   const char* s = std::getenv("RESPGATE_SOAK_SECONDS");
-  return s != nullptr ? std::max(10.0, std::atof(s)) : 60.0;
+  return s != nullptr ? std::max(10.0, std::atof(s)) : 45.0;
 }
 
 long rss_kib(pid_t pid) {
