@@ -21,13 +21,21 @@ build_preset default respgated respgatectl >/dev/null
 bin="$repo_root/build/default/daemon"
 log=$(mktemp /tmp/respgated-demo.XXXXXX.log)
 
-# The built-in configuration, armed at start so the simulated beam can be seen gating.
-"$bin/respgated/respgated" --arm-at-start >"$log" 2>&1 &
+# The built-in configuration, armed at start so the simulated beam can be seen gating; the
+# session is recorded (signals and decisions) under build/sessions.
+sessions="$repo_root/build/sessions"
+"$bin/respgated/respgated" --arm-at-start --record-dir "$sessions" >"$log" 2>&1 &
 daemon=$!
 stop() {
   kill -TERM "$daemon" 2>/dev/null || true
   wait "$daemon" 2>/dev/null || true
   echo; echo "respgated log ($log):"; tail -n 5 "$log"
+  newest=$(ls -t "$sessions"/*.rgrec 2>/dev/null | head -n 1)
+  if [ -n "$newest" ]; then
+    echo "session recorded to $newest; replay it offline with"
+    echo "  $bin/respgatectl/respgatectl replay $newest --csv session.csv"
+    echo "and plot it with: /usr/bin/python3 scripts/plot_session.py $newest"
+  fi
 }
 trap stop EXIT
 trap 'exit 0' INT TERM
