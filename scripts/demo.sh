@@ -32,9 +32,9 @@ stop() {
   echo; echo "respgated log ($log):"; tail -n 5 "$log"
   newest=$(ls -t "$sessions"/*.rgrec 2>/dev/null | head -n 1)
   if [ -n "$newest" ]; then
-    echo "session recorded to $newest; replay it offline with"
-    echo "  $bin/respgatectl/respgatectl replay $newest --csv session.csv"
-    echo "and plot it with: /usr/bin/python3 scripts/plot_session.py $newest"
+    echo "session recorded (signals and decisions) to $newest"
+    echo "plot it with: /usr/bin/python3 scripts/plot_session.py $newest"
+    echo "(with recording.frames = true the file also replays: respgatectl replay FILE --csv OUT)"
   fi
 }
 trap stop EXIT
