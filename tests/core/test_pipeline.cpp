@@ -76,8 +76,8 @@ TEST_CASE("pipeline: the displacement signals follow the phantom's truth") {
   }
   const double r_thorax = test::pearson(truth[0], measured[0]), r_abdomen = test::pearson(truth[1], measured[1]);
   INFO("correlation thorax " << r_thorax << ", abdomen " << r_abdomen);
-  CHECK(r_thorax > 0.9);   // 4 mm breath in 6 mm per-pixel noise
-  CHECK(r_abdomen > 0.97); // 8 mm breath
+  CHECK(r_thorax > 0.99);   // 4 mm breath in 6 mm per-pixel noise
+  CHECK(r_abdomen > 0.995); // 8 mm breath
 }
 
 TEST_CASE("pipeline: garbage frames, lost frames and wrong sizes hold") {
