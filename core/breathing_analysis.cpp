@@ -67,9 +67,10 @@ const BreathingAnalysisResult& BreathingAnalyzer::update(std::int64_t t_ns,
     --size_;
   }
 
-  // Two passes over the window per region: mean, then squared deviations.
+  // Two passes over the window per region: mean, then squared deviations (and the squared
+  // second differences, for the noise).
   result_.energy_mm2.fill(0.0f);
-  double f_all = 0.0, f_abdomen = 0.0;
+  double f_all = 0.0, f_abdomen = 0.0, noise_all = 0.0;
   bool enough = regions > 0;
   for (std::size_t r = 0; r < regions; ++r) {
     double sum = 0.0;
@@ -86,19 +87,33 @@ const BreathingAnalysisResult& BreathingAnalyzer::update(std::int64_t t_ns,
       continue;
     }
     const double mean = sum / static_cast<double>(count);
-    double energy = 0.0;
+    double energy = 0.0, d2_sum = 0.0;
+    std::size_t d2_count = 0;
+    float v1 = std::numeric_limits<float>::quiet_NaN(), v2 = v1;  // the two samples before
     for (std::size_t k = 0; k < size_; ++k) {
       const float v = x_[((head_ + k) % capacity_) * kStride + r];
       if (std::isfinite(v)) energy += (v - mean) * (v - mean);
+      if (std::isfinite(v) && std::isfinite(v1) && std::isfinite(v2)) {
+        const double d2 = static_cast<double>(v) - 2.0 * v1 + v2;
+        d2_sum += d2 * d2;
+        ++d2_count;
+      }
+      v2 = v1;
+      v1 = v;
     }
     result_.energy_mm2[r] = static_cast<float>(energy);
     f_all += energy;
     f_abdomen += abdominal_share_[r] * energy;
+    // Second differences hold the noise (6 sigma^2 for white noise) and hardly any breathing.
+    if (d2_count > 0) noise_all += static_cast<double>(count) * d2_sum / (6.0 * static_cast<double>(d2_count));
   }
   const bool window_full = t_ns - first_t_ns_ >= window_ns;
   if (enough && window_full && f_all > 0.0) {
     result_.alpha = static_cast<float>(f_abdomen / f_all);
-    result_.type = f_abdomen / f_all > params_.lambda ? BreathingType::kAbdominal : BreathingType::kChest;
+    const BreathingType type = f_abdomen / f_all > params_.lambda ? BreathingType::kAbdominal : BreathingType::kChest;
+    // A window without breathing energy well above the noise (a long pause at a slow rate, a
+    // breath hold) says nothing about the type: the last one stays.
+    if (f_all > params_.min_signal_to_noise * noise_all) result_.type = type;
   } else {
     result_.alpha = std::numeric_limits<float>::quiet_NaN();
     result_.type = BreathingType::kUnknown;

@@ -8,9 +8,20 @@
 // the feet-side half of the torso): for the two halves alpha = F_abdomen / (F_abdomen +
 // F_thorax); for a grid the feet-side rows count as abdominal and a row across the midline
 // counts half; custom regions by the same rule. Abdominal breathing if alpha > lambda, else
-// chest. Unknown until T seconds of samples have been seen since the session geometry was
-// set, when a region has valid displacements for less than half of the window's samples, or
-// when there is no energy at all (alpha NaN).
+// chest. alpha is unknown (NaN) until T seconds of samples have been seen since the session
+// geometry was set, when a region has valid displacements for less than half of the window's
+// samples, or when there is no energy at all; the type is then unknown too.
+//
+// T = 5 s by default (it was 20 s): alpha compares regions that breathe with the same cycles,
+// so it does not need whole breaths in the window, and after a change of breathing type the
+// classification follows within about 0.75 T (the share of the window that must hold the new
+// type before alpha crosses lambda, for a 10 mm vs 3 mm switch). Measured on the phantom
+// (tests/eval): 20 s -> 82 % of frames correctly classified in a chest -> abdominal session,
+// 5 s -> see the README's table.
+// A short window may hold no breathing at all (the end-exhale pause at 3/min lasts seconds, a
+// breath hold, a rigid object): the type is only decided from a window whose energy exceeds
+// min_signal_to_noise times its noise energy (estimated from second differences, which hold
+// the noise and hardly any breathing); otherwise the last type stays (unknown if none yet).
 //
 // Fixed rings sized at construction (energy_window_s * max_frame_rate_hz samples): update()
 // allocates nothing. At a higher frame rate the oldest samples fall out early (the window
@@ -29,8 +40,11 @@ enum class BreathingType : std::uint8_t { kUnknown, kChest, kAbdominal };
 const char* breathing_type_name(BreathingType t);  // "unknown", "chest", "abdominal"
 
 struct BreathingAnalysisParams {
-  double energy_window_s = 20.0;   // T
+  double energy_window_s = 5.0;    // T
   double lambda = 0.7;             // abdominal if alpha > lambda
+  // The type is decided only from a window with this much more energy than noise (smoothed
+  // noise alone gives about 2.4, see breathing_analysis.cpp's tests).
+  double min_signal_to_noise = 10.0;
   double max_frame_rate_hz = 100.0;  // sizes the rings
 };
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,8 @@ SessionGeometry grid_geometry(const test::SyntheticScene& scene, int rows, int c
   return g;
 }
 
+// The signals once the extractor has learned the (static) scene: it publishes a volume only
+// after its per-pixel model has learned for a while.
 std::array<RegionSignal, kMaxRegions> signals_of(const test::SyntheticScene& scene, const SessionGeometry& g) {
   Frame frame;
   scene.render(frame);
@@ -52,7 +55,7 @@ std::array<RegionSignal, kMaxRegions> signals_of(const test::SyntheticScene& sce
   cloud.fill(frame, rays, 1);
   RegionSignalExtractor extractor;
   std::array<RegionSignal, kMaxRegions> out{};
-  extractor.compute(cloud, g, out);
+  for (int k = 0; k < 60; ++k) extractor.compute(cloud, g, out);
   return out;
 }
 
@@ -195,7 +198,7 @@ TEST_CASE("regions: a grid layout on the phantom gives rows x cols regions in bo
   grid_config.segmentation.layout.grid_cols = 4;
   grid_config.gate_region_name = "r2c1";
   PhantomSession halves(halves_config), grid(grid_config);
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 60; ++k) {  // the volume is published once the per-pixel model has learned
     halves.step();
     grid.step();
   }
@@ -271,7 +274,7 @@ region = "belly"
   CHECK(layout_region_names(layout) == std::vector<std::string>{"sternum", "belly"});
 
   PhantomSession s(r.config.pipeline);
-  for (int k = 0; k < 3; ++k) s.step();
+  for (int k = 0; k < 10; ++k) s.step();  // the displacement is known after a few frames
   const auto& g = s.pipeline->geometry();
   REQUIRE(g.has_value());
   REQUIRE(g->region_count == 2);
@@ -324,7 +327,7 @@ TEST_CASE("regions: configuration errors in region definitions name the key") {
   CHECK(first_error("[analysis]\nenergy_window_s = 30\nlambda = 0.6\n") == "accepted");
   const ConfigResult d = parse_config("", "empty");
   CHECK(d.config.pipeline.gate_region_name == "abdomen");
-  CHECK(d.config.pipeline.analysis.energy_window_s == 20.0);
+  CHECK(d.config.pipeline.analysis.energy_window_s == BreathingAnalysisParams{}.energy_window_s);
   CHECK(d.config.pipeline.analysis.lambda == 0.7);
 }
 
@@ -364,6 +367,40 @@ TEST_CASE("breathing analysis: unknown before the window, then energy and alpha"
     analyzer.update(static_cast<std::int64_t>(k / rate_hz * 1e9), s);
   }
   CHECK(analyzer.result().type == BreathingType::kUnknown);
+}
+
+TEST_CASE("breathing analysis: a window without breathing above the noise keeps the last type") {
+  BreathingAnalysisParams p;  // T = 5 s
+  p.max_frame_rate_hz = 25.0;
+  BreathingAnalyzer analyzer(p);
+  SessionGeometry g;
+  g.region_count = 2;
+  g.regions[0] = box_of("thorax", 0, 1, 0, 1);
+  g.regions[1] = box_of("abdomen", -1, 0, 0, 1);
+  g.regions[1].abdominal_share = 1.0;
+  analyzer.configure(g);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  std::array<RegionSignal, kMaxRegions> s{};
+  int k = 0;
+  const auto run = [&](double seconds, double thorax_mm, double abdomen_mm) {
+    for (const int end = k + static_cast<int>(seconds * 20.0); k < end; ++k) {
+      const double t = k / 20.0, b = std::sin(2 * M_PI * 0.25 * t);
+      s[0].displacement_mm = static_cast<float>(thorax_mm * b + noise(rng));
+      s[1].displacement_mm = static_cast<float>(abdomen_mm * b + noise(rng));
+      analyzer.update(static_cast<std::int64_t>(t * 1e9), s);
+    }
+    return analyzer.result();
+  };
+  // Noise alone (a rigid object): alpha is computed, the type stays unknown.
+  BreathingAnalysisResult r = run(8.0, 0.0, 0.0);
+  CHECK(std::isfinite(r.alpha));
+  CHECK(r.type == BreathingType::kUnknown);
+  // Abdominal breathing, then a breath hold: the type stays abdominal.
+  CHECK(run(8.0, 0.5, 2.0).type == BreathingType::kAbdominal);
+  CHECK(run(8.0, 0.0, 0.0).type == BreathingType::kAbdominal);
+  // Chest breathing again: within the window (5 s) the type follows.
+  CHECK(run(5.0, 2.0, 0.5).type == BreathingType::kChest);
 }
 
 TEST_CASE("breathing type: chest- and abdomen-dominant phantoms are classified after the window") {
