@@ -86,10 +86,10 @@ TEST_CASE("a session looped through respgated for a long time: flat memory, no l
   std::vector<Sample> samples;
   const std::int64_t start = test::now_ns();
   while (true) {
+    std::this_thread::sleep_for(std::chrono::seconds(1));  // the first sample once it runs
     const double t = static_cast<double>(test::now_ns() - start) * 1e-9;
     if (t >= wall_s) break;
     samples.push_back({t, rss_kib(daemon.pid()), open_fds(daemon.pid())});
-    std::this_thread::sleep_for(std::chrono::seconds(1));
   }
   daemon.signal(SIGTERM);
   const int exit_code = daemon.wait_exit(std::chrono::seconds(30));
@@ -97,6 +97,7 @@ TEST_CASE("a session looped through respgated for a long time: flat memory, no l
   INFO("daemon log:\n" << log.substr(0, 4000));
   REQUIRE(exit_code == 0);
   REQUIRE(samples.size() >= 8);
+  REQUIRE(samples.front().rss_kib > 0);
 
   // Memory and descriptors: after the warm-up (the first quarter), flat.
   const std::size_t warm = samples.size() / 4;
