@@ -328,14 +328,19 @@ void RegionSignalExtractor::compute(const PointCloud& cloud, const SessionGeomet
       const PixelModel& m = model_[i];
       if (!m.in_estimate || m.count == 0) continue;
       const float delta = delta_mm_[i];
-      const Eigen::Vector3f q = couch_points_[i] + (m.ref_mm - cloud.distance_mm[i]) * (rot * ray_of(m));
       const float limit2 = outlier_limit2(m);
       const float wt = weight_of(m);
-      for (std::size_t r = static_cast<std::size_t>(region_of_[i]); r < regions; ++r) {
+      const auto first_region = static_cast<std::size_t>(region_of_[i]);
+      if (disjoint) {  // its one region
+        const auto resid = static_cast<float>(delta - s[first_region]);
+        if (resid * resid <= limit2) inliers[first_region].add(wt, delta);
+        continue;
+      }
+      const Eigen::Vector3f q = couch_points_[i] + (m.ref_mm - cloud.distance_mm[i]) * (rot * ray_of(m));
+      for (std::size_t r = first_region; r < regions; ++r) {
         if (!geometry.regions[r].contains(q.x(), q.y())) continue;
         const auto resid = static_cast<float>(delta - s[r]);
         if (resid * resid <= limit2) inliers[r].add(wt, delta);
-        if (disjoint) break;
       }
     }
     for (std::size_t r = 0; r < regions; ++r) {
@@ -572,6 +577,41 @@ void RegionSignalExtractor::compute(const PointCloud& cloud, const SessionGeomet
     for (int u = c_lo; u <= c_hi; ++u) {
       const std::size_t i00 = cloud.index(u, v), i10 = cloud.index(u + 1, v), i01 = cloud.index(u, v + 1),
                         i11 = cloud.index(u + 1, v + 1);
+      // The common case first, for both triangles at once: four vertices, no edge, the quad's
+      // couch-plane bounds inside one region box (disjoint layouts). Same sums as add_triangle.
+      if (disjoint && status_[i00] != kNoVertex && status_[i10] != kNoVertex && status_[i01] != kNoVertex &&
+          status_[i11] != kNoVertex) {
+        const float d00 = vertex_mm_[i00], d10 = vertex_mm_[i10], d01 = vertex_mm_[i01], d11 = vertex_mm_[i11];
+        const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
+        const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
+        const Eigen::Vector3f& p00 = couch_points_[i00];
+        const Eigen::Vector3f& p10 = couch_points_[i10];
+        const Eigen::Vector3f& p01 = couch_points_[i01];
+        const Eigen::Vector3f& p11 = couch_points_[i11];
+        const float x_min = std::min(std::min(p00.x(), p10.x()), std::min(p01.x(), p11.x()));
+        const float x_max = std::max(std::max(p00.x(), p10.x()), std::max(p01.x(), p11.x()));
+        const float y_min = std::min(std::min(p00.y(), p10.y()), std::min(p01.y(), p11.y()));
+        const float y_max = std::max(std::max(p00.y(), p10.y()), std::max(p01.y(), p11.y()));
+        if (d_hi - d_lo <= edge) {
+          if (x_max <= union_box.x0 || x_min >= union_box.x1 || y_max <= union_box.y0 || y_min >= union_box.y1) continue;
+          std::size_t r = 0;
+          for (; r < regions; ++r) {
+            const FloatBox& box = boxes[r];
+            if (x_min >= box.x0 && x_max <= box.x1 && y_min >= box.y0 && y_max <= box.y1) break;
+          }
+          if (r < regions) {
+            const float z00 = std::max(0.0f, p00.z()), z10 = std::max(0.0f, p10.z()), z01 = std::max(0.0f, p01.z()),
+                        z11 = std::max(0.0f, p11.z());
+            // Triangles (00, 10, 01) and (11, 01, 10): twice their areas.
+            const double a1 = std::abs(static_cast<double>((p10.x() - p00.x()) * (p01.y() - p00.y()) - (p01.x() - p00.x()) * (p10.y() - p00.y())));
+            const double a2 = std::abs(static_cast<double>((p01.x() - p11.x()) * (p10.y() - p11.y()) - (p10.x() - p11.x()) * (p01.y() - p11.y())));
+            volume6_mm3[r] += a1 * static_cast<double>(z00 + z10 + z01) + a2 * static_cast<double>(z11 + z01 + z10);
+            if (cloud.valid[i00] && cloud.valid[i10] && cloud.valid[i01]) covered2_mm2[r] += a1;
+            if (cloud.valid[i11] && cloud.valid[i01] && cloud.valid[i10]) covered2_mm2[r] += a2;
+            continue;
+          }
+        }
+      }
       add_triangle(i00, i10, i01);
       add_triangle(i11, i01, i10);
     }
