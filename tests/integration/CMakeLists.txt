@@ -30,17 +30,20 @@ add_dependencies(test_overrun respgated)
 set_tests_properties(test_overrun PROPERTIES RUN_SERIAL TRUE)
 
 # [recording, replay/issue 5] Session files through the daemon and respgatectl replay.
+# Session-file helpers, compiled once (the JSON library is slow to compile).
 find_package(nlohmann_json 3 REQUIRED)
+add_library(respgate_test_sessions STATIC session_files.cpp)
+target_link_libraries(respgate_test_sessions PUBLIC respgate_recording PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
 respgate_add_test(test_replay SOURCES test_replay.cpp
-  LIBS respgate_ipc respgate_recording respgate_core nlohmann_json::nlohmann_json TIMEOUT 180 LABELS integration)
+  LIBS respgate_ipc respgate_test_sessions respgate_core TIMEOUT 180 LABELS integration)
 add_dependencies(test_replay respgated respgatectl respgate-sim-session)
 respgate_add_test(test_recorder SOURCES test_recorder.cpp
-  LIBS respgated_lib respgate_recording nlohmann_json::nlohmann_json TIMEOUT 60)
+  LIBS respgated_lib respgate_test_sessions TIMEOUT 60)
 respgate_add_test(test_daemon_recording SOURCES test_daemon_recording.cpp
-  LIBS respgate_ipc respgate_recording respgate_core nlohmann_json::nlohmann_json TIMEOUT 120 LABELS integration)
+  LIBS respgate_ipc respgate_test_sessions respgate_core TIMEOUT 120 LABELS integration)
 add_dependencies(test_daemon_recording respgated respgatectl)
 # The soak runs RESPGATE_SOAK_SECONDS (default 45) of wall time, both cores busy: alone.
 respgate_add_test(test_soak SOURCES test_soak.cpp
-  LIBS respgate_recording respgate_core nlohmann_json::nlohmann_json TIMEOUT 600 LABELS integration soak)
+  LIBS respgate_test_sessions respgate_core TIMEOUT 600 LABELS integration soak)
 add_dependencies(test_soak respgated respgatectl respgate-sim-session)
 set_tests_properties(test_soak PROPERTIES RUN_SERIAL TRUE)

@@ -8,9 +8,8 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/recording/recording_reader.hpp"
 #include "daemon_process.hpp"
@@ -49,36 +48,38 @@ inline std::vector<std::uint8_t> read_bytes(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// What the tests look at in a SIGNALS record (daemon/respgated/signals_record.hpp).
+struct SignalRecord {
+  std::uint64_t seq = 0;
+  bool has_frame = false;
+  bool beam_enable = false;
+  std::uint32_t hold_reasons = 0;
+  double gating_signal = 0.0;  // NaN for null
+};
+// An EVENT record: its kind and its numeric fields (session_end's counters).
+struct EventRecord {
+  std::string kind;
+  std::map<std::string, std::uint64_t> counters;
+  [[nodiscard]] std::uint64_t counter(const std::string& name) const {
+    const auto it = counters.find(name);
+    return it == counters.end() ? UINT64_MAX : it->second;
+  }
+};
+
 struct SessionContents {
   bool opened = false;
   std::string error;
   recording::SessionHeader header;
-  std::vector<nlohmann::json> signals;  // SIGNALS payloads, in file order
-  std::vector<nlohmann::json> events;
+  std::vector<SignalRecord> signals;  // in file order
+  std::vector<EventRecord> events;
   std::size_t frames = 0, truths = 0;
   std::vector<recording::ReadIssue> issues;
 };
 
-inline SessionContents read_session(const std::string& path) {
-  SessionContents c;
-  const std::vector<std::uint8_t> bytes = read_bytes(path);
-  recording::MemoryByteSource source(bytes);
-  recording::RecordingReader reader(source);
-  c.opened = reader.open();
-  c.error = reader.error();
-  if (!c.opened) return c;
-  c.header = reader.header();
-  recording::RecordView r;
-  while (reader.next(r)) {
-    const auto type = static_cast<recording::RecordType>(r.type);
-    if (type == recording::RecordType::kSignals) c.signals.push_back(nlohmann::json::parse(recording::payload_text(r)));
-    if (type == recording::RecordType::kEvent) c.events.push_back(nlohmann::json::parse(recording::payload_text(r)));
-    if (type == recording::RecordType::kFrame) ++c.frames;
-    if (type == recording::RecordType::kTruth) ++c.truths;
-  }
-  c.issues = reader.issues();
-  return c;
-}
+// (session_files.cpp: the only test source that compiles the JSON library)
+SignalRecord parse_signal_record(std::string_view json);
+EventRecord parse_event_record(std::string_view json);
+SessionContents read_session(const std::string& path);
 
 // A replay CSV: its header names and rows of cells (as text).
 struct Csv {
@@ -107,11 +108,6 @@ inline Csv read_csv(const std::string& path) {
   if (std::getline(in, line)) csv.columns = split_csv_line(line);
   while (std::getline(in, line)) csv.rows.push_back(split_csv_line(line));
   return csv;
-}
-
-// A JSON number, or NaN for null (how the SIGNALS record writes NaN).
-inline double json_number(const nlohmann::json& j) {
-  return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>();
 }
 
 }  // namespace respgate::test

@@ -81,24 +81,24 @@ TEST_CASE("respgated records every decision, the frames and their truth, and the
   CHECK(s.header.camera.width == 200);
   CHECK(s.header.truth_channels.size() == 5);
   REQUIRE(s.events.size() == 2);
-  CHECK(s.events.front()["kind"] == "session_start");
+  CHECK(s.events.front().kind == "session_start");
   const auto& end = s.events.back();
-  CHECK(end["kind"] == "session_end");
+  CHECK(end.kind == "session_end");
   // Counters add up: every decision published is in the file, every frame received was
   // processed, and every frame is recorded with its truth.
-  CHECK(end["decisions_recorded"].get<std::uint64_t>() == s.signals.size());
-  CHECK(end["decisions_published"].get<std::uint64_t>() == s.signals.size());
-  CHECK(end["decisions_not_recorded"].get<std::uint64_t>() == 0);
+  CHECK(end.counter("decisions_recorded") == s.signals.size());
+  CHECK(end.counter("decisions_published") == s.signals.size());
+  CHECK(end.counter("decisions_not_recorded") == 0);
   // (a frame or two can arrive while the daemon stops: received but never processed)
-  CHECK(end["frames_received"].get<std::uint64_t>() >= end["frames_processed"].get<std::uint64_t>());
-  CHECK(end["frames_received"].get<std::uint64_t>() <= end["frames_processed"].get<std::uint64_t>() + 2);
-  CHECK(end["frames_recorded"].get<std::uint64_t>() == s.frames);
-  CHECK(end["frames_recorded"].get<std::uint64_t>() + end["frames_not_recorded"].get<std::uint64_t>() ==
-        end["frames_processed"].get<std::uint64_t>());
+  CHECK(end.counter("frames_received") >= end.counter("frames_processed"));
+  CHECK(end.counter("frames_received") <= end.counter("frames_processed") + 2);
+  CHECK(end.counter("frames_recorded") == s.frames);
+  CHECK(end.counter("frames_recorded") + end.counter("frames_not_recorded") ==
+        end.counter("frames_processed"));
   CHECK(s.frames > 60);
   CHECK(s.truths == s.frames);
   // The last decision recorded is the shutdown hold.
-  CHECK((s.signals.back()["hold_reasons"].get<std::uint32_t>() & kHoldShuttingDown) != 0);
+  CHECK((s.signals.back().hold_reasons & kHoldShuttingDown) != 0);
 
   const std::string csv = test::temp_path("rec-full.csv");
   REQUIRE(test::run(test::respgatectl_path() + " replay " + files[0] + " --csv " + csv + " 2>/dev/null") == 0);

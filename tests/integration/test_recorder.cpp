@@ -103,7 +103,7 @@ ReadBack read_back(const std::vector<std::uint8_t>& bytes) {
     if (r.t_ns < last_t) out.times_monotonic = false;
     last_t = r.t_ns;
     if (type == recording::RecordType::kSignals)
-      out.signal_seqs.push_back(nlohmann::json::parse(recording::payload_text(r))["seq"].get<std::uint64_t>());
+      out.signal_seqs.push_back(test::parse_signal_record(recording::payload_text(r)).seq);
     if (type == recording::RecordType::kFrame) ++out.frames;
     if (type == recording::RecordType::kTruth) ++out.truths;
   }

@@ -138,15 +138,15 @@ TEST_CASE("respgated replaying a session publishes and records exactly the offli
   CHECK(recorded.header.source.kind == "replay");
   std::size_t matched = 0;
   for (const auto& s : recorded.signals) {
-    if (!s["has_frame"].get<bool>()) continue;
-    const std::uint64_t seq = s["seq"].get<std::uint64_t>();
+    if (!s.has_frame) continue;
+    const std::uint64_t seq = s.seq;
     REQUIRE(seq >= 1);
     REQUIRE(seq <= kFrames);
     const auto& row = reference.rows[seq - 1];
     INFO("frame " << seq);
-    CHECK(s["beam_enable"].get<bool>() == (row[col("beam_enable")] == "1"));
-    CHECK(s["hold_reasons"].get<std::uint32_t>() == std::stoul(row[col("hold_reasons")]));
-    const double g = test::json_number(s["gating_signal"]), g_ref = std::stod(row[col("gating_signal")]);
+    CHECK(s.beam_enable == (row[col("beam_enable")] == "1"));
+    CHECK(s.hold_reasons == std::stoul(row[col("hold_reasons")]));
+    const double g = s.gating_signal, g_ref = std::stod(row[col("gating_signal")]);
     CHECK(((std::isnan(g) && std::isnan(g_ref)) || g == g_ref));
     ++matched;
   }

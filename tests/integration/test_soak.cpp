@@ -146,20 +146,20 @@ TEST_CASE("a session looped through respgated for a long time: flat memory, no l
   const auto gating = static_cast<std::size_t>(reference.column("gating_signal"));
   std::uint64_t compared = 0, mismatched = 0, beam_on = 0;
   for (const auto& sig : s.signals) {
-    if (!sig["has_frame"].get<bool>()) continue;
-    const std::uint64_t seq = sig["seq"].get<std::uint64_t>();
+    if (!sig.has_frame) continue;
+    const std::uint64_t seq = sig.seq;
     REQUIRE(seq == compared + 1);  // every frame, in order
     REQUIRE(seq <= reference.rows.size());
     const auto& row = reference.rows[seq - 1];
-    const double g = test::json_number(sig["gating_signal"]), g_ref = std::stod(row[gating]);
-    const bool same = sig["beam_enable"].get<bool>() == (row[beam] == "1") &&
-                      sig["hold_reasons"].get<std::uint32_t>() == std::stoul(row[hold]) &&
+    const double g = sig.gating_signal, g_ref = std::stod(row[gating]);
+    const bool same = sig.beam_enable == (row[beam] == "1") &&
+                      sig.hold_reasons == std::stoul(row[hold]) &&
                       ((std::isnan(g) && std::isnan(g_ref)) || g == g_ref);
     if (!same && mismatched++ < 5)
-      FAIL_CHECK("frame " << seq << " differs from the reference: beam " << sig["beam_enable"] << " / " << row[beam]
-                          << ", hold " << sig["hold_reasons"] << " / " << row[hold] << ", gating signal " << g << " / "
+      FAIL_CHECK("frame " << seq << " differs from the reference: beam " << sig.beam_enable << " / " << row[beam]
+                          << ", hold " << sig.hold_reasons << " / " << row[hold] << ", gating signal " << g << " / "
                           << g_ref);
-    beam_on += sig["beam_enable"].get<bool>() ? 1 : 0;
+    beam_on += sig.beam_enable ? 1 : 0;
     ++compared;
   }
   CHECK(compared == processed);
