@@ -16,8 +16,8 @@
 // so it does not need whole breaths in the window, and after a change of breathing type the
 // classification follows within about 0.75 T (the share of the window that must hold the new
 // type before alpha crosses lambda, for a 10 mm vs 3 mm switch). Measured on the phantom
-// (tests/eval): 20 s -> 82 % of frames correctly classified in a chest -> abdominal session,
-// 5 s -> see the README's table.
+// (respgate-eval, 120 s session switching at 60 s, judged after 20 s): 20 s -> 81.9 % of frames
+// correct, 5 s -> 96.1 % (the type follows the switch within about 4 s).
 // A short window may hold no breathing at all (the end-exhale pause at 3/min lasts seconds, a
 // breath hold, a rigid object): the type is only decided from a window whose energy exceeds
 // min_signal_to_noise times its noise energy (estimated from second differences, which hold
@@ -42,8 +42,8 @@ const char* breathing_type_name(BreathingType t);  // "unknown", "chest", "abdom
 struct BreathingAnalysisParams {
   double energy_window_s = 5.0;    // T
   double lambda = 0.7;             // abdominal if alpha > lambda
-  // The type is decided only from a window with this much more energy than noise (smoothed
-  // noise alone gives about 2.4, see breathing_analysis.cpp's tests).
+  // The type is decided only from a window with this much more energy than noise energy (white
+  // noise alone gives 1, noise through the signals' smoothing at its strongest about 2.4).
   double min_signal_to_noise = 10.0;
   double max_frame_rate_hz = 100.0;  // sizes the rings
 };
