@@ -271,8 +271,8 @@ const std::vector<KeySpec>& key_specs() {
                         kMaxRegions,
                         [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_cols = static_cast<int>(v); }));
     // [analysis] (issue 3)
-    s.push_back(real("analysis.energy_window_s", "20.0",
-                     "Breathing type: the regions' energies are summed over this long; the type is unknown before", 5.0,
+    s.push_back(real("analysis.energy_window_s", "5.0",
+                     "Breathing type: the regions' energies are summed over this long; the type is unknown before", 2.0,
                      120.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.energy_window_s = v; }));
     s.push_back(real("analysis.lambda", "0.7", "Breathing type: abdominal when the abdominal share of the energy exceeds this",
                      0.0, 1.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.lambda = v; }));

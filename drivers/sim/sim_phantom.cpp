@@ -673,6 +673,7 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
     sleep_until_ns(now_ns + static_cast<std::int64_t>(s.cfg.hang_duration_s * 1e9));
     return ReadStatus::kTimeout;
   }
+  std::int64_t scheduled_ns = 0;
   if (s.cfg.realtime_pacing) {
     // Absolute schedule, next += period: no drift. After a long stall (debugger, suspended
     // VM) restart the schedule instead of delivering a burst of stale frames.
@@ -682,11 +683,14 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
       return ReadStatus::kTimeout;
     }
     sleep_until_ns(s.next_due_ns);
+    scheduled_ns = s.next_due_ns;
     s.next_due_ns += s.period_ns;
   }
   s.last_seq = seq;
   out.seq = seq;
-  out.capture_ns = monotonic_ns();
+  // The exposure time, as a camera stamps it: the frame's slot in the schedule. A frame
+  // delivered late (after a stall, in a burst) keeps its old capture time.
+  out.capture_ns = s.cfg.realtime_pacing ? scheduled_ns : monotonic_ns();
   out.depth_unit_mm = s.cfg.depth_unit_mm;
   s.raw.seq = seq;
   s.raw.capture_ns = out.capture_ns;

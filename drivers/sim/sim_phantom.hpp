@@ -155,7 +155,8 @@ class SimPhantom final : public FrameSource {
   // frame is not due within the timeout (no frame is lost), or for ever after a stop fault.
   // Pacing: the first frame comes at once, then an absolute schedule next += period (no
   // drift); behind by more than 1 s (a stall), the schedule restarts instead of bursting.
-  // capture_ns is CLOCK_MONOTONIC when the frame is taken; seq counts 1, 2, 3, ...
+  // capture_ns is CLOCK_MONOTONIC of the frame's slot in the schedule (a frame delivered late
+  // keeps it), or of the render without pacing; seq counts 1, 2, 3, ...
   ReadStatus read(Frame& out, std::chrono::nanoseconds timeout) override;
 
   // Runtime fault injection, callable from any thread. kStop is permanent (the camera is

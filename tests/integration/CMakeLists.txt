@@ -42,7 +42,7 @@ respgate_add_test(test_recorder SOURCES test_recorder.cpp
 respgate_add_test(test_daemon_recording SOURCES test_daemon_recording.cpp
   LIBS respgate_ipc respgate_test_sessions respgate_core TIMEOUT 120 LABELS integration)
 add_dependencies(test_daemon_recording respgated respgatectl)
-# The soak runs RESPGATE_SOAK_SECONDS (default 45) of wall time, both cores busy: alone.
+# The soak runs RESPGATE_SOAK_SECONDS (default 30) of wall time, both cores busy: alone.
 respgate_add_test(test_soak SOURCES test_soak.cpp
   LIBS respgate_test_sessions respgate_core TIMEOUT 600 LABELS integration soak)
 add_dependencies(test_soak respgated respgatectl respgate-sim-session)

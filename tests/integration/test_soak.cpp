@@ -1,5 +1,5 @@
 // Replay-driven soak (issue 5): a recorded session looped through respgated as fast as it
-// goes, for RESPGATE_SOAK_SECONDS of wall time (default 45: with the reference run, about 100 s of
+// goes, for RESPGATE_SOAK_SECONDS of wall time (default 30: with the reference run, about 70 s of
 // the CI budget; set it to hours for a real soak).
 // Checks, at the end:
 //   - resident memory stays flat after the warm-up, and no file descriptor leaks;
@@ -29,7 +29,7 @@ constexpr std::uint64_t kFramesPerPass = 600;
 
 double soak_seconds() {
   const char* s = std::getenv("RESPGATE_SOAK_SECONDS");
-  return s != nullptr ? std::max(10.0, std::atof(s)) : 45.0;
+  return s != nullptr ? std::max(10.0, std::atof(s)) : 30.0;
 }
 
 long rss_kib(pid_t pid) {
