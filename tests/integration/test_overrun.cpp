@@ -15,9 +15,9 @@ using namespace respgate;
 TEST_CASE("respgated holds with processing_overrun when frames come faster than it can process them") {
   const int domain = 100 + static_cast<int>((getpid() + 19) % 100);
   const std::string config = test::temp_path("overrun.toml");
-  // 1024x768 at 100 Hz: rendering and processing a frame take longer than its 10 ms period
-  // (640x480 at 80 Hz no longer did once the pipeline got faster).
-  test::write_file(config, "[daemon]\nroom_id = \"overrun\"\n[sim]\nwidth = 1024\nheight = 768\nframe_rate_hz = 100.0\n"
+  // 640x480 at 100 Hz: processing a frame takes longer than its 10 ms period (at 80 Hz the
+  // faster pipeline kept up; at 1024x768 so few frames are decided that the test starves).
+  test::write_file(config, "[daemon]\nroom_id = \"overrun\"\n[sim]\nwidth = 640\nheight = 480\nframe_rate_hz = 100.0\n"
                            "[gate]\narm_at_start = true\n");
   ipc::Participant participant(static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_monitor_reader();
