@@ -26,9 +26,12 @@ enum HoldReason : HoldMask {
   kHoldBaselineDrift = 1u << 13, // the end-exhale baseline drifted: the patient has moved
   kHoldOverrun = 1u << 14,       // processing fell behind the frame rate
   kHoldRecordingFailed = 1u << 15,  // audit mode: decisions cannot be recorded (disk full, write error)
+  kHoldDuplicateDaemon = 1u << 16,  // another respgated writes decisions for this room
+  kHoldRequalifying = 1u << 17,     // a stall longer than the frame timeout: held until the gate has
+                                    // seen a complete regular breathing cycle on fresh frames
 };
 
-inline constexpr HoldMask kAllKnownHoldReasons = (1u << 16) - 1;
+inline constexpr HoldMask kAllKnownHoldReasons = (1u << 18) - 1;
 
 // "not_armed|out_of_window"; "none" for an empty mask; unknown bits as "bit<n>".
 std::string describe_hold_reasons(HoldMask mask);

@@ -25,7 +25,7 @@ SYNC = 0x43455247
 SIGNALS = 4
 HOLD_NAMES = ["not_armed", "no_fresh_frame", "no_couch", "no_patient", "out_of_window", "learning", "low_quality",
               "camera_fault", "frame_gap", "watchdog", "shutting_down", "couch_moved", "irregular", "baseline_drift",
-              "processing_overrun", "recording_failed"]
+              "processing_overrun", "recording_failed", "duplicate_daemon", "requalifying"]
 
 
 def read_session(path):
