@@ -24,6 +24,7 @@ add_library(respgate_core STATIC
   signal_predictor.cpp
   region_signals.cpp
   tof_decode.cpp
+  window_limits.cpp
 )
 target_link_libraries(respgate_core PUBLIC Eigen3::Eigen PRIVATE respgate_warnings)
 

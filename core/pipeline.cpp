@@ -169,12 +169,14 @@ void Pipeline::process_missing_frame(std::int64_t now_ns, bool armed, HoldMask r
 bool Pipeline::set_amplitude_window(double lower, double upper) {
   if (!gate_.set_amplitude_window(lower, upper)) return false;
   config_.gate = gate_.config();
+  relearn_on_arm_ = true;
   return true;
 }
 
 bool Pipeline::set_phase_window(double lower, double upper) {
   if (!gate_.set_phase_window(lower, upper)) return false;
   config_.gate = gate_.config();
+  relearn_on_arm_ = true;
   return true;
 }
 
@@ -185,10 +187,14 @@ bool Pipeline::set_surrogate(int region_index, GatingQuantity quantity) {
   config_.gate = gate_.config();
   config_.gate_region_name.clear();  // the index rules from now on (clear() keeps the buffer)
   gate_region_index_ = region_index;
+  relearn_on_arm_ = true;
   return true;
 }
 
-void Pipeline::reset_baseline() { gate_.reset_baseline(); }
+void Pipeline::reset_baseline() {
+  gate_.reset_baseline();
+  relearn_on_arm_ = true;
+}
 
 void Pipeline::choose_surrogate_automatically() {
   if (!config_.auto_surrogate || !geometry_ || last_beam_enable_) return;  // never under an enabled beam
@@ -210,6 +216,13 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
   in.t_ns = t_ns;
   in.armed = armed;
   in.upstream = reasons;
+  // Parameters changed while disarmed: the gate learns its cycles and baseline anew from the
+  // moment it is armed again, on the new parameters (reset() does not allocate).
+  if (armed && !was_armed_ && relearn_on_arm_) {
+    gate_.reset();
+    relearn_on_arm_ = false;
+  }
+  was_armed_ = armed;
   out.breathing = analysis_.result();  // [regions/issue 3] the last one when no frame came
   const auto r = static_cast<std::size_t>(gate_region_index_);  // [regions/issue 3]
   if (out.has_frame && out.region_count > gate_region_index_) {

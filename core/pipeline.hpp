@@ -103,6 +103,10 @@ class Pipeline {
   // is established (the index then replaces gate_region_name).
   bool set_surrogate(int region_index, GatingQuantity quantity);
   void reset_baseline();
+  // After any of the four above, the next decision that is armed when the one before was not
+  // starts the gate's learning anew (cycles, baseline): a changed gate enables only after it
+  // has seen regular breathing on its new parameters since it was armed.
+  [[nodiscard]] bool relearn_on_arm() const { return relearn_on_arm_; }
   [[nodiscard]] const GateConfig& gate_config() const { return gate_.config(); }
   [[nodiscard]] int gating_region_index() const { return gate_region_index_; }
 
@@ -128,6 +132,8 @@ class Pipeline {
   RegionSignalExtractor extractor_;
   Gate gate_;
   bool last_beam_enable_ = false;
+  bool relearn_on_arm_ = false;  // a parameter changed since the gate was last armed
+  bool was_armed_ = false;       // the previous decision's arming
   void choose_surrogate_automatically();
   BreathingAnalyzer analysis_;  // [regions/issue 3]
   int gate_region_index_ = 0;   // [regions/issue 3] resolved from the name at session start

@@ -70,14 +70,21 @@ QosPtr sample() {
   return q;
 }
 
-// [commands/issue 4]
+// Commands: what one issuer (one instance: room + issuer) may have waiting in the daemon's
+// reader, and how many issuers at once. Reader samples are bounded by both: a flood overwrites
+// its own issuer's oldest commands and never takes memory or room from another issuer. The
+// sample limit is exactly depth x instances, so it is never what rejects a sample: a rejected
+// reliable sample makes Cyclone retry its delivery, holding up every other command behind it.
 constexpr dds_duration_t kCommandMaxBlocking_ns = DDS_MSECS(100);
+constexpr int32_t kCommandDepth = 16;
+constexpr int32_t kCommandMaxIssuers = 1024;
 constexpr int32_t kCommandAckDepth = 16;
 
-QosPtr command() {
+QosPtr command(bool reader) {
   QosPtr q = make_qos();
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kCommandMaxBlocking_ns);
-  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kCommandDepth);
+  if (reader) dds_qset_resource_limits(q.get(), kCommandDepth * kCommandMaxIssuers, kCommandMaxIssuers, kCommandDepth);
   dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
   // Per writer, samples in the order written (the default, stated).
   dds_qset_destination_order(q.get(), DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
@@ -102,8 +109,8 @@ QosPtr sample_reader() { return sample(); }
 QosPtr status_writer() { return status(); }
 QosPtr status_reader() { return status(); }
 
-QosPtr command_writer() { return command(); }
-QosPtr command_reader() { return command(); }
+QosPtr command_writer() { return command(false); }
+QosPtr command_reader() { return command(true); }
 QosPtr command_ack_writer() { return command_ack(); }
 QosPtr command_ack_reader() { return command_ack(); }
 

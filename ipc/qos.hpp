@@ -39,9 +39,10 @@ QosPtr sample_reader();
 QosPtr status_writer();
 QosPtr status_reader();
 
-// [commands/issue 4] Command: reliable, keep-all, volatile. Commands are events: none may be
-// lost in a burst and each issuer's (each instance's) commands arrive in order. The writer
-// blocks at most kCommandMaxBlocking (100 ms) when the daemon does not take them.
+// Command: reliable, keep-last 16 per (room, issuer) instance, volatile. The reader holds at
+// most 1024 issuers' instances and 16 x 1024 samples (bounded memory under any flood; a burst
+// of one issuer beyond 16 before the daemon takes them overwrites that issuer's oldest). Each
+// issuer's commands arrive in the order it wrote them. The writer blocks at most 100 ms.
 // Volatile: a command written before the daemon's reader matched is not delivered (the
 // sender waits for the match first, see respgatectl).
 QosPtr command_writer();

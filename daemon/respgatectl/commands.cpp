@@ -1,4 +1,4 @@
-// [commands/issue 4] respgatectl's operator commands: each sends one Command to the room's
+// respgatectl's operator commands: each sends one Command to the room's
 // respgated and waits for its CommandAck.
 //   arm | disarm | set-window LOWER UPPER | set-phase-window LOWER UPPER |
 //   set-surrogate REGION [--quantity displacement_mm|volume_ml] | reset-baseline
@@ -140,18 +140,18 @@ Command add_disarm_command(CLI::App& parent) {
 
 Command add_set_window_command(CLI::App& parent) {
   return add_command(parent, "set-window",
-                     "amplitude gating with this window, relative to the baseline (refused while the beam is enabled)",
+                     "amplitude gating with this window, relative to the baseline (only while disarmed, within the clinical limits)",
                      "set_amplitude_window", window_arguments);
 }
 
 Command add_set_phase_window_command(CLI::App& parent) {
   return add_command(parent, "set-phase-window",
-                     "phase gating with this window, 0..1 (0 = end of inhale; refused while the beam is enabled)",
+                     "phase gating with this window, 0..1 (0 = end of inhale; only while disarmed, within the clinical limits)",
                      "set_phase_window", window_arguments);
 }
 
 Command add_set_surrogate_command(CLI::App& parent) {
-  return add_command(parent, "set-surrogate", "gate on this region's signal; the gate learns anew (refused while the beam is enabled)",
+  return add_command(parent, "set-surrogate", "gate on this region's signal; the gate learns anew when armed again (only while disarmed)",
                      "set_surrogate", [](CLI::App& app, CommandOptions& o) {
                        app.add_option("REGION", o.region, "region name (e.g. thorax, abdomen)")->required();
                        app.add_option("--quantity", o.quantity, "displacement_mm or volume_ml")->capture_default_str();
@@ -159,7 +159,7 @@ Command add_set_surrogate_command(CLI::App& parent) {
 }
 
 Command add_reset_baseline_command(CLI::App& parent) {
-  return add_command(parent, "reset-baseline", "the next end-exhale baseline becomes the reference (refused while the beam is enabled)",
+  return add_command(parent, "reset-baseline", "the next end-exhale baseline becomes the reference (only while disarmed; the gate learns anew when armed again)",
                      "reset_baseline", no_arguments);
 }
 

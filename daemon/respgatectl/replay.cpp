@@ -3,10 +3,14 @@
 // offline and as fast as the machine goes, and writes one CSV row per frame (replay_csv.hpp).
 // The configuration is the daemon's (--config, else its defaults). The gate is armed from the
 // first frame unless --disarmed: respgated started with --replay FILE --arm-at-start publishes
-// exactly these decisions. Problems in the file are reported on stderr with their byte offsets.
+// exactly these decisions. A file recorded by respgated holds its operator commands and the
+// arming it started with: the replay starts as the session did and re-applies every command the
+// session accepted before the frame it preceded (--disarmed: never armed, whatever the file
+// says). Problems in the file are reported on stderr with their byte offsets.
 #include "command.hpp"
 #include "replay_csv.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -15,6 +19,7 @@
 
 #include "core/pipeline.hpp"
 #include "daemon/respgated/config.hpp"
+#include "daemon/respgated/recorded_commands.hpp"
 #include "drivers/replay/replay_source.hpp"
 
 namespace respgate::ctl {
@@ -56,6 +61,11 @@ int run_replay(const ReplayCommandOptions& o) {
   ReplayCsvWriter csv(out.get(), regions, source.truth_channels());
   if (out) csv.write_header();
 
+  const RecordedCommands recorded = read_recorded_commands(o.file, regions);
+  for (const auto& problem : recorded.problems) std::cerr << o.file << ": " << problem << '\n';
+  std::atomic<bool> armed{!o.disarmed && recorded.armed_at_start.value_or(true)};
+  std::size_t next_command = 0, commands_applied = 0;
+
   Pipeline pipeline(source.intrinsics(), cfg.pipeline);
   Frame frame;
   frame.resize(source.intrinsics().width, source.intrinsics().height);
@@ -66,7 +76,10 @@ int run_replay(const ReplayCommandOptions& o) {
     const ReadStatus status = source.read(frame, std::chrono::seconds(1));
     if (status == ReadStatus::kEnd) break;
     if (status != ReadStatus::kFrame) continue;  // cannot happen without pacing
-    pipeline.process(frame, !o.disarmed, 0, result);
+    if (source.loops_completed() == 0)  // the file's commands belong to its own frames: the first pass
+      commands_applied += apply_recorded_commands(recorded.commands, next_command, frame.seq, pipeline, armed);
+    if (o.disarmed) armed = false;
+    pipeline.process(frame, armed.load(), 0, result);
     ++frames;
     beam_on += result.beam_enable ? 1 : 0;
     if (out) csv.write_row(result);
@@ -78,6 +91,8 @@ int run_replay(const ReplayCommandOptions& o) {
                static_cast<unsigned long long>(frames), source.intrinsics().width, source.intrinsics().height,
                source.loops_completed(), elapsed_s, elapsed_s > 0 ? static_cast<double>(frames) / elapsed_s : 0.0,
                static_cast<unsigned long long>(beam_on));
+  if (!recorded.commands.empty())
+    std::fprintf(stderr, "re-applied %zu of %zu recorded commands\n", commands_applied, recorded.commands.size());
   if (out && std::fflush(out.get()) != 0) {
     std::cerr << "respgatectl replay: writing \"" << o.csv << "\" failed\n";
     return 1;

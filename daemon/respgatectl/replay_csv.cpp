@@ -36,7 +36,7 @@ void ReplayCsvWriter::put_number(float value) {
 void ReplayCsvWriter::write_header() {
   line_ = "seq,t_ns";
   for (const auto& name : region_names_) line_ += "," + name + ".displacement_mm," + name + ".volume_ml";
-  line_ += ",gating_signal,phase,breathing_type,beam_enable,hold_reasons";
+  line_ += ",gating_signal,phase,breathing_type,beam_enable,hold_reasons,window_lower,window_upper";
   for (const auto& channel : truth_channels_) line_ += ",truth." + channel;
   line_ += '\n';
   std::fputs(line_.c_str(), out_);
@@ -60,6 +60,10 @@ void ReplayCsvWriter::write_row(const FrameResult& r) {
   put(breathing_type_name(r.breathing.type));
   put(r.beam_enable ? ",1," : ",0,");
   line_ += std::to_string(r.hold_reasons);
+  line_ += ',';
+  put_number(r.window_lower);
+  line_ += ',';
+  put_number(r.window_upper);
   for (std::size_t i = 0; i < truth_channels_.size(); ++i) {
     line_ += ',';
     if (static_cast<int>(i) < r.truth_count) put_number(r.truth[i]);

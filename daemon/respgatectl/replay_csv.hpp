@@ -1,7 +1,8 @@
 #pragma once
 // [replay/issue 5] The CSV of `respgatectl replay`: one row per frame, columns
 //   seq, t_ns, <region>.displacement_mm, <region>.volume_ml (every region, layout order),
-//   gating_signal, phase, breathing_type, beam_enable, hold_reasons, truth.<channel>...
+//   gating_signal, phase, breathing_type, beam_enable, hold_reasons, window_lower, window_upper
+//   (the amplitude window in force), truth.<channel>...
 // Numbers are written in their shortest exact form (std::to_chars), so equal results give
 // byte-identical files and a reader gets back the very values computed; NaN is "nan", and a
 // region's cells are empty before the session's regions exist.

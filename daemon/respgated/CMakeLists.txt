@@ -2,6 +2,8 @@
 add_library(respgated_lib STATIC
   acquisition_loop.cpp
   command_loop.cpp
+  command_record.cpp
+  recorded_commands.cpp
   commands.cpp
   config.cpp
   couch_check_loop.cpp

@@ -1,14 +1,19 @@
-// [commands/issue 4] The command thread.
+// The command thread.
 #include "daemon/respgated/command_loop.hpp"
 
 #include <chrono>
 #include <cstring>
+#include <deque>
 #include <map>
 #include <set>
+#include <memory>
+#include <unordered_map>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
 #include "daemon/respgated/clock.hpp"
+#include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/qos.hpp"
@@ -20,18 +25,43 @@ namespace respgate {
 
 namespace {
 
-// An issuer whose participant has no matched CommandAck reader yet (discovery still under
-// way) gets its ack after at most this long; it is sent then in any case.
+// Acks are volatile: one written before the issuer's ack reader has matched ours is lost. The
+// issuer saw our command reader before it wrote, but discovery runs both ways independently,
+// so an ack waits (in a queue, never in the loop) until our ack writer sees a reader of the
+// command's participant, at most this long; it is written then in any case.
 constexpr std::int64_t kAckReaderWait_ns = 500'000'000;
+constexpr std::size_t kMaxQueuedAcks = 4096;  // beyond: the oldest is written at once
+constexpr std::size_t kMaxKnownWriters = 4096;
+// Rate-limited commands are logged as one summary this often, never one by one.
+constexpr std::int64_t kRateLimitReport_ns = 5'000'000'000;
+constexpr std::size_t kMaxReportedIssuers = 64;
+
+struct GuidLess {
+  bool operator()(const dds_guid_t& a, const dds_guid_t& b) const { return std::memcmp(a.v, b.v, sizeof a.v) < 0; }
+};
 
 struct Pending {
   std::string issuer;
   std::uint64_t command_id = 0;
   std::string description;
   dds_instance_handle_t publication = 0;  // the issuer's writer
+  GateCommand command;
+  bool urgent = false;
 };
 
-bool same_guid(const dds_guid_t& a, const dds_guid_t& b) { return std::memcmp(a.v, b.v, sizeof a.v) == 0; }
+struct QueuedAck {
+  respgate_v1_CommandAck ack;
+  bool have_participant = false;
+  dds_guid_t participant{};
+  std::int64_t deadline_ns = 0;
+};
+
+template <std::size_t N>
+void copy_text(char (&dst)[N], std::string_view src) {
+  const std::size_t n = std::min(src.size(), N - 1);
+  std::memcpy(dst, src.data(), n);
+  dst[n] = '\0';
+}
 
 class CommandServer {
  public:
@@ -43,12 +73,16 @@ class CommandServer {
         ack_qos_(ipc::qos::command_ack_writer()),
         reader_(participant, reader_qos_.get()),
         acks_(participant, ack_qos_.get()),
-        last_state_(options.initial_state) {}
+        limiter_(options.context.rate_per_s, options.context.burst),
+        last_state_(options.initial_state),
+        next_report_ns_(monotonic_ns() + kRateLimitReport_ns) {}
 
   void poll(std::chrono::nanoseconds wait) {
     reader_.take_each(wait, [&](const respgate_v1_Command& c, const dds_sample_info_t& info) { receive(c, info); });
-    CommandOutcome o;
-    while (channel_.outcomes.try_pop(o)) answer(o);
+    answer_outcomes();
+    const std::int64_t now = monotonic_ns();
+    flush_acks(now);
+    if (now >= next_report_ns_) report(now);
   }
 
  private:
@@ -58,24 +92,47 @@ class CommandServer {
       return;  // another room's daemon answers it
     }
     state_.commands_received.fetch_add(1, std::memory_order_relaxed);
-    Pending p{std::string(ipc::bounded_view(c.issuer)), c.command_id, describe_command(c), info.publication_handle};
+    const std::int64_t now = monotonic_ns();
+    std::string issuer(ipc::bounded_view(c.issuer));
+    if (!limiter_.allow(issuer, now)) {
+      state_.commands_rate_limited.fetch_add(1, std::memory_order_relaxed);
+      ++limited_total_;
+      auto it = limited_.find(issuer);
+      if (it != limited_.end()) ++it->second;
+      else if (limited_.size() < kMaxReportedIssuers) limited_.emplace(std::move(issuer), 1);
+      else ++limited_others_;
+      return;  // dropped unanswered: the issuer sends faster than any operator does
+    }
+    Pending p{std::move(issuer), c.command_id, describe_command(c), info.publication_handle, {}, false};
     spdlog::info("command {} from {}: {}", p.command_id, p.issuer, p.description);
     Validation v = validate_command(c, options_.context, history_);
     if (!v.valid) {
-      refuse(p, v.reason);
+      refuse(p, v.reason, &c);
       return;
     }
-    if (pending_.size() >= kCommandQueueDepth) {  // keeps the outcome ring from ever filling
-      refuse(p, "busy: too many commands waiting to be applied");
+    p.urgent = v.command.kind == CommandKind::kDisarm;
+    std::size_t& outstanding = p.urgent ? urgent_pending_ : normal_pending_;
+    const std::size_t depth = p.urgent ? kUrgentQueueDepth : kCommandQueueDepth;
+    if (outstanding >= depth) answer_outcomes();  // processing may have taken some meanwhile
+    if (outstanding >= depth) {  // keeps the outcome ring from ever filling
+      refuse(p, "busy: too many commands waiting to be applied", &c);
       return;
     }
     v.command.token = ++next_token_;
-    v.command.queued_ns = monotonic_ns();
-    if (!channel_.commands.try_push(v.command)) {
-      refuse(p, "busy: command queue full");
+    v.command.queued_ns = now;
+    const bool queued = p.urgent ? channel_.urgent.try_push(v.command) : channel_.commands.try_push(v.command);
+    if (!queued) {  // cannot happen: outstanding counts what the ring holds
+      refuse(p, "busy: command queue full", &c);
       return;
     }
+    ++outstanding;
+    p.command = v.command;
     pending_.emplace(v.command.token, std::move(p));
+  }
+
+  void answer_outcomes() {
+    CommandOutcome o;
+    while (channel_.outcomes.try_pop(o)) answer(o);
   }
 
   void answer(const CommandOutcome& o) {
@@ -83,6 +140,7 @@ class CommandServer {
     if (it == pending_.end()) return;  // cannot happen: every token is pending until answered
     const Pending p = std::move(it->second);
     pending_.erase(it);
+    --(p.urgent ? urgent_pending_ : normal_pending_);
     last_state_ = o.state;
     if (o.refusal == ApplyRefusal::kNone) {
       state_.commands_accepted.fetch_add(1, std::memory_order_relaxed);
@@ -92,14 +150,35 @@ class CommandServer {
                    region_name(o.state.region_index), gating_quantity_name(o.state.quantity));
       publish(p, true, "");
     } else {
-      refuse(p, apply_refusal_text(o.refusal));
+      // Processing records its refusals itself; only the ack and the log here.
+      const std::string reason = command_refusal_reason(p.command, o, options_.context.limits);
+      state_.commands_refused.fetch_add(1, std::memory_order_relaxed);
+      spdlog::warn("command {} from {}: refused ({}): {}", p.command_id, p.issuer, p.description, reason);
+      publish(p, false, reason);
     }
   }
 
-  void refuse(const Pending& p, const std::string& reason) {
+  // A refusal by this thread (processing never saw the command): log, record, ack.
+  void refuse(const Pending& p, const std::string& reason, const respgate_v1_Command* c) {
     state_.commands_refused.fetch_add(1, std::memory_order_relaxed);
     spdlog::warn("command {} from {}: refused ({}): {}", p.command_id, p.issuer, p.description, reason);
+    if (c != nullptr && options_.records != nullptr) record_refusal(*c, reason);
     publish(p, false, reason);
+  }
+
+  void record_refusal(const respgate_v1_Command& c, const std::string& reason) {
+    CommandRecord r;
+    copy_text(r.issuer, ipc::bounded_view(c.issuer));
+    r.command_id = c.command_id;
+    copy_text(r.kind, ipc::bounded_view(c.kind));
+    r.lower = c.lower;
+    r.upper = c.upper;
+    copy_text(r.region, ipc::bounded_view(c.region));
+    copy_text(r.quantity, ipc::bounded_view(c.quantity));
+    copy_text(r.reason, reason);
+    r.t_ns = monotonic_ns();
+    r.state = last_state_;
+    if (!options_.records->try_push(r)) state_.command_records_lost.fetch_add(1, std::memory_order_relaxed);
   }
 
   std::string region_name(int index) const {
@@ -109,12 +188,11 @@ class CommandServer {
   }
 
   void publish(const Pending& p, bool accepted, const std::string& reason) {
-    wait_for_ack_reader(p.publication);
-    respgate_v1_CommandAck a{};
+    QueuedAck q;
+    respgate_v1_CommandAck& a = q.ack;
     ipc::copy_bounded(a.room_id, options_.context.room_id);
     ipc::copy_bounded(a.issuer, p.issuer);
     a.command_id = p.command_id;
-    a.ack_utc_ns = utc_ns();
     a.accepted = accepted;
     ipc::copy_bounded(a.reason, reason);
     a.armed = last_state_.armed;
@@ -125,41 +203,94 @@ class CommandServer {
     a.phase_upper = last_state_.phase_upper;
     ipc::copy_bounded(a.gating_region, region_name(last_state_.region_index));
     ipc::copy_bounded(a.gating_quantity, gating_quantity_name(last_state_.quantity));
-    try {
-      acks_.write(a);
-    } catch (const ipc::DdsError& e) {
-      spdlog::error("publishing the ack of command {} from {}: {}", p.command_id, p.issuer, e.what());
+    q.have_participant = participant_of(p.publication, q.participant);
+    q.deadline_ns = monotonic_ns() + kAckReaderWait_ns;
+    if (acks_waiting_.size() >= kMaxQueuedAcks) {
+      write_ack(acks_waiting_.front().ack);
+      acks_waiting_.pop_front();
+    }
+    acks_waiting_.push_back(q);
+  }
+
+  // Writes every queued ack whose issuer can receive it now (or that waited long enough), in
+  // the order they were answered.
+  void flush_acks(std::int64_t now) {
+    if (acks_waiting_.empty()) return;
+    refresh_ack_readers();
+    for (auto it = acks_waiting_.begin(); it != acks_waiting_.end();) {
+      const bool ready = !it->have_participant || ack_readers_.count(it->participant) > 0 || now >= it->deadline_ns;
+      if (!ready) {
+        ++it;
+        continue;
+      }
+      write_ack(it->ack);
+      it = acks_waiting_.erase(it);
     }
   }
 
-  // Acks are volatile: one written before the issuer's ack reader has matched ours is lost.
-  // The issuer saw our command reader before it wrote, but discovery runs both ways
-  // independently, so wait (bounded) until our ack writer sees a reader of the command's
-  // participant. Participants already seen are remembered.
-  void wait_for_ack_reader(dds_instance_handle_t publication) {
+  void write_ack(respgate_v1_CommandAck& a) {
+    a.ack_utc_ns = utc_ns();
+    try {
+      acks_.write(a);
+      // One instance per issuer: unregistered at once, so that many issuers over a long run
+      // do not accumulate writer instances (a reader keeps the sample it has received).
+      static_cast<void>(dds_unregister_instance(acks_.get(), &a));
+    } catch (const ipc::DdsError& e) {
+      spdlog::error("publishing the ack of command {} from {}: {}", a.command_id, std::string(ipc::bounded_view(a.issuer)),
+                    e.what());
+    }
+  }
+
+  // The participant of a matched Command writer (remembered; false when it is gone already).
+  bool participant_of(dds_instance_handle_t publication, dds_guid_t& out) {
+    if (const auto it = writers_.find(publication); it != writers_.end()) {
+      out = it->second;
+      return true;
+    }
     dds_builtintopic_endpoint_t* writer = dds_get_matched_publication_data(reader_.get(), publication);
-    if (!writer) return;  // the issuer is gone already
-    const dds_guid_t participant = writer->participant_key;
+    if (!writer) return false;
+    out = writer->participant_key;
     dds_builtintopic_free_endpoint(writer);
-    for (const auto& known : ready_participants_)
-      if (same_guid(known, participant)) return;
-    const std::int64_t end = monotonic_ns() + kAckReaderWait_ns;
-    do {
-      dds_instance_handle_t handles[64];
-      const dds_return_t n = dds_get_matched_subscriptions(acks_.get(), handles, 64);
-      for (dds_return_t i = 0; i < std::min<dds_return_t>(n, 64); ++i) {
-        dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(acks_.get(), handles[i]);
-        if (!ep) continue;
-        const bool match = same_guid(ep->participant_key, participant);
-        dds_builtintopic_free_endpoint(ep);
-        if (match) {
-          if (ready_participants_.size() >= 256) ready_participants_.erase(ready_participants_.begin());
-          ready_participants_.push_back(participant);
-          return;
-        }
-      }
-      sleep_for_ns(5'000'000);
-    } while (monotonic_ns() < end);
+    if (writers_.size() >= kMaxKnownWriters) writers_.clear();
+    writers_.emplace(publication, out);
+    return true;
+  }
+
+  // The participants of the ack readers matched with our ack writer, read again whenever the
+  // matches have changed.
+  void refresh_ack_readers() {
+    dds_publication_matched_status_t st{};
+    if (dds_get_publication_matched_status(acks_.get(), &st) != DDS_RETCODE_OK) return;
+    if (st.total_count == ack_matches_seen_ && st.current_count == ack_readers_count_) return;
+    ack_matches_seen_ = st.total_count;
+    ack_readers_count_ = st.current_count;
+    std::vector<dds_instance_handle_t> handles(static_cast<std::size_t>(st.current_count) + 16);
+    const dds_return_t n = dds_get_matched_subscriptions(acks_.get(), handles.data(), handles.size());
+    if (n < 0) return;
+    ack_readers_.clear();
+    for (dds_return_t i = 0; i < n && static_cast<std::size_t>(i) < handles.size(); ++i) {
+      dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(acks_.get(), handles[static_cast<std::size_t>(i)]);
+      if (!ep) continue;
+      ack_readers_.insert(ep->participant_key);
+      dds_builtintopic_free_endpoint(ep);
+    }
+  }
+
+  void report(std::int64_t now) {
+    next_report_ns_ = now + kRateLimitReport_ns;
+    if (limited_total_ > 0) {
+      std::string who;
+      for (const auto& [issuer, n] : limited_) who += (who.empty() ? "" : ", ") + issuer + ": " + std::to_string(n);
+      if (limited_others_ > 0) who += ", others: " + std::to_string(limited_others_);
+      spdlog::warn("rate limit ({} commands per second and issuer, bursts of {}): {} commands dropped in the last {} s ({})",
+                   options_.context.rate_per_s, options_.context.burst, limited_total_, kRateLimitReport_ns / 1'000'000'000, who);
+      limited_.clear();
+      limited_total_ = limited_others_ = 0;
+    }
+    dds_sample_rejected_status_t rejected{};
+    if (dds_get_sample_rejected_status(reader_.get(), &rejected) == DDS_RETCODE_OK && rejected.total_count_change > 0)
+      spdlog::error("command reader: {} samples rejected (more issuers at once than its resource limits hold)",
+                    rejected.total_count_change);
   }
 
   CommandChannel& channel_;
@@ -169,10 +300,18 @@ class CommandServer {
   ipc::Reader<respgate_v1_Command> reader_;
   ipc::Writer<respgate_v1_CommandAck> acks_;
   CommandIdHistory history_;
+  IssuerRateLimiter limiter_;
   std::map<std::uint64_t, Pending> pending_;
-  std::vector<dds_guid_t> ready_participants_;
+  std::size_t normal_pending_ = 0, urgent_pending_ = 0;
+  std::deque<QueuedAck> acks_waiting_;
+  std::unordered_map<dds_instance_handle_t, dds_guid_t> writers_;
+  std::set<dds_guid_t, GuidLess> ack_readers_;
+  std::uint32_t ack_matches_seen_ = 0, ack_readers_count_ = 0;
   GateStateSnapshot last_state_;
   std::uint64_t next_token_ = 0;
+  std::map<std::string, std::uint64_t> limited_;  // this report period, by issuer
+  std::uint64_t limited_total_ = 0, limited_others_ = 0;
+  std::int64_t next_report_ns_;
 };
 
 }  // namespace
@@ -183,10 +322,11 @@ void run_commands(ipc::Participant& participant, CommandChannel& channel, Shared
   CommandServer server(participant, channel, state, options);
   while (state.running.load(std::memory_order_relaxed)) {
     try {
+      // Short waits: acks waiting for their issuer's reader are looked at between them.
       server.poll(std::chrono::milliseconds(10));
     } catch (const ipc::DdsError& e) {
       spdlog::error("command thread: {}", e.what());
-      sleep_for_ns(100'000'000);
+      sleep_for_ns(100'000'000);  // a DDS error, not a command: no busy loop on it
     }
   }
 }

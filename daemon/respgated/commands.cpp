@@ -1,8 +1,10 @@
-// [commands/issue 4] Validation (command thread) and application (processing thread).
+// Validation (command thread) and application (processing thread).
 #include "daemon/respgated/commands.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string_view>
 
 #include "core/pipeline.hpp"
@@ -66,18 +68,57 @@ const char* command_kind_name(CommandKind kind) {
   return "?";
 }
 
+bool command_kind_from_name(std::string_view name, CommandKind& kind) {
+  for (const auto& k : kKinds)
+    if (name == k.name) {
+      kind = k.kind;
+      return true;
+    }
+  return false;
+}
+
 const char* gate_mode_name(GateMode mode) { return mode == GateMode::kPhase ? "phase" : "amplitude"; }
 
 const char* gating_quantity_name(GatingQuantity q) { return q == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm"; }
 
-const char* apply_refusal_text(ApplyRefusal r) {
-  switch (r) {
+std::string command_refusal_reason(const GateCommand& command, const CommandOutcome& outcome, const WindowLimits& limits) {
+  switch (outcome.refusal) {
     case ApplyRefusal::kNone: return "";
-    case ApplyRefusal::kBeamEnabled: return "beam enabled: disarm first";
+    case ApplyRefusal::kArmed: return "the gate is armed: disarm first";
     case ApplyRefusal::kInvalidForSession: return "not valid for this session's regions";
     case ApplyRefusal::kExpired: return "not applied within 1 s (processing busy); nothing changed";
+    case ApplyRefusal::kOutsideLimits: break;
   }
-  return "refused";
+  const std::string limit = describe_window_limit(outcome.limit, limits);
+  switch (command.kind) {
+    case CommandKind::kSetAmplitudeWindow:
+      return "window [" + show(command.lower) + ", " + show(command.upper) + "]: " + limit;
+    case CommandKind::kSetPhaseWindow:
+      return "phase window [" + show(command.lower) + ", " + show(command.upper) + "]: " + limit;
+    case CommandKind::kSetSurrogate:
+      return "the window [" + show(outcome.state.window_lower) + ", " + show(outcome.state.window_upper) + "] is " + limit +
+             " for " + gating_quantity_name(command.quantity) + ": set a window within it first";
+    default: return limit;
+  }
+}
+
+bool IssuerRateLimiter::allow(const std::string& issuer, std::int64_t now_ns) {
+  auto it = buckets_.find(issuer);
+  if (it == buckets_.end()) {
+    if (buckets_.size() >= kMaxIssuers) {
+      auto oldest = buckets_.begin();
+      for (auto i = buckets_.begin(); i != buckets_.end(); ++i)
+        if (i->second.last_ns < oldest->second.last_ns) oldest = i;
+      buckets_.erase(oldest);
+    }
+    it = buckets_.emplace(issuer, Bucket{burst_, now_ns}).first;
+  }
+  Bucket& b = it->second;
+  b.tokens = std::min(burst_, b.tokens + static_cast<double>(now_ns - b.last_ns) * 1e-9 * rate_per_s_);
+  b.last_ns = now_ns;
+  if (b.tokens < 1.0) return false;
+  b.tokens -= 1.0;
+  return true;
 }
 
 bool CommandIdHistory::insert(const std::string& issuer, std::uint64_t id) {
@@ -122,13 +163,7 @@ Validation validate_command(const respgate_v1_Command& c, const CommandContext& 
     return v;
   }
   const std::string_view kind = ipc::bounded_view(c.kind);
-  bool known = false;
-  for (const auto& k : kKinds)
-    if (kind == k.name) {
-      v.command.kind = k.kind;
-      known = true;
-    }
-  if (!known) {
+  if (!command_kind_from_name(kind, v.command.kind)) {
     v.reason = "unknown command kind " + quoted(kind.substr(0, 31)) +
                " (arm, disarm, set_amplitude_window, set_phase_window, set_surrogate, reset_baseline)";
     return v;
@@ -165,6 +200,8 @@ Validation validate_command(const respgate_v1_Command& c, const CommandContext& 
   if (!v.reason.empty()) return v;
   v.command.lower = c.lower;
   v.command.upper = c.upper;
+  ipc::copy_bounded(v.command.issuer, issuer);
+  v.command.command_id = c.command_id;
   v.valid = true;
   return v;
 }
@@ -183,26 +220,49 @@ GateStateSnapshot snapshot_gate_state(const Pipeline& pipeline, bool armed) {
   return s;
 }
 
-CommandOutcome apply_gate_command(Pipeline& pipeline, std::atomic<bool>& armed, bool beam_enabled, const GateCommand& command,
-                                  std::int64_t now_ns) {
+bool change_gate(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand& command) {
+  switch (command.kind) {
+    case CommandKind::kArm: armed.store(true, std::memory_order_relaxed); return true;
+    case CommandKind::kDisarm: armed.store(false, std::memory_order_relaxed); return true;
+    case CommandKind::kSetAmplitudeWindow: return pipeline.set_amplitude_window(command.lower, command.upper);
+    case CommandKind::kSetPhaseWindow: return pipeline.set_phase_window(command.lower, command.upper);
+    case CommandKind::kSetSurrogate: return pipeline.set_surrogate(command.region_index, command.quantity);
+    case CommandKind::kResetBaseline: pipeline.reset_baseline(); return true;
+  }
+  return false;
+}
+
+namespace {
+
+// The clinical limits a parameter command must keep, judged on the live gate.
+WindowLimit limit_broken(const Pipeline& pipeline, const GateCommand& command, const WindowLimits& limits) {
+  const GateConfig& g = pipeline.gate_config();
+  switch (command.kind) {
+    case CommandKind::kSetAmplitudeWindow:
+      return check_amplitude_window_limits(command.lower, command.upper, g.quantity, g.window_unit, limits);
+    case CommandKind::kSetPhaseWindow: return check_phase_window_limits(command.lower, command.upper, limits);
+    case CommandKind::kSetSurrogate:  // the window stays: it must suit the new quantity too
+      return check_amplitude_window_limits(g.window_lower, g.window_upper, command.quantity, g.window_unit, limits);
+    default: return WindowLimit::kNone;
+  }
+}
+
+}  // namespace
+
+CommandOutcome apply_gate_command(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand& command,
+                                  const WindowLimits& limits, std::int64_t now_ns) {
   CommandOutcome out;
   out.token = command.token;
   const bool parameter = command.kind != CommandKind::kArm && command.kind != CommandKind::kDisarm;
-  if (now_ns - command.queued_ns > kCommandExpiry_ns) {
+  // A disarm is never too late; anything else that waited this long is.
+  if (command.kind != CommandKind::kDisarm && now_ns - command.queued_ns > kCommandExpiry_ns) {
     out.refusal = ApplyRefusal::kExpired;
-  } else if (parameter && beam_enabled) {
-    out.refusal = ApplyRefusal::kBeamEnabled;  // DESIGN.md principle 4: not under an enabled beam
-  } else {
-    bool ok = true;
-    switch (command.kind) {
-      case CommandKind::kArm: armed.store(true, std::memory_order_relaxed); break;
-      case CommandKind::kDisarm: armed.store(false, std::memory_order_relaxed); break;
-      case CommandKind::kSetAmplitudeWindow: ok = pipeline.set_amplitude_window(command.lower, command.upper); break;
-      case CommandKind::kSetPhaseWindow: ok = pipeline.set_phase_window(command.lower, command.upper); break;
-      case CommandKind::kSetSurrogate: ok = pipeline.set_surrogate(command.region_index, command.quantity); break;
-      case CommandKind::kResetBaseline: pipeline.reset_baseline(); break;
-    }
-    if (!ok) out.refusal = ApplyRefusal::kInvalidForSession;
+  } else if (parameter && armed.load(std::memory_order_relaxed)) {
+    out.refusal = ApplyRefusal::kArmed;  // DESIGN.md principle 4: parameters change only while disarmed
+  } else if (parameter && (out.limit = limit_broken(pipeline, command, limits)) != WindowLimit::kNone) {
+    out.refusal = ApplyRefusal::kOutsideLimits;
+  } else if (!change_gate(pipeline, armed, command)) {
+    out.refusal = ApplyRefusal::kInvalidForSession;
   }
   out.state = snapshot_gate_state(pipeline, armed.load(std::memory_order_relaxed));
   return out;

@@ -388,6 +388,36 @@ const std::vector<KeySpec>& key_specs() {
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));
     s.push_back(boolean("gate.arm_at_start", "false", "Start armed; allowed only with source.kind = \"sim\" (demos and tests)",
                         [](DaemonConfig& c, bool v) { c.arm_at_start = v; }));
+    // [limits] Clinical limits on the windows (core/window_limits.hpp says why these defaults).
+    s.push_back(real("limits.window_min_mm", "-5.0",
+                     "Lowest lower edge of a displacement window (mm below the end-exhale baseline)", -100.0, 0.0,
+                     [](DaemonConfig& c, double v) { c.limits.min_mm = v; }));
+    s.push_back(real("limits.window_max_mm", "10.0",
+                     "Highest upper edge of a displacement window (mm above the end-exhale baseline)", 0.0, 100.0,
+                     [](DaemonConfig& c, double v) { c.limits.max_mm = v; }));
+    s.push_back(real("limits.window_max_width_mm", "6.0", "Widest displacement window, mm", 0.1, 100.0,
+                     [](DaemonConfig& c, double v) { c.limits.max_width_mm = v; }));
+    s.push_back(real("limits.window_min_ml", "-300.0", "Lowest lower edge of a volume window (ml below the baseline)",
+                     -10000.0, 0.0, [](DaemonConfig& c, double v) { c.limits.min_ml = v; }));
+    s.push_back(real("limits.window_max_ml", "600.0", "Highest upper edge of a volume window (ml above the baseline)", 0.0,
+                     10000.0, [](DaemonConfig& c, double v) { c.limits.max_ml = v; }));
+    s.push_back(real("limits.window_max_width_ml", "400.0", "Widest volume window, ml", 1.0, 10000.0,
+                     [](DaemonConfig& c, double v) { c.limits.max_width_ml = v; }));
+    s.push_back(real("limits.window_min_percent", "-20.0",
+                     "Lowest lower edge of a window in percent of the amplitude (gate.window_unit = \"percent\")", -100.0, 0.0,
+                     [](DaemonConfig& c, double v) { c.limits.min_percent = v; }));
+    s.push_back(real("limits.window_max_percent", "100.0", "Highest upper edge of a window in percent of the amplitude",
+                     0.0, 200.0, [](DaemonConfig& c, double v) { c.limits.max_percent = v; }));
+    s.push_back(real("limits.window_max_width_percent", "50.0", "Widest window in percent of the amplitude", 1.0, 200.0,
+                     [](DaemonConfig& c, double v) { c.limits.max_width_percent = v; }));
+    s.push_back(real("limits.phase_max_width", "0.5", "Widest phase window, share of the cycle", 0.05, 1.0,
+                     [](DaemonConfig& c, double v) { c.limits.phase_max_width = v; }));
+    // [commands]
+    s.push_back(real("commands.rate_per_s", "10.0",
+                     "Commands one issuer may send per second on average; beyond, they are dropped unanswered and counted",
+                     0.1, 1000.0, [](DaemonConfig& c, double v) { c.command_rate_per_s = v; }));
+    s.push_back(integer("commands.burst", "20", "Commands one issuer may send at once before its rate limit applies", 1,
+                        1000, [](DaemonConfig& c, std::int64_t v) { c.command_burst = static_cast<int>(v); }));
     return s;
   }();
   return specs;
@@ -528,6 +558,22 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
   if (!(c.pipeline.gate.window_lower < c.pipeline.gate.window_upper))
     errors.push_back({"gate.window_upper", "must be greater than gate.window_lower (" + show(c.pipeline.gate.window_lower) +
                                                "), got " + show(c.pipeline.gate.window_upper)});
+  // The windows within the clinical limits, for the configured surrogate and unit.
+  if (c.pipeline.gate.window_lower < c.pipeline.gate.window_upper) {
+    const WindowLimit l = check_amplitude_window_limits(c.pipeline.gate.window_lower, c.pipeline.gate.window_upper,
+                                                        c.pipeline.gate.quantity, c.pipeline.gate.window_unit, c.limits);
+    if (l != WindowLimit::kNone)
+      errors.push_back({l == WindowLimit::kMinMm || l == WindowLimit::kMinMl || l == WindowLimit::kMinPercent ? "gate.window_lower"
+                                                                                                        : "gate.window_upper",
+                        "window [" + show(c.pipeline.gate.window_lower) + ", " + show(c.pipeline.gate.window_upper) +
+                            "] is " + describe_window_limit(l, c.limits)});
+  }
+  if (c.pipeline.gate.phase_lower != c.pipeline.gate.phase_upper) {
+    const WindowLimit l = check_phase_window_limits(c.pipeline.gate.phase_lower, c.pipeline.gate.phase_upper, c.limits);
+    if (l != WindowLimit::kNone)
+      errors.push_back({"gate.phase_upper", "phase window [" + show(c.pipeline.gate.phase_lower) + ", " +
+                                                show(c.pipeline.gate.phase_upper) + "] is " + describe_window_limit(l, c.limits)});
+  }
   if (c.arm_at_start && c.source_kind != "sim" && c.source_kind != "replay")
     errors.push_back({"gate.arm_at_start", "allowed only with the simulated or replayed source; a clinical source is armed by the operator"});
   // [replay/issue 5]

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/pipeline.hpp"
+#include "core/window_limits.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 namespace respgate {
@@ -33,6 +34,11 @@ struct DaemonConfig {
   std::string gate_region = "abdomen";
   bool arm_at_start = false;  // only with the simulated or replayed source (demos, tests)
   RecordingConfig recording;  // [recording/issue 5]
+  // Clinical limits on the gate's windows (limits.*), for the configuration and every command.
+  WindowLimits limits;
+  // Operator commands: per-issuer rate limit (commands.*).
+  double command_rate_per_s = 10.0;
+  int command_burst = 20;
   // [replay/issue 5] source.kind = "replay": a recorded session instead of a camera.
   std::string replay_file;
   bool replay_realtime_pacing = true;

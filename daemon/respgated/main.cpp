@@ -25,6 +25,7 @@
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/couch_check_loop.hpp"
 #include "daemon/respgated/processing_loop.hpp"
+#include "daemon/respgated/recorded_commands.hpp"
 #include "daemon/respgated/publisher_loop.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "daemon/respgated/recorder_loop.hpp"  // [recording/issue 5]
@@ -196,8 +197,21 @@ int main(int argc, char** argv) {
     auto snapshots = std::make_unique<SnapshotPool>(source->intrinsics().width, source->intrinsics().height);
     auto couch_monitor = std::make_unique<CouchMonitor>(source->intrinsics(), cfg.pipeline.couch);
     auto command_channel = std::make_unique<CommandChannel>();  // [commands/issue 4]
+    auto processing_command_records = std::make_unique<CommandRecordRing>();
+    auto refused_command_records = std::make_unique<CommandRecordRing>();
     SharedState state;
     state.armed = cfg.arm_at_start;
+    // A recorded session's commands are re-applied before the frames they preceded, and its
+    // arming at the start is the recorded one (a file without them: as configured).
+    RecordedCommands recorded;
+    if (replay) {
+      recorded = read_recorded_commands(cfg.replay_file, layout_region_names(cfg.pipeline.segmentation.layout));
+      for (const auto& problem : recorded.problems) spdlog::warn("replay: {}", problem);
+      if (recorded.armed_at_start) state.armed = *recorded.armed_at_start;
+      if (recorded.armed_at_start || !recorded.commands.empty())
+        spdlog::info("replay: the session started {}; {} recorded commands are re-applied at their frames",
+                     state.armed.load() ? "armed" : "disarmed", recorded.commands.size());
+    }
     PublisherHealth health;
 
     // [recording/issue 5] The session file, opened before the threads start.
@@ -226,6 +240,10 @@ int main(int argc, char** argv) {
     rec_options.region_names = layout_region_names(cfg.pipeline.segmentation.layout);
     rec_options.frames = cfg.recording.frames;
     rec_options.audit_max_lag_ns = static_cast<std::int64_t>(cfg.recording.audit_max_lag_ms) * 1'000'000;
+    rec_options.processing_commands = processing_command_records.get();
+    rec_options.refused_commands = refused_command_records.get();
+    rec_options.limits = cfg.limits;
+    rec_options.armed_at_start = state.armed.load();
     const bool recording_on = !record_dir_path.empty();
     std::atomic<bool> recorder_stop{false};
 
@@ -255,6 +273,9 @@ int main(int argc, char** argv) {
     proc_options.replay = replay;  // [replay/issue 5]
     proc_options.record_frames = recording_on ? record_frames.get() : nullptr;  // [recording/issue 5]
     proc_options.audit_required = cfg.recording.audit_required;
+    proc_options.limits = cfg.limits;
+    proc_options.command_records = recording_on ? processing_command_records.get() : nullptr;
+    proc_options.recorded_commands = recorded.commands.empty() ? nullptr : &recorded.commands;
     if (!recording_on) state.recording = static_cast<int>(SharedState::Recording::kOff);
 
     // [commands/issue 4]
@@ -263,7 +284,11 @@ int main(int argc, char** argv) {
     cmd_options.context.region_names = pub_options.region_names;
     cmd_options.context.window_unit = cfg.pipeline.gate.window_unit;
     cmd_options.context.hysteresis = cfg.pipeline.gate.hysteresis;
-    cmd_options.initial_state = snapshot_gate_state(*pipeline, cfg.arm_at_start);
+    cmd_options.context.limits = cfg.limits;
+    cmd_options.context.rate_per_s = cfg.command_rate_per_s;
+    cmd_options.context.burst = cfg.command_burst;
+    cmd_options.initial_state = snapshot_gate_state(*pipeline, state.armed.load());
+    cmd_options.records = recording_on ? refused_command_records.get() : nullptr;
 
     AcquisitionOptions acq_options;
     acq_options.realtime = cfg.realtime;
@@ -349,9 +374,9 @@ int main(int argc, char** argv) {
                  state.frames_received.load(), state.frames_dropped.load(), state.frames_processed.load(),
                  state.decisions_published.load(), state.missing_frame_decisions.load(), state.results_dropped.load(),
                  state.overruns.load());
-    spdlog::info("commands: {} received, {} accepted, {} refused; {} for other rooms ignored",  // [commands/issue 4]
+    spdlog::info("commands: {} received, {} accepted, {} refused, {} dropped by the rate limit; {} for other rooms ignored",
                  state.commands_received.load(), state.commands_accepted.load(), state.commands_refused.load(),
-                 state.commands_other_room.load());
+                 state.commands_rate_limited.load(), state.commands_other_room.load());
     if (recording_on)  // [recording/issue 5]
       spdlog::info("recording: {} decisions and {} frames recorded to {}; {} decisions and {} frames not recorded, "
                    "{} bytes",

@@ -1,5 +1,7 @@
 #include "daemon/respgated/processing_loop.hpp"
 
+#include <array>
+
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/realtime.hpp"
 
@@ -32,25 +34,68 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     return m;
   };
 
-  // [commands/issue 4] Between frames only: every command waiting is applied before the next
-  // decision, judged against the newest decision's beam state.
-  bool beam_enabled = false;
+  // Operator commands, between frames only: every command waiting is applied before the next
+  // decision, disarms first. Their records wait here (fixed array, no allocation) until the
+  // next frame is taken, whose seq they carry to the session file.
+  std::array<CommandRecord, 64> unstamped;
+  std::size_t unstamped_count = 0;
+  bool have_frame = false;
+  std::uint64_t last_seq = 0;
+  const auto hand_over = [&](const CommandRecord& r) {
+    if (!options.command_records->try_push(r)) state.command_records_lost.fetch_add(1, std::memory_order_relaxed);
+  };
+  const auto stamp_records = [&](bool have_seq, std::uint64_t seq) {
+    for (std::size_t i = 0; i < unstamped_count; ++i) {
+      unstamped[i].has_before_seq = have_seq;
+      unstamped[i].before_seq = seq;
+      hand_over(unstamped[i]);
+    }
+    unstamped_count = 0;
+  };
+  const auto apply_one = [&](const GateCommand& command, std::int64_t now_ns) {
+    const CommandOutcome outcome = apply_gate_command(pipeline, state.armed, command, options.limits, now_ns);
+    // Cannot fail: the command thread never has more commands outstanding than the ring holds.
+    static_cast<void>(commands.outcomes.try_push(outcome));
+    if (!options.command_records) return;
+    // Full: before the frame after the last one, which is the next frame unless frames are lost
+    // (a replay applies it before the first frame from that seq on: the same moment).
+    if (unstamped_count == unstamped.size()) stamp_records(have_frame, have_frame ? last_seq + 1 : 0);
+    unstamped[unstamped_count++] = processing_record(command, outcome, now_ns);
+  };
   const auto apply_commands = [&](std::int64_t now_ns) {
     GateCommand command;
-    while (commands.commands.try_pop(command)) {
-      const CommandOutcome outcome = apply_gate_command(pipeline, state.armed, beam_enabled, command, now_ns);
-      // Cannot fail: the command thread never has more commands outstanding than the ring holds.
-      static_cast<void>(commands.outcomes.try_push(outcome));
+    while (commands.urgent.try_pop(command)) apply_one(command, now_ns);
+    while (commands.commands.try_pop(command)) apply_one(command, now_ns);
+  };
+  // Replaying a recorded session: its commands, before the frames they preceded.
+  std::size_t next_recorded = 0;
+  const auto apply_recorded = [&](std::uint64_t seq, std::int64_t now_ns) {
+    const auto* recorded = options.recorded_commands;
+    for (; recorded && next_recorded < recorded->size() && (*recorded)[next_recorded].before_seq <= seq; ++next_recorded) {
+      const GateCommand& command = (*recorded)[next_recorded].command;
+      CommandOutcome outcome;
+      if (!change_gate(pipeline, state.armed, command)) outcome.refusal = ApplyRefusal::kInvalidForSession;
+      outcome.state = snapshot_gate_state(pipeline, state.armed.load(std::memory_order_relaxed));
+      if (!options.command_records) continue;
+      CommandRecord r = processing_record(command, outcome, now_ns);
+      r.replayed = true;
+      r.has_before_seq = true;
+      r.before_seq = seq;
+      hand_over(r);
     }
   };
 
   while (state.running.load(std::memory_order_relaxed)) {
     const std::int64_t now = monotonic_ns();
     state.processing.beat(now);
-    apply_commands(now);  // [commands/issue 4]
+    apply_commands(now);
     DaemonFramePool::Index slot = 0;
     if (pool.take_filled(slot)) {
       const Frame& frame = pool.frame(slot);
+      if (options.command_records) stamp_records(true, frame.seq);
+      apply_recorded(frame.seq, now);
+      have_frame = true;
+      last_seq = frame.seq;
       HoldMask upstream = daemon_reasons();
       if (state.couch_moved.load(std::memory_order_relaxed)) upstream |= kHoldCouchMoved;
       const std::int64_t t0 = monotonic_ns();
@@ -83,7 +128,6 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
         }
       }
       pool.release(slot);  // cannot fail: the free ring holds every slot
-      beam_enabled = result.beam_enable;  // [commands/issue 4]
       push(result);
       if (!timings.try_push(static_cast<std::uint32_t>(std::min<std::int64_t>(t1 - t0, UINT32_MAX))))
         state.timings_dropped.fetch_add(1, std::memory_order_relaxed);
@@ -95,7 +139,6 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     if (!options.replay && now - last_frame_ns > timeout_ns && now - last_decision_ns >= options.frame_period_ns) {
       HoldMask reasons = daemon_reasons();
       pipeline.process_missing_frame(now, state.armed.load(std::memory_order_relaxed), reasons, result);
-      beam_enabled = result.beam_enable;  // [commands/issue 4]
       push(result);
       state.missing_frame_decisions.fetch_add(1, std::memory_order_relaxed);
       last_decision_ns = now;
@@ -103,6 +146,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     }
     sleep_for_ns(options.idle_poll_ns);
   }
+  if (options.command_records) stamp_records(false, 0);  // applied after the last frame
   state.processing_stopped.store(true, std::memory_order_release);
 }
 

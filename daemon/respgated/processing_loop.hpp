@@ -6,7 +6,9 @@
 // [commands/issue 4] Operator commands from commands.commands are applied between frames
 // (before the next frame or missing-frame decision) and answered on commands.outcomes.
 #include "core/pipeline.hpp"
+#include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/commands.hpp"  // [commands/issue 4]
+#include "daemon/respgated/recorded_commands.hpp"
 #include "daemon/respgated/shared_state.hpp"
 
 namespace respgate {
@@ -27,6 +29,13 @@ struct ProcessingOptions {
   // whether decisions that cannot be recorded hold the beam (recording_failed).
   RecordFramePool* record_frames = nullptr;
   bool audit_required = false;
+  // Operator commands: the clinical window limits; where the record of every command applied
+  // or refused goes (null: not recorded), stamped with the frame before which it was applied;
+  // and, replaying a session, the commands it recorded (null: none), re-applied before the
+  // same frames.
+  WindowLimits limits;
+  CommandRecordRing* command_records = nullptr;
+  const std::vector<ScheduledCommand>* recorded_commands = nullptr;
 };
 
 void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,

@@ -117,6 +117,7 @@ class Publisher {
     s.frames_not_recorded = state_.frames_not_recorded.load();
     s.decisions_not_recorded = state_.decisions_not_recorded.load();
     s.recording_bytes = state_.recording_bytes.load();
+    s.commands_rate_limited = state_.commands_rate_limited.load();
     try {
       status_.write(s);
     } catch (const ipc::DdsError& e) {

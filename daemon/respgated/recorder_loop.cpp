@@ -14,6 +14,7 @@
 
 #include "core/recording/recording_writer.hpp"
 #include "daemon/respgated/clock.hpp"
+#include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "daemon/respgated/signals_record.hpp"
 
@@ -105,6 +106,12 @@ class Recorder {
     }
     RecordFramePool::Index slot = 0;
     while (frames_ && frames_->take_filled(slot)) frame_slots_.push_back({slot, now});
+    // After the decisions: a command applied before frame S is on its ring before S's decision
+    // was published, so every command due before a decision taken above is here now.
+    CommandRecord c;
+    while (options_.processing_commands && options_.processing_commands->try_pop(c))
+      (c.has_before_seq ? seq_commands_ : other_commands_).push_back({c, now});
+    while (options_.refused_commands && options_.refused_commands->try_pop(c)) other_commands_.push_back({c, now});
   }
 
   // Writes what is waiting, a batch at a time, until nothing is left or a write fails.
@@ -112,6 +119,8 @@ class Recorder {
     if (!sink_) {
       lose_decisions(decisions_.size(), now);
       decisions_.clear();
+      seq_commands_.clear();
+      other_commands_.clear();
       while (!frame_slots_.empty()) drop_front_frame();
       return;
     }
@@ -130,6 +139,9 @@ class Recorder {
         state_.decisions_recorded.fetch_add(batch_decisions_, std::memory_order_relaxed);
         state_.frames_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);
         decisions_.erase(decisions_.begin(), decisions_.begin() + static_cast<std::ptrdiff_t>(batch_decisions_));
+        seq_commands_.erase(seq_commands_.begin(), seq_commands_.begin() + static_cast<std::ptrdiff_t>(batch_seq_commands_));
+        other_commands_.erase(other_commands_.begin(),
+                              other_commands_.begin() + static_cast<std::ptrdiff_t>(batch_other_commands_));
       } else {
         if (!failed_)
           spdlog::error("recording: write failed ({}); decisions wait in memory, retried every {} ms", error,
@@ -177,18 +189,29 @@ class Recorder {
     end["decisions_not_recorded"] = state_.decisions_not_recorded.load();
     end["frames_recorded"] = state_.frames_recorded.load();
     end["frames_not_recorded"] = state_.frames_not_recorded.load();
+    end["commands_received"] = state_.commands_received.load();
+    end["commands_accepted"] = state_.commands_accepted.load();
+    end["commands_refused"] = state_.commands_refused.load();
+    end["commands_rate_limited"] = state_.commands_rate_limited.load();
+    end["command_records_lost"] = state_.command_records_lost.load();
     buffer_.clear();
     recording::append_event(buffer_, now, end.dump());
     std::string error;
     if (sink_->write(buffer_.data(), buffer_.size(), error)) state_.recording_bytes.fetch_add(buffer_.size());
   }
 
-  [[nodiscard]] bool idle() const { return decisions_.empty() && frame_slots_.empty(); }
+  [[nodiscard]] bool idle() const {
+    return decisions_.empty() && frame_slots_.empty() && seq_commands_.empty() && other_commands_.empty();
+  }
   [[nodiscard]] std::size_t waiting() const { return decisions_.size(); }
 
  private:
   struct PendingDecision {
     FrameResult result;
+    std::int64_t arrival_ns;
+  };
+  struct PendingCommand {
+    CommandRecord record;
     std::int64_t arrival_ns;
   };
   struct PendingFrame {
@@ -211,13 +234,14 @@ class Recorder {
   // Frames are copied out and their slots released; decisions stay queued until written.
   bool compose_batch(std::int64_t now, bool final_flush) {
     buffer_.clear();
-    batch_decisions_ = batch_frames_ = 0;
+    batch_decisions_ = batch_frames_ = batch_seq_commands_ = batch_other_commands_ = 0;
     if (!header_written_) {
       recording::append_file_header(buffer_, options_.header);
       nlohmann::ordered_json start;
       start["kind"] = "session_start";
       start["region_names"] = options_.region_names;
       start["frames_recorded"] = options_.frames;
+      start["armed"] = options_.armed_at_start;  // replays start as the session did
       recording::append_event(buffer_, monotonic_ns(), start.dump());
     }
     constexpr std::size_t kBatchBytes = 1u << 20;
@@ -239,11 +263,31 @@ class Recorder {
       }
       if (!have_decision) break;
       const FrameResult& r = decisions_[next_decision].result;
+      // The commands before it: applied before this frame, or refused before it arrived.
+      while (batch_seq_commands_ < seq_commands_.size() && seq_commands_[batch_seq_commands_].record.before_seq <= r.seq)
+        append_command(seq_commands_[batch_seq_commands_++].record, r.capture_ns);
+      while (batch_other_commands_ < other_commands_.size() &&
+             other_commands_[batch_other_commands_].arrival_ns <= decisions_[next_decision].arrival_ns)
+        append_command(other_commands_[batch_other_commands_++].record, r.capture_ns);
       recording::append_signals(buffer_, r.capture_ns, signals_record_json(r, options_.region_names));
       ++next_decision;
     }
     batch_decisions_ = next_decision;
+    if (next_decision == decisions_.size()) {  // nothing left to wait for (commands due before a later frame do)
+      for (; batch_other_commands_ < other_commands_.size(); ++batch_other_commands_) {
+        const CommandRecord& c = other_commands_[batch_other_commands_].record;
+        append_command(c, c.t_ns);
+      }
+      for (; final_flush && batch_seq_commands_ < seq_commands_.size(); ++batch_seq_commands_) {
+        const CommandRecord& c = seq_commands_[batch_seq_commands_].record;
+        append_command(c, c.t_ns);
+      }
+    }
     return !buffer_.empty();
+  }
+
+  void append_command(const CommandRecord& c, std::int64_t t_ns) {
+    recording::append_event(buffer_, t_ns, command_record_json(c, options_.region_names, options_.limits));
   }
 
   RecordSink* sink_;
@@ -253,8 +297,9 @@ class Recorder {
   const RecorderOptions& options_;
   std::deque<PendingDecision> decisions_;
   std::deque<PendingFrame> frame_slots_;
+  std::deque<PendingCommand> seq_commands_, other_commands_;
   recording::Bytes buffer_;
-  std::size_t batch_decisions_ = 0, batch_frames_ = 0;
+  std::size_t batch_decisions_ = 0, batch_frames_ = 0, batch_seq_commands_ = 0, batch_other_commands_ = 0;
   bool header_written_ = false;
   bool failed_ = false;
   std::int64_t next_retry_ns_ = 0;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/recording/recording_format.hpp"
+#include "daemon/respgated/command_loop.hpp"
 #include "daemon/respgated/shared_state.hpp"
 
 namespace respgate {
@@ -46,6 +47,13 @@ struct RecorderOptions {
   std::int64_t sync_period_ns = 1'000'000'000;
   std::int64_t retry_period_ns = 1'000'000'000;
   std::int64_t frame_wait_ns = 1'000'000'000;  // a frame whose decision does not come is written anyway
+  // Operator commands: applied or refused by processing (each written before the decision of
+  // the frame it preceded), and refused by the command thread (written in arrival order);
+  // null: none. The limits make the reasons' text; armed_at_start goes into session_start.
+  CommandRecordRing* processing_commands = nullptr;
+  CommandRecordRing* refused_commands = nullptr;
+  WindowLimits limits;
+  bool armed_at_start = false;
 };
 
 // Runs until stop is set (after the publisher has stopped: its last decisions are recorded

@@ -47,3 +47,9 @@ respgate_add_test(test_soak SOURCES test_soak.cpp
   LIBS respgate_test_sessions respgate_core TIMEOUT 600 LABELS integration soak)
 add_dependencies(test_soak respgated respgatectl respgate-sim-session)
 set_tests_properties(test_soak PROPERTIES RUN_SERIAL TRUE)
+
+# Commands under a flood of 20,000 from 40 issuers: the operator's commands get through.
+respgate_add_test(test_command_flood SOURCES test_command_flood.cpp
+  LIBS respgate_ipc respgate_core Threads::Threads TIMEOUT 180 LABELS integration)
+add_dependencies(test_command_flood respgated respgatectl)
+set_tests_properties(test_command_flood PROPERTIES RUN_SERIAL TRUE)

@@ -1,4 +1,5 @@
-// [commands/issue 4] The command validation (pure: no DDS, no threads) and the gate's setters.
+// The command validation and application (pure: no DDS, no threads), the clinical window
+// limits, the per-issuer rate limit, and the gate's setters.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -6,6 +7,9 @@
 #include <string>
 
 #include "core/gate.hpp"
+#include "core/hold_reasons.hpp"
+#include "core/pipeline.hpp"
+#include "core/window_limits.hpp"
 #include "daemon/respgated/commands.hpp"
 #include "ipc/topics.hpp"
 
@@ -157,4 +161,143 @@ TEST_CASE("the gate's setters refuse invalid values and change nothing then") {
   CHECK(gate.state() == Gate::State::kLearning);
   // The new parameters survive the reset that set_surrogate does.
   CHECK(gate.config().mode == GateMode::kPhase);
+}
+
+TEST_CASE("clinical window limits: each limit is found and named") {
+  const WindowLimits l;  // the defaults
+  const auto mm = [&](double lo, double hi) {
+    return check_amplitude_window_limits(lo, hi, GatingQuantity::kDisplacement, WindowUnit::kSignal, l);
+  };
+  CHECK(mm(-1.0, 2.5) == WindowLimit::kNone);
+  CHECK(mm(-5.0, 1.0) == WindowLimit::kNone);  // edges inclusive
+  CHECK(mm(-1000.0, 1000.0) == WindowLimit::kMinMm);
+  CHECK(mm(-1.0, 12.0) == WindowLimit::kMaxMm);
+  CHECK(mm(-4.0, 4.0) == WindowLimit::kMaxWidthMm);
+  CHECK(check_amplitude_window_limits(-100.0, 250.0, GatingQuantity::kVolume, WindowUnit::kSignal, l) == WindowLimit::kNone);
+  CHECK(check_amplitude_window_limits(-100.0, 400.0, GatingQuantity::kVolume, WindowUnit::kSignal, l) ==
+        WindowLimit::kMaxWidthMl);
+  CHECK(check_amplitude_window_limits(0.0, 30.0, GatingQuantity::kVolume, WindowUnit::kPercentOfAmplitude, l) ==
+        WindowLimit::kNone);
+  CHECK(check_amplitude_window_limits(-30.0, 10.0, GatingQuantity::kDisplacement, WindowUnit::kPercentOfAmplitude, l) ==
+        WindowLimit::kMinPercent);
+  CHECK(check_phase_window_limits(0.35, 0.65, l) == WindowLimit::kNone);
+  CHECK(check_phase_window_limits(0.1, 0.9, l) == WindowLimit::kPhaseMaxWidth);
+  CHECK(check_phase_window_limits(0.9, 0.2, l) == WindowLimit::kNone);   // across end of inhale: 0.3 wide
+  CHECK(check_phase_window_limits(0.6, 0.2, l) == WindowLimit::kPhaseMaxWidth);  // 0.6 wide
+  CHECK(describe_window_limit(WindowLimit::kMaxWidthMm, l) == "wider than the clinical limit limits.window_max_width_mm = 6");
+  CHECK(describe_window_limit(WindowLimit::kMinMm, l) == "below the clinical limit limits.window_min_mm = -5");
+}
+
+namespace {
+// A pipeline on a small camera: the commands' rules need no frames.
+struct GateUnderTest {
+  std::atomic<bool> armed{false};
+  Pipeline pipeline{CameraIntrinsics::with_fov(64, 48, 60.0), PipelineConfig{}};
+  WindowLimits limits;
+  std::uint64_t token = 0;
+  CommandOutcome apply(CommandKind kind, double lower = 0.0, double upper = 0.0, int region = 0,
+                       GatingQuantity q = GatingQuantity::kDisplacement) {
+    GateCommand c;
+    c.token = ++token;
+    c.kind = kind;
+    c.lower = lower;
+    c.upper = upper;
+    c.region_index = region;
+    c.quantity = q;
+    return apply_gate_command(pipeline, armed, c, limits, 0);
+  }
+};
+}  // namespace
+
+TEST_CASE("parameters change only while disarmed, within the clinical limits, and the gate learns anew when armed") {
+  GateUnderTest g;
+  REQUIRE(g.apply(CommandKind::kArm).refusal == ApplyRefusal::kNone);
+  CHECK(g.armed);
+  // Armed: every parameter command is refused, whatever the beam does, and nothing changes.
+  for (const CommandKind kind : {CommandKind::kSetAmplitudeWindow, CommandKind::kSetPhaseWindow, CommandKind::kSetSurrogate,
+                                 CommandKind::kResetBaseline}) {
+    const CommandOutcome o = g.apply(kind, 0.3, 0.6);
+    CHECK(o.refusal == ApplyRefusal::kArmed);
+    GateCommand c;
+    c.kind = kind;
+    CHECK(command_refusal_reason(c, o, g.limits) == "the gate is armed: disarm first");
+  }
+  CHECK(g.pipeline.gate_config().window_lower == -1.0);
+  CHECK(g.pipeline.gate_config().mode == GateMode::kAmplitude);
+  CHECK_FALSE(g.pipeline.relearn_on_arm());
+
+  REQUIRE(g.apply(CommandKind::kDisarm).refusal == ApplyRefusal::kNone);
+  // Disarmed, outside the limits: refused, naming the limit.
+  {
+    GateCommand c;
+    c.kind = CommandKind::kSetAmplitudeWindow;
+    c.lower = -1000.0;
+    c.upper = 1000.0;
+    const CommandOutcome o = apply_gate_command(g.pipeline, g.armed, c, g.limits, 0);
+    CHECK(o.refusal == ApplyRefusal::kOutsideLimits);
+    const std::string reason = command_refusal_reason(c, o, g.limits);
+    CHECK(reason == "window [-1000, 1000]: below the clinical limit limits.window_min_mm = -5");
+    CHECK(reason.size() < 128);
+    CHECK(g.pipeline.gate_config().window_lower == -1.0);
+  }
+  CHECK(g.apply(CommandKind::kSetAmplitudeWindow, -3.0, 4.0).refusal == ApplyRefusal::kOutsideLimits);  // 7 mm wide
+  CHECK(g.apply(CommandKind::kSetPhaseWindow, 0.1, 0.9).refusal == ApplyRefusal::kOutsideLimits);
+  CHECK_FALSE(g.pipeline.relearn_on_arm());
+  // Within them: applied.
+  CHECK(g.apply(CommandKind::kSetAmplitudeWindow, -2.0, 3.0).refusal == ApplyRefusal::kNone);
+  CHECK(g.pipeline.gate_config().window_lower == -2.0);
+  CHECK(g.pipeline.gate_config().window_upper == 3.0);
+  CHECK(g.pipeline.relearn_on_arm());
+  // A surrogate whose unit the window does not suit: refused until the window does.
+  g.limits.max_width_ml = 2.0;
+  {
+    GateCommand c;
+    c.kind = CommandKind::kSetSurrogate;
+    c.region_index = 0;
+    c.quantity = GatingQuantity::kVolume;
+    const CommandOutcome o = apply_gate_command(g.pipeline, g.armed, c, g.limits, 0);
+    CHECK(o.refusal == ApplyRefusal::kOutsideLimits);
+    CHECK(command_refusal_reason(c, o, g.limits).find("limits.window_max_width_ml = 2") != std::string::npos);
+    CHECK(g.pipeline.gate_config().quantity == GatingQuantity::kDisplacement);
+  }
+  g.limits = WindowLimits{};
+  CHECK(g.apply(CommandKind::kSetSurrogate, 0, 0, 0, GatingQuantity::kVolume).refusal == ApplyRefusal::kNone);
+  CHECK(g.pipeline.gate_config().quantity == GatingQuantity::kVolume);
+
+  // Arming again: the first armed decision starts the learning anew.
+  FrameResult r;
+  g.pipeline.process_missing_frame(1'000'000, false, 0, r);
+  CHECK(g.pipeline.relearn_on_arm());  // not while disarmed
+  REQUIRE(g.apply(CommandKind::kArm).refusal == ApplyRefusal::kNone);
+  g.pipeline.process_missing_frame(2'000'000, true, 0, r);
+  CHECK_FALSE(g.pipeline.relearn_on_arm());
+  CHECK((r.hold_reasons & kHoldLearning) != 0);
+}
+
+TEST_CASE("a disarm is applied however long it waited; anything else expires") {
+  GateUnderTest g;
+  g.armed = true;
+  GateCommand c;
+  c.kind = CommandKind::kDisarm;
+  c.queued_ns = 0;
+  CHECK(apply_gate_command(g.pipeline, g.armed, c, g.limits, 10 * kCommandExpiry_ns).refusal == ApplyRefusal::kNone);
+  CHECK_FALSE(g.armed);
+  c.kind = CommandKind::kArm;
+  CHECK(apply_gate_command(g.pipeline, g.armed, c, g.limits, 10 * kCommandExpiry_ns).refusal == ApplyRefusal::kExpired);
+  CHECK_FALSE(g.armed);
+}
+
+TEST_CASE("the per-issuer rate limit: a burst, then the rate; other issuers unaffected; bounded") {
+  IssuerRateLimiter limiter(10.0, 5.0);
+  std::int64_t t = 1'000'000'000;
+  int allowed = 0;
+  for (int i = 0; i < 100; ++i) allowed += limiter.allow("flood", t) ? 1 : 0;
+  CHECK(allowed == 5);
+  CHECK(limiter.allow("operator", t));  // its own bucket
+  t += 500'000'000;                     // half a second: 5 more
+  allowed = 0;
+  for (int i = 0; i < 100; ++i) allowed += limiter.allow("flood", t) ? 1 : 0;
+  CHECK(allowed == 5);
+  for (std::size_t i = 0; i < IssuerRateLimiter::kMaxIssuers + 100; ++i) limiter.allow("issuer" + std::to_string(i), t);
+  CHECK(limiter.issuers() == IssuerRateLimiter::kMaxIssuers);
 }

@@ -1,13 +1,14 @@
-// [commands/issue 4] Operator commands end to end: respgated on the phantom, NOT armed, a
-// command writer, an ack reader and a decision reader in this test, and respgatectl.
+// Operator commands end to end: respgated on the phantom, NOT armed, a command writer, an ack
+// reader and a decision reader in this test, and respgatectl.
 //   - not armed: every decision holds with not_armed;
 //   - arm: accepted, decisions lose not_armed;
 //   - invalid commands (another room: no ack; upside-down window, NaN, out of range, unknown
 //     kind, unknown region, duplicate id): refused with the reason, the window unchanged;
-//   - beam enabled: set-window refused "beam enabled: disarm first" (also via respgatectl,
-//     exit codes 0 / 1 / 2);
-//   - disarm: accepted, HOLD not_armed from the next decision; then set-window is accepted and
-//     the decisions carry the new window.
+//   - armed: parameters refused "the gate is armed: disarm first" (also via respgatectl, exit
+//     codes 0 / 1 / 2);
+//   - disarm: accepted, HOLD not_armed from the next decision; then a window outside the
+//     clinical limits is refused naming the limit, one within them is accepted and the
+//     decisions carry it; armed again, the gate that was tracking learns anew (learning).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -41,6 +42,10 @@ frame_rate_hz = 20.0
 rate_bpm = 20.0
 abdomen_amplitude_mm = 10.0
 seed = 7
+[limits]
+window_min_mm = -30.0
+window_max_mm = 30.0
+window_max_width_mm = 60.0
 [gate]
 region = "abdomen"
 window_lower = -30.0
@@ -206,11 +211,11 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     const auto ack = h.send(h.make("set_amplitude_window", -5.0, 8.0));
     REQUIRE(ack);
     CHECK_FALSE(ack->accepted);
-    CHECK(ipc::bounded_view(ack->reason) == "beam enabled: disarm first");
+    CHECK(ipc::bounded_view(ack->reason) == "the gate is armed: disarm first");
     CHECK(ack->window_lower == kLower);
     const auto surrogate = h.send(h.make("set_surrogate", 0, 0, "thorax", "volume_ml"));
     REQUIRE(surrogate);
-    CHECK(ipc::bounded_view(surrogate->reason) == "beam enabled: disarm first");
+    CHECK(ipc::bounded_view(surrogate->reason) == "the gate is armed: disarm first");
     CHECK(ipc::bounded_view(surrogate->gating_region) == "abdomen");
   }
   {  // the same through respgatectl, with its exit codes
@@ -219,7 +224,7 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     int rc = run_ctl({"--room", "cmd", "set-window", "-5", "8"}, domain, test::temp_path("ctl1.log"), out);
     INFO("respgatectl: " << out);
     CHECK(rc == 1);
-    CHECK(out.find("refused: beam enabled: disarm first") != std::string::npos);
+    CHECK(out.find("refused: the gate is armed: disarm first") != std::string::npos);
     rc = run_ctl({"--room", "cmd", "arm"}, domain, test::temp_path("ctl2.log"), out);
     INFO("respgatectl: " << out);
     CHECK(rc == 0);
@@ -249,7 +254,12 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     REQUIRE(first_held_ns != 0);
     CHECK(first_held_ns - acked_ns <= 2 * kPeriodNs);
   }
-  {  // disarmed: the window can change, and the decisions carry it
+  {  // disarmed: the window can change within the clinical limits, and the decisions carry it
+    const auto outside = h.send(h.make("set_amplitude_window", -1000.0, 1000.0));
+    REQUIRE(outside);
+    CHECK_FALSE(outside->accepted);
+    CHECK(ipc::bounded_view(outside->reason) == "window [-1000, 1000]: below the clinical limit limits.window_min_mm = -30");
+    CHECK(outside->window_lower == kLower);
     const auto ack = h.send(h.make("set_amplitude_window", -5.0, 8.0));
     REQUIRE(ack);
     INFO("reason: " << ipc::bounded_view(ack->reason));
@@ -259,6 +269,15 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     CHECK(h.wait_for([](const auto& d) { return d.window_lower == -5.0f && d.window_upper == 8.0f; }, 1'000'000'000));
     h.pump(std::chrono::milliseconds(200));
     CHECK(h.got.back().window_lower == -5.0f);
+    // Armed again: the gate, which was tracking before, learns anew on its new window.
+    const auto arm_again = h.send(h.make("arm"));
+    REQUIRE(arm_again);
+    CHECK(arm_again->accepted);
+    CHECK(h.wait_for([](const auto& d) { return !not_armed(d) && (d.hold_reasons & kHoldLearning) && !d.beam_enable; },
+                     1'000'000'000));
+    const auto disarm_again = h.send(h.make("disarm"));
+    REQUIRE(disarm_again);
+    CHECK(disarm_again->accepted);
     const auto surrogate = h.send(h.make("set_surrogate", 0, 0, "thorax", "volume_ml"));
     REQUIRE(surrogate);
     CHECK(surrogate->accepted);

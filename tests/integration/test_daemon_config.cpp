@@ -86,3 +86,24 @@ TEST_CASE("respgated --check-config accepts the defaults") {
   REQUIRE(p.started());
   CHECK(p.wait_exit(std::chrono::seconds(10)) == 0);
 }
+
+TEST_CASE("config: windows outside the clinical limits are refused, naming the limit; the limits are configurable") {
+  CHECK(first_error("[gate]\nwindow_lower = -1000.0\nwindow_upper = 1000.0\n") ==
+        "gate.window_lower: window [-1000, 1000] is below the clinical limit limits.window_min_mm = -5");
+  CHECK(first_error("[gate]\nwindow_lower = -1.0\nwindow_upper = 8.0\n") ==
+        "gate.window_upper: window [-1, 8] is wider than the clinical limit limits.window_max_width_mm = 6");
+  CHECK(first_error("[gate]\nphase_lower = 0.1\nphase_upper = 0.9\n") ==
+        "gate.phase_upper: phase window [0.1, 0.9] is wider than the clinical limit limits.phase_max_width = 0.5");
+  // Volume windows have their own limits: -1 .. 8 is a narrow window in ml.
+  CHECK(first_error("[gate]\nquantity = \"volume_ml\"\nwindow_lower = -1.0\nwindow_upper = 8.0\n") == "accepted");
+  CHECK(first_error("[gate]\nquantity = \"volume_ml\"\nwindow_lower = -100.0\nwindow_upper = 400.0\n") ==
+        "gate.window_upper: window [-100, 400] is wider than the clinical limit limits.window_max_width_ml = 400");
+  // A site that needs wider windows says so in its configuration.
+  CHECK(first_error("[gate]\nwindow_lower = -1.0\nwindow_upper = 8.0\n[limits]\nwindow_max_width_mm = 10.0\n") == "accepted");
+  CHECK(first_error("[limits]\nwindow_max_width_mm = 0.0\n").rfind("limits.window_max_width_mm: value 0 is outside", 0) == 0);
+  CHECK(first_error("[limits]\nwindow_min_mm = nan\n").rfind("limits.window_min_mm: expected a finite number", 0) == 0);
+  const ConfigResult d = parse_config("", "t");
+  CHECK(d.config.limits.max_width_mm == 6.0);
+  CHECK(d.config.command_rate_per_s == 10.0);
+  CHECK(d.config.command_burst == 20);
+}

@@ -39,7 +39,7 @@ TEST_CASE("respgate-linac: permit on with the gate, off within the deadline afte
   const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
   const std::string config = test::temp_path("linac.toml");
   // A window wide enough that the beam stays on once the baseline is learnt.
-  test::write_file(config, "[daemon]\nroom_id = \"linac\"\n[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
+  test::write_file(config, "[daemon]\nroom_id = \"linac\"\n[limits]\nwindow_max_mm = 50.0\nwindow_max_width_mm = 60.0\n[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
                            "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
                            "max_period_deviation = 1.0\narm_at_start = true\n");
   test::ChildProcess linac({test::binary_dir() + "/daemon/respgate-linac/respgate-linac", "--room", "linac", "--deadline-ms",
