@@ -6,7 +6,7 @@ add_library(respgate_drivers STATIC
   sim/sim_random.cpp
   sim/sim_calibration.cpp
 )
-target_link_libraries(respgate_drivers PUBLIC respgate_core PRIVATE respgate_warnings)
+target_link_libraries(respgate_drivers PUBLIC respgate_core Threads::Threads PRIVATE respgate_warnings)
 
 # drivers/replay/: a recorded session (.rgrec) as a frame source.
 add_library(respgate_replay STATIC

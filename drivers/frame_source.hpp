@@ -29,6 +29,14 @@ class FrameSource {
   [[nodiscard]] virtual std::string describe() const = 0;
   // out must have been resized to intrinsics().width x height.
   virtual ReadStatus read(Frame& out, std::chrono::nanoseconds timeout) = 0;
+  // Closes the device and opens it again, after a fault or a silence: a camera that was
+  // unplugged and plugged back, or a driver whose stream stalled. True when the source is open
+  // again (its next reads may still fail: the caller judges the frames, not this answer); false
+  // while it cannot be opened, or for a source that cannot be reopened at all (the default:
+  // a recorded session). Called by the acquisition thread only, never in steady state; must
+  // return within 100 ms (the acquisition thread beats between attempts, not during one), so
+  // a driver that needs longer does its work in steps over several calls.
+  virtual bool reopen() { return false; }
 };
 
 }  // namespace respgate

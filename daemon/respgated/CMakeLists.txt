@@ -6,11 +6,14 @@ add_library(respgated_lib STATIC
   config.cpp
   couch_check_loop.cpp
   dds_messages.cpp
+  duplicate_daemon.cpp
+  health_report.cpp
   processing_loop.cpp
   publisher_loop.cpp
   realtime.cpp
   recorder_loop.cpp
   signals_record.cpp
+  supervision.cpp
 )
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(respgated_lib

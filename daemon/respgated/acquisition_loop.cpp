@@ -1,9 +1,72 @@
 #include "daemon/respgated/acquisition_loop.hpp"
 
+#include <algorithm>
+
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/realtime.hpp"
 
 namespace respgate {
+
+namespace {
+
+// The lost-source state of the acquisition thread: when the source was declared lost, when
+// to try the next reopen, and whether the source is open (worth reading) meanwhile.
+class SourceRecovery {
+ public:
+  SourceRecovery(FrameSource& source, SharedState& state, const AcquisitionOptions& options)
+      : source_(source), state_(state), options_(options), backoff_ns_(options.reopen_backoff_min_ns) {}
+
+  [[nodiscard]] bool lost() const { return lost_; }
+  [[nodiscard]] bool readable() const { return !lost_ || open_; }
+
+  void frame_arrived(std::int64_t now_ns) {
+    last_frame_ns_ = now_ns;
+    state_.last_frame_ns.store(now_ns, std::memory_order_relaxed);
+    if (!lost_) return;
+    lost_ = false;
+    backoff_ns_ = options_.reopen_backoff_min_ns;
+    state_.source_lost.store(false, std::memory_order_relaxed);
+  }
+
+  // After a read that brought no frame.
+  void no_frame(std::int64_t now_ns, bool fault) {
+    if (lost_ || !options_.reopen || now_ns - last_frame_ns_ <= options_.lost_after_ns) return;
+    lost_ = true;
+    open_ = false;
+    next_attempt_ns_ = now_ns;
+    state_.source_fault.store(true, std::memory_order_relaxed);  // camera_fault until a frame comes
+    state_.source_lost_by_fault.store(fault, std::memory_order_relaxed);
+    state_.source_lost.store(true, std::memory_order_relaxed);
+  }
+
+  // While lost: a reopen attempt when one is due, else a short sleep (the caller beats).
+  void step(std::int64_t now_ns) {
+    if (now_ns < next_attempt_ns_) {
+      if (!open_) sleep_for_ns(std::min<std::int64_t>(next_attempt_ns_ - now_ns, kSleepSlice_ns));
+      return;
+    }
+    state_.source_reopens.fetch_add(1, std::memory_order_relaxed);
+    open_ = source_.reopen();
+    if (!open_) state_.source_reopen_failures.fetch_add(1, std::memory_order_relaxed);
+    next_attempt_ns_ = monotonic_ns() + backoff_ns_;
+    backoff_ns_ = std::min(2 * backoff_ns_, options_.reopen_backoff_max_ns);
+  }
+
+  void start(std::int64_t now_ns) { frame_arrived(now_ns); }
+
+ private:
+  static constexpr std::int64_t kSleepSlice_ns = 20'000'000;  // beats between reopen attempts
+  FrameSource& source_;
+  SharedState& state_;
+  const AcquisitionOptions& options_;
+  std::int64_t last_frame_ns_ = 0;
+  std::int64_t next_attempt_ns_ = 0;
+  std::int64_t backoff_ns_;
+  bool lost_ = false;
+  bool open_ = true;
+};
+
+}  // namespace
 
 void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& state, const AcquisitionOptions& options) {
   name_this_thread("rg-acquire");
@@ -13,11 +76,18 @@ void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& st
   Frame spare;
   spare.resize(source.intrinsics().width, source.intrinsics().height);
 
+  SourceRecovery recovery(source, state, options);
+  recovery.start(monotonic_ns());  // the source has until lost_after to deliver its first frame
   DaemonFramePool::Index slot = 0;
   bool have_slot = false;
   const std::chrono::nanoseconds timeout(options.read_timeout_ns);
   while (state.running.load(std::memory_order_relaxed)) {
-    state.acquisition.beat(monotonic_ns());
+    const std::int64_t now = monotonic_ns();
+    state.acquisition.beat(now);
+    if (recovery.lost()) {
+      recovery.step(now);
+      if (!recovery.readable()) continue;
+    }
     if (!have_slot) have_slot = pool.acquire_free(slot);
     // [replay/issue 5] A recorded session waits for processing instead of losing frames.
     if (!have_slot && options.wait_for_free_slot) {
@@ -27,6 +97,7 @@ void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& st
     Frame& target = have_slot ? pool.frame(slot) : spare;
     switch (source.read(target, timeout)) {
       case ReadStatus::kFrame:
+        recovery.frame_arrived(monotonic_ns());
         state.source_fault.store(false, std::memory_order_relaxed);
         state.frames_received.fetch_add(1, std::memory_order_relaxed);
         if (have_slot && pool.publish_filled(slot)) {
@@ -37,10 +108,12 @@ void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& st
         break;
       case ReadStatus::kTimeout:
         state.source_timeouts.fetch_add(1, std::memory_order_relaxed);
+        recovery.no_frame(monotonic_ns(), false);
         break;
       case ReadStatus::kFault:
         state.source_fault.store(true, std::memory_order_relaxed);
         state.source_faults.fetch_add(1, std::memory_order_relaxed);
+        recovery.no_frame(monotonic_ns(), true);
         sleep_for_ns(options.read_timeout_ns / 10);  // a failing source must not spin
         break;
       case ReadStatus::kEnd:

@@ -2,6 +2,14 @@
 // The acquisition thread: reads frames from the source into free pool slots and hands them
 // to processing. Never allocates, locks or logs; a frame without a free slot is read into a
 // spare frame and counted as dropped, so the source is never slowed down.
+//
+// A lost source: no frame for lost_after (every read failed or timed out). It is marked lost
+// (state.source_lost; processing holds camera_fault, the publisher reports it) and reopened
+// (FrameSource::reopen) at once, then after 100 ms, 200 ms, ... doubling up to 2 s between
+// attempts, for as long as it stays lost; the thread beats between attempts. After a failed
+// reopen it is not read until the next attempt; after a successful one it is read, and the
+// first frame ends the loss (the backoff starts again from the shortest delay). The long gap
+// is a stall for processing (no_fresh_frame meanwhile; the gate re-qualifies after it).
 #include "daemon/respgated/shared_state.hpp"
 #include "drivers/frame_source.hpp"
 
@@ -14,6 +22,11 @@ struct AcquisitionOptions {
   // [replay/issue 5] Wait for a free slot instead of reading into the spare (and dropping):
   // for a recorded session, which can wait; never for a camera, which cannot.
   bool wait_for_free_slot = false;
+  // Reopen a lost source (not for a replay: its gaps are the file's, and it cannot reopen).
+  bool reopen = true;
+  std::int64_t lost_after_ns = 500'000'000;
+  std::int64_t reopen_backoff_min_ns = 100'000'000;
+  std::int64_t reopen_backoff_max_ns = 2'000'000'000;
 };
 
 void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& state, const AcquisitionOptions& options);

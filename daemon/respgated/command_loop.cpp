@@ -182,6 +182,7 @@ void run_commands(ipc::Participant& participant, CommandChannel& channel, Shared
   name_this_thread("rg-command");
   CommandServer server(participant, channel, state, options);
   while (state.running.load(std::memory_order_relaxed)) {
+    state.commands.beat(monotonic_ns());  // supervision.hpp
     try {
       server.poll(std::chrono::milliseconds(10));
     } catch (const ipc::DdsError& e) {

@@ -150,6 +150,25 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(real("daemon.couch_check_period_s", "5.0",
                      "The couch is detected again this often, off the real-time path; moved or tilted holds (couch_moved)",
                      0.5, 600.0, [](DaemonConfig& c, double v) { c.couch_check_period_s = v; }));
+    s.push_back(integer("daemon.source_lost_after_ms", "500",
+                        "No frame for this long (at least 3 frame periods): the camera is lost, holds (camera_fault) and "
+                        "is reopened, after 0.1, 0.2, 0.4 ... s, at most every 2 s",
+                        100, 60'000, [](DaemonConfig& c, std::int64_t v) { c.source_lost_after_ms = static_cast<int>(v); }));
+    s.push_back({"daemon.source_lost_restart_s", "300.0",
+                 "The camera lost this long: the systemd watchdog is no longer fed, so that systemd restarts the daemon "
+                 "(last resort; reopening goes on meanwhile); 0: never [0, or 10 .. 86400]",
+                 [](const toml::node& n, DaemonConfig& c) -> std::string {
+                   if (!n.is_number()) return "expected a number, got " + type_name(n);
+                   const double v = n.is_integer() ? static_cast<double>(n.as_integer()->get()) : n.as_floating_point()->get();
+                   if (!std::isfinite(v)) return "expected a finite number, got " + show(v);
+                   if (v != 0.0 && (v < 10.0 || v > 86400.0)) return "value " + show(v) + " is neither 0 nor inside [10, 86400]";
+                   c.source_lost_restart_s = v;
+                   return {};
+                 }});
+    s.push_back(integer("daemon.duplicate_check_ms", "2000",
+                        "At start, look this long over DDS for another respgated serving the room (it must cover discovery "
+                        "and the DDS Security handshake); one found: exit code 69, nothing started",
+                        200, 30'000, [](DaemonConfig& c, std::int64_t v) { c.duplicate_check_ms = static_cast<int>(v); }));
     // [source]
     s.push_back(choice("source.kind", "sim",
                        "Frame source: the simulated breathing phantom, or a recorded session (source.replay_file)",
@@ -210,6 +229,10 @@ const std::vector<KeySpec>& key_specs() {
                      -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.hang_after_s = v; }));
     s.push_back(real("sim.hang_duration_s", "2.0", "Fault test: how long that block lasts", 0.0, 60.0,
                      [](DaemonConfig& c, double v) { c.sim.hang_duration_s = v; }));
+    s.push_back(path_key("sim.unplug_file",
+                         "Test and commissioning aid: while this file exists the simulated camera is unplugged (reads fail, "
+                         "reopening fails); once it is removed a reopen succeeds. Empty: never",
+                         [](DaemonConfig& c, const std::string& v) { c.sim.unplug_file = v; }));
     s.push_back(real("sim.cough_at_s", "-1.0", "Event: the patient coughs at this session time (negative: never)", -1.0, 1e7,
                      [](DaemonConfig& c, double v) { c.sim.cough_at_s = v; }));
     s.push_back(real("sim.cough_mm", "12.0", "Event: how far the surface jumps in the cough", 0.0, 50.0,

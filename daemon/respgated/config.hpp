@@ -26,6 +26,9 @@ struct DaemonConfig {
   double frame_timeout_periods = 1.5;
   int status_period_ms = 1000;
   double couch_check_period_s = 5.0;  // the couch re-check, off the real-time path
+  int source_lost_after_ms = 500;      // no frame for this long: the source is lost and reopened
+  double source_lost_restart_s = 300.0;  // lost this long: the systemd watchdog is not fed (0: never)
+  int duplicate_check_ms = 2000;       // at start: how long to look for another daemon of the room
   std::string source_kind = "sim";
   PhantomConfig sim;
   PipelineConfig pipeline;

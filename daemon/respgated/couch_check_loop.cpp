@@ -11,6 +11,7 @@ void run_couch_check(CouchMonitor& monitor, SnapshotPool& snapshots, SharedState
   name_this_thread("rg-couch");
   bool reported_moved = false;
   while (state.running.load(std::memory_order_relaxed)) {
+    state.couch_check.beat(monotonic_ns());  // supervision.hpp
     SnapshotPool::Index slot = 0;
     if (!snapshots.take_filled(slot)) {
       sleep_for_ns(50'000'000);

@@ -6,9 +6,11 @@
 //   ring] -> command thread -> DDS CommandAck                     [commands/issue 4]
 //   publisher -> [record ring] -> recorder -> session file; processing -> [record frame pool]
 //   -> recorder (frames, when recorded)                            [recording/issue 5]
-//   main thread: signals, systemd notify/watchdog, duration
+//   main thread: signals, systemd notify/watchdog (fed only while every thread beats:
+//   supervision.hpp), duration
 #include <csignal>
 #include <cstdio>
+#include <future>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -24,10 +26,12 @@
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/couch_check_loop.hpp"
+#include "daemon/respgated/duplicate_daemon.hpp"
 #include "daemon/respgated/processing_loop.hpp"
 #include "daemon/respgated/publisher_loop.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "daemon/respgated/recorder_loop.hpp"  // [recording/issue 5]
+#include "daemon/respgated/supervision.hpp"
 #include "drivers/replay/replay_source.hpp"     // [replay/issue 5]
 #include "drivers/sim/sim_phantom.hpp"
 #include "ipc/dds_error.hpp"
@@ -103,6 +107,33 @@ respgate::recording::SessionHeader session_header(const respgate::DaemonConfig& 
   return h;
 }
 
+// Every thread's heartbeat under supervision, from now on (before the threads start).
+void watch_threads(respgate::ThreadSupervisor& supervisor, respgate::SharedState& state, std::int64_t period_ns, bool recorder,
+                   bool couch_check) {
+  using respgate::WatchedThread;
+  const respgate::WatchTimeouts t = respgate::watch_timeouts(period_ns);
+  const std::int64_t now = respgate::monotonic_ns();
+  for (auto* beat : {&state.acquisition, &state.processing, &state.publisher, &state.commands, &state.recorder,
+                     &state.couch_check})
+    beat->beat(now);
+  supervisor.watch(WatchedThread::kAcquisition, state.acquisition, t.acquisition_ns);
+  supervisor.watch(WatchedThread::kProcessing, state.processing, t.processing_ns);
+  supervisor.watch(WatchedThread::kPublisher, state.publisher, t.publisher_ns);
+  supervisor.watch(WatchedThread::kCommands, state.commands, t.commands_ns);
+  if (recorder) supervisor.watch(WatchedThread::kRecorder, state.recorder, t.recorder_ns);
+  if (couch_check) supervisor.watch(WatchedThread::kCouchCheck, state.couch_check, t.couch_check_ns);
+}
+
+// The room is served already: by a process on this host holding the room's lock file, or by
+// a daemon seen over DDS. The message says what to do.
+int refuse_served_room(const std::string& room, const std::string& by) {
+  spdlog::critical("room {} is served already by {}; not starting (exit code {}). Stop the other respgated first, or "
+                   "give this one the room it is meant for (daemon.room_id).",
+                   room, by, respgate::kExitRoomServed);
+  spdlog::shutdown();
+  return respgate::kExitRoomServed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -126,6 +157,10 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   std::string record_dir;
   app.add_option("--record-dir", record_dir, "Record the session into this directory (recording.directory)");
+  bool skip_duplicate_check = false;
+  app.add_flag("--skip-duplicate-check", skip_duplicate_check,
+               "Tests only: start without looking for another respgated of the room, neither the lock file nor over "
+               "DDS (simulated or replayed source only)");
   CLI11_PARSE(app, argc, argv);
 
   if (print_config) {
@@ -152,6 +187,8 @@ int main(int argc, char** argv) {
       loaded.config.arm_at_start = true;
     }
   }
+  if (loaded.ok() && skip_duplicate_check && loaded.config.source_kind != "sim" && loaded.config.source_kind != "replay")
+    loaded.errors.push_back({"--skip-duplicate-check", "allowed only with the simulated or replayed source"});
   if (!loaded.ok()) {
     std::cerr << loaded.describe_errors(config_path.empty() ? "<built-in>" : config_path);
     std::cerr << "respgated: configuration refused; nothing started\n";
@@ -184,7 +221,27 @@ int main(int argc, char** argv) {
     if (const std::string err = lock_memory(); !err.empty()) spdlog::warn("mlockall refused ({}); memory is not locked", err);
   }
 
+  // One daemon per room on this host: the lock is held until the process ends.
+  std::unique_ptr<RoomLock> room_lock;
+  if (const std::string dir = room_lock_directory(); !dir.empty() && !skip_duplicate_check) {
+    room_lock = std::make_unique<RoomLock>(dir, cfg.room_id);
+    if (room_lock->busy())
+      return refuse_served_room(cfg.room_id, "another process on this host (lock file " + room_lock->path() +
+                                                 (room_lock->holder_pid() > 0 ? ", pid " + std::to_string(room_lock->holder_pid()) : "") + ")");
+    if (!room_lock->held())
+      spdlog::warn("room lock file {}: {}; only the DDS check guards against a second daemon", room_lock->path(), room_lock->error());
+  }
+
   try {
+    // The participant is created on the main (non-real-time) thread: Cyclone's own threads
+    // inherit its scheduling. First of all, so that the search for another daemon of the room
+    // (discovery takes a while) runs while the source and pipeline are built.
+    ipc::Participant participant;
+    std::future<ServingDaemon> serving;
+    if (!skip_duplicate_check)
+      serving = std::async(std::launch::async, [&] {
+        return find_serving_daemon(participant, cfg.room_id, std::chrono::milliseconds(cfg.duplicate_check_ms));
+      });
     auto source = make_source(cfg);
     const bool replay = cfg.source_kind == "replay";
     const double frame_rate_hz = source->frame_rate_hz();
@@ -229,9 +286,15 @@ int main(int argc, char** argv) {
     const bool recording_on = !record_dir_path.empty();
     std::atomic<bool> recorder_stop{false};
 
-    // The participant is created on the main (non-real-time) thread: Cyclone's own threads
-    // inherit its scheduling.
-    ipc::Participant participant;
+    if (serving.valid()) {
+      const ServingDaemon other = serving.get();
+      if (other.found)
+        return refuse_served_room(cfg.room_id, "another respgated seen over DDS (participant " + other.participant +
+                                                   ", version " + other.version + ", " + other.state + ", source: " +
+                                                   other.source + ")");
+    } else {
+      spdlog::warn("--skip-duplicate-check: not looking for another respgated of room {} at start (tests only)", cfg.room_id);
+    }
 
     PublisherOptions pub_options;
     pub_options.room_id = cfg.room_id;
@@ -242,7 +305,6 @@ int main(int argc, char** argv) {
     pub_options.version = RESPGATE_VERSION;
     pub_options.frame_period_ns = period_ns;
     pub_options.status_period_ns = static_cast<std::int64_t>(cfg.status_period_ms) * 1'000'000;
-    pub_options.heartbeat_timeout_ns = std::max<std::int64_t>(10 * period_ns, 500'000'000);
     pub_options.record = recording_on ? record_ring.get() : nullptr;  // [recording/issue 5]
     pub_options.recording_file = recording_path;
 
@@ -270,13 +332,17 @@ int main(int argc, char** argv) {
     acq_options.rt_priority = cfg.rt_priority;
     acq_options.read_timeout_ns = 2 * period_ns;
     acq_options.wait_for_free_slot = replay;  // [replay/issue 5]
+    acq_options.reopen = !replay;
+    acq_options.lost_after_ns = std::max<std::int64_t>(static_cast<std::int64_t>(cfg.source_lost_after_ms) * 1'000'000, 3 * period_ns);
+    const auto lost_restart_ns = static_cast<std::int64_t>(cfg.source_lost_restart_s * 1e9);  // 0: never
 
     spdlog::info("respgated {} room {}: {}; gate on {}.{} window [{}, {}], {}", RESPGATE_VERSION, cfg.room_id,
                  source->describe(), cfg.gate_region, pub_options.gating_quantity, cfg.pipeline.gate.window_lower,
                  cfg.pipeline.gate.window_upper, cfg.arm_at_start ? "ARMED at start (simulation)" : "not armed");
 
-    state.processing.beat(monotonic_ns());
-    state.acquisition.beat(monotonic_ns());
+    ThreadSupervisor supervisor;
+    watch_threads(supervisor, state, period_ns, recording_on, !replay);
+    pub_options.supervisor = &supervisor;
     std::thread publisher([&] { run_publisher(participant, *results, *timings, state, health, pub_options); });
     std::thread processing(
         [&] { run_processing(*pipeline, *pool, *results, *timings, *snapshots, *command_channel, state, proc_options); });
@@ -298,6 +364,8 @@ int main(int argc, char** argv) {
     std::int64_t last_ping_ns = 0;
     bool ready = false, rt_reported = false;
     bool geometry_reported = false;
+    bool lost_restart_reported = false;
+    bool publisher_late = false;  // the publisher reports the other threads; main reports it
     while (true) {
       timespec wait{0, 50'000'000};
       const int sig = sigtimedwait(&signals, nullptr, &wait);
@@ -329,8 +397,30 @@ int main(int argc, char** argv) {
         geometry_reported = true;
         spdlog::info("couch and patient found; regions frozen");
       }
-      // The systemd watchdog supervises the data path: no ping while it is unhealthy.
-      if (watchdog && health.healthy.load() && now - last_ping_ns >= static_cast<std::int64_t>(watchdog_usec) * 500) {
+      // The systemd watchdog is fed only while every thread beats and decisions flow, and not
+      // once the camera has been lost for source_lost_restart_s: then systemd restarts the
+      // daemon, the last resort (the unit's comments).
+      const LateMask late = supervisor.late(now);
+      const bool threads_beat = late == 0;
+      if (const bool p = (late & late_bit(WatchedThread::kPublisher)) != 0; p != publisher_late) {
+        if (p)
+          spdlog::error("watchdog: the publisher thread missed its heartbeat ({} ms); the systemd watchdog is not fed",
+                        supervisor.timeout_ns(WatchedThread::kPublisher) / 1'000'000);
+        else
+          spdlog::warn("watchdog: the publisher thread beats again");
+        publisher_late = p;
+      }
+      const bool decisions_fresh = now - state.last_decision_published_ns.load() < 3 * period_ns;
+      const bool camera_given_up = lost_restart_ns > 0 && state.source_lost.load() &&
+                                   now - state.last_frame_ns.load() > lost_restart_ns;
+      if (camera_given_up && !lost_restart_reported) {
+        spdlog::critical("camera: no frame for {} s (daemon.source_lost_restart_s){}", lost_restart_ns / 1'000'000'000,
+                         watchdog ? "; the systemd watchdog is no longer fed: systemd restarts respgated (last resort)"
+                                  : "; not under a systemd watchdog: reopening goes on");
+      }
+      lost_restart_reported = camera_given_up;
+      if (watchdog && threads_beat && decisions_fresh && !camera_given_up &&
+          now - last_ping_ns >= static_cast<std::int64_t>(watchdog_usec) * 500) {
         sd_notify(0, "WATCHDOG=1");
         last_ping_ns = now;
       }

@@ -28,6 +28,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
   // [recording/issue 5] Reasons the daemon adds to every decision of its own.
   const auto daemon_reasons = [&]() -> HoldMask {
     HoldMask m = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
+    m |= state.external_holds.load(std::memory_order_relaxed);  // watchdog, duplicate_daemon
     if (options.audit_required && !state.recording_healthy.load(std::memory_order_relaxed)) m |= kHoldRecordingFailed;
     return m;
   };

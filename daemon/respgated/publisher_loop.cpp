@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/dds_messages.hpp"
+#include "daemon/respgated/duplicate_daemon.hpp"
+#include "daemon/respgated/health_report.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/qos.hpp"
@@ -109,6 +112,7 @@ class Publisher {
     }
     s.hold_reasons = state_.last_hold_reasons.load();
     s.realtime_scheduling = state_.realtime_acquisition.load() && state_.realtime_processing.load();
+    s.source_reopens = state_.source_reopens.load();
     // [recording/issue 5]
     static constexpr const char* kRecordingNames[] = {"off", "ok", "failed"};
     const int recording = std::clamp(state_.recording.load(), 0, 2);
@@ -155,13 +159,25 @@ class Publisher {
 
 }  // namespace
 
+// Sets or clears bits of the reasons processing adds to its decisions.
+void set_external_hold(SharedState& state, HoldMask bits, bool on) {
+  if (on)
+    state.external_holds.fetch_or(bits, std::memory_order_relaxed);
+  else
+    state.external_holds.fetch_and(~bits, std::memory_order_relaxed);
+}
+
 void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRing& timings, SharedState& state,
                    PublisherHealth& health, const PublisherOptions& options) {
   name_this_thread("rg-publish");
   Publisher pub(participant, state, options);
+  std::unique_ptr<DuplicateWatch> duplicates;
+  if (options.watch_duplicates)
+    duplicates = std::make_unique<DuplicateWatch>(participant, options.room_id, options.duplicate_release_ns);
+  HealthReport report(state, options.supervisor);
+  constexpr LateMask kRealtimeThreads = late_bit(WatchedThread::kAcquisition) | late_bit(WatchedThread::kProcessing);
   std::int64_t next_status_ns = monotonic_ns();
   std::int64_t last_watchdog_hold_ns = 0;
-  bool watchdog_tripped = false;
   FrameResult r;
   while (state.running.load(std::memory_order_relaxed)) {
     std::int64_t now = monotonic_ns();
@@ -171,19 +187,24 @@ void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRin
       health.first_decision.store(true);
     }
     now = monotonic_ns();
-    const bool stale = now - state.processing.last_ns.load() > options.heartbeat_timeout_ns ||
-                       now - state.acquisition.last_ns.load() > options.heartbeat_timeout_ns;
-    if (stale && now - last_watchdog_hold_ns >= options.frame_period_ns) {
-      if (!watchdog_tripped) spdlog::error("watchdog: a real-time thread missed its heartbeat; holding the beam");
-      pub.publish_hold(kHoldWatchdog, now);
+    const LateMask late = options.supervisor ? options.supervisor->late(now, late_bit(WatchedThread::kPublisher)) : 0;
+    set_external_hold(state, kHoldWatchdog, late != 0);
+    bool duplicate = false;
+    try {
+      duplicate = duplicates && duplicates->poll(now);
+    } catch (const ipc::DdsError& e) {
+      spdlog::error("watching for another daemon's decisions: {}", e.what());
+    }
+    set_external_hold(state, kHoldDuplicateDaemon, duplicate);
+    report.update(now, late, duplicate, duplicates ? duplicates->other_participant() : std::string());
+    // A stuck real-time thread may leave processing without decisions: hold from here too.
+    if ((late & kRealtimeThreads) != 0 && now - last_watchdog_hold_ns >= options.frame_period_ns) {
+      pub.publish_hold(kHoldWatchdog | state.external_holds.load(std::memory_order_relaxed), now);
       last_watchdog_hold_ns = now;
     }
-    watchdog_tripped = stale;
-    const bool decisions_fresh = now - state.last_decision_published_ns.load() < 3 * options.frame_period_ns;
-    health.healthy.store(!stale && decisions_fresh);
     pub.collect_timings(timings);
     if (now >= next_status_ns) {
-      pub.publish_status(now, stale ? "degraded" : "running");
+      pub.publish_status(now, report.degraded() ? "degraded" : "running");
       next_status_ns += options.status_period_ns;
       if (next_status_ns < now) next_status_ns = now + options.status_period_ns;
     }

@@ -1,13 +1,16 @@
 #pragma once
 // The publisher thread (not real-time): drains the result ring into DDS (a GatingDecision
 // and a RespiratorySample per frame), publishes DaemonStatus periodically, and supervises the
-// real-time threads: a missed heartbeat publishes HOLD (watchdog) on its own and marks the
-// pipeline unhealthy, which stops the systemd watchdog pings.
+// other threads (supervision.hpp): a late thread holds the beam (watchdog: processing adds the
+// bit to its decisions; a late real-time thread makes the publisher publish HOLD on its own as
+// well). It also watches for another daemon's decisions for the room (duplicate_daemon.hpp),
+// and reports faults once, when they start and end (health_report.hpp).
 #include <atomic>
 #include <string>
 #include <vector>
 
 #include "daemon/respgated/shared_state.hpp"
+#include "daemon/respgated/supervision.hpp"
 #include "ipc/participant.hpp"
 
 namespace respgate {
@@ -21,14 +24,17 @@ struct PublisherOptions {
   std::string version;
   std::int64_t frame_period_ns = 50'000'000;
   std::int64_t status_period_ns = 1'000'000'000;
-  std::int64_t heartbeat_timeout_ns = 500'000'000;
+  const ThreadSupervisor* supervisor = nullptr;  // null: nothing supervised (tests)
+  // Another participant's decisions for the room hold the beam (duplicate_daemon) until this
+  // long after the newest one.
+  bool watch_duplicates = true;
+  std::int64_t duplicate_release_ns = 2'000'000'000;
   // [recording/issue 5] Every decision published also goes to the recorder (null: none).
   RecordDecisionRing* record = nullptr;
   std::string recording_file;  // for DaemonStatus
 };
 
 struct PublisherHealth {
-  std::atomic<bool> healthy{false};        // fresh decisions are flowing and heartbeats are on time
   std::atomic<bool> first_decision{false}; // at least one decision published (READY)
 };
 

@@ -272,6 +272,7 @@ void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePo
   Recorder recorder(sink, decisions, frames, state, options);
   while (!stop.load(std::memory_order_acquire)) {
     const std::int64_t now = monotonic_ns();
+    state.recorder.beat(now);  // supervision.hpp
     recorder.drain(now);
     recorder.flush(now, false);
     recorder.update_health(now);

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "core/frame_pool.hpp"
+#include "core/hold_reasons.hpp"
 #include "core/pipeline.hpp"
 #include "core/plane_fit.hpp"
 #include "core/spsc_ring.hpp"
@@ -36,7 +37,21 @@ struct SharedState {
   std::atomic<bool> realtime_acquisition{false};
   std::atomic<bool> realtime_processing{false};
 
-  Heartbeat acquisition, processing, publisher;
+  // Every long-running thread beats at the top of its loop; supervision.hpp says how late
+  // each may be. recorder and couch_check beat only when those threads run.
+  Heartbeat acquisition, processing, publisher, commands, recorder, couch_check;
+  // Reasons the non-real-time threads add to every decision processing makes: watchdog (a
+  // thread missed its beat, set by the publisher's supervision) and duplicate_daemon (another
+  // respgated decides for this room). Set and cleared with fetch_or / fetch_and.
+  std::atomic<HoldMask> external_holds{0};
+
+  // The source is lost: no frame for the lost timeout, reads failing or timing out. The
+  // acquisition thread reopens it with a backoff; source_fault stays set until a frame comes.
+  std::atomic<bool> source_lost{false};
+  std::atomic<bool> source_lost_by_fault{false};  // lost with failing reads (else: silent)
+  std::atomic<std::int64_t> last_frame_ns{0};     // monotonic, when the newest frame was read
+  std::atomic<std::uint64_t> source_reopens{0};   // reopen attempts, successful or not
+  std::atomic<std::uint64_t> source_reopen_failures{0};
 
   std::atomic<std::uint64_t> frames_received{0};
   std::atomic<std::uint64_t> frames_dropped{0};     // no free slot: processing fell behind

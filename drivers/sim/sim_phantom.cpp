@@ -11,6 +11,9 @@
 #include <optional>
 #include <random>
 #include <stdexcept>
+#include <thread>
+
+#include <unistd.h>
 
 #include "core/ray_table.hpp"
 #include "core/tof_decode.hpp"
@@ -211,6 +214,9 @@ std::uint16_t quantise(double value, double scale) {
 
 struct SimPhantom::Impl {
   explicit Impl(const PhantomConfig& c);
+  ~Impl();
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
   // Construction.
   void build_static_scene();
@@ -271,6 +277,13 @@ struct SimPhantom::Impl {
   bool stopped = false;
   std::atomic<int> injected{static_cast<int>(Fault::kNone)};
   bool hung = false;  // the hang fault has happened
+  // The unplug aid: the watcher mirrors whether cfg.unplug_file exists (so that read() makes
+  // no system call for it); closed: unplugged since the last successful reopen.
+  std::atomic<bool> unplugged{false};
+  std::atomic<bool> stop_watcher{false};
+  std::thread watcher;
+  bool closed = false;
+  void watch_unplug_file();
   std::vector<double> down_share;  // per pixel: cosine between its ray and straight down
   double couch_shift_now_mm = 0.0;
   // A cough: up to cough_mm in the first fifth of cough_duration_s (abrupt, as a cough is),
@@ -308,6 +321,25 @@ SimPhantom::Impl::Impl(const PhantomConfig& c)
       period_ns(static_cast<std::int64_t>(std::llround(1e9 / c.frame_rate_hz))) {
   setup_raw_and_bias();
   build_static_scene();
+  if (!cfg.unplug_file.empty()) {
+    unplugged.store(access(cfg.unplug_file.c_str(), F_OK) == 0);
+    watcher = std::thread([this] { watch_unplug_file(); });
+  }
+}
+
+SimPhantom::Impl::~Impl() {
+  stop_watcher.store(true);
+  if (watcher.joinable()) watcher.join();
+}
+
+// Off the acquisition thread: the file is looked at here, every 20 ms, and read() only
+// loads the flag.
+void SimPhantom::Impl::watch_unplug_file() {
+  constexpr std::int64_t kPoll_ns = 20'000'000;
+  while (!stop_watcher.load()) {
+    unplugged.store(access(cfg.unplug_file.c_str(), F_OK) == 0);
+    sleep_until_ns(monotonic_ns() + kPoll_ns);
+  }
 }
 
 // f(t) = height of the ray point above the body surface; <= 0 once the ray is inside.
@@ -653,6 +685,19 @@ std::string SimPhantom::describe() const {
   return d;
 }
 
+bool SimPhantom::reopen() {
+  Impl& s = *impl_;
+  if (!s.cfg.unplug_file.empty() && access(s.cfg.unplug_file.c_str(), F_OK) == 0) {
+    s.unplugged.store(true);
+    s.closed = true;
+    return false;  // no such device
+  }
+  s.unplugged.store(false);
+  s.closed = false;
+  s.next_due_ns = 0;  // a new stream: its first frame at once
+  return true;
+}
+
 void SimPhantom::inject_fault(Fault f) { impl_->injected.store(static_cast<int>(f), std::memory_order_relaxed); }
 
 ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
@@ -661,6 +706,8 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
   if (out.width != s.cfg.width || out.height != s.cfg.height || out.depth.size() != n || out.amplitude.size() != n)
     return ReadStatus::kFault;
 
+  if (s.unplugged.load(std::memory_order_relaxed)) s.closed = true;
+  if (s.closed) return ReadStatus::kFault;  // the device is gone: fails at once, until reopened
   const std::int64_t now_ns = monotonic_ns();
   const std::int64_t give_up_ns = now_ns + clamp_timeout_ns(timeout);
   const std::uint64_t seq = s.last_seq + 1;

@@ -104,6 +104,10 @@ struct PhantomConfig {
   double garbage_after_s = -1.0;  // frames become garbage (random depth and amplitude)
   double hang_after_s = -1.0;     // read() blocks once for hang_duration_s, ignoring its timeout
   double hang_duration_s = 2.0;   //   (a driver stuck inside a USB call: the watchdog's case)
+  // Test and commissioning aid, controlled from outside the process: while this file exists
+  // the camera is unplugged (see read() and reopen()); "" = never. Any process that may create
+  // the file can take the simulated camera away: a fault-test and commissioning tool only.
+  std::string unplug_file;
   // events in the patient's breathing and the room (session time; negative = never)
   double cough_at_s = -1.0;        // a cough: both halves jump up by cough_mm and back
   double cough_mm = 12.0;
@@ -157,7 +161,15 @@ class SimPhantom final : public FrameSource {
   // drift); behind by more than 1 s (a stall), the schedule restarts instead of bursting.
   // capture_ns is CLOCK_MONOTONIC of the frame's slot in the schedule (a frame delivered late
   // keeps it), or of the render without pacing; seq counts 1, 2, 3, ...
+  // Unplugged (unplug_file exists; a watcher thread looks every 20 ms): kFault at once, and
+  // for every read after it until a reopen() succeeds, as an unplugged USB camera's handle
+  // fails (LIBUSB_ERROR_NO_DEVICE) even after the cable is back.
   ReadStatus read(Frame& out, std::chrono::nanoseconds timeout) override;
+  // Fails while unplug_file exists; otherwise the stream starts again: the next read delivers
+  // the next frame at once and the schedule restarts from it (seq and session time go on
+  // where they stopped). A stop fault (stop_after_s, kStop) is not undone: that camera stays
+  // silent, reopened or not.
+  bool reopen() override;
 
   // Runtime fault injection, callable from any thread. kStop is permanent (the camera is
   // gone); kGarbage lasts until inject_fault(kNone).

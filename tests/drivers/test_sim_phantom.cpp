@@ -8,7 +8,10 @@
 #include <memory>
 #include <new>
 #include <numeric>
+#include <thread>
 #include <vector>
+
+#include <unistd.h>
 
 #include <Eigen/Eigenvalues>
 #include <catch2/catch.hpp>
@@ -399,6 +402,43 @@ TEST_CASE("stop fault: timeouts for ever", "[sim][fault]") {
     src.inject_fault(SimPhantom::Fault::kNone);
     CHECK(src.read(f, 5ms) == ReadStatus::kTimeout);
   }
+}
+
+TEST_CASE("unplug file: faults while it exists, reopen fails until it is removed", "[sim][fault]") {
+  PhantomConfig c = fast_config();
+  c.width = c.height = 32;
+  c.unplug_file = "/tmp/respgate-test-sim-unplug-" + std::to_string(getpid());
+  std::remove(c.unplug_file.c_str());
+  SimPhantom src(c);
+  Frame f = make_frame(src);
+  read_ok(src, f);
+  read_ok(src, f);
+  CHECK(src.reopen());  // plugged in: a reopen succeeds, frames go on
+  read_ok(src, f);
+  CHECK(f.seq == 3);
+
+  std::FILE* unplug = std::fopen(c.unplug_file.c_str(), "w");
+  REQUIRE(unplug);
+  std::fclose(unplug);
+  // The watcher looks every 20 ms.
+  ReadStatus st = ReadStatus::kFrame;
+  for (int k = 0; k < 100 && st == ReadStatus::kFrame; ++k) {
+    st = src.read(f, 1s);
+    if (st == ReadStatus::kFrame) std::this_thread::sleep_for(5ms);
+  }
+  CHECK(st == ReadStatus::kFault);
+  const std::uint64_t last_seq = f.seq;
+  CHECK(src.read(f, 1s) == ReadStatus::kFault);
+  CHECK_FALSE(src.reopen());
+  CHECK(src.read(f, 1s) == ReadStatus::kFault);
+
+  std::remove(c.unplug_file.c_str());
+  // The handle stays dead after the cable is back, until the source is reopened.
+  std::this_thread::sleep_for(60ms);
+  CHECK(src.read(f, 1s) == ReadStatus::kFault);
+  CHECK(src.reopen());
+  read_ok(src, f);
+  CHECK(f.seq == last_seq + 1);
 }
 
 TEST_CASE("garbage fault: random frames, truth still valid", "[sim][fault]") {

@@ -8,8 +8,16 @@ respgate_add_test(test_daemon_config SOURCES test_daemon_config.cpp
 add_dependencies(test_daemon_config respgated)
 
 respgate_add_test(test_watchdog SOURCES test_watchdog.cpp
-  LIBS respgate_ipc respgate_core TIMEOUT 120 LABELS integration)
+  LIBS respgate_ipc respgate_core TIMEOUT 240 LABELS integration)
 add_dependencies(test_watchdog respgated)
+
+respgate_add_test(test_camera_lost SOURCES test_camera_lost.cpp
+  LIBS respgate_ipc respgate_core TIMEOUT 180 LABELS integration)
+add_dependencies(test_camera_lost respgated)
+
+respgate_add_test(test_duplicate_daemon SOURCES test_duplicate_daemon.cpp
+  LIBS respgate_ipc respgate_core TIMEOUT 120 LABELS integration)
+add_dependencies(test_duplicate_daemon respgated)
 
 respgate_add_test(test_linac_client SOURCES test_linac_client.cpp LIBS respgate_core TIMEOUT 90 LABELS integration)
 add_dependencies(test_linac_client respgated respgate-linac)

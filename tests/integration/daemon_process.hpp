@@ -100,11 +100,21 @@ class ChildProcess {
     exited_ = true;
     return -1;
   }
+  // Exit status if it has exited, -1 while it runs (never kills it).
+  int poll_exit() {
+    if (exited_) return exit_status_;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) != pid_) return -1;
+    exited_ = true;
+    exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return exit_status_;
+  }
   [[nodiscard]] std::string log() const { return read_file(log_path_); }
 
  private:
   pid_t pid_ = -1;
   bool exited_ = false;
+  int exit_status_ = -1;
   std::string log_path_;
 };
 
