@@ -321,6 +321,7 @@ void run_commands(ipc::Participant& participant, CommandChannel& channel, Shared
   name_this_thread("rg-command");
   CommandServer server(participant, channel, state, options);
   while (state.running.load(std::memory_order_relaxed)) {
+    state.commands.beat(monotonic_ns());  // supervision.hpp
     try {
       // Short waits: acks waiting for their issuer's reader are looked at between them.
       server.poll(std::chrono::milliseconds(10));
