@@ -53,3 +53,6 @@ respgate_add_test(test_command_flood SOURCES test_command_flood.cpp
   LIBS respgate_ipc respgate_core Threads::Threads TIMEOUT 180 LABELS integration)
 add_dependencies(test_command_flood respgated respgatectl)
 set_tests_properties(test_command_flood PROPERTIES RUN_SERIAL TRUE)
+respgate_add_test(test_command_replay SOURCES test_command_replay.cpp
+  LIBS respgate_ipc respgate_test_sessions respgate_core TIMEOUT 240 LABELS integration)
+add_dependencies(test_command_replay respgated respgatectl)

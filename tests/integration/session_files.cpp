@@ -22,6 +22,7 @@ EventRecord parse_event_record(std::string_view text) {
   const nlohmann::json j = nlohmann::json::parse(text);
   EventRecord e;
   e.kind = j.value("kind", "");
+  e.json = std::string(text);
   for (const auto& [key, value] : j.items())
     if (value.is_number_unsigned()) e.counters[key] = value.get<std::uint64_t>();
   return e;

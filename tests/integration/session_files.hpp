@@ -59,6 +59,7 @@ struct SignalRecord {
 // An EVENT record: its kind and its numeric fields (session_end's counters).
 struct EventRecord {
   std::string kind;
+  std::string json;  // the whole record
   std::map<std::string, std::uint64_t> counters;
   [[nodiscard]] std::uint64_t counter(const std::string& name) const {
     const auto it = counters.find(name);
