@@ -200,9 +200,9 @@ class Recorder {
     if (sink_->write(buffer_.data(), buffer_.size(), error)) state_.recording_bytes.fetch_add(buffer_.size());
   }
 
-  [[nodiscard]] bool idle() const {
-    return decisions_.empty() && frame_slots_.empty() && seq_commands_.empty() && other_commands_.empty();
-  }
+  [[nodiscard]] bool idle() const { return !busy() && seq_commands_.empty(); }
+  // Something to write now (a command due before a frame whose decision has not come yet is not).
+  [[nodiscard]] bool busy() const { return !decisions_.empty() || !frame_slots_.empty() || !other_commands_.empty(); }
   [[nodiscard]] std::size_t waiting() const { return decisions_.size(); }
 
  private:
@@ -320,7 +320,7 @@ void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePo
     recorder.drain(now);
     recorder.flush(now, false);
     recorder.update_health(now);
-    if (recorder.idle()) sleep_for_ns(5'000'000);
+    if (!recorder.busy()) sleep_for_ns(5'000'000);
   }
   // Everything left (the publisher's last decisions are in by now); a failing disk gets a few
   // retries, bounded.

@@ -173,16 +173,17 @@ TEST_CASE("a session whose window and surrogate were changed by command replays 
   INFO(test::read_file(csv_path + ".log"));
   const test::Csv csv = test::read_csv(csv_path);
   compare(recorded, csv, "respgatectl replay");
-  // Not a replay that ignored them: the commanded windows are in the rows, and the beam came on.
-  const int lower = csv.column("window_lower"), beam = csv.column("beam_enable");
+  // Not a replay that ignored them: the commanded window is in the rows, and the gate was armed
+  // (the file says the session started disarmed: only the recorded arm can have armed it).
+  const int lower = csv.column("window_lower"), hold = csv.column("hold_reasons");
   REQUIRE(lower >= 0);
-  bool saw_window = false, saw_beam = false;
+  bool saw_window = false, saw_armed = false;
   for (const auto& row : csv.rows) {
     saw_window = saw_window || row[static_cast<std::size_t>(lower)] == "-0.5";
-    saw_beam = saw_beam || row[static_cast<std::size_t>(beam)] == "1";
+    saw_armed = saw_armed || (std::stoul(row[static_cast<std::size_t>(hold)]) & kHoldNotArmed) == 0;
   }
   CHECK(saw_window);
-  CHECK(saw_beam);
+  CHECK(saw_armed);
 
   // respgated --replay of the same file, as fast as it goes: it records what it decided.
   const std::string replay_dir = test::temp_path("creplay-rec2");
