@@ -42,6 +42,7 @@ void print_status(const respgate_v1_DaemonStatus& s) {
   std::printf("  frame rate           %.2f Hz\n", s.frame_rate_hz);
   std::printf("  frames received      %llu\n", static_cast<unsigned long long>(s.frames_received));
   std::printf("  frames dropped       %llu\n", static_cast<unsigned long long>(s.frames_dropped));
+  std::printf("  source reopens       %llu\n", static_cast<unsigned long long>(s.source_reopens));
   std::printf("  decisions published  %llu\n",
               static_cast<unsigned long long>(s.decisions_published));
   std::printf("  samples dropped      %llu\n", static_cast<unsigned long long>(s.samples_dropped));

@@ -385,7 +385,7 @@ int main(int argc, char** argv) {
       if (!ready && health.first_decision.load()) {
         ready = true;
         sd_notify(0, "READY=1\nSTATUS=gating");
-        spdlog::info("ready: frames flowing, decisions published");
+        spdlog::info("ready: decisions published");
       }
       if (!rt_reported && now - start_ns > 500'000'000) {
         rt_reported = true;
