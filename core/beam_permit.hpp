@@ -1,15 +1,34 @@
 #pragma once
 // The LINAC side's beam permit, a state machine of its own (respgate-linac uses it).
 //
+// Writers. Every DDS writer that delivered a decision for this room is tracked on its own
+// (its publication handle): its liveliness (on_writer_alive, from per-writer liveliness
+// events) and the receive time of its newest decision (its own deadline). Writers that never
+// wrote for this room (other rooms' daemons) are not tracked at all, so they can neither mask
+// nor disturb anything. One writer is adopted as the room's daemon: the first one, and later a
+// new one (a restarted daemon) only once the adopted one is gone (not alive, or silent for the
+// deadline). A decision from any other writer of the room is refused, and while such a writer
+// is alive and has written within the deadline the permit is off (conflict): a second writer
+// for the room holds and never keeps the permit on.
+//
 // The permit is on only while all of these hold:
-//   - the newest accepted decision enables the beam (beam_enable and an empty hold mask);
-//   - it was received less than deadline_ns ago (receive time: the daemon's clock may be on
-//     another host);
-//   - its writer is alive (DDS liveliness) and is the only writer of the room.
-// A decision is accepted only if its decision_seq is greater than the last accepted one of the
-// same writer: duplicates and out-of-order samples never turn the permit on. A new writer (a
-// restarted daemon) is adopted once the old one is gone (not alive, or silent past the
-// deadline); while two writers speak at once the permit is off (conflict).
+//   - no other live writer of the room wrote within the deadline (no conflict);
+//   - the adopted writer is alive and its newest accepted decision was received less than
+//     deadline_ns ago (receive time: the daemon's clock may be on another host);
+//   - that decision enables the beam (beam_enable and an empty hold mask);
+//   - it reports the gate qualified after the requalification barrier
+//     (qualified_since_seq > barrier, see core/qualification.hpp). The barrier is the
+//     decision_seq of the last decision accepted before a silence: when a decision of the
+//     adopted writer arrives deadline_ns or more after the previous one, or after its
+//     liveliness was lost, the barrier becomes that previous decision's seq S, so the beam
+//     comes back only once the daemon's gate has seen a complete regular cycle after S. For a
+//     newly adopted writer the barrier is its first accepted decision_seq.
+// Decisions of the adopted writer are accepted only with a decision_seq greater than the last
+// accepted one: duplicates and out-of-order samples never turn the permit on.
+// Pure computation, fixed-size (at most kMaxWriters writers are tracked; the one heard of
+// longest ago is forgotten first, never the adopted one).
+#include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "core/hold_reasons.hpp"
@@ -23,6 +42,7 @@ struct PermitConfig {
 struct DecisionEvent {
   std::uint64_t writer = 0;  // identifies the writer (the DDS publication handle)
   std::uint64_t decision_seq = 0;
+  std::uint64_t qualified_since_seq = 0;
   bool beam_enable = false;
   HoldMask hold_reasons = 0;
   std::int64_t received_ns = 0;  // local monotonic receive time
@@ -30,37 +50,58 @@ struct DecisionEvent {
 
 enum class PermitOffReason {
   kNone = 0,
-  kNoDecision,    // nothing accepted yet
-  kHeld,          // the newest decision holds the beam
-  kStale,         // the newest decision is older than the deadline
-  kWriterLost,    // liveliness lost
-  kConflict,      // two writers for one room
+  kNoDecision,     // nothing accepted yet
+  kHeld,           // the newest decision holds the beam
+  kStale,          // the newest decision is older than the deadline
+  kWriterLost,     // liveliness lost
+  kConflict,       // two writers for one room
+  kRequalifying,   // after a silence or a new writer: the gate has not re-qualified since
 };
 
 const char* describe(PermitOffReason r);
 
 class BeamPermit {
  public:
+  static constexpr std::size_t kMaxWriters = 8;
+
   explicit BeamPermit(PermitConfig config = {}) : config_(config) {}
 
   // Returns false when the decision was not accepted (duplicate, out of order, conflict).
   bool on_decision(const DecisionEvent& d);
+  // A liveliness change of one writer (ignored for writers that never wrote for this room).
   void on_writer_alive(std::uint64_t writer, bool alive);
+  // Liveliness events were lost: every writer counts as lost until it writes again.
+  void on_liveliness_unknown();
   // The permit now, and why not.
   [[nodiscard]] bool permit(std::int64_t now_ns) const { return off_reason(now_ns) == PermitOffReason::kNone; }
   [[nodiscard]] PermitOffReason off_reason(std::int64_t now_ns) const;
 
+  [[nodiscard]] std::uint64_t accepted() const { return accepted_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
   [[nodiscard]] std::int64_t newest_received_ns() const { return newest_.received_ns; }
   [[nodiscard]] std::uint64_t newest_seq() const { return newest_.decision_seq; }
+  [[nodiscard]] std::uint64_t barrier_seq() const { return barrier_seq_; }
+  [[nodiscard]] std::uint64_t adopted_writer() const { return have_current_ ? newest_.writer : 0; }
 
  private:
+  struct Writer {
+    std::uint64_t handle = 0;
+    bool alive = false;
+    bool lost = false;  // liveliness was lost since its last decision (whatever came after)
+    std::int64_t last_received_ns = 0;
+  };
+  Writer& track(std::uint64_t handle);
+  [[nodiscard]] const Writer* find(std::uint64_t handle) const;
+  [[nodiscard]] bool current_gone(std::int64_t now_ns) const;
+  void adopt(const DecisionEvent& d);
+
   PermitConfig config_;
-  bool have_writer_ = false;
-  bool writer_alive_ = false;
-  bool conflict_ = false;
-  std::int64_t conflict_seen_ns_ = 0;
-  DecisionEvent newest_{};
+  std::array<Writer, kMaxWriters> writers_{};
+  std::size_t writer_count_ = 0;
+  bool have_current_ = false;
+  DecisionEvent newest_{};  // of the adopted writer
+  std::uint64_t barrier_seq_ = 0;
+  std::uint64_t accepted_ = 0;
   std::uint64_t rejected_ = 0;
 };
 

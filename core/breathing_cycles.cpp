@@ -38,6 +38,13 @@ double CycleDetector::phase(std::int64_t t_ns) const {
   return std::clamp(p, 0.0, 0.999);
 }
 
+void CycleDetector::restart() {
+  started_ = false;
+  rising_ = false;
+  peak_ns_ = -1;
+  have_trough_ = false;
+}
+
 bool CycleDetector::update(std::int64_t t_ns, double value) {
   if (!std::isfinite(value)) return false;
   if (!started_) {

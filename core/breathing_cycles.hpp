@@ -39,6 +39,14 @@ class CycleDetector {
   // (then last_cycle() describes it).
   bool update(std::int64_t t_ns, double value);
   void reset() { *this = CycleDetector(params_); }
+  // After a stall: forget the half cycle in progress and the last extrema, so that the next
+  // completed cycle lies entirely on samples fed after this call; the medians of the recent
+  // cycles (period, amplitude, end-exhale baseline) are kept. The detector then looks for an
+  // end of exhale first: a stall that ended mid-exhale must not make its first sample an end
+  // of inhale (the first cycle's period would be wrong). At worst the first sample becomes an
+  // end of exhale, which only decides whether the next maximum is a breath: no completed
+  // cycle uses it.
+  void restart();
 
   [[nodiscard]] const BreathingCycle& last_cycle() const { return last_; }
   [[nodiscard]] std::size_t cycles() const { return count_; }

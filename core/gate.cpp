@@ -13,6 +13,14 @@ void Gate::reset() { *this = Gate(config_); }
 
 void Gate::reset_baseline() { have_reference_ = false; }
 
+void Gate::requalify() {
+  requalifying_ = true;
+  cycles_.restart();
+  periodicity_.restart();
+  predictor_.reset();  // its samples end before the stall
+  inside_ = false;
+}
+
 // [commands/issue 4] Parameter setters.
 bool Gate::set_amplitude_window(double lower, double upper) {
   if (!std::isfinite(lower) || !std::isfinite(upper) || !(lower < upper)) return false;
@@ -62,6 +70,7 @@ GateOutput Gate::update(const GateInput& in) {
   GateOutput out;
   out.hold_reasons = in.upstream;
   if (!in.armed) out.hold_reasons |= kHoldNotArmed;
+  if (requalifying_) out.hold_reasons |= kHoldRequalifying;
   const bool usable = std::isfinite(in.signal) && in.region_points >= config_.min_region_points &&
                       (in.upstream & (kHoldNoFreshFrame | kHoldCameraFault | kHoldNoCouch | kHoldNoPatient)) == 0;
   if (!usable) {
@@ -80,6 +89,13 @@ GateOutput Gate::update(const GateInput& in) {
   predictor_.add(in.t_ns, in.signal);
   state_ = regularity == Regularity::kRegular ? State::kTracking
                                               : (regularity == Regularity::kIrregular ? State::kIrregular : State::kLearning);
+  // Re-qualified by a complete cycle after the stall that the filter judged regular.
+  if (requalifying_ && completed && regularity == Regularity::kRegular) {
+    requalifying_ = false;
+    out.hold_reasons &= ~HoldMask{kHoldRequalifying};
+  }
+  out.qualified = state_ == State::kTracking && !requalifying_;
+  out.cycle_completed = out.qualified && completed;
   out.baseline = cycles_.median_exhale_end();
   out.phase = cycles_.phase(in.t_ns);
   out.rate_bpm = cycles_.rate_bpm();

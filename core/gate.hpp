@@ -10,6 +10,14 @@
 //   kIrregular  the periodicity filter found irregular breathing: hold (irregular) until it
 //               sees N regular cycles again;
 //   kTracking   breathing is regular: the beam follows the window.
+// Re-qualification (requalify()): after a stall longer than the frame timeout the gate has not
+// seen the patient for a while. It then holds (requalifying) until it has seen a complete
+// cycle, end of inhale to end of inhale, on samples fed after the stall, and the periodicity
+// filter judged it regular; the learned cycle medians, the reference baseline and the
+// filter's reference pattern are kept. GateOutput::qualified says whether the gate is
+// qualified on this frame: breathing regular (tracking), the surrogate usable on a fresh
+// frame, not re-qualifying; holds that do not question the breathing (not armed, out of
+// window, baseline drift, ...) do not break it.
 // Reasons, each its own bit (core/hold_reasons.hpp), are or-ed: upstream reasons from the
 // pipeline and daemon (no frame, no couch, ...), not armed, low quality (no surrogate value
 // or too few points), learning, irregular, baseline drift, out of window. The beam is enabled
@@ -70,6 +78,8 @@ struct GateOutput {
   double phase = 0.0;            // NaN when unknown
   double rate_bpm = 0.0;
   double predicted = 0.0;        // the surrogate predicted prediction_horizon_s ahead
+  bool qualified = false;        // see requalify() above
+  bool cycle_completed = false;  // this frame completed a breathing cycle while qualified
 };
 
 class Gate {
@@ -80,6 +90,10 @@ class Gate {
   GateOutput update(const GateInput& in);
   void reset();           // forget everything: learning again
   void reset_baseline();  // the next baseline becomes the reference (after a couch shift)
+  // A stall longer than the frame timeout: hold with kHoldRequalifying until a complete
+  // regular cycle on samples after this call (see above). Allocation-free.
+  void requalify();
+  [[nodiscard]] bool requalifying() const { return requalifying_; }
   // [commands/issue 4] Parameter changes (operator commands, applied between frames).
   // Each returns false and changes nothing when the values are invalid. None allocates.
   // Amplitude window (GateConfig::window_unit), lower < upper, finite; switches to amplitude
@@ -105,6 +119,7 @@ class Gate {
   bool have_reference_ = false;
   double reference_baseline_ = 0.0;
   bool inside_ = false;  // hysteresis state of the window test
+  bool requalifying_ = false;
 };
 
 }  // namespace respgate

@@ -40,6 +40,9 @@ class PeriodicityFilter {
   [[nodiscard]] int regular_in_a_row() const { return regular_in_a_row_; }
   [[nodiscard]] bool ever_regular() const { return ever_regular_; }
   void reset() { *this = PeriodicityFilter(params_); }
+  // After a stall: the samples before it are no guide to the course of the next cycle (they
+  // are forgotten); the reference period and amplitude and the regularity state are kept.
+  void restart() { history_count_ = 0; }
 
  private:
   PeriodicityParams params_;

@@ -232,6 +232,8 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
   out.gating_quantity = config_.gate.quantity;
   out.breathing_rate_bpm = g.rate_bpm;
   out.phase = g.phase;
+  out.qualified = g.qualified;
+  out.cycle_completed = g.cycle_completed;
 }
 
 }  // namespace respgate

@@ -72,6 +72,10 @@ struct FrameResult {
   // -1: not from the pipeline (a hold decided by the daemon).
   int gating_region_index = -1;
   GatingQuantity gating_quantity = GatingQuantity::kDisplacement;
+  // The gate's qualification (GateOutput::qualified, cycle_completed): the publisher turns
+  // them into GatingDecision.qualified_since_seq (core/qualification.hpp).
+  bool qualified = false;
+  bool cycle_completed = false;
 };
 
 // [speed/issue 3] Optional per-stage timing of process() for benchmarks (Pipeline::
@@ -103,6 +107,9 @@ class Pipeline {
   // is established (the index then replaces gate_region_name).
   bool set_surrogate(int region_index, GatingQuantity quantity);
   void reset_baseline();
+  // A stall longer than the frame timeout (the caller detects it): the gate re-qualifies
+  // (Gate::requalify). Allocation-free.
+  void requalify() { gate_.requalify(); }
   [[nodiscard]] const GateConfig& gate_config() const { return gate_.config(); }
   [[nodiscard]] int gating_region_index() const { return gate_region_index_; }
 

@@ -16,9 +16,12 @@ namespace respgate::ipc {
 template <class T>
 class Reader {
  public:
-  Reader(const Participant& p, const dds_qos_t* reader_qos)
+  // listener (optional, copied by Cyclone): attached at creation, so that no event that
+  // happens before it is missed (0.10.2 can miss events pending when one is set later). Its
+  // callbacks run on Cyclone's threads, one at a time per reader: they must never block.
+  Reader(const Participant& p, const dds_qos_t* reader_qos, const dds_listener_t* listener = nullptr)
       : topic_(create_topic<T>(p)),
-        reader_(check(dds_create_reader(p.get(), topic_.get(), reader_qos, nullptr),
+        reader_(check(dds_create_reader(p.get(), topic_.get(), reader_qos, listener),
                       "dds_create_reader")),
         // Any state: the condition stays triggered while anything (data or an instance state
         // change without data) is in the reader, and take_each takes it all.

@@ -2,7 +2,7 @@
 # Not built, only installed. Directories come from systemd's and udev's pkg-config
 # files where present (Debian 12: /lib/systemd/system, /usr/lib/sysusers.d,
 # /usr/lib/tmpfiles.d, /usr/lib/udev); override them with -D... for packaging.
-# The unit's ExecStart= is /usr/bin/respgated: install with CMAKE_INSTALL_PREFIX=/usr
+# The units' ExecStart= are /usr/bin/respgated and /usr/bin/respgate-linac: install with CMAKE_INSTALL_PREFIX=/usr
 # (the Debian package), or override ExecStart in a drop-in.
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
@@ -28,7 +28,7 @@ set(RESPGATE_SYSUSERSDIR "${_rg_sysusersdir}" CACHE PATH "Where the sysusers.d s
 set(RESPGATE_TMPFILESDIR "${_rg_tmpfilesdir}" CACHE PATH "Where the tmpfiles.d snippet is installed")
 set(RESPGATE_UDEVRULESDIR "${_rg_udevdir}/rules.d" CACHE PATH "Where the udev rule is installed")
 
-install(FILES respgated.service DESTINATION "${RESPGATE_SYSTEMD_UNITDIR}")
+install(FILES respgated.service respgate-linac.service DESTINATION "${RESPGATE_SYSTEMD_UNITDIR}")
 install(FILES respgate.sysusers DESTINATION "${RESPGATE_SYSUSERSDIR}" RENAME respgate.conf)
 install(FILES respgate.tmpfiles DESTINATION "${RESPGATE_TMPFILESDIR}" RENAME respgate.conf)
 install(FILES 60-respgate-camera.rules DESTINATION "${RESPGATE_UDEVRULESDIR}")

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include "daemon/common/cli_checks.hpp"
 
 #include "drivers/sim/sim_calibration.hpp"
 
@@ -34,19 +35,21 @@ int main(int argc, char** argv) {
   bool quiet = false;
   app.add_flag("--simulate", simulate, "Capture the boards from the simulated phantom (the only source for now)");
   app.add_option("-o,--out", out_path, "Calibration file to write")->required();
-  app.add_option("--frames", p.frames_per_board, "Frames averaged per board position")->check(CLI::Range(1, 10000));
+  app.add_option("--frames", p.frames_per_board, "Frames averaged per board position")->check(respgate::cli::Finite)->check(CLI::Range(1, 10000));
   app.add_option("--distances-mm", p.distances_mm, "Board distances along the optical axis, mm")
+      ->check(respgate::cli::Finite)
       ->check(CLI::Range(300.0, 5000.0))
       ->capture_default_str();
-  app.add_option("--block", p.build.block_size, "Pixel block size of the LUT")->check(CLI::Range(1, 256))->capture_default_str();
+  app.add_option("--block", p.build.block_size, "Pixel block size of the LUT")->check(respgate::cli::Finite)->check(CLI::Range(1, 256))->capture_default_str();
   app.add_option("--intensity-bias-mm", p.camera.intensity_bias_mm,
                  "Simulated intensity bias scale (sim.intensity_bias_mm of the daemon must match)")
+      ->check(respgate::cli::Finite)
       ->check(CLI::Range(0.0, 200.0))
       ->capture_default_str();
-  app.add_option("--width", p.camera.width, "Simulated camera width (sim.width)")->check(CLI::Range(32, 1024))->capture_default_str();
-  app.add_option("--height", p.camera.height, "Simulated camera height (sim.height)")->check(CLI::Range(32, 1024))->capture_default_str();
-  app.add_option("--noise-mm", p.camera.noise_mm_at_ref, "Simulated depth noise (sim.noise_mm)")->check(CLI::Range(0.0, 50.0))->capture_default_str();
-  app.add_option("--seed", p.camera.seed, "Simulation seed")->capture_default_str();
+  app.add_option("--width", p.camera.width, "Simulated camera width (sim.width)")->check(respgate::cli::Finite)->check(CLI::Range(32, 1024))->capture_default_str();
+  app.add_option("--height", p.camera.height, "Simulated camera height (sim.height)")->check(respgate::cli::Finite)->check(CLI::Range(32, 1024))->capture_default_str();
+  app.add_option("--noise-mm", p.camera.noise_mm_at_ref, "Simulated depth noise (sim.noise_mm)")->check(respgate::cli::Finite)->check(CLI::Range(0.0, 50.0))->capture_default_str();
+  app.add_option("--seed", p.camera.seed, "Simulation seed")->check(respgate::cli::Finite)->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No progress and no report");
   CLI11_PARSE(app, argc, argv);
 

@@ -1,20 +1,27 @@
 // respgate-linac: the LINAC side of the gate. Subscribes to one room's decisions and holds a
-// beam permit (core/beam_permit.hpp): on only while the newest decision enables the beam, is
-// younger than the deadline and its writer is alive. Every transition is logged with its
-// timestamps and how late it came; the permit goes to an InterlockOutput (a log for now).
+// beam permit (core/beam_permit.hpp): on only while the newest decision of the room's own
+// daemon enables the beam, is younger than the deadline, its writer is alive, no second
+// writer speaks for the room, and after a silence only once the daemon's gate re-qualified.
+// Liveliness is tracked per writer (liveliness_events.hpp). Every transition is logged with
+// its timestamps and how late it came; the permit goes to an InterlockOutput (a log for now).
+// Under systemd (Type=notify): READY once the reader is up, the watchdog fed only while this
+// loop runs and the reader answers.
 //   respgate-linac [--room ID] [--deadline-ms MS] [--duration S]
 #include <csignal>
 #include <cstdio>
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <systemd/sd-daemon.h>
 
 #include "core/beam_permit.hpp"
+#include "daemon/common/cli_checks.hpp"
 #include "interlock_output.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"
 #include "ipc/topics.hpp"
+#include "liveliness_events.hpp"
 
 namespace {
 
@@ -27,6 +34,39 @@ std::int64_t monotonic_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+// The longest deadline: AAPM TG-142 asks the gating chain's beam on/off timing to be within
+// 100 ms; 300 ms leaves room for a slow frame rate (three periods at 10 Hz) and no more, since
+// a lost daemon keeps the permit on for up to the deadline.
+constexpr double kMaxDeadlineMs = 300.0;
+
+const CLI::Validator kDeadlineRange(
+    [](std::string& text) -> std::string {
+      const double v = std::strtod(text.c_str(), nullptr);
+      if (!(v > 0.0)) return "must be greater than 0 ms, got " + text;
+      if (v > kMaxDeadlineMs)
+        return "must be at most 300 ms (a lost daemon keeps the permit on for up to the deadline), got " + text;
+      return {};
+    },
+    "(0, 300]");
+
+// The systemd watchdog: pinged at half its interval, only from the loop (see the unit).
+class Watchdog {
+ public:
+  Watchdog() {
+    std::uint64_t usec = 0;
+    if (sd_watchdog_enabled(0, &usec) > 0) interval_ns_ = static_cast<std::int64_t>(usec) * 1000 / 2;
+  }
+  void feed(std::int64_t now_ns) {
+    if (interval_ns_ <= 0 || now_ns - last_ns_ < interval_ns_) return;
+    sd_notify(0, "WATCHDOG=1");
+    last_ns_ = now_ns;
+  }
+
+ private:
+  std::int64_t interval_ns_ = 0;
+  std::int64_t last_ns_ = 0;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -35,10 +75,15 @@ int main(int argc, char** argv) {
   std::string room = "room1";
   double deadline_ms = 150.0, duration_s = 0.0;
   app.add_option("--room", room, "treatment room (DDS key room_id)")->capture_default_str();
-  app.add_option("--deadline-ms", deadline_ms, "a decision older than this holds (default: three 20 Hz frame periods)")
-      ->check(CLI::Range(10.0, 2000.0))
+  app.add_option("--deadline-ms", deadline_ms,
+                 "a decision older than this holds, also the silence after which the gate must re-qualify "
+                 "(default: three 20 Hz frame periods; at most 300)")
+      ->check(cli::Finite)
+      ->check(kDeadlineRange)
       ->capture_default_str();
-  app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)")->check(CLI::NonNegativeNumber);
+  app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)")
+      ->check(cli::Finite)
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -46,33 +91,53 @@ int main(int argc, char** argv) {
   try {
     ipc::Participant participant;
     const auto qos = ipc::qos::decision_monitor_reader();
-    ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
+    LivelinessEvents liveliness;
+    ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get(), liveliness.listener());
     BeamPermit permit(PermitConfig{static_cast<std::int64_t>(deadline_ms * 1e6)});
     LogInterlockOutput output;
     std::printf("respgate-linac: room %s, deadline %.0f ms; permit OFF until a fresh enabling decision\n", room.c_str(),
                 deadline_ms);
     std::fflush(stdout);
+    sd_notify(0, "READY=1\nSTATUS=permit OFF");
+    Watchdog watchdog;
     const std::int64_t start = monotonic_ns();
     output.set(false, start, "reason=\"start\"");
+    bool last_permit = false;
     while (!g_stop && (duration_s <= 0 || static_cast<double>(monotonic_ns() - start) * 1e-9 < duration_s)) {
       decisions.take_each(std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
-        if (ipc::bounded_view(d.room_id) != room) return;
-        permit.on_decision({info.publication_handle, d.decision_seq, d.beam_enable, d.hold_reasons, monotonic_ns()});
+        if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
+        const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
+        permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable, d.hold_reasons,
+                            monotonic_ns()});
+        // Not a transition line (no permit state): why the permit will wait for qualification.
+        if (permit.adopted_writer() != writer_before)
+          std::printf("respgate-linac: writer %llx adopted at decision %llu; the beam waits for its gate's qualification\n",
+                      static_cast<unsigned long long>(permit.adopted_writer()),
+                      static_cast<unsigned long long>(permit.barrier_seq()));
+        else if (permit.barrier_seq() != barrier_before)
+          std::printf("respgate-linac: silence after decision %llu; the beam waits for the gate to re-qualify\n",
+                      static_cast<unsigned long long>(permit.barrier_seq()));
+        if (permit.adopted_writer() != writer_before || permit.barrier_seq() != barrier_before) std::fflush(stdout);
       });
-      const dds_liveliness_changed_status_t live = decisions.liveliness_changed();
-      if (live.alive_count_change != 0 || live.not_alive_count_change != 0 || live.alive_count == 0)
-        permit.on_writer_alive(live.last_publication_handle, live.alive_count > 0);
+      if (liveliness.drain([&](const LivelinessEvent& e) { permit.on_writer_alive(e.writer, e.alive); }))
+        permit.on_liveliness_unknown();
       const std::int64_t now = monotonic_ns();
       const PermitOffReason why = permit.off_reason(now);
       char text[200];
       std::snprintf(text, sizeof text, "reason=\"%s\" decision_seq=%llu decision_age_ms=%.1f", describe(why),
                     static_cast<unsigned long long>(permit.newest_seq()),
                     permit.newest_received_ns() ? static_cast<double>(now - permit.newest_received_ns()) * 1e-6 : -1.0);
-      output.set(why == PermitOffReason::kNone, now, text);
+      const bool on = why == PermitOffReason::kNone;
+      output.set(on, now, text);
+      if (on != last_permit) sd_notify(0, on ? "STATUS=permit ON" : "STATUS=permit OFF");
+      last_permit = on;
+      static_cast<void>(decisions.matched_publications());  // the reader answers (throws if not)
+      watchdog.feed(now);
     }
     output.set(false, monotonic_ns(), "reason=\"stopping\"");
-    std::printf("respgate-linac: %llu decisions refused (duplicate, out of order or conflicting)\n",
-                static_cast<unsigned long long>(permit.rejected()));
+    sd_notify(0, "STOPPING=1");
+    std::printf("respgate-linac: %llu decisions accepted, %llu refused (duplicate, out of order or conflicting)\n",
+                static_cast<unsigned long long>(permit.accepted()), static_cast<unsigned long long>(permit.rejected()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "respgate-linac: %s\n", e.what());
     return 2;

@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "daemon/common/cli_checks.hpp"
+
 #include <functional>
 #include <string>
 

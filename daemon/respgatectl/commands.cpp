@@ -115,6 +115,7 @@ Command add_command(CLI::App& parent, const char* name, const char* help, const 
   CLI::App* app = parent.add_subcommand(name, help);
   app->add_option("--issuer", options->issuer, "issuer name (default: respgatectl@<hostname>:<pid>)");
   app->add_option("--timeout", options->timeout_s, "seconds to wait for the daemon's answer")
+      ->check(respgate::cli::Finite)
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   add_arguments(*app, *options);
@@ -124,8 +125,8 @@ Command add_command(CLI::App& parent, const char* name, const char* help, const 
 void no_arguments(CLI::App&, CommandOptions&) {}
 
 void window_arguments(CLI::App& app, CommandOptions& o) {
-  app.add_option("LOWER", o.lower, "lower edge")->required();
-  app.add_option("UPPER", o.upper, "upper edge")->required();  // "-1" parses as a number
+  app.add_option("LOWER", o.lower, "lower edge")->required()->check(respgate::cli::Finite);
+  app.add_option("UPPER", o.upper, "upper edge")->required()->check(respgate::cli::Finite);  // "-1" parses as a number
 }
 
 }  // namespace

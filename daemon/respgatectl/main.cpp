@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--domain", globals.domain,
                  "DDS domain id (default: $RESPGATE_DDS_DOMAIN, else Cyclone's default domain)")
+      ->check(respgate::cli::Finite)
       ->check(CLI::Range(0, 230));
   app.require_subcommand(1);
 

@@ -372,9 +372,11 @@ Command add_monitor_command(CLI::App& parent) {
   auto options = std::make_shared<MonitorOptions>();
   CLI::App* app = parent.add_subcommand("monitor", "live view of one room (Ctrl-C to end)");
   app->add_option("--duration", options->duration_s, "seconds to run; 0 runs until Ctrl-C")
+      ->check(respgate::cli::Finite)
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app->add_option("--interval-ms", options->interval_ms, "redraw / print interval")
+      ->check(respgate::cli::Finite)
       ->check(CLI::Range(50, 60'000))
       ->capture_default_str();
   return {app, [options](const GlobalOptions& globals) { return run_monitor(*options, globals); }};

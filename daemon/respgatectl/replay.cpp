@@ -94,6 +94,7 @@ Command add_replay_command(CLI::App& parent) {
   app->add_option("--csv", options->csv, "Write one row per frame to this CSV file (- for standard output)");
   app->add_option("-c,--config", options->config, "respgated configuration (default: the daemon's defaults)");
   app->add_option("--loops", options->loops, "Play the file this many times, time continuing (0 is refused here)")
+      ->check(respgate::cli::Finite)
       ->check(CLI::PositiveNumber);
   app->add_flag("--disarmed", options->disarmed, "Do not arm the gate (every decision holds with not_armed)");
   return {app, [options](const GlobalOptions&) { return run_replay(*options); }};

@@ -88,6 +88,7 @@ Command add_status_command(CLI::App& parent) {
   auto options = std::make_shared<StatusOptions>();
   CLI::App* app = parent.add_subcommand("status", "print the daemon's newest status and exit");
   app->add_option("--timeout", options->timeout_s, "seconds to wait for the daemon's status")
+      ->check(respgate::cli::Finite)
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   return {app, [options](const GlobalOptions& globals) { return run_status(*options, globals); }};

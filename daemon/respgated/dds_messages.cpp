@@ -12,6 +12,7 @@ respgate_v1_GatingDecision to_decision(const FrameResult& r, const DecisionConte
   d.decision_ns = ctx.decision_ns;
   d.decision_utc_ns = ctx.decision_utc_ns;
   d.decision_seq = ctx.decision_seq;
+  d.qualified_since_seq = ctx.qualified_since_seq;
   // Fail-safe at the edge as well: the beam flag is derived from the mask, never set alone.
   d.hold_reasons = r.hold_reasons;
   d.beam_enable = r.beam_enable && r.hold_reasons == 0;

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include <CLI/CLI.hpp>
+#include "daemon/common/cli_checks.hpp"
 #include <spdlog/async.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -112,7 +113,9 @@ int main(int argc, char** argv) {
   double duration_s = 0.0;
   bool print_config = false, check_only = false, arm_at_start = false;
   app.add_option("-c,--config", config_path, "TOML configuration file (default: the built-in configuration)");
-  app.add_option("--duration", duration_s, "Stop after this many seconds (0: run until SIGINT/SIGTERM)")->check(CLI::NonNegativeNumber);
+  app.add_option("--duration", duration_s, "Stop after this many seconds (0: run until SIGINT/SIGTERM)")
+      ->check(respgate::cli::Finite)
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--print-config", print_config, "Print every configuration key with its default and exit");
   app.add_flag("--check-config", check_only, "Validate the configuration and exit");
   app.add_flag("--arm-at-start", arm_at_start, "Start armed (simulated or replayed source only: demos and tests)");
@@ -123,6 +126,7 @@ int main(int argc, char** argv) {
   app.add_option("--replay", replay_file, "Run a recorded session file instead of the configured source");
   app.add_flag("--replay-fast", replay_fast, "With --replay: as fast as processing goes, not at the recorded pace");
   app.add_option("--replay-loops", replay_loops, "With --replay: play the file this many times (0: for ever)")
+      ->check(respgate::cli::Finite)
       ->check(CLI::NonNegativeNumber);
   std::string record_dir;
   app.add_option("--record-dir", record_dir, "Record the session into this directory (recording.directory)");

@@ -1,5 +1,6 @@
 #include "daemon/respgated/processing_loop.hpp"
 
+#include "core/stall_detector.hpp"
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/realtime.hpp"
 
@@ -14,6 +15,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
   const auto timeout_ns = static_cast<std::int64_t>(options.frame_timeout_periods * static_cast<double>(options.frame_period_ns));
   std::int64_t last_decision_ns = monotonic_ns();
   std::int64_t last_frame_ns = last_decision_ns;
+  StallDetector stall(timeout_ns);  // re-qualification after a stall (live sources only)
   FrameResult result;
   const auto push = [&](const FrameResult& r) {
     if (options.replay) {
@@ -60,6 +62,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
         upstream |= kHoldOverrun;
         state.overruns.fetch_add(1, std::memory_order_relaxed);
       }
+      if (!options.replay && stall.frame(frame.capture_ns)) pipeline.requalify();
       pipeline.process(frame, state.armed.load(std::memory_order_relaxed), upstream, result);
       const std::int64_t t1 = monotonic_ns();
       if (!state.session_couch_ready.load(std::memory_order_relaxed) && pipeline.geometry()) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <vector>
 
+#include "core/qualification.hpp"
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/dds_messages.hpp"
 #include "daemon/respgated/realtime.hpp"
@@ -41,6 +42,7 @@ class Publisher {
       gating_quantity_ = r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
     }
     DecisionContext ctx{options_.room_id, gating_region_, gating_quantity_, ++decision_seq_, now_ns, utc_ns()};
+    ctx.qualified_since_seq = qualification_.update(ctx.decision_seq, r.qualified, r.cycle_completed);
     const respgate_v1_GatingDecision d = to_decision(r, ctx);
     try {
       decisions_.write(d);
@@ -145,6 +147,7 @@ class Publisher {
   std::array<respgate_v1_RegionSignal, kMaxRegions> region_storage_{};
   std::vector<std::uint32_t> timings_ns_;
   std::uint64_t decision_seq_ = 0;
+  QualificationTracker qualification_;
   std::uint64_t last_seq_ = 0;
   std::int64_t last_capture_ns_ = 0;
   std::uint64_t last_received_ = 0;

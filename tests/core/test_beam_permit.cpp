@@ -6,8 +6,16 @@ using namespace respgate;
 
 namespace {
 constexpr std::int64_t kMs = 1'000'000;
-DecisionEvent enable(std::uint64_t seq, std::int64_t at_ms, std::uint64_t writer = 1) {
-  return {writer, seq, true, 0, at_ms * kMs};
+// An enabling decision whose gate has been qualified since decision `since` (0: not qualified).
+DecisionEvent enable(std::uint64_t seq, std::int64_t at_ms, std::uint64_t writer = 1, std::uint64_t since = 0) {
+  return {writer, seq, since, true, 0, at_ms * kMs};
+}
+// A writer adopted with decision 1 and qualified since decision 2: the permit is on from 2.
+BeamPermit qualified_permit(std::uint64_t writer = 1) {
+  BeamPermit p;
+  p.on_decision(enable(1, 0, writer));
+  p.on_decision(enable(2, 10, writer, 2));
+  return p;
 }
 }  // namespace
 
@@ -15,57 +23,144 @@ TEST_CASE("permit: on only for a fresh enabling decision, off at the deadline") 
   BeamPermit p;  // deadline 150 ms
   CHECK(p.off_reason(0) == PermitOffReason::kNoDecision);
   REQUIRE(p.on_decision(enable(1, 0)));
-  CHECK(p.permit(10 * kMs));
-  CHECK(p.permit(149 * kMs));
-  CHECK(p.off_reason(150 * kMs) == PermitOffReason::kStale);
-  REQUIRE(p.on_decision(enable(2, 200)));
-  CHECK(p.permit(200 * kMs));
+  // A new writer: its gate must report qualification after its first decision.
+  CHECK(p.off_reason(1 * kMs) == PermitOffReason::kRequalifying);
+  REQUIRE(p.on_decision(enable(2, 10, 1, 1)));
+  CHECK(p.off_reason(11 * kMs) == PermitOffReason::kRequalifying);  // qualified since 1: not after it
+  REQUIRE(p.on_decision(enable(3, 20, 1, 3)));
+  CHECK(p.permit(20 * kMs));
+  CHECK(p.permit(169 * kMs));
+  CHECK(p.off_reason(170 * kMs) == PermitOffReason::kStale);
 }
 
 TEST_CASE("permit: a holding decision, or an enabling one with a reason set, is off") {
-  BeamPermit p;
-  p.on_decision({1, 1, false, kHoldOutOfWindow, 0});
-  CHECK(p.off_reason(1) == PermitOffReason::kHeld);
-  p.on_decision({1, 2, true, kHoldNotArmed, 10 * kMs});  // inconsistent: the mask wins
-  CHECK(p.off_reason(11 * kMs) == PermitOffReason::kHeld);
-  p.on_decision({1, 3, true, 1u << 30, 20 * kMs});  // a bit this build does not know
-  CHECK_FALSE(p.permit(21 * kMs));
+  BeamPermit p = qualified_permit();
+  p.on_decision({1, 3, 2, false, kHoldOutOfWindow, 20 * kMs});
+  CHECK(p.off_reason(21 * kMs) == PermitOffReason::kHeld);
+  p.on_decision({1, 4, 2, true, kHoldNotArmed, 30 * kMs});  // inconsistent: the mask wins
+  CHECK(p.off_reason(31 * kMs) == PermitOffReason::kHeld);
+  p.on_decision({1, 5, 2, true, 1u << 30, 40 * kMs});  // a bit this build does not know
+  CHECK_FALSE(p.permit(41 * kMs));
+  p.on_decision(enable(6, 50, 1, 2));
+  CHECK(p.permit(51 * kMs));
 }
 
 TEST_CASE("permit: duplicated and out-of-order decisions never turn it on") {
-  BeamPermit p;
-  p.on_decision(enable(5, 0));
-  p.on_decision({1, 6, false, kHoldOutOfWindow, 50 * kMs});
+  BeamPermit p = qualified_permit();
+  p.on_decision(enable(5, 20, 1, 2));
+  p.on_decision({1, 6, 2, false, kHoldOutOfWindow, 50 * kMs});
   CHECK_FALSE(p.permit(60 * kMs));
   // A late copy of the enabling decision 5, and a duplicate of 6 as enabling: both refused.
-  CHECK_FALSE(p.on_decision(enable(5, 70)));
-  CHECK_FALSE(p.on_decision(enable(6, 80)));
-  CHECK_FALSE(p.on_decision(enable(3, 90)));
+  CHECK_FALSE(p.on_decision(enable(5, 70, 1, 2)));
+  CHECK_FALSE(p.on_decision(enable(6, 80, 1, 2)));
+  CHECK_FALSE(p.on_decision(enable(3, 90, 1, 2)));
   CHECK_FALSE(p.permit(95 * kMs));
   CHECK(p.rejected() == 3);
-  CHECK(p.on_decision(enable(7, 100)));
+  CHECK(p.accepted() == 4);
+  CHECK(p.on_decision(enable(7, 100, 1, 2)));
   CHECK(p.permit(100 * kMs));
 }
 
 TEST_CASE("permit: writer lost drops it at once; a restarted daemon is adopted once the old one is gone") {
-  BeamPermit p;
-  p.on_decision(enable(100, 0, 1));
-  CHECK(p.permit(1 * kMs));
+  BeamPermit p = qualified_permit(1);
+  CHECK(p.permit(11 * kMs));
   p.on_writer_alive(1, false);
-  CHECK(p.off_reason(2 * kMs) == PermitOffReason::kWriterLost);
-  // Old writer not alive: the new one (sequence from 1 again) is adopted.
-  CHECK(p.on_decision(enable(1, 10, 2)));
-  CHECK(p.permit(10 * kMs));
+  CHECK(p.off_reason(12 * kMs) == PermitOffReason::kWriterLost);
+  // Old writer not alive: the new one (sequence from 1 again) is adopted, and holds until it
+  // reports qualification after its first decision.
+  CHECK(p.on_decision(enable(1, 20, 2)));
+  CHECK(p.adopted_writer() == 2);
+  CHECK(p.off_reason(20 * kMs) == PermitOffReason::kRequalifying);
+  CHECK(p.on_decision(enable(2, 30, 2, 2)));
+  CHECK(p.permit(30 * kMs));
 }
 
-TEST_CASE("permit: two writers for one room at once: off") {
-  BeamPermit p;
-  p.on_decision(enable(10, 0, 1));
-  CHECK_FALSE(p.on_decision(enable(1, 20, 2)));
+TEST_CASE("permit: a new writer is adopted only once the old one is silent past the deadline") {
+  BeamPermit p = qualified_permit(1);
+  CHECK_FALSE(p.on_decision(enable(1, 100, 2, 1)));  // writer 1 wrote 90 ms ago: still there
+  CHECK(p.adopted_writer() == 1);
+  p.on_decision(enable(3, 100, 1, 2));
+  CHECK_FALSE(p.on_decision(enable(2, 200, 2, 2)));  // writer 1: 100 ms ago
+  CHECK(p.on_decision(enable(3, 250, 2, 2)));        // writer 1: 150 ms ago, gone
+  CHECK(p.adopted_writer() == 2);
+  // Adopted with decision 3: its qualification since 2 predates that.
+  CHECK(p.off_reason(251 * kMs) == PermitOffReason::kRequalifying);
+}
+
+TEST_CASE("permit: two writers for one room at once: off, and the second never masks the first") {
+  BeamPermit p = qualified_permit(1);
+  CHECK_FALSE(p.on_decision(enable(1, 20, 2, 1)));
   CHECK(p.off_reason(25 * kMs) == PermitOffReason::kConflict);
   // Writer 1 keeps writing: still conflicting while writer 2 was seen within the deadline.
-  p.on_decision(enable(11, 50, 1));
-  CHECK_FALSE(p.permit(60 * kMs));
-  p.on_decision(enable(12, 200, 1));
-  CHECK(p.permit(200 * kMs));
+  p.on_decision(enable(11, 50, 1, 2));
+  CHECK(p.off_reason(60 * kMs) == PermitOffReason::kConflict);
+  p.on_decision(enable(12, 170, 1, 2));
+  CHECK(p.permit(170 * kMs));
+  // Writer 2 writes on while writer 1 falls silent: conflict, then writer 1 stale; writer 2 is
+  // adopted only once writer 1 is gone, and then needs its own qualification.
+  CHECK_FALSE(p.on_decision(enable(2, 200, 2, 1)));
+  CHECK_FALSE(p.permit(250 * kMs));
+  CHECK(p.off_reason(330 * kMs) == PermitOffReason::kConflict);
+  CHECK(p.on_decision(enable(3, 330, 2, 1)));
+  CHECK_FALSE(p.permit(331 * kMs));
+  for (std::uint64_t seq = 4; seq < 100; ++seq) {
+    p.on_decision(enable(seq, 330 + 10 * static_cast<std::int64_t>(seq), 2, 0));  // never qualified
+    CHECK_FALSE(p.permit((331 + 10 * static_cast<std::int64_t>(seq)) * kMs));
+  }
+}
+
+TEST_CASE("permit: liveliness of writers that never wrote for this room changes nothing") {
+  BeamPermit p = qualified_permit(1);
+  p.on_writer_alive(99, true);   // another room's daemon
+  p.on_writer_alive(99, false);
+  CHECK(p.permit(20 * kMs));
+  p.on_writer_alive(1, false);
+  p.on_writer_alive(99, true);  // another writer alive: the room's writer is still lost
+  CHECK(p.off_reason(21 * kMs) == PermitOffReason::kWriterLost);
+}
+
+TEST_CASE("permit: after a silence past the deadline it comes back only on qualification after the silence") {
+  BeamPermit p = qualified_permit(1);
+  for (std::uint64_t seq = 3; seq <= 10; ++seq) p.on_decision(enable(seq, 10 * static_cast<std::int64_t>(seq), 1, 2));
+  CHECK(p.permit(100 * kMs));
+  // Silent from 100 ms (after decision 10) to 400 ms: a stalled daemon or a cut link.
+  CHECK(p.off_reason(260 * kMs) == PermitOffReason::kStale);
+  CHECK(p.on_decision(enable(11, 400, 1, 2)));  // qualified since 2: not after the silence
+  CHECK(p.barrier_seq() == 10);
+  CHECK(p.off_reason(400 * kMs) == PermitOffReason::kRequalifying);
+  CHECK(p.on_decision(enable(12, 410, 1, 10)));
+  CHECK(p.off_reason(410 * kMs) == PermitOffReason::kRequalifying);
+  CHECK(p.on_decision(enable(13, 420, 1, 11)));
+  CHECK(p.permit(420 * kMs));
+  // A gap shorter than the deadline is no silence.
+  CHECK(p.on_decision(enable(14, 560, 1, 11)));
+  CHECK(p.permit(560 * kMs));
+}
+
+TEST_CASE("permit: liveliness lost and back within the deadline also needs re-qualification") {
+  BeamPermit p = qualified_permit(1);
+  p.on_decision(enable(3, 20, 1, 2));
+  p.on_writer_alive(1, false);
+  CHECK(p.on_decision(enable(4, 30, 1, 2)));  // writes again: alive again, but after a loss
+  CHECK(p.off_reason(30 * kMs) == PermitOffReason::kRequalifying);
+  CHECK(p.on_decision(enable(5, 40, 1, 4)));
+  CHECK(p.permit(40 * kMs));
+}
+
+TEST_CASE("permit: lost liveliness events count as a lost writer") {
+  BeamPermit p = qualified_permit(1);
+  p.on_liveliness_unknown();
+  CHECK(p.off_reason(11 * kMs) == PermitOffReason::kWriterLost);
+  p.on_decision(enable(3, 20, 1, 2));
+  CHECK(p.off_reason(20 * kMs) == PermitOffReason::kRequalifying);
+}
+
+TEST_CASE("permit: more writers than it tracks: the adopted one is never forgotten") {
+  BeamPermit p = qualified_permit(1);
+  for (std::uint64_t w = 2; w < 2 + 2 * BeamPermit::kMaxWriters; ++w)
+    CHECK_FALSE(p.on_decision(enable(1, 20 + static_cast<std::int64_t>(w), w, 1)));
+  CHECK(p.adopted_writer() == 1);
+  CHECK(p.off_reason(60 * kMs) == PermitOffReason::kConflict);
+  p.on_decision(enable(3, 100, 1, 2));
+  CHECK(p.permit(190 * kMs));  // the others last wrote more than the deadline ago
 }

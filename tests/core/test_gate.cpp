@@ -195,3 +195,103 @@ TEST_CASE("gate: prediction over the LINAC's delay beats using the latest sample
     CHECK(rms_pred < 0.5 * rms_naive);
   }
 }
+
+TEST_CASE("gate: after a stall it holds with requalifying until a complete regular cycle on fresh samples") {
+  // Stalls that end at different points of the cycle (end of inhale at 0, 4, 8 s, ...).
+  for (const double resume_phase : {0.0, 0.1, 0.3, 0.5, 0.7, 0.9}) {
+    GateConfig cfg;
+    cfg.window_lower = -1.0;
+    cfg.window_upper = 12.0;  // the whole breath: on whenever qualified
+    Run r(cfg);
+    r.breathe_for(24.0);
+    REQUIRE(r.gate.state() == Gate::State::kTracking);
+    REQUIRE(r.out.qualified);
+    const double baseline = r.out.baseline;
+    // A 2 s stall (no samples), resuming at the given phase.
+    const double resume_s = std::ceil(r.t() / 4.0) * 4.0 + 4.0 * resume_phase + 2.0;
+    r.k = static_cast<int>(resume_s * kRateHz);
+    r.gate.requalify();
+    CHECK(r.gate.requalifying());
+    double requalified_after_s = -1.0;
+    while (r.t() < resume_s + 16.0) {
+      r.step(breath(r.t()));
+      CHECK(r.out.baseline == Approx(baseline).margin(0.05));  // the learned baseline is kept
+      if (r.gate.requalifying()) {
+        CHECK((r.out.hold_reasons & kHoldRequalifying) != 0);
+        CHECK_FALSE(r.out.beam_enable);
+        CHECK_FALSE(r.out.qualified);
+      } else if (requalified_after_s < 0) {
+        requalified_after_s = r.t() - resume_s;
+      }
+    }
+    INFO("resumed at phase " << resume_phase << ", re-qualified after " << requalified_after_s << " s");
+    // A complete cycle (4 s) seen after the stall, at most two periods and the confirmation.
+    CHECK(requalified_after_s >= 4.0);
+    CHECK(requalified_after_s <= 9.0);
+    CHECK(r.out.qualified);
+    CHECK(r.gate.state() == Gate::State::kTracking);
+  }
+}
+
+TEST_CASE("gate: an irregular first cycle after a stall keeps it held") {
+  GateConfig cfg;
+  cfg.window_upper = 12.0;
+  Run r(cfg);
+  r.breathe_for(24.0);
+  REQUIRE(r.out.qualified);
+  r.k += 40;
+  r.gate.requalify();
+  r.breathe_for(6.0);
+  r.breathe_for(3.0, 8.0);  // the patient moved during the stall: far from the learned course
+  r.breathe_for(4.0);
+  CHECK_FALSE(r.out.qualified);
+  CHECK((r.out.hold_reasons & (kHoldRequalifying | kHoldIrregular)) != 0);
+}
+
+TEST_CASE("gate: qualified while tracking; out of window and not armed do not break it") {
+  GateConfig cfg;
+  cfg.window_lower = -1.0;
+  cfg.window_upper = 3.0;
+  Run r(cfg);
+  r.breathe_for(24.0);
+  int completed = 0;
+  for (int j = 0; j < 12 * 20; ++j) {
+    r.step(breath(r.t()), j < 6 * 20);
+    CHECK(r.out.qualified);
+    if (r.out.cycle_completed) ++completed;
+  }
+  CHECK(completed == 3);  // one per 4 s period
+  r.step(std::nan(""));   // no usable surrogate: not qualified
+  CHECK_FALSE(r.out.qualified);
+}
+
+#include "core/qualification.hpp"
+
+TEST_CASE("qualified_since_seq: the start of the run, then the start of the newest completed cycle") {
+  QualificationTracker q;
+  CHECK(q.update(1, false, false) == 0);
+  CHECK(q.update(2, true, false) == 2);  // the run begins
+  CHECK(q.update(3, true, false) == 2);
+  CHECK(q.update(4, true, true) == 2);   // a cycle completed: it began (for the run) at 2
+  CHECK(q.update(5, true, false) == 2);
+  CHECK(q.update(9, true, true) == 4);   // the cycle 4..9 completed
+  CHECK(q.update(10, true, false) == 4);
+  CHECK(q.update(11, false, false) == 0);  // a break
+  CHECK(q.update(12, true, true) == 12);
+  CHECK(q.update(13, true, true) == 12);
+  CHECK(q.update(14, true, true) == 13);
+}
+
+#include "core/stall_detector.hpp"
+
+TEST_CASE("stall detector: a capture gap longer than the timeout, once; late frames are no stall") {
+  constexpr std::int64_t kMs = 1'000'000;
+  StallDetector s(75 * kMs);
+  CHECK_FALSE(s.frame(500 * kMs));  // the first frame
+  std::int64_t c = 500 * kMs;
+  for (int k = 0; k < 20; ++k) CHECK_FALSE(s.frame(c += 50 * kMs));  // 20 Hz, however late taken
+  CHECK_FALSE(s.frame(c += 75 * kMs));  // one frame lost at 1.5 periods: exactly the timeout
+  CHECK(s.frame(c += 100 * kMs));       // the source skipped, or the daemon was suspended
+  CHECK_FALSE(s.frame(c += 50 * kMs));  // once
+  CHECK(s.frame(c += 2'000 * kMs));
+}

@@ -13,6 +13,10 @@ add_dependencies(test_watchdog respgated)
 
 respgate_add_test(test_linac_client SOURCES test_linac_client.cpp LIBS respgate_core TIMEOUT 90 LABELS integration)
 add_dependencies(test_linac_client respgated respgate-linac)
+# The LINAC side trusts only its room's daemon (writers, freezes, re-qualification), and every
+# tool refuses non-finite numbers.
+respgate_add_test(test_linac_trust SOURCES test_linac_trust.cpp LIBS respgate_ipc respgate_core TIMEOUT 240 LABELS integration)
+add_dependencies(test_linac_trust respgated respgate-linac respgatectl respgate-calibrate)
 
 respgate_add_test(test_couch_moved SOURCES test_couch_moved.cpp LIBS respgate_ipc respgate_core TIMEOUT 90 LABELS integration)
 add_dependencies(test_couch_moved respgated)

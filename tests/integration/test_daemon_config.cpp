@@ -61,6 +61,30 @@ TEST_CASE("config: errors name the key and say what is wrong") {
   CHECK(first_error("[gate\n").rfind(": line 1", 0) == 0);
 }
 
+TEST_CASE("config: every floating-point key refuses NaN and infinities, naming the key") {
+  // Every key whose documented default is a floating-point number, in its section.
+  std::istringstream in(default_config_toml());
+  std::string line, section;
+  int keys = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("[", 0) == 0) {
+      section = line.substr(1, line.find(']') - 1);
+      continue;
+    }
+    const auto eq = line.find(" = ");
+    if (line.empty() || line[0] == '#' || eq == std::string::npos) continue;
+    const std::string key = line.substr(0, eq), value = line.substr(eq + 3);
+    if (value.find('.') == std::string::npos || value.find('"') != std::string::npos || value[0] == '[') continue;
+    ++keys;
+    for (const char* bad : {"nan", "inf", "-inf"}) {
+      const std::string error = first_error("[" + section + "]\n" + key + " = " + bad + "\n");
+      INFO(section << "." << key << " = " << bad << " -> " << error);
+      CHECK(error.rfind(section + "." + key + ": expected a finite number", 0) == 0);
+    }
+  }
+  CHECK(keys > 20);
+}
+
 TEST_CASE("config: a refused file changes nothing, and every error is reported") {
   const ConfigResult r = parse_config("[gate]\nwindow_lower = -2.0\nbogus = 1\n[sim]\nseed = -4\n", "t");
   REQUIRE_FALSE(r.ok());

@@ -29,3 +29,18 @@ set_tests_properties(systemd_unit_verify PROPERTIES
   SKIP_RETURN_CODE 77
   TIMEOUT 60
   LABELS "systemd")
+
+# respgate-linac's unit: the network client profile.
+if(TARGET respgate-linac)
+  set(respgate_linac_verify_exec "$<TARGET_FILE:respgate-linac>")
+else()
+  set(respgate_linac_verify_exec "${CMAKE_COMMAND}")
+endif()
+add_test(NAME systemd_linac_unit_verify
+  COMMAND "${RESPGATE_BASH}" "${CMAKE_CURRENT_SOURCE_DIR}/verify_systemd.sh" --profile linac
+    --unit "${respgate_systemd_dir}/respgate-linac.service"
+    --exec "${respgate_linac_verify_exec}")
+set_tests_properties(systemd_linac_unit_verify PROPERTIES
+  SKIP_RETURN_CODE 77
+  TIMEOUT 60
+  LABELS "systemd")

@@ -4,6 +4,11 @@
 #   verify_systemd.sh --unit systemd/respgated.service --exec /path/to/respgated \
 #       [--sysusers systemd/respgate.sysusers] [--tmpfiles systemd/respgate.tmpfiles] \
 #       [--udev systemd/60-respgate-camera.rules]
+#   verify_systemd.sh --profile linac --unit systemd/respgate-linac.service --exec /path/to/respgate-linac
+#
+# --profile daemon (the default) checks the facts of respgated's unit in 3; --profile linac
+# those of respgate-linac's (a network client: no devices, no real time, IP deny by default,
+# --require-security).
 #
 # 1. systemd-analyze verify on a copy of the unit whose ExecStart points at --exec
 #    (verify insists that the binary exists); any warning about the unit fails.
@@ -17,7 +22,7 @@
 # Exit: 0 pass, 1 fail, 77 skip (no systemd-analyze: CTest SKIP_RETURN_CODE).
 set -u
 
-unit= exec_bin= sysusers= tmpfiles= udev=
+unit= exec_bin= sysusers= tmpfiles= udev= profile=daemon
 while [ $# -gt 0 ]; do
   case "$1" in
     --unit) unit=$2; shift 2 ;;
@@ -25,10 +30,12 @@ while [ $# -gt 0 ]; do
     --sysusers) sysusers=$2; shift 2 ;;
     --tmpfiles) tmpfiles=$2; shift 2 ;;
     --udev) udev=$2; shift 2 ;;
+    --profile) profile=$2; shift 2 ;;
     *) echo "usage error: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 [ -n "$unit" ] && [ -n "$exec_bin" ] || { echo "usage error: --unit and --exec are required" >&2; exit 2; }
+case "$profile" in daemon|linac) ;; *) echo "usage error: --profile must be daemon or linac" >&2; exit 2 ;; esac
 
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
@@ -125,25 +132,37 @@ is_true() { case "$1" in yes|true|on|1) return 0 ;; *) return 1 ;; esac; }
 [ "$(value Type)" = notify ] && ok "Type=notify" || fail "Type= must be notify"
 [ "$(value NotifyAccess)" = main ] && ok "NotifyAccess=main" || fail "NotifyAccess= must be main"
 [ -n "$(value WatchdogSec)" ] && ok "WatchdogSec=$(value WatchdogSec)" || fail "WatchdogSec= missing"
-[ -n "$(value LimitRTPRIO)" ] && ok "LimitRTPRIO=$(value LimitRTPRIO)" || fail "LimitRTPRIO= missing"
-[ -n "$(value LimitMEMLOCK)" ] && ok "LimitMEMLOCK=$(value LimitMEMLOCK)" || fail "LimitMEMLOCK= missing"
-[ -z "$(value CPUSchedulingPolicy)" ] && ok "no CPUSchedulingPolicy= (per-thread SCHED_FIFO in code)" \
-  || fail "CPUSchedulingPolicy= would make every thread real-time"
-is_true "$(value RestrictRealtime)" && fail "RestrictRealtime=yes forbids SCHED_FIFO" || ok "RestrictRealtime= not set"
-is_true "$(value PrivateDevices)" && fail "PrivateDevices=yes hides /dev/bus/usb from libusb" || ok "PrivateDevices= not set"
-[ "$(value DevicePolicy)" = closed ] && ok "DevicePolicy=closed" || fail "DevicePolicy= must be closed"
-grep -qE '^DeviceAllow=char-usb_device[[:space:]]+rw' "$unit" && ok "DeviceAllow=char-usb_device rw" \
-  || fail "DeviceAllow=char-usb_device rw missing"
-families=$(value RestrictAddressFamilies)
-for af in AF_UNIX AF_INET AF_INET6 AF_NETLINK; do
-  [[ " $families " == *" $af "* ]] || fail "RestrictAddressFamilies= lacks $af"
-done
 [ -z "$(value CapabilityBoundingSet)" ] && grep -q '^CapabilityBoundingSet=$' "$unit" \
   && ok "CapabilityBoundingSet= empty" || fail "CapabilityBoundingSet= must be empty"
 grep -q '^Environment=CYCLONEDDS_URI=file://' "$unit" && ok "CYCLONEDDS_URI set" \
   || fail "Environment=CYCLONEDDS_URI=file://... missing (Cyclone would pick the external NIC)"
+families=$(value RestrictAddressFamilies)
+for af in AF_UNIX AF_INET AF_INET6 AF_NETLINK; do
+  [[ " $families " == *" $af "* ]] || fail "RestrictAddressFamilies= lacks $af"
+done
+if [ "$profile" = linac ]; then
+  needed_syscalls="clock_nanosleep clock_gettime futex socket sendmsg recvmsg"
+  grep -E '^ExecStart=' "$unit" | grep -q -- '--require-security' && ok "ExecStart has --require-security" \
+    || fail "ExecStart= must pass --require-security (production refuses to run unsecured)"
+  [ "$(value IPAddressDeny)" = any ] && ok "IPAddressDeny=any" || fail "IPAddressDeny= must be any (allow the daemon's host)"
+  [ -n "$(value IPAddressAllow)" ] && ok "IPAddressAllow=$(value IPAddressAllow)" || fail "IPAddressAllow= missing"
+  is_true "$(value PrivateDevices)" && ok "PrivateDevices=yes" || fail "PrivateDevices=yes: the permit needs no device"
+  is_true "$(value NoNewPrivileges)" && ok "NoNewPrivileges=yes" || fail "NoNewPrivileges=yes missing"
+else
+  needed_syscalls="sched_setscheduler sched_setattr sched_getscheduler mlockall clock_nanosleep \
+            clock_gettime futex socket sendmsg recvmsg ioctl"
+  [ -n "$(value LimitRTPRIO)" ] && ok "LimitRTPRIO=$(value LimitRTPRIO)" || fail "LimitRTPRIO= missing"
+  [ -n "$(value LimitMEMLOCK)" ] && ok "LimitMEMLOCK=$(value LimitMEMLOCK)" || fail "LimitMEMLOCK= missing"
+  [ -z "$(value CPUSchedulingPolicy)" ] && ok "no CPUSchedulingPolicy= (per-thread SCHED_FIFO in code)" \
+    || fail "CPUSchedulingPolicy= would make every thread real-time"
+  is_true "$(value RestrictRealtime)" && fail "RestrictRealtime=yes forbids SCHED_FIFO" || ok "RestrictRealtime= not set"
+  is_true "$(value PrivateDevices)" && fail "PrivateDevices=yes hides /dev/bus/usb from libusb" || ok "PrivateDevices= not set"
+  [ "$(value DevicePolicy)" = closed ] && ok "DevicePolicy=closed" || fail "DevicePolicy= must be closed"
+  grep -qE '^DeviceAllow=char-usb_device[[:space:]]+rw' "$unit" && ok "DeviceAllow=char-usb_device rw" \
+    || fail "DeviceAllow=char-usb_device rw missing"
+fi
 
-# The syscalls respgated needs must survive every SystemCallFilter= line.
+# The syscalls the program needs must survive every SystemCallFilter= line.
 expand_group() {  # prints the syscalls of a group, nested groups expanded
   local g=$1 seen=$2 entry
   case " $seen " in *" $g "*) return ;; esac
@@ -175,14 +194,13 @@ if [ $have_allow = 1 ] && [ ! -s "$allowed" ]; then
   note "systemd-analyze syscall-filter gave no output: syscall check skipped"
 else
   blocked=0
-  for sc in sched_setscheduler sched_setattr sched_getscheduler mlockall clock_nanosleep \
-            clock_gettime futex socket sendmsg recvmsg ioctl; do
+  for sc in $needed_syscalls; do
     if grep -qx "$sc" "$denied" || { [ $have_allow = 1 ] && ! grep -qx "$sc" "$allowed"; }; then
-      fail "SystemCallFilter= blocks $sc, which respgated needs"
+      fail "SystemCallFilter= blocks $sc, which $(basename "$exec_bin") needs"
       blocked=1
     fi
   done
-  [ $blocked = 0 ] && ok "SystemCallFilter= allows SCHED_FIFO, mlockall, clock_nanosleep, sockets, usbfs ioctl"
+  [ $blocked = 0 ] && ok "SystemCallFilter= allows what it needs: $(echo $needed_syscalls)"
 fi
 
 # --- 4. sysusers / tmpfiles into a temporary root -------------------------------------

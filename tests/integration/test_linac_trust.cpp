@@ -1,0 +1,242 @@
+// respgate-linac trusts only its own room's daemon, against the real processes:
+//   - a frozen respgated (SIGSTOP) drops the permit within the deadline although another
+//     room's writer keeps writing on the same domain; after SIGCONT the permit stays off for at
+//     least a breathing period and comes back only once the daemon's gate re-qualified;
+//   - a second writer for the room holds (conflict) and never keeps the permit on for a
+//     frozen daemon;
+//   - a writer that is not a daemon (reports no qualification) never turns the permit on;
+//   - the deadline is bounded, and NaN or infinities are refused by every tool.
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <cstdio>
+#include <thread>
+
+#include "daemon_process.hpp"
+#include "ipc/participant.hpp"
+#include "ipc/qos.hpp"
+#include "ipc/topics.hpp"
+#include "ipc/writer.hpp"
+#include "linac_log.hpp"
+
+using namespace respgate;
+
+namespace {
+
+constexpr double kDeadlineMs = 150.0;
+constexpr double kBreathingPeriodS = 4.0;  // sim.rate_bpm = 15 below
+
+std::string linac_path() { return test::binary_dir() + "/daemon/respgate-linac/respgate-linac"; }
+
+// A writer of enabling decisions at 20 Hz with the daemon's QoS: another room's daemon, an
+// attacker, or a second writer for the room. It reports no qualification
+// (qualified_since_seq 0), as a writer that does not run the gate.
+class FakeWriter {
+ public:
+  FakeWriter(int domain, std::string room) : participant_(static_cast<dds_domainid_t>(domain)), room_(std::move(room)) {
+    qos_ = ipc::qos::decision_writer(std::chrono::milliseconds(50));
+    writer_ = std::make_unique<ipc::Writer<respgate_v1_GatingDecision>>(participant_, qos_.get());
+  }
+  ~FakeWriter() { stop(); }
+  void start() {
+    running_ = true;
+    thread_ = std::thread([this] {
+      while (running_) {
+        respgate_v1_GatingDecision d{};
+        ipc::copy_bounded(d.room_id, room_);
+        d.decision_seq = ++seq_;
+        d.frame_seq = seq_;
+        d.decision_ns = test::now_ns();
+        d.beam_enable = true;
+        d.hold_reasons = 0;
+        d.qualified_since_seq = 0;
+        writer_->write(d);
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    });
+  }
+  void stop() {
+    running_ = false;
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  ipc::Participant participant_;
+  std::string room_;
+  ipc::QosPtr qos_;
+  std::unique_ptr<ipc::Writer<respgate_v1_GatingDecision>> writer_;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+  std::uint64_t seq_ = 0;
+};
+
+std::string daemon_config(const std::string& room) {
+  const std::string path = test::temp_path(room + ".toml");
+  // A window wide enough that the beam stays on once the gate tracks; one regular cycle
+  // qualifies.
+  test::write_file(path, "[daemon]\nroom_id = \"" + room + "\"\n[sim]\nrate_bpm = 15.0\n"
+                         "[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
+                         "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
+                         "max_period_deviation = 1.0\narm_at_start = true\n");
+  return path;
+}
+
+bool wait_for_permit(const test::ChildProcess& linac, bool on, std::chrono::seconds timeout) {
+  const std::int64_t end = test::now_ns() + std::chrono::nanoseconds(timeout).count();
+  while (test::now_ns() < end) {
+    const auto t = test::permit_transitions(linac.log());
+    if (!t.empty() && t.back().on == on) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+const test::PermitTransition* first_after(const std::vector<test::PermitTransition>& t, std::int64_t from_ns, bool on) {
+  for (const auto& tr : t)
+    if (tr.mono_ns >= from_ns && tr.on == on) return &tr;
+  return nullptr;
+}
+
+int domain_for(int salt) { return 100 + static_cast<int>((getpid() + salt) % 100); }
+
+}  // namespace
+
+TEST_CASE("respgate-linac: a frozen daemon beside another room's writer drops the permit; it returns after re-qualification") {
+  const int domain = domain_for(67);
+  const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
+  FakeWriter other_room(domain, "trust-other");
+  other_room.start();
+  test::ChildProcess linac({linac_path(), "--room", "trust", "--deadline-ms", "150"}, {env}, test::temp_path("trust-linac.log"));
+  test::ChildProcess daemon({test::respgated_path(), "--config", daemon_config("trust")}, {env},
+                            test::temp_path("trust-daemon.log"));
+  REQUIRE(linac.started());
+  REQUIRE(daemon.started());
+  INFO("linac log:\n" << linac.log() << "\ndaemon log:\n" << daemon.log());
+  REQUIRE(wait_for_permit(linac, true, std::chrono::seconds(60)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  REQUIRE(test::permit_transitions(linac.log()).back().on);
+
+  const std::int64_t stopped_ns = test::now_ns();
+  daemon.signal(SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const std::int64_t continued_ns = test::now_ns();
+  daemon.signal(SIGCONT);
+  const bool back = wait_for_permit(linac, true, std::chrono::seconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  linac.signal(SIGTERM);
+  CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
+  daemon.signal(SIGTERM);
+  daemon.wait_exit(std::chrono::seconds(10));
+  other_room.stop();
+
+  const auto t = test::permit_transitions(linac.log());
+  const auto* off = first_after(t, stopped_ns, false);
+  REQUIRE(off != nullptr);
+  const double off_after_ms = static_cast<double>(off->mono_ns - stopped_ns) * 1e-6;
+  INFO("permit OFF " << off_after_ms << " ms after SIGSTOP: " << off->line);
+  CHECK(off_after_ms <= kDeadlineMs + 30.0);  // the deadline plus the client's 5 ms poll and scheduling
+  const auto* on = first_after(t, stopped_ns, true);
+  REQUIRE(back);
+  REQUIRE(on != nullptr);
+  const double on_after_cont_s = static_cast<double>(on->mono_ns - continued_ns) * 1e-9;
+  INFO("permit ON again " << on_after_cont_s << " s after SIGCONT: " << on->line);
+  // Not on a gate state that has not seen the patient: a complete cycle after the stall first.
+  CHECK(on_after_cont_s >= kBreathingPeriodS);
+  CHECK(daemon.log().find("requalifying") != std::string::npos);
+  std::printf("linac: permit OFF %.1f ms after SIGSTOP of respgated (deadline %.0f ms, another room's writer on the "
+              "domain); ON again %.2f s after SIGCONT (breathing period %.0f s)\n",
+              off_after_ms, kDeadlineMs, on_after_cont_s, kBreathingPeriodS);
+}
+
+TEST_CASE("respgate-linac: a second writer for the room holds (conflict) and never masks a frozen daemon") {
+  const int domain = domain_for(71);
+  const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
+  FakeWriter same_room(domain, "trust2");
+  test::ChildProcess linac({linac_path(), "--room", "trust2", "--deadline-ms", "150"}, {env},
+                           test::temp_path("trust2-linac.log"));
+  test::ChildProcess daemon({test::respgated_path(), "--config", daemon_config("trust2")}, {env},
+                            test::temp_path("trust2-daemon.log"));
+  REQUIRE(linac.started());
+  REQUIRE(daemon.started());
+  INFO("linac log:\n" << linac.log() << "\ndaemon log:\n" << daemon.log());
+  REQUIRE(wait_for_permit(linac, true, std::chrono::seconds(60)));
+
+  // A second writer speaks for the room: off (conflict) at its first decision.
+  const std::int64_t fake_ns = test::now_ns();
+  same_room.start();
+  REQUIRE(wait_for_permit(linac, false, std::chrono::seconds(5)));
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  const auto during = test::permit_transitions(linac.log());
+  CHECK(during.back().line.find("two respgated writers") != std::string::npos);
+  CHECK(first_after(during, fake_ns, true) == nullptr);
+
+  // The daemon freezes while the second writer goes on: the permit stays off for good.
+  const std::int64_t stopped_ns = test::now_ns();
+  daemon.signal(SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  linac.signal(SIGTERM);
+  CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
+  same_room.stop();
+  daemon.signal(SIGKILL);
+  daemon.wait_exit(std::chrono::seconds(5));
+  CHECK(first_after(test::permit_transitions(linac.log()), fake_ns, true) == nullptr);
+  CHECK(stopped_ns > fake_ns);
+}
+
+TEST_CASE("respgate-linac: a writer that is no daemon never turns the permit on") {
+  const int domain = domain_for(73);
+  const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
+  FakeWriter fake(domain, "trust3");
+  test::ChildProcess linac({linac_path(), "--room", "trust3", "--deadline-ms", "150"}, {env},
+                           test::temp_path("trust3-linac.log"));
+  REQUIRE(linac.started());
+  fake.start();
+  std::this_thread::sleep_for(std::chrono::seconds(5));
+  fake.stop();
+  linac.signal(SIGTERM);
+  CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
+  const std::string log = linac.log();
+  INFO(log);
+  CHECK(log.find("permit=ON") == std::string::npos);
+  // It did hear the writer (its decisions accepted, as no other writer spoke), and held.
+  const auto at = log.find(" decisions accepted");
+  REQUIRE(at != std::string::npos);
+  const auto from = log.rfind(' ', at - 1) + 1;
+  CHECK(std::stoll(log.substr(from, at - from)) > 20);
+}
+
+namespace {
+int run_shell(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+// Runs a tool with bad arguments: it must fail before doing anything, naming the problem.
+std::string refused(const std::string& command) {
+  const std::string out = test::temp_path("refused.out");
+  const int rc = run_shell(command + " >" + out + " 2>&1");
+  const std::string text = test::read_file(out);
+  INFO(command << " -> " << rc << ": " << text);
+  CHECK(rc != 0);
+  return text;
+}
+}  // namespace
+
+TEST_CASE("every tool refuses NaN and infinities, and respgate-linac a deadline above 300 ms") {
+  const std::string linac = linac_path(), daemon = test::respgated_path(), ctl = test::respgatectl_path();
+  const std::string calibrate = test::binary_dir() + "/daemon/respgate-calibrate/respgate-calibrate";
+  CHECK(refused(linac + " --deadline-ms nan").find("finite") != std::string::npos);
+  CHECK(refused(linac + " --deadline-ms inf").find("finite") != std::string::npos);
+  CHECK(refused(linac + " --deadline-ms 301").find("at most 300 ms") != std::string::npos);
+  CHECK(refused(linac + " --deadline-ms 0").find("greater than 0") != std::string::npos);
+  CHECK(refused(linac + " --duration nan").find("finite") != std::string::npos);
+  CHECK(refused(daemon + " --duration nan").find("finite") != std::string::npos);
+  CHECK(refused(daemon + " --duration inf").find("finite") != std::string::npos);
+  CHECK(refused(daemon + " --duration -inf").find("finite") != std::string::npos);
+  CHECK(refused(ctl + " monitor --duration nan").find("finite") != std::string::npos);
+  CHECK(refused(ctl + " status --timeout inf").find("finite") != std::string::npos);
+  CHECK(refused(ctl + " arm --timeout nan").find("finite") != std::string::npos);
+  CHECK(refused(ctl + " set-window nan 1").find("finite") != std::string::npos);
+  CHECK(refused(ctl + " set-phase-window 0.2 inf").find("finite") != std::string::npos);
+  CHECK(refused(calibrate + " --simulate -o /dev/null --noise-mm nan").find("finite") != std::string::npos);
+  CHECK(refused(calibrate + " --simulate -o /dev/null --distances-mm 1000 nan").find("finite") != std::string::npos);
+}
