@@ -26,7 +26,7 @@ const BeamPermit::Writer* BeamPermit::find(std::uint64_t handle) const {
 BeamPermit::Writer& BeamPermit::track(std::uint64_t handle) {
   if (const Writer* w = find(handle)) return writers_[static_cast<std::size_t>(w - writers_.data())];
   if (writer_count_ < kMaxWriters) {
-    writers_[writer_count_] = Writer{handle, false, false, 0};
+    writers_[writer_count_] = Writer{handle, false, false, 0, false, 0};
     return writers_[writer_count_++];
   }
   // Full: forget the writer heard of longest ago, never the adopted one.
@@ -35,7 +35,7 @@ BeamPermit::Writer& BeamPermit::track(std::uint64_t handle) {
     if (have_current_ && writers_[i].handle == newest_.writer) continue;
     if (oldest == kMaxWriters || writers_[i].last_received_ns < writers_[oldest].last_received_ns) oldest = i;
   }
-  writers_[oldest] = Writer{handle, false, false, 0};
+  writers_[oldest] = Writer{handle, false, false, 0, false, 0};
   return writers_[oldest];
 }
 
@@ -64,7 +64,9 @@ bool BeamPermit::on_decision(const DecisionEvent& d) {
   }
   if (d.writer != newest_.writer) {
     if (!was_gone) {
-      ++rejected_;  // a second writer for the room: refused, and a conflict while it writes
+      ++rejected_;  // a second writer for the room: refused, and a conflict
+      w.refused = true;
+      w.last_refused_ns = d.received_ns;
       return false;
     }
     adopt(d);
@@ -101,9 +103,9 @@ PermitOffReason BeamPermit::off_reason(std::int64_t now_ns) const {
   if (!have_current_) return PermitOffReason::kNoDecision;
   for (std::size_t i = 0; i < writer_count_; ++i) {
     const Writer& w = writers_[i];
-    // Another writer of the room that is alive and wrote within the deadline (a writer known
-    // to be gone, e.g. a daemon that shut down cleanly, conflicts with nobody).
-    if (w.handle != newest_.writer && w.alive && now_ns - w.last_received_ns < config_.deadline_ns)
+    // A decision of another writer was refused lately, whether that writer is alive or not.
+    if (w.handle != newest_.writer && w.refused &&
+        now_ns - w.last_refused_ns < kConflictQuietDeadlines * config_.deadline_ns)
       return PermitOffReason::kConflict;
   }
   const Writer* current = find(newest_.writer);

@@ -7,12 +7,13 @@
 // wrote for this room (other rooms' daemons) are not tracked at all, so they can neither mask
 // nor disturb anything. One writer is adopted as the room's daemon: the first one, and later a
 // new one (a restarted daemon) only once the adopted one is gone (not alive, or silent for the
-// deadline). A decision from any other writer of the room is refused, and while such a writer
-// is alive and has written within the deadline the permit is off (conflict): a second writer
-// for the room holds and never keeps the permit on.
+// deadline). A decision from any other writer of the room is refused, and the permit stays off
+// until kConflictQuietDeadlines deadlines after the last refused one (conflict): a second writer
+// for the room holds, never keeps the permit on, and one that writes in bursts opens no windows.
 //
 // The permit is on only while all of these hold:
-//   - no other live writer of the room wrote within the deadline (no conflict);
+//   - no decision of another writer of the room was refused in the last
+//     kConflictQuietDeadlines deadlines (no conflict);
 //   - the adopted writer is alive and its newest accepted decision was received less than
 //     deadline_ns ago (receive time: the daemon's clock may be on another host);
 //   - that decision enables the beam (beam_enable and an empty hold mask);
@@ -63,6 +64,7 @@ const char* describe(PermitOffReason r);
 class BeamPermit {
  public:
   static constexpr std::size_t kMaxWriters = 8;
+  static constexpr std::int64_t kConflictQuietDeadlines = 10;
 
   explicit BeamPermit(PermitConfig config = {}) : config_(config) {}
 
@@ -89,6 +91,8 @@ class BeamPermit {
     bool alive = false;
     bool lost = false;  // liveliness was lost since its last decision (whatever came after)
     std::int64_t last_received_ns = 0;
+    bool refused = false;  // it spoke while another writer was adopted
+    std::int64_t last_refused_ns = 0;
   };
   Writer& track(std::uint64_t handle);
   [[nodiscard]] const Writer* find(std::uint64_t handle) const;

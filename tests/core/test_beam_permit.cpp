@@ -73,6 +73,9 @@ TEST_CASE("permit: writer lost drops it at once; a restarted daemon is adopted o
   CHECK(p.off_reason(20 * kMs) == PermitOffReason::kRequalifying);
   CHECK(p.on_decision(enable(2, 30, 2, 2)));
   CHECK(p.permit(30 * kMs));
+  // The old one writes again: refused, a conflict.
+  CHECK_FALSE(p.on_decision(enable(101, 40, 1, 2)));
+  CHECK(p.off_reason(41 * kMs) == PermitOffReason::kConflict);
 }
 
 TEST_CASE("permit: a new writer is adopted only once the old one is silent past the deadline") {
@@ -91,21 +94,27 @@ TEST_CASE("permit: two writers for one room at once: off, and the second never m
   BeamPermit p = qualified_permit(1);
   CHECK_FALSE(p.on_decision(enable(1, 20, 2, 1)));
   CHECK(p.off_reason(25 * kMs) == PermitOffReason::kConflict);
-  // Writer 1 keeps writing: still conflicting while writer 2 was seen within the deadline.
-  p.on_decision(enable(11, 50, 1, 2));
-  CHECK(p.off_reason(60 * kMs) == PermitOffReason::kConflict);
-  p.on_decision(enable(12, 170, 1, 2));
-  CHECK(p.permit(170 * kMs));
+  // Writer 1 keeps writing: the conflict lasts ten deadlines (1.5 s) after writer 2's last
+  // refused decision, so a writer that speaks in bursts opens no window.
+  std::uint64_t seq = 3;
+  std::int64_t t = 10;
+  while (t < 1510) {
+    p.on_decision(enable(seq++, t += 50, 1, 2));
+    CHECK(p.off_reason(t * kMs) == PermitOffReason::kConflict);
+    if (t == 710) CHECK_FALSE(p.on_decision(enable(2, 710, 2, 1)));  // a second burst: 1.5 s from here
+  }
+  while (t < 2210) {
+    p.on_decision(enable(seq++, t += 50, 1, 2));
+    CHECK(p.permit(t * kMs) == (t >= 2210));
+  }
   // Writer 2 writes on while writer 1 falls silent: conflict, then writer 1 stale; writer 2 is
   // adopted only once writer 1 is gone, and then needs its own qualification.
-  CHECK_FALSE(p.on_decision(enable(2, 200, 2, 1)));
-  CHECK_FALSE(p.permit(250 * kMs));
-  CHECK(p.off_reason(330 * kMs) == PermitOffReason::kConflict);
-  CHECK(p.on_decision(enable(3, 330, 2, 1)));
-  CHECK_FALSE(p.permit(331 * kMs));
-  for (std::uint64_t seq = 4; seq < 100; ++seq) {
-    p.on_decision(enable(seq, 330 + 10 * static_cast<std::int64_t>(seq), 2, 0));  // never qualified
-    CHECK_FALSE(p.permit((331 + 10 * static_cast<std::int64_t>(seq)) * kMs));
+  CHECK_FALSE(p.on_decision(enable(3, t + 10, 2, 1)));
+  CHECK(p.on_decision(enable(4, t + 160, 2, 1)));
+  CHECK(p.adopted_writer() == 2);
+  for (std::uint64_t k = 5; k < 100; ++k) {
+    p.on_decision(enable(k, t + 160 + 10 * static_cast<std::int64_t>(k), 2, 0));  // never qualified
+    CHECK_FALSE(p.permit((t + 161 + 10 * static_cast<std::int64_t>(k)) * kMs));
   }
 }
 
@@ -161,6 +170,7 @@ TEST_CASE("permit: more writers than it tracks: the adopted one is never forgott
     CHECK_FALSE(p.on_decision(enable(1, 20 + static_cast<std::int64_t>(w), w, 1)));
   CHECK(p.adopted_writer() == 1);
   CHECK(p.off_reason(60 * kMs) == PermitOffReason::kConflict);
-  p.on_decision(enable(3, 100, 1, 2));
-  CHECK(p.permit(190 * kMs));  // the others last wrote more than the deadline ago
+  std::uint64_t seq = 3;
+  for (std::int64_t t = 100; t <= 1600; t += 100) p.on_decision(enable(seq++, t, 1, 2));
+  CHECK(p.permit(1600 * kMs));  // ten deadlines after the others' last decisions
 }

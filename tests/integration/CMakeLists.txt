@@ -15,7 +15,7 @@ respgate_add_test(test_linac_client SOURCES test_linac_client.cpp LIBS respgate_
 add_dependencies(test_linac_client respgated respgate-linac)
 # The LINAC side trusts only its room's daemon (writers, freezes, re-qualification), and every
 # tool refuses non-finite numbers.
-respgate_add_test(test_linac_trust SOURCES test_linac_trust.cpp LIBS respgate_ipc respgate_core TIMEOUT 240 LABELS integration)
+respgate_add_test(test_linac_trust SOURCES test_linac_trust.cpp LIBS respgate_ipc respgate_core TIMEOUT 300 LABELS integration)
 add_dependencies(test_linac_trust respgated respgate-linac respgatectl respgate-calibrate)
 
 respgate_add_test(test_couch_moved SOURCES test_couch_moved.cpp LIBS respgate_ipc respgate_core TIMEOUT 90 LABELS integration)

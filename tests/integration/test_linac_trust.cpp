@@ -1,7 +1,9 @@
 // respgate-linac trusts only its own room's daemon, against the real processes:
-//   - a frozen respgated (SIGSTOP) drops the permit within the deadline although another
-//     room's writer keeps writing on the same domain; after SIGCONT the permit stays off for at
-//     least a breathing period and comes back only once the daemon's gate re-qualified;
+//   - a frozen respgated (SIGSTOP) drops the permit by its own writer's lost liveliness (lease
+//     three frame periods, 150 ms), before the longest deadline (300 ms), although another
+//     room's writer keeps writing on the same domain (a topic-wide alive count would have hidden
+//     the loss until the deadline); after SIGCONT the permit stays off for at least a breathing
+//     period and comes back only once the daemon's gate re-qualified;
 //   - a second writer for the room holds (conflict) and never keeps the permit on for a
 //     frozen daemon;
 //   - a writer that is not a daemon (reports no qualification) never turns the permit on;
@@ -23,7 +25,7 @@ using namespace respgate;
 
 namespace {
 
-constexpr double kDeadlineMs = 150.0;
+constexpr double kLongestDeadlineMs = 300.0;
 constexpr double kBreathingPeriodS = 4.0;  // sim.rate_bpm = 15 below
 
 std::string linac_path() { return test::binary_dir() + "/daemon/respgate-linac/respgate-linac"; }
@@ -91,6 +93,20 @@ bool wait_for_permit(const test::ChildProcess& linac, bool on, std::chrono::seco
   return false;
 }
 
+// ON, and ON without a break for `steady` (on a loaded host a late decision can turn it off and
+// re-qualification then takes a breathing cycle: wait for the next steady stretch).
+bool wait_for_steady_on(const test::ChildProcess& linac, std::chrono::seconds timeout,
+                        std::chrono::milliseconds steady = std::chrono::milliseconds(500)) {
+  const std::int64_t end = test::now_ns() + std::chrono::nanoseconds(timeout).count();
+  while (test::now_ns() < end) {
+    const auto t = test::permit_transitions(linac.log());
+    if (!t.empty() && t.back().on && test::now_ns() - t.back().mono_ns >= std::chrono::nanoseconds(steady).count())
+      return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
 const test::PermitTransition* first_after(const std::vector<test::PermitTransition>& t, std::int64_t from_ns, bool on) {
   for (const auto& tr : t)
     if (tr.mono_ns >= from_ns && tr.on == on) return &tr;
@@ -106,15 +122,13 @@ TEST_CASE("respgate-linac: a frozen daemon beside another room's writer drops th
   const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
   FakeWriter other_room(domain, "trust-other");
   other_room.start();
-  test::ChildProcess linac({linac_path(), "--room", "trust", "--deadline-ms", "150"}, {env}, test::temp_path("trust-linac.log"));
+  test::ChildProcess linac({linac_path(), "--room", "trust", "--deadline-ms", "300"}, {env}, test::temp_path("trust-linac.log"));
   test::ChildProcess daemon({test::respgated_path(), "--config", daemon_config("trust")}, {env},
                             test::temp_path("trust-daemon.log"));
   REQUIRE(linac.started());
   REQUIRE(daemon.started());
   INFO("linac log:\n" << linac.log() << "\ndaemon log:\n" << daemon.log());
-  REQUIRE(wait_for_permit(linac, true, std::chrono::seconds(60)));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  REQUIRE(test::permit_transitions(linac.log()).back().on);
+  REQUIRE(wait_for_steady_on(linac, std::chrono::seconds(90)));
 
   const std::int64_t stopped_ns = test::now_ns();
   daemon.signal(SIGSTOP);
@@ -134,7 +148,10 @@ TEST_CASE("respgate-linac: a frozen daemon beside another room's writer drops th
   REQUIRE(off != nullptr);
   const double off_after_ms = static_cast<double>(off->mono_ns - stopped_ns) * 1e-6;
   INFO("permit OFF " << off_after_ms << " ms after SIGSTOP: " << off->line);
-  CHECK(off_after_ms <= kDeadlineMs + 30.0);  // the deadline plus the client's 5 ms poll and scheduling
+  // The room's own writer was seen lost, not only its decisions stale: another writer on the
+  // domain did not mask its liveliness.
+  CHECK(off->line.find("liveliness") != std::string::npos);
+  CHECK(off_after_ms <= kLongestDeadlineMs + 50.0);  // the deadline plus the client's poll and scheduling
   const auto* on = first_after(t, stopped_ns, true);
   REQUIRE(back);
   REQUIRE(on != nullptr);
@@ -143,9 +160,9 @@ TEST_CASE("respgate-linac: a frozen daemon beside another room's writer drops th
   // Not on a gate state that has not seen the patient: a complete cycle after the stall first.
   CHECK(on_after_cont_s >= kBreathingPeriodS);
   CHECK(daemon.log().find("requalifying") != std::string::npos);
-  std::printf("linac: permit OFF %.1f ms after SIGSTOP of respgated (deadline %.0f ms, another room's writer on the "
-              "domain); ON again %.2f s after SIGCONT (breathing period %.0f s)\n",
-              off_after_ms, kDeadlineMs, on_after_cont_s, kBreathingPeriodS);
+  std::printf("linac: permit OFF %.1f ms after SIGSTOP of respgated (liveliness; deadline %.0f ms, another room's "
+              "writer on the domain); ON again %.2f s after SIGCONT (breathing period %.0f s)\n",
+              off_after_ms, kLongestDeadlineMs, on_after_cont_s, kBreathingPeriodS);
 }
 
 TEST_CASE("respgate-linac: a second writer for the room holds (conflict) and never masks a frozen daemon") {
@@ -159,7 +176,7 @@ TEST_CASE("respgate-linac: a second writer for the room holds (conflict) and nev
   REQUIRE(linac.started());
   REQUIRE(daemon.started());
   INFO("linac log:\n" << linac.log() << "\ndaemon log:\n" << daemon.log());
-  REQUIRE(wait_for_permit(linac, true, std::chrono::seconds(60)));
+  REQUIRE(wait_for_steady_on(linac, std::chrono::seconds(90)));
 
   // A second writer speaks for the room: off (conflict) at its first decision.
   const std::int64_t fake_ns = test::now_ns();
