@@ -72,6 +72,10 @@ struct FrameResult {
   // -1: not from the pipeline (a hold decided by the daemon).
   int gating_region_index = -1;
   GatingQuantity gating_quantity = GatingQuantity::kDisplacement;
+  // The gate's qualification (GateOutput::qualified, cycle_completed): the publisher turns
+  // them into GatingDecision.qualified_since_seq (core/qualification.hpp).
+  bool qualified = false;
+  bool cycle_completed = false;
 };
 
 // [speed/issue 3] Optional per-stage timing of process() for benchmarks (Pipeline::
@@ -107,6 +111,9 @@ class Pipeline {
   // starts the gate's learning anew (cycles, baseline): a changed gate enables only after it
   // has seen regular breathing on its new parameters since it was armed.
   [[nodiscard]] bool relearn_on_arm() const { return relearn_on_arm_; }
+  // A stall longer than the frame timeout (the caller detects it): the gate re-qualifies
+  // (Gate::requalify). Allocation-free.
+  void requalify() { gate_.requalify(); }
   [[nodiscard]] const GateConfig& gate_config() const { return gate_.config(); }
   [[nodiscard]] int gating_region_index() const { return gate_region_index_; }
 
