@@ -178,8 +178,9 @@ std::string CouchDetector::describe_candidates() const {
   char line[160];
   for (std::size_t k = 0; k < candidate_count_; ++k) {
     const Candidate& c = candidates_[k];
-    std::snprintf(line, sizeof line, "plane %zu: %.1f mm away, rms %.1f mm, %zu px, %.1f%% of points far above\n", k,
-                  c.fit.plane.offset, c.fit.rms_mm, c.component_pixels, 100.0 * c.far_above_share);
+    std::snprintf(line, sizeof line,
+                  "plane %zu: %.1f mm away, rms %.1f mm, seed %zu px, %zu points on it, %.1f%% of points far above\n", k,
+                  c.fit.plane.offset, c.fit.rms_mm, c.component_pixels, c.fit.count, 100.0 * c.far_above_share);
     out += line;
   }
   return out;
@@ -196,6 +197,7 @@ std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, con
   label_.resize(n);
   queue_.resize(n);
 
+  const double min_support = params_.min_share * static_cast<double>(cloud.points.size());
   std::array<int, kMaxPeaks> peaks{};
   const std::size_t peak_count = find_peaks(peaks);
   for (std::size_t p = 0; p < peak_count; ++p) {
@@ -235,7 +237,7 @@ std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, con
           queue_[qtail++] = static_cast<std::uint32_t>(m);
         }
       }
-      if (static_cast<double>(qtail) >= params_.min_share * static_cast<double>(n)) {
+      if (static_cast<double>(qtail) >= params_.min_seed_share * static_cast<double>(n)) {
         // Keep the heaviest components of this peak, heaviest first.
         std::size_t pos = std::min(kept, kComponentsPerPeak);
         while (pos > 0 && best[pos - 1].weight < weight) --pos;
@@ -263,18 +265,21 @@ std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, con
         acc.add(cloud.points[i]);
       }
       const std::optional<PlaneFit> fit = refine(cloud, acc, false);
-      if (!fit) continue;
-      // Pieces of one plane (the floor left and right of the couch) refine to the same plane.
-      bool duplicate = false;
-      for (std::size_t j = 0; j < candidate_count_; ++j)
-        duplicate = duplicate || (std::abs(candidates_[j].fit.plane.offset - fit->plane.offset) < params_.inlier_mm &&
-                                  candidates_[j].fit.plane.normal.dot(fit->plane.normal) > 0.9994);  // 2 degrees
-      if (duplicate) continue;
-      Candidate& c = candidates_[candidate_count_++];
-      c.fit = *fit;
-      c.acc = acc;
-      c.component_pixels = best[k].size * static_cast<std::size_t>(stride_ * stride_);
-      c.far_above_share = share_far_above(cloud, fit->plane);
+      if (!fit || static_cast<double>(fit->count) < min_support) continue;
+      // Pieces of one plane (the strips of couch beside the patient, the floor left and right
+      // of the couch) refine to nearly the same plane: keep the one that more points support
+      // (a piece seen alone can settle slightly tilted), not the one that came first.
+      Candidate* slot = nullptr;
+      for (std::size_t j = 0; j < candidate_count_ && !slot; ++j)
+        if (std::abs(candidates_[j].fit.plane.offset - fit->plane.offset) < params_.inlier_mm &&
+            candidates_[j].fit.plane.normal.dot(fit->plane.normal) > 0.9994)  // 2 degrees
+          slot = &candidates_[j];
+      if (slot && slot->fit.count >= fit->count) continue;
+      if (!slot) slot = &candidates_[candidate_count_++];
+      slot->fit = *fit;
+      slot->acc = acc;
+      slot->component_pixels = best[k].size * static_cast<std::size_t>(stride_ * stride_);
+      slot->far_above_share = share_far_above(cloud, fit->plane);
     }
   }
 
@@ -290,10 +295,11 @@ std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, con
   if (!chosen) return std::nullopt;
   mask_.resize(cloud.points.size());
   const std::optional<PlaneFit> fit = refine(cloud, chosen->acc, true);
-  if (!fit) return std::nullopt;
+  if (!fit || static_cast<double>(fit->count) < min_support) return std::nullopt;
   CouchDetection out;
   out.fit = *fit;
   out.component_pixels = chosen->component_pixels;
+  out.support_pixels = fit->count;
   out.candidates = candidate_count_;
   return out;
 }

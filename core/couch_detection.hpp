@@ -32,7 +32,15 @@ struct CouchDetectionParams {
   double max_depth_step_mm = 40;  // a difference larger than this is an edge, no normal there
   double bin_deg = 3.0;           // histogram bin width of each angle
   double max_angle_deg = 60.0;    // normals tilted more than this from the optical axis are ignored
-  double min_share = 0.03;        // the couch must cover at least this share of the image
+  // The couch plane must be supported by at least this share of the image (its points within
+  // the inlier tolerance, counted after refinement). Beside a patient the couch is seen as
+  // narrow strips that noise breaks into pieces, so the share is a property of the plane,
+  // not of one 4-connected piece of it.
+  double min_share = 0.03;
+  // A piece (4-connected component in a histogram peak) seeds a plane from this share of the
+  // decimated grid on: small enough that a strip broken by noise still seeds, large enough
+  // that a few pixels cannot.
+  double min_seed_share = 0.004;
   double inlier_mm = 10.0;        // refinement keeps points within max(2.5 rms, this) of the plane
   int grid_width_px = 160;        // decimated grid width for steps 1-3
   double far_above_mm = 500.0;    // "far above" a candidate plane starts here ...
@@ -43,6 +51,7 @@ struct CouchDetectionParams {
 struct CouchDetection {
   PlaneFit fit;
   std::size_t component_pixels = 0;  // of the winning component, full-resolution pixels
+  std::size_t support_pixels = 0;    // points on the refined plane (fit.count), full resolution
   std::size_t candidates = 0;        // planes considered
 };
 

@@ -107,6 +107,9 @@ class Pipeline {
   [[nodiscard]] int gating_region_index() const { return gate_region_index_; }
 
   [[nodiscard]] const std::optional<SessionGeometry>& geometry() const { return geometry_; }
+  // The frame the newest process() built its points from (calibrated and filtered): the
+  // session's couch was detected on such a frame, so the couch re-check looks at one too.
+  [[nodiscard]] const Frame& filtered_frame() const { return filtered_; }
   [[nodiscard]] std::vector<std::string> region_names() const;
   [[nodiscard]] const PipelineConfig& config() const { return config_; }
   [[nodiscard]] const RayTable& rays() const { return rays_; }

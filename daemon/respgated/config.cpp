@@ -150,6 +150,14 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(real("daemon.couch_check_period_s", "5.0",
                      "The couch is detected again this often, off the real-time path; moved or tilted holds (couch_moved)",
                      0.5, 600.0, [](DaemonConfig& c, double v) { c.couch_check_period_s = v; }));
+    s.push_back(integer("daemon.couch_check_misses", "3",
+                        "Re-checks in a row that find no couch hold (couch_moved); one miss is no evidence that the couch "
+                        "moved, a couch found elsewhere holds at once",
+                        1, 20, [](DaemonConfig& c, std::int64_t v) { c.couch_check_misses = static_cast<int>(v); }));
+    s.push_back(boolean("daemon.replay_couch_check", "false",
+                        "Run the live couch re-check on a replay too (QA of the re-check; its verdicts then depend on "
+                        "thread timing, so decisions may differ from the offline replay's)",
+                        [](DaemonConfig& c, bool v) { c.replay_couch_check = v; }));
     // [source]
     s.push_back(choice("source.kind", "sim",
                        "Frame source: the simulated breathing phantom, or a recorded session (source.replay_file)",

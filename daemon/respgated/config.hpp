@@ -26,6 +26,8 @@ struct DaemonConfig {
   double frame_timeout_periods = 1.5;
   int status_period_ms = 1000;
   double couch_check_period_s = 5.0;  // the couch re-check, off the real-time path
+  int couch_check_misses = 3;         // re-checks in a row that find no couch hold (couch_moved)
+  bool replay_couch_check = false;    // run the live re-check on a replay too (QA; timing-dependent)
   std::string source_kind = "sim";
   PhantomConfig sim;
   PipelineConfig pipeline;

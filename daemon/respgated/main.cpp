@@ -122,6 +122,9 @@ int main(int argc, char** argv) {
   int replay_loops = -1;
   app.add_option("--replay", replay_file, "Run a recorded session file instead of the configured source");
   app.add_flag("--replay-fast", replay_fast, "With --replay: as fast as processing goes, not at the recorded pace");
+  bool replay_couch_check = false;
+  app.add_flag("--replay-couch-check", replay_couch_check,
+               "With --replay: run the live couch re-check too (QA; daemon.replay_couch_check)");
   app.add_option("--replay-loops", replay_loops, "With --replay: play the file this many times (0: for ever)")
       ->check(CLI::NonNegativeNumber);
   std::string record_dir;
@@ -138,8 +141,10 @@ int main(int argc, char** argv) {
     loaded.config.replay_file = replay_file;
     if (replay_fast) loaded.config.replay_realtime_pacing = false;
     if (replay_loops >= 0) loaded.config.replay_loops = replay_loops;
-  } else if (loaded.ok() && (replay_fast || replay_loops >= 0)) {
-    loaded.errors.push_back({"source.replay_file", "--replay-fast and --replay-loops need --replay FILE"});
+    if (replay_couch_check) loaded.config.replay_couch_check = true;
+  } else if (loaded.ok() && (replay_fast || replay_loops >= 0 || replay_couch_check)) {
+    loaded.errors.push_back(
+        {"source.replay_file", "--replay-fast, --replay-loops and --replay-couch-check need --replay FILE"});
   }
   if (loaded.ok() && !record_dir.empty()) loaded.config.recording.directory = record_dir;
   // [recording/issue 5] Audit mode without anywhere to record would hold for ever: refuse it now.
@@ -194,7 +199,9 @@ int main(int argc, char** argv) {
     auto results = std::make_unique<ResultRing>();
     auto timings = std::make_unique<TimingRing>();
     auto snapshots = std::make_unique<SnapshotPool>(source->intrinsics().width, source->intrinsics().height);
-    auto couch_monitor = std::make_unique<CouchMonitor>(source->intrinsics(), cfg.pipeline.couch);
+    CouchCheckParams couch_check_params;
+    couch_check_params.min_amplitude = cfg.pipeline.min_amplitude;  // the pipeline's points
+    auto couch_monitor = std::make_unique<CouchMonitor>(source->intrinsics(), cfg.pipeline.couch, couch_check_params);
     auto command_channel = std::make_unique<CommandChannel>();  // [commands/issue 4]
     SharedState state;
     state.armed = cfg.arm_at_start;
@@ -284,8 +291,12 @@ int main(int argc, char** argv) {
     // [replay/issue 5] Not on a replay: its verdicts arrive at moments that depend on thread
     // timing, and a replay must decide exactly as the offline one (the pipeline's own per-frame
     // couch check still runs).
+    // daemon.replay_couch_check / --replay-couch-check: on anyway, for QA of the re-check.
     std::thread couch_check;
-    if (!replay) couch_check = std::thread([&] { run_couch_check(*couch_monitor, *snapshots, state); });
+    if (!replay || cfg.replay_couch_check) {
+      if (replay) spdlog::info("replay with the live couch re-check (decisions depend on its timing)");
+      couch_check = std::thread([&] { run_couch_check(*couch_monitor, *snapshots, state, cfg.couch_check_misses); });
+    }
     std::thread recorder;  // [recording/issue 5]
     if (recording_on)
       recorder = std::thread(

@@ -66,10 +66,14 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
         state.session_couch = pipeline.geometry()->couch;
         state.session_couch_ready.store(true, std::memory_order_release);
       }
-      // Now and then a copy for the couch re-check (same-sized vectors: no allocation).
+      // Now and then a copy for the couch re-check (same-sized vectors: no allocation): the
+      // frame this decision's points were built from (calibrated, filtered), as the session's
+      // couch was detected on; not the raw frame, whose noise and missing calibration the
+      // re-check would read as a vanished or shifted couch.
       DaemonFramePool::Index snap = 0;
-      if (frame.seq % options.snapshot_every_frames == 0 && snapshots.acquire_free(snap)) {
-        snapshots.frame(snap) = frame;
+      const Frame& seen = pipeline.filtered_frame();
+      if (frame.seq % options.snapshot_every_frames == 0 && seen.seq == frame.seq && snapshots.acquire_free(snap)) {
+        snapshots.frame(snap) = seen;
         snapshots.publish_filled(snap);
       }
       // [recording/issue 5] A copy for the recorder; none free: the disk is behind, count it.

@@ -11,3 +11,6 @@ target_link_libraries(bench_calibration PRIVATE respgate_drivers respgate_core r
 # no-allocation check of the steady-state process() (issue 3, "Speed").
 add_executable(bench_stages bench_stages.cpp)
 target_link_libraries(bench_stages PRIVATE respgate_drivers respgate_core respgate_warnings)
+# The couch re-check on the phantom's filtered and raw frames: misses, false moves, shift, tilt.
+add_executable(bench_couch_recheck bench_couch_recheck.cpp)
+target_link_libraries(bench_couch_recheck PRIVATE respgate_drivers respgate_core respgate_warnings)

@@ -1,5 +1,6 @@
 respgate_add_test(test_core SOURCES
   test_couch_detection.cpp
+  test_couch_recheck.cpp
   test_ray_table.cpp
   test_region_signals.cpp
   LIBS respgate_drivers respgate_core)

@@ -47,3 +47,9 @@ respgate_add_test(test_soak SOURCES test_soak.cpp
   LIBS respgate_test_sessions respgate_core TIMEOUT 600 LABELS integration soak)
 add_dependencies(test_soak respgated respgatectl respgate-sim-session)
 set_tests_properties(test_soak PROPERTIES RUN_SERIAL TRUE)
+# The live couch re-check on long fast replays of a static and a breathing phantom, 160x160 and
+# 200x200 (RESPGATE_COUCH_REPLAY_MINUTES): no couch holds. Both cores busy: alone.
+respgate_add_test(test_couch_recheck_replay SOURCES test_couch_recheck_replay.cpp
+  LIBS respgate_test_sessions respgate_core TIMEOUT 900 LABELS integration soak)
+add_dependencies(test_couch_recheck_replay respgated respgate-sim-session)
+set_tests_properties(test_couch_recheck_replay PROPERTIES RUN_SERIAL TRUE)

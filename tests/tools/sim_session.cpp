@@ -2,6 +2,7 @@
 // it renders, with the phantom's ground truth (TRUTH records). Frame times are the session's
 // own (seq x frame period), so the file replays at the recorded breathing rate.
 //   respgate-sim-session --out FILE [--seconds S] [--width W] [--height H] [--seed N] [--raw-phase]
+//                        [--thorax-mm A] [--abdomen-mm A]   (0 and 0: a static phantom)
 // Used by the replay, recording and soak tests, and to make QA sessions for commissioning.
 #include <cstdio>
 #include <fstream>
@@ -21,7 +22,11 @@ int main(int argc, char** argv) {
   int width = 200, height = 200;
   std::uint64_t seed = 1;
   bool raw_phase = false;
+  const respgate::PhantomConfig defaults;
+  double thorax_mm = defaults.thorax_amplitude_mm, abdomen_mm = defaults.abdomen_amplitude_mm;
   app.add_option("--out", out_path, "Session file to write")->required();
+  app.add_option("--thorax-mm", thorax_mm, "Breathing amplitude of the thorax (0: still)")->check(CLI::Range(0.0, 40.0));
+  app.add_option("--abdomen-mm", abdomen_mm, "Breathing amplitude of the abdomen (0: still)")->check(CLI::Range(0.0, 40.0));
   app.add_option("--seconds", seconds, "Session length")->check(CLI::Range(0.1, 86400.0));
   app.add_option("--width", width, "Camera width, pixels")->check(CLI::Range(32, 1024));
   app.add_option("--height", height, "Camera height, pixels")->check(CLI::Range(32, 1024));
@@ -36,6 +41,8 @@ int main(int argc, char** argv) {
   cfg.seed = seed;
   cfg.realtime_pacing = false;
   cfg.raw_phase = raw_phase;
+  cfg.thorax_amplitude_mm = thorax_mm;
+  cfg.abdomen_amplitude_mm = abdomen_mm;
   SimPhantom sim(cfg);
 
   recording::SessionHeader header;
