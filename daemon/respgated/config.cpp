@@ -169,6 +169,14 @@ const std::vector<KeySpec>& key_specs() {
                         "At start, look this long over DDS for another respgated serving the room (it must cover discovery "
                         "and the DDS Security handshake); one found: exit code 69, nothing started",
                         200, 30'000, [](DaemonConfig& c, std::int64_t v) { c.duplicate_check_ms = static_cast<int>(v); }));
+    s.push_back(integer("daemon.couch_check_misses", "3",
+                        "Re-checks in a row that find no couch hold (couch_moved); one miss is no evidence that the couch "
+                        "moved, a couch found elsewhere holds at once",
+                        1, 20, [](DaemonConfig& c, std::int64_t v) { c.couch_check_misses = static_cast<int>(v); }));
+    s.push_back(boolean("daemon.replay_couch_check", "false",
+                        "Run the live couch re-check on a replay too (QA of the re-check; its verdicts then depend on "
+                        "thread timing, so decisions may differ from the offline replay's)",
+                        [](DaemonConfig& c, bool v) { c.replay_couch_check = v; }));
     // [source]
     s.push_back(choice("source.kind", "sim",
                        "Frame source: the simulated breathing phantom, or a recorded session (source.replay_file)",

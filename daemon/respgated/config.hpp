@@ -30,6 +30,8 @@ struct DaemonConfig {
   int source_lost_after_ms = 500;      // no frame for this long: the source is lost and reopened
   double source_lost_restart_s = 300.0;  // lost this long: the systemd watchdog is not fed (0: never)
   int duplicate_check_ms = 2000;       // at start: how long to look for another daemon of the room
+  int couch_check_misses = 3;         // re-checks in a row that find no couch hold (couch_moved)
+  bool replay_couch_check = false;    // run the live re-check on a replay too (QA; timing-dependent)
   std::string source_kind = "sim";
   PhantomConfig sim;
   PipelineConfig pipeline;
