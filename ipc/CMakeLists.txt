@@ -1,9 +1,11 @@
 # ipc/: Cyclone DDS C API in small RAII types; QoS in one place (qos.cpp).
-# Headers: dds_error, entity, participant, topics (traits, bounded strings), topic, qos,
+# Headers: dds_error, entity, partition, participant, security, topics (traits, bounded strings), topic, qos,
 # writer, reader. Writer<T> and Reader<T> are header-only templates.
 add_library(respgate_ipc STATIC
   dds_error.cpp
   participant.cpp
+  partition.cpp
+  security.cpp
   qos.cpp
 )
 # The idlc-generated C (type descriptors) is compiled into this library only: respgate_idl

@@ -1,12 +1,14 @@
 #include "ipc/participant.hpp"
 
 #include "ipc/dds_error.hpp"
+#include "ipc/qos.hpp"
 
 #include <charconv>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace respgate::ipc {
 
@@ -29,10 +31,16 @@ dds_domainid_t domain_from_env() {
   return domain;
 }
 
-Participant::Participant(dds_domainid_t domain) {
+Participant::Participant(Partition partition, dds_domainid_t domain)
+    : partition_(std::move(partition)) {
   if (domain == DDS_DOMAIN_DEFAULT) domain = domain_from_env();
   entity_ = Entity(check(dds_create_participant(domain, nullptr, nullptr),
                          "dds_create_participant"));
+  const QosPtr q = qos::partition(partition_.name());
+  publisher_ = Entity(check(dds_create_publisher(entity_.get(), q.get(), nullptr),
+                            "dds_create_publisher"));
+  subscriber_ = Entity(check(dds_create_subscriber(entity_.get(), q.get(), nullptr),
+                             "dds_create_subscriber"));
 }
 
 }  // namespace respgate::ipc

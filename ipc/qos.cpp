@@ -92,6 +92,12 @@ QosPtr command_ack() {
 
 }  // namespace
 
+QosPtr partition(const std::string& name) {
+  QosPtr q = make_qos();
+  dds_qset_partition1(q.get(), name.c_str());
+  return q;
+}
+
 QosPtr decision_writer(std::chrono::nanoseconds frame_period) { return decision(frame_period); }
 QosPtr decision_reader(std::chrono::nanoseconds frame_period) { return decision(frame_period); }
 QosPtr decision_monitor_reader() { return decision(kMonitorMaxFramePeriod); }

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <memory>
+#include <string>
 
 namespace respgate::ipc {
 
@@ -14,6 +15,9 @@ struct QosDeleter {
 using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
 
 namespace qos {
+
+// Publisher and subscriber QoS of a Participant: the one partition `name` (ipc/partition.hpp).
+QosPtr partition(const std::string& name);
 
 // GatingDecision: reliable (max blocking 1 ms), keep-last 1 per room, transient-local (a late
 // LINAC client gets the newest decision at once), deadline 2 frame periods, MANUAL_BY_TOPIC

@@ -1,7 +1,8 @@
 #pragma once
 // A typed DDS data reader for one of the IDL topic types (see topics.hpp), with its own
 // waitset so that take_each can wait for data without a listener (listeners run on Cyclone's
-// threads; this keeps all user code on the caller's thread).
+// threads; this keeps all user code on the caller's thread). It lives in the participant's
+// partition (its subscriber): one room, or every room for an all-rooms participant.
 #include "ipc/dds_error.hpp"
 #include "ipc/entity.hpp"
 #include "ipc/participant.hpp"
@@ -18,7 +19,7 @@ class Reader {
  public:
   Reader(const Participant& p, const dds_qos_t* reader_qos)
       : topic_(create_topic<T>(p)),
-        reader_(check(dds_create_reader(p.get(), topic_.get(), reader_qos, nullptr),
+        reader_(check(dds_create_reader(p.subscriber(), topic_.get(), reader_qos, nullptr),
                       "dds_create_reader")),
         // Any state: the condition stays triggered while anything (data or an instance state
         // change without data) is in the reader, and take_each takes it all.

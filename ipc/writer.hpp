@@ -5,12 +5,17 @@
 // point its bounded sequences at caller-owned arrays (_buffer = array, _release = false).
 // A reliable write can block up to the QoS's max_blocking_time (1 ms, qos.cpp): call it from
 // the publisher thread, never from the real-time path.
+//
+// The writer lives in the participant's room partition (its publisher). A participant of all
+// rooms (a wildcard partition) cannot have a writer: it would write into every room.
 #include "ipc/dds_error.hpp"
 #include "ipc/entity.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/topic.hpp"
 
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 namespace respgate::ipc {
 
@@ -19,7 +24,7 @@ class Writer {
  public:
   Writer(const Participant& p, const dds_qos_t* writer_qos)
       : topic_(create_topic<T>(p)),
-        writer_(check(dds_create_writer(p.get(), topic_.get(), writer_qos, nullptr),
+        writer_(check(dds_create_writer(room_publisher(p), topic_.get(), writer_qos, nullptr),
                       "dds_create_writer")) {}
 
   void write(const T& sample) { check(dds_write(writer_.get(), &sample), "dds_write"); }
@@ -39,6 +44,14 @@ class Writer {
   }
 
  private:
+  static dds_entity_t room_publisher(const Participant& p) {
+    if (p.partition().is_all_rooms()) {
+      throw std::logic_error(std::string("no writer of ") + TopicTraits<T>::name() +
+                             " in all rooms: a writer belongs to one room");
+    }
+    return p.publisher();
+  }
+
   // Declaration order matters: the writer is deleted before its topic.
   Entity topic_;
   Entity writer_;

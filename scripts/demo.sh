@@ -42,6 +42,7 @@ trap 'exit 0' INT TERM
 
 echo "respgated started (pid $daemon): simulated phantom, built-in configuration, armed for the demo."
 echo "The gate learns the end-exhale baseline for 12 s, then the beam follows the window. Ctrl-C ends."
+echo "DDS Security is OFF: a loopback demo (a site runs secured, README \"Deploying on a network\")."
 monitor_args=(monitor)
 [ "$duration" != 0 ] && monitor_args+=(--duration "$duration")
 "$bin/respgatectl/respgatectl" "${monitor_args[@]}" || true

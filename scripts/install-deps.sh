@@ -20,6 +20,7 @@ packages=(
   clang libclang-rt-14-dev               # tests/: libFuzzer target of the recording reader
   util-linux                             # tests/: prlimit (a disk that fills mid-session)
   systemd                                # tests/: systemd-analyze verify of the unit
+  openssl                                # scripts/site-pki.sh: the site's DDS Security PKI
 )
 
 missing=()

@@ -2,7 +2,9 @@
 // beam permit (core/beam_permit.hpp): on only while the newest decision enables the beam, is
 // younger than the deadline and its writer is alive. Every transition is logged with its
 // timestamps and how late it came; the permit goes to an InterlockOutput (a log for now).
-//   respgate-linac [--room ID] [--deadline-ms MS] [--duration S]
+//   respgate-linac [--room ID] [--deadline-ms MS] [--duration S] [--require-security [--development-setup]]
+// --require-security (the systemd unit): refuse to run without DDS Security, exit 77
+// (ipc::kExitUnsecured), unless --development-setup says explicitly that this is a bench.
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -14,6 +16,7 @@
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"
+#include "ipc/security.hpp"
 #include "ipc/topics.hpp"
 
 namespace {
@@ -39,12 +42,25 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(10.0, 2000.0))
       ->capture_default_str();
   app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)")->check(CLI::NonNegativeNumber);
+  bool require_security = false, development_setup = false;
+  app.add_flag("--require-security", require_security, "refuse to run without DDS Security (exit 77)");
+  app.add_flag("--development-setup", development_setup,
+               "with --require-security: run unsecured all the same, on a development bench (never beside a patient)");
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
   try {
-    ipc::Participant participant;
+    ipc::Participant participant(ipc::Partition::room(room));
+    const ipc::SecurityState security = ipc::security_state(participant);
+    const ipc::SecurityVerdict verdict = ipc::judge_security(security, require_security, development_setup);
+    const std::string security_line =
+        ipc::security_message(verdict, security, participant.partition(), "--development-setup");
+    if (verdict == ipc::SecurityVerdict::kRefused) {
+      std::fprintf(stderr, "respgate-linac: %s\n", security_line.c_str());
+      return ipc::kExitUnsecured;
+    }
+    std::printf("respgate-linac: %s\n", security_line.c_str());
     const auto qos = ipc::qos::decision_monitor_reader();
     ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
     BeamPermit permit(PermitConfig{static_cast<std::int64_t>(deadline_ms * 1e6)});

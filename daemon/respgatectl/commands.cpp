@@ -6,6 +6,7 @@
 // Prints "accepted" (and the daemon's state after it) or "refused: <reason>".
 // Exit codes: 0 accepted, 1 refused, 2 no answer ("no respgated answered for room X").
 #include "command.hpp"
+#include "dds_participant.hpp"
 #include "text.hpp"
 
 #include "ipc/participant.hpp"
@@ -56,7 +57,7 @@ std::uint64_t time_based_id() {
 }
 
 int send_command(const char* kind, const CommandOptions& options, const GlobalOptions& globals) {
-  ipc::Participant participant(globals.domain);
+  ipc::Participant participant = open_participant(globals);
   ipc::Writer<respgate_v1_Command> writer(participant, ipc::qos::command_writer().get());
   ipc::Reader<respgate_v1_CommandAck> acks(participant, ipc::qos::command_ack_reader().get());
 

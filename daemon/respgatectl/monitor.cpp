@@ -10,6 +10,7 @@
 // Latency (receive time - capture_ns) compares CLOCK_MONOTONIC values: meaningful only on the
 // daemon's host.
 #include "command.hpp"
+#include "dds_participant.hpp"
 #include "stop_signal.hpp"
 #include "text.hpp"
 
@@ -296,7 +297,7 @@ std::string plain_line(const MonitorState& st, const GlobalOptions& g, int64_t n
 
 int run_monitor(const MonitorOptions& options, const GlobalOptions& g) {
   install_stop_handlers();
-  ipc::Participant participant(g.domain);
+  ipc::Participant participant = open_participant(g);
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant,
                                                     ipc::qos::decision_monitor_reader().get());
   ipc::Reader<respgate_v1_RespiratorySample> samples(participant,

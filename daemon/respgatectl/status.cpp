@@ -2,6 +2,7 @@
 // DaemonStatus is transient-local, so a running daemon's last status arrives as soon as
 // discovery has matched us (typically well under a second on one host).
 #include "command.hpp"
+#include "dds_participant.hpp"
 #include "text.hpp"
 
 #include "ipc/participant.hpp"
@@ -48,6 +49,7 @@ void print_status(const respgate_v1_DaemonStatus& s) {
   std::printf("  processing p50       %.0f us\n", static_cast<double>(s.processing_p50_us));
   std::printf("  processing max       %.0f us\n", static_cast<double>(s.processing_max_us));
   std::printf("  real-time scheduling %s\n", s.realtime_scheduling ? "yes (SCHED_FIFO)" : "no");
+  std::printf("  DDS Security         %s\n", s.secured ? "yes" : "NO (unsecured participant)");
   // [recording/issue 5]
   std::printf("  recording            %s\n", str(bounded_view(s.recording)).c_str());
   std::printf("  recording file       %s\n", str(bounded_view(s.recording_file)).c_str());
@@ -57,7 +59,7 @@ void print_status(const respgate_v1_DaemonStatus& s) {
 }
 
 int run_status(const StatusOptions& options, const GlobalOptions& globals) {
-  ipc::Participant participant(globals.domain);
+  ipc::Participant participant = open_participant(globals);
   ipc::Reader<respgate_v1_DaemonStatus> reader(participant, ipc::qos::status_reader().get());
 
   const auto timeout = std::chrono::duration_cast<std::chrono::nanoseconds>(

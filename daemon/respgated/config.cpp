@@ -388,6 +388,11 @@ const std::vector<KeySpec>& key_specs() {
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));
     s.push_back(boolean("gate.arm_at_start", "false", "Start armed; allowed only with source.kind = \"sim\" (demos and tests)",
                         [](DaemonConfig& c, bool v) { c.arm_at_start = v; }));
+    // [security]
+    s.push_back(boolean("security.development_setup", "false",
+                        "Allow running without DDS Security even under --require-security (the systemd unit): "
+                        "a development or test bench only, never beside a patient; logged as a warning",
+                        [](DaemonConfig& c, bool v) { c.security_development_setup = v; }));
     return s;
   }();
   return specs;

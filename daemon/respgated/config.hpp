@@ -37,6 +37,9 @@ struct DaemonConfig {
   std::string replay_file;
   bool replay_realtime_pacing = true;
   int replay_loops = 1;  // 0: for ever
+  // security.development_setup: --require-security lets an unsecured participant run (with a
+  // warning). For development benches only.
+  bool security_development_setup = false;
 };
 
 struct ConfigError {

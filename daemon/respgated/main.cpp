@@ -32,6 +32,7 @@
 #include "drivers/sim/sim_phantom.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/participant.hpp"
+#include "ipc/security.hpp"
 
 #ifndef RESPGATE_VERSION
 #define RESPGATE_VERSION "0.0.0"
@@ -111,11 +112,14 @@ int main(int argc, char** argv) {
   std::string config_path;
   double duration_s = 0.0;
   bool print_config = false, check_only = false, arm_at_start = false;
+  bool require_security = false;
   app.add_option("-c,--config", config_path, "TOML configuration file (default: the built-in configuration)");
   app.add_option("--duration", duration_s, "Stop after this many seconds (0: run until SIGINT/SIGTERM)")->check(CLI::NonNegativeNumber);
   app.add_flag("--print-config", print_config, "Print every configuration key with its default and exit");
   app.add_flag("--check-config", check_only, "Validate the configuration and exit");
   app.add_flag("--arm-at-start", arm_at_start, "Start armed (simulated or replayed source only: demos and tests)");
+  app.add_flag("--require-security", require_security,
+               "Refuse to start without DDS Security (exit 77) unless security.development_setup = true (the systemd unit)");
   // [replay/issue 5]
   std::string replay_file;
   bool replay_fast = false;
@@ -231,7 +235,19 @@ int main(int argc, char** argv) {
 
     // The participant is created on the main (non-real-time) thread: Cyclone's own threads
     // inherit its scheduling.
-    ipc::Participant participant;
+    ipc::Participant participant(ipc::Partition::room(cfg.room_id));
+    const ipc::SecurityState security = ipc::security_state(participant);
+    const ipc::SecurityVerdict verdict =
+        ipc::judge_security(security, require_security, cfg.security_development_setup);
+    const std::string security_line =
+        ipc::security_message(verdict, security, participant.partition(), "security.development_setup = true");
+    if (verdict == ipc::SecurityVerdict::kRefused) {
+      spdlog::critical("{}", security_line);
+      spdlog::shutdown();
+      return ipc::kExitUnsecured;
+    }
+    if (verdict == ipc::SecurityVerdict::kSecured) spdlog::info("{}", security_line);
+    else spdlog::warn("{}", security_line);
 
     PublisherOptions pub_options;
     pub_options.room_id = cfg.room_id;
@@ -240,6 +256,7 @@ int main(int argc, char** argv) {
     pub_options.gating_quantity = quantity_name(cfg.pipeline.gate.quantity);
     pub_options.region_names = layout_region_names(cfg.pipeline.segmentation.layout);  // [regions/issue 3]
     pub_options.version = RESPGATE_VERSION;
+    pub_options.secured = security.secured;
     pub_options.frame_period_ns = period_ns;
     pub_options.status_period_ns = static_cast<std::int64_t>(cfg.status_period_ms) * 1'000'000;
     pub_options.heartbeat_timeout_ns = std::max<std::int64_t>(10 * period_ns, 500'000'000);

@@ -109,6 +109,7 @@ class Publisher {
     }
     s.hold_reasons = state_.last_hold_reasons.load();
     s.realtime_scheduling = state_.realtime_acquisition.load() && state_.realtime_processing.load();
+    s.secured = options_.secured;
     // [recording/issue 5]
     static constexpr const char* kRecordingNames[] = {"off", "ok", "failed"};
     const int recording = std::clamp(state_.recording.load(), 0, 2);

@@ -19,6 +19,7 @@ struct PublisherOptions {
   std::string gating_quantity;
   std::vector<std::string> region_names;  // in the pipeline's region order
   std::string version;
+  bool secured = false;  // the participant runs with DDS Security (DaemonStatus.secured)
   std::int64_t frame_period_ns = 50'000'000;
   std::int64_t status_period_ns = 1'000'000'000;
   std::int64_t heartbeat_timeout_ns = 500'000'000;

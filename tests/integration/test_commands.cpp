@@ -57,7 +57,7 @@ struct Harness {
   std::vector<respgate_v1_GatingDecision> got;  // every decision of room "cmd", in order
   std::uint64_t next_id = 1000;
 
-  explicit Harness(int domain) : participant(static_cast<dds_domainid_t>(domain)) {}
+  explicit Harness(int domain) : participant(ipc::Partition::room("cmd"), static_cast<dds_domainid_t>(domain)) {}
 
   void pump(std::chrono::milliseconds wait) {
     decisions.take_each(wait, [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
@@ -223,7 +223,9 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     rc = run_ctl({"--room", "cmd", "arm"}, domain, test::temp_path("ctl2.log"), out);
     INFO("respgatectl: " << out);
     CHECK(rc == 0);
-    CHECK(out.rfind("accepted\n", 0) == 0);
+    // stdout answers "accepted"; stderr (merged here) first says whether DDS runs secured.
+    CHECK(out.find("accepted\n") != std::string::npos);
+    CHECK(out.find("refused") == std::string::npos);
     rc = run_ctl({"--room", "nobody-here", "arm", "--timeout", "1"}, domain, test::temp_path("ctl3.log"), out);
     INFO("respgatectl: " << out);
     CHECK(rc == 2);
@@ -273,6 +275,7 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
   const std::string log = daemon.log();
   INFO("daemon log:\n" << log);
   CHECK(log.find("refused (set_amplitude_window [5, -2])") != std::string::npos);
-  // Ours to "other-room" and respgatectl's to "nobody-here": counted, never answered.
-  CHECK(log.find("2 for other rooms ignored") != std::string::npos);
+  // Ours to "other-room" (written in room cmd's partition): counted, never answered.
+  // respgatectl's to "nobody-here" lives in partition respgate.nobody-here: never seen here.
+  CHECK(log.find("1 for other rooms ignored") != std::string::npos);
 }

@@ -19,7 +19,7 @@ TEST_CASE("respgated holds with couch_moved when the couch goes down mid-session
                    "[daemon]\nroom_id = \"couch\"\ncouch_check_period_s = 1.0\n"
                    "[sim]\ncouch_shift_after_s = 8.0\ncouch_shift_mm = 15.0\n"
                    "[gate]\narm_at_start = true\n");
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("couch"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
   test::ChildProcess daemon({test::respgated_path(), "--config", config}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},

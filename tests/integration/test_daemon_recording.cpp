@@ -35,7 +35,7 @@ struct DecisionLog {
 int run_daemon(const std::string& name, const std::vector<std::string>& launcher, const std::string& config_text,
                const std::string& record_dir, double duration_s, DecisionLog& log, std::string& daemon_log) {
   const int domain = 100 + static_cast<int>(getpid() % 100);
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("room1"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
   const std::string config_path = test::temp_path(name + ".toml");

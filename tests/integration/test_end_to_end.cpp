@@ -65,7 +65,7 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
   const std::string config_path = test::temp_path("e2e.toml");
   test::write_file(config_path, kConfig);
 
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("e2e"), static_cast<dds_domainid_t>(domain));
   const auto dqos = ipc::qos::decision_reader(std::chrono::nanoseconds(kPeriodNs));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, dqos.get());
 

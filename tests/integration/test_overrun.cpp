@@ -19,7 +19,7 @@ TEST_CASE("respgated holds with processing_overrun when frames come faster than 
   // faster pipeline kept up; at 1024x768 so few frames are decided that the test starves).
   test::write_file(config, "[daemon]\nroom_id = \"overrun\"\n[sim]\nwidth = 640\nheight = 480\nframe_rate_hz = 100.0\n"
                            "[gate]\narm_at_start = true\n");
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("overrun"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_monitor_reader();
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
   test::ChildProcess daemon({test::respgated_path(), "--config", config}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
@@ -54,7 +54,7 @@ TEST_CASE("processing_overrun is released once processing has caught up") {
   const std::string config = test::temp_path("overrun2.toml");
   test::write_file(config, "[daemon]\nroom_id = \"overrun2\"\n[sim]\nhang_after_s = 5.0\nhang_duration_s = 0.5\n"
                            "[gate]\narm_at_start = true\n");
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("overrun2"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_monitor_reader();
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
   test::ChildProcess daemon({test::respgated_path(), "--config", config}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},

@@ -88,7 +88,7 @@ TEST_CASE("respgated replaying a session publishes and records exactly the offli
   const auto col = [&](const char* name) { return static_cast<std::size_t>(reference.column(name)); };
 
   const int domain = 100 + static_cast<int>(getpid() % 100);
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("room1"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
 

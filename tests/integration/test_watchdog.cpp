@@ -69,7 +69,7 @@ TEST_CASE("respgated: READY, watchdog pings only while healthy, HOLD when a real
   NotifySocket notify(test::temp_path("notify.sock"));
   REQUIRE(notify.ok());
 
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("wd"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
 

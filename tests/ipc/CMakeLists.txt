@@ -5,6 +5,7 @@ respgate_add_test(test_ipc
     test_basics.cpp
     test_round_trip.cpp
     test_decision_qos.cpp
+    test_partitions.cpp
   LIBS respgate_ipc respgate_core)
 
 respgate_add_test(test_respgatectl

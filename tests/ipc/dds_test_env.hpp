@@ -43,6 +43,8 @@ enum : dds_domainid_t {
   kDomainMonitorReader,
   kDomainCtlStatus,
   kDomainCtlMonitor,
+  kDomainRoomIsolation,
+  kDomainUnsecuredState,
 };
 
 // Runs a shell command line, returns its stdout and its exit status.

@@ -38,7 +38,7 @@ std::vector<uint64_t> take_decision_seqs(DecisionReader& reader, std::chrono::na
 TEST_CASE("a late-joining reader receives the last decision and the last status",
           "[ipc][dds][qos]") {
   use_isolated_loopback();
-  Participant pub(kDomainLateJoiner);
+  Participant pub(Partition::room("room1"), kDomainLateJoiner);
   DecisionWriter writer(pub, qos::decision_writer(kFramePeriod).get());
   Writer<respgate_v1_DaemonStatus> status_writer(pub, qos::status_writer().get());
   for (uint64_t seq = 1; seq <= 5; ++seq) writer.write(make_decision("room1", seq));
@@ -51,7 +51,7 @@ TEST_CASE("a late-joining reader receives the last decision and the last status"
   REQUIRE(writer.matched_subscriptions() == 0);  // nobody was listening
 
   // Joins afterwards, on its own participant, as the LINAC client or respgatectl would.
-  Participant sub(kDomainLateJoiner);
+  Participant sub(Partition::room("room1"), kDomainLateJoiner);
   DecisionReader reader(sub, qos::decision_reader(kFramePeriod).get());
   Reader<respgate_v1_DaemonStatus> status_reader(sub, qos::status_reader().get());
 
@@ -77,8 +77,8 @@ TEST_CASE("a late-joining reader receives the last decision and the last status"
 TEST_CASE("liveliness_changed reports not-alive when the decision writer goes silent",
           "[ipc][dds][qos]") {
   use_isolated_loopback();
-  Participant pub(kDomainLivelinessLost);
-  Participant sub(kDomainLivelinessLost);
+  Participant pub(Partition::room("room1"), kDomainLivelinessLost);
+  Participant sub(Partition::room("room1"), kDomainLivelinessLost);
   DecisionReader reader(sub, qos::decision_reader(kFramePeriod).get());
   DecisionWriter writer(pub, qos::decision_writer(kFramePeriod).get());
   REQUIRE(eventually([&] { return writer.matched_subscriptions() == 1; }));
@@ -114,8 +114,8 @@ TEST_CASE("liveliness_changed reports not-alive when the decision writer goes si
 
 TEST_CASE("assert_liveliness keeps a silent decision writer alive", "[ipc][dds][qos]") {
   use_isolated_loopback();
-  Participant pub(kDomainLivelinessAsserted);
-  Participant sub(kDomainLivelinessAsserted);
+  Participant pub(Partition::room("room1"), kDomainLivelinessAsserted);
+  Participant sub(Partition::room("room1"), kDomainLivelinessAsserted);
   // A long frame period (lease 600 ms) and frequent asserts keep this robust on a noisy VM.
   constexpr auto kSlowFramePeriod = 200ms;
   DecisionReader reader(sub, qos::decision_reader(kSlowFramePeriod).get());
@@ -136,8 +136,8 @@ TEST_CASE("assert_liveliness keeps a silent decision writer alive", "[ipc][dds][
 
 TEST_CASE("a cleanly deleted decision writer is gone, not lost", "[ipc][dds][qos]") {
   use_isolated_loopback();
-  Participant pub(kDomainCleanDelete);
-  Participant sub(kDomainCleanDelete);
+  Participant pub(Partition::room("room1"), kDomainCleanDelete);
+  Participant sub(Partition::room("room1"), kDomainCleanDelete);
   DecisionReader reader(sub, qos::decision_reader(kFramePeriod).get());
   std::optional<DecisionWriter> writer;
   writer.emplace(pub, qos::decision_writer(kFramePeriod).get());
@@ -155,10 +155,10 @@ TEST_CASE("a cleanly deleted decision writer is gone, not lost", "[ipc][dds][qos
 TEST_CASE("the monitor's decision reader matches any frame rate and sees the writer's lease",
           "[ipc][dds][qos]") {
   use_isolated_loopback();
-  Participant sub(kDomainMonitorReader);
+  Participant sub(Partition::all_rooms(), kDomainMonitorReader);
   DecisionReader monitor(sub, qos::decision_monitor_reader().get());
-  Participant fast_pub(kDomainMonitorReader);
-  Participant slow_pub(kDomainMonitorReader);
+  Participant fast_pub(Partition::room("room1"), kDomainMonitorReader);
+  Participant slow_pub(Partition::room("room2"), kDomainMonitorReader);
   DecisionWriter fast(fast_pub, qos::decision_writer(kFramePeriod).get());
   DecisionWriter slow(slow_pub, qos::decision_writer(500ms).get());
   REQUIRE(eventually([&] { return monitor.matched_publications() == 2; }));

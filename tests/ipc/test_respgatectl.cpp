@@ -37,7 +37,7 @@ int64_t clock_ns(clockid_t clock) {
 
 TEST_CASE("respgatectl status prints the room's newest status", "[ctl][dds]") {
   use_isolated_loopback();
-  Participant pub(kDomainCtlStatus);
+  Participant pub(Partition::room("room7"), kDomainCtlStatus);
   Writer<respgate_v1_DaemonStatus> writer(pub, qos::status_writer().get());
   respgate_v1_DaemonStatus s{};
   copy_bounded(s.room_id, "room7");
@@ -64,7 +64,7 @@ TEST_CASE("respgatectl status prints the room's newest status", "[ctl][dds]") {
 
 TEST_CASE("respgatectl monitor shows live decisions and exits 0, or 1 without", "[ctl][dds]") {
   use_isolated_loopback();
-  Participant pub(kDomainCtlMonitor);
+  Participant pub(Partition::room("room7"), kDomainCtlMonitor);
   Writer<respgate_v1_GatingDecision> writer(pub, qos::decision_writer(50ms).get());
   std::atomic<bool> stop{false};
   std::thread publisher([&] {
@@ -91,5 +91,6 @@ TEST_CASE("respgatectl monitor shows live decisions and exits 0, or 1 without", 
   CHECK(seen.output.find("\x1b[") == std::string::npos);  // no ANSI into a pipe
   CHECK(unseen.exit_code == 1);
   CHECK(unseen.output.find("no daemon seen for room room8") != std::string::npos);
-  CHECK(unseen.output.find("rooms seen: room7") != std::string::npos);
+  // A participant of room8 lives in partition respgate.room8: room7's decisions never reach it.
+  CHECK(unseen.output.find("room7") == std::string::npos);
 }

@@ -39,8 +39,8 @@ std::vector<T> take_copies(Reader<T>& reader, std::size_t want,
 
 TEST_CASE("RespiratorySample round trip with a caller-owned region buffer", "[ipc][dds]") {
   use_isolated_loopback();
-  Participant pub(kDomainSampleRoundTrip);
-  Participant sub(kDomainSampleRoundTrip);
+  Participant pub(Partition::room("room1"), kDomainSampleRoundTrip);
+  Participant sub(Partition::room("room1"), kDomainSampleRoundTrip);
   Writer<respgate_v1_RespiratorySample> writer(pub, qos::sample_writer().get());
   Reader<respgate_v1_RespiratorySample> reader(sub, qos::sample_reader().get());
   REQUIRE(eventually([&] { return writer.matched_subscriptions() == 1; }));
@@ -108,8 +108,8 @@ TEST_CASE("RespiratorySample round trip with a caller-owned region buffer", "[ip
 
 TEST_CASE("GatingDecision round trip", "[ipc][dds]") {
   use_isolated_loopback();
-  Participant pub(kDomainDecisionRoundTrip);
-  Participant sub(kDomainDecisionRoundTrip);
+  Participant pub(Partition::room("room1"), kDomainDecisionRoundTrip);
+  Participant sub(Partition::room("room1"), kDomainDecisionRoundTrip);
   Writer<respgate_v1_GatingDecision> writer(pub, qos::decision_writer(kFramePeriod).get());
   Reader<respgate_v1_GatingDecision> reader(sub, qos::decision_reader(kFramePeriod).get());
   REQUIRE(eventually([&] { return writer.matched_subscriptions() == 1; }));
@@ -136,8 +136,8 @@ TEST_CASE("GatingDecision round trip", "[ipc][dds]") {
 
 TEST_CASE("DaemonStatus round trip", "[ipc][dds]") {
   use_isolated_loopback();
-  Participant pub(kDomainStatusRoundTrip);
-  Participant sub(kDomainStatusRoundTrip);
+  Participant pub(Partition::room("room1"), kDomainStatusRoundTrip);
+  Participant sub(Partition::room("room1"), kDomainStatusRoundTrip);
   Writer<respgate_v1_DaemonStatus> writer(pub, qos::status_writer().get());
   Reader<respgate_v1_DaemonStatus> reader(sub, qos::status_reader().get());
   REQUIRE(eventually([&] { return writer.matched_subscriptions() == 1; }));
@@ -186,15 +186,18 @@ TEST_CASE("DaemonStatus round trip", "[ipc][dds]") {
 
 TEST_CASE("a reader sees two rooms as two instances", "[ipc][dds]") {
   use_isolated_loopback();
-  Participant pub(kDomainTwoRooms);
-  Participant sub(kDomainTwoRooms);
-  Writer<respgate_v1_GatingDecision> writer(pub, qos::decision_writer(kFramePeriod).get());
+  // Each room's writer in its own partition; an all-rooms reader (wildcard) sees both.
+  Participant pub1(Partition::room("room1"), kDomainTwoRooms);
+  Participant pub2(Partition::room("room2"), kDomainTwoRooms);
+  Participant sub(Partition::all_rooms(), kDomainTwoRooms);
+  Writer<respgate_v1_GatingDecision> writer1(pub1, qos::decision_writer(kFramePeriod).get());
+  Writer<respgate_v1_GatingDecision> writer2(pub2, qos::decision_writer(kFramePeriod).get());
   Reader<respgate_v1_GatingDecision> reader(sub, qos::decision_reader(kFramePeriod).get());
-  REQUIRE(eventually([&] { return writer.matched_subscriptions() == 1; }));
+  REQUIRE(eventually([&] { return reader.matched_publications() == 2; }));
 
-  writer.write(make_decision("room1", 1));
-  writer.write(make_decision("room2", 2));
-  writer.write(make_decision("room1", 3));
+  writer1.write(make_decision("room1", 1));
+  writer2.write(make_decision("room2", 2));
+  writer1.write(make_decision("room1", 3));
 
   // Keep-last 1 is per instance: the newest of each room survives, neither room evicts the other.
   std::map<std::string, uint64_t> newest_seq_by_room;
