@@ -449,6 +449,11 @@ const std::vector<KeySpec>& key_specs() {
                      0.1, 1000.0, [](DaemonConfig& c, double v) { c.command_rate_per_s = v; }));
     s.push_back(integer("commands.burst", "20", "Commands one issuer may send at once before its rate limit applies", 1,
                         1000, [](DaemonConfig& c, std::int64_t v) { c.command_burst = static_cast<int>(v); }));
+    // [security]
+    s.push_back(boolean("security.development_setup", "false",
+                        "Allow running without DDS Security even under --require-security (the systemd unit): "
+                        "a development or test bench only, never beside a patient; logged as a warning",
+                        [](DaemonConfig& c, bool v) { c.security_development_setup = v; }));
     return s;
   }();
   return specs;
