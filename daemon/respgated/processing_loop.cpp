@@ -59,7 +59,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     if (!options.command_records) return;
     // Full: before the frame after the last one, which is the next frame unless frames are lost
     // (a replay applies it before the first frame from that seq on: the same moment).
-    if (unstamped_count == unstamped.size()) stamp_records(have_frame, have_frame ? last_seq + 1 : 0);
+    if (unstamped_count == unstamped.size()) stamp_records(true, have_frame ? last_seq + 1 : 0);
     unstamped[unstamped_count++] = processing_record(command, outcome, now_ns);
   };
   const auto apply_commands = [&](std::int64_t now_ns) {
