@@ -27,21 +27,26 @@ SecurityState from_builtin(const Participant& participant) {
       dds_create_reader(participant.get(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
       "dds_create_reader(DCPSParticipant)"));
   constexpr int32_t kBatch = 64;
-  void* samples[kBatch] = {};
-  dds_sample_info_t infos[kBatch];
-  // Local entities are in the built-in reader as soon as it exists; remote ones may be too.
-  const dds_return_t n =
-      check(dds_read(reader.get(), samples, infos, kBatch, kBatch), "dds_read(DCPSParticipant)");
   SecurityState state;
-  for (dds_return_t i = 0; i < n; ++i) {
-    if (!infos[i].valid_data) continue;
-    const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
-    if (std::memcmp(&p->key, &own, sizeof own) != 0 || p->qos == nullptr) continue;
-    state.secured = !property(p->qos, "dds.sec.auth.library.path").empty();
-    state.identity_certificate = property(p->qos, "dds.sec.auth.identity_certificate");
-    state.permissions = property(p->qos, "dds.sec.access.permissions");
+  // Local entities are in the built-in reader as soon as it exists; remote ones may be too, so
+  // take batches (this reader is ours alone) until our own participant turns up.
+  for (bool found = false; !found;) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const dds_return_t n =
+        check(dds_take(reader.get(), samples, infos, kBatch, kBatch), "dds_take(DCPSParticipant)");
+    if (n == 0) break;
+    for (dds_return_t i = 0; i < n && !found; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+      if (std::memcmp(&p->key, &own, sizeof own) != 0 || p->qos == nullptr) continue;
+      found = true;
+      state.secured = !property(p->qos, "dds.sec.auth.library.path").empty();
+      state.identity_certificate = property(p->qos, "dds.sec.auth.identity_certificate");
+      state.permissions = property(p->qos, "dds.sec.access.permissions");
+    }
+    static_cast<void>(dds_return_loan(reader.get(), samples, n));
   }
-  static_cast<void>(dds_return_loan(reader.get(), samples, n));
   return state;
 }
 

@@ -7,7 +7,8 @@
 // but the participant's own DCPSParticipant built-in topic sample carries the properties the
 // participant was really created with (dds.sec.auth.library.path, ...). A participant with
 // them exists only if authentication and access control accepted its certificate and signed
-// permissions, so that sample is the evidence used here.
+// permissions, so that sample is the evidence used here. Not finding it counts as unsecured
+// (the side on which --require-security refuses).
 //
 // The subject: the <subject_name> of the signed permissions document the participant uses
 // (a file: URI). Access control refuses a participant whose permissions name another subject
