@@ -67,6 +67,19 @@ class Watchdog {
   std::int64_t last_ns_ = 0;
 };
 
+// Not a transition line (it has no permit state): why the permit will wait for qualification.
+void say_why_waiting(const respgate::BeamPermit& permit, std::uint64_t writer_before, std::uint64_t barrier_before) {
+  if (permit.adopted_writer() != writer_before)
+    std::printf("respgate-linac: writer %llx adopted at decision %llu; the beam waits for its gate's qualification\n",
+                static_cast<unsigned long long>(permit.adopted_writer()), static_cast<unsigned long long>(permit.barrier_seq()));
+  else if (permit.barrier_seq() != barrier_before)
+    std::printf("respgate-linac: silence after decision %llu; the beam waits for the gate to re-qualify\n",
+                static_cast<unsigned long long>(permit.barrier_seq()));
+  else
+    return;
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -109,15 +122,7 @@ int main(int argc, char** argv) {
         const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
         permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable, d.hold_reasons,
                             monotonic_ns()});
-        // Not a transition line (no permit state): why the permit will wait for qualification.
-        if (permit.adopted_writer() != writer_before)
-          std::printf("respgate-linac: writer %llx adopted at decision %llu; the beam waits for its gate's qualification\n",
-                      static_cast<unsigned long long>(permit.adopted_writer()),
-                      static_cast<unsigned long long>(permit.barrier_seq()));
-        else if (permit.barrier_seq() != barrier_before)
-          std::printf("respgate-linac: silence after decision %llu; the beam waits for the gate to re-qualify\n",
-                      static_cast<unsigned long long>(permit.barrier_seq()));
-        if (permit.adopted_writer() != writer_before || permit.barrier_seq() != barrier_before) std::fflush(stdout);
+        say_why_waiting(permit, writer_before, barrier_before);
       });
       if (liveliness.drain([&](const LivelinessEvent& e) { permit.on_writer_alive(e.writer, e.alive); }))
         permit.on_liveliness_unknown();
