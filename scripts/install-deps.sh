@@ -20,6 +20,7 @@ packages=(
   clang libclang-rt-14-dev               # tests/: libFuzzer target of the recording reader
   util-linux                             # tests/: prlimit (a disk that fills mid-session)
   systemd                                # tests/: systemd-analyze verify of the unit
+  iproute2 nftables iptables iputils-ping # tests/network: namespaces, veth, bridge; loss, partitions, NFQUEUE delay
 )
 
 missing=()
