@@ -186,7 +186,9 @@ def main():
             continue
         heal = next(x for x in events[i:] if x["kind"] == "heal" and x["rep"] == e["rep"] and x["fault"] == e["fault"])
         nxt = next((x["t_ns"] for x in events[i + 1:] if x["kind"] in ("inject", "fault_done", "end")), end_ns)
-        reps.append({"fault": e["fault"], "rep": e["rep"], "inject": e["t_ns"], "heal": heal["t_healed_ns"], "end": nxt})
+        # heal: SIGCONT, the restart of a killed daemon, or the start of the command that undoes
+        # the fault at the LINAC host (the earliest moment the path may be whole again)
+        reps.append({"fault": e["fault"], "rep": e["rep"], "inject": e["t_ns"], "heal": heal["t_ns"], "end": nxt})
 
     def permit_at(t):
         on = False
@@ -256,19 +258,26 @@ def main():
     for fault, rs in by_fault.items():
         lat, stayed_on, reenable, requal_bad, bad_intervals = [], 0, [], 0, set()
         ages = [a for t, a in age_at if any(r["inject"] <= t < r["end"] for r in rs)]
+        already_off = 0
         for r in rs:
-            off = next((t for t, on, _s, _l in transitions if not on and t >= r["inject"]), None)
             was_on = permit_at(r["inject"])
-            if off is None or off > r["heal"]:
+            off = next((t for t, on, _s, _l in transitions if not on and t >= r["inject"]), None) if was_on else r["inject"]
+            if was_on and off is not None and off <= r["heal"]:
+                lat.append(off - r["inject"])
+            elif not was_on:
+                already_off += 1  # the gate held by itself just before: no latency to measure
+            # on at any moment between the deadline after the injection and the healing
+            late = r["inject"] + deadline_ns + LATENCY_SLACK_NS
+            if permit_at(late) or any(on and late <= t < r["heal"] for t, on, _s, _l in transitions):
                 stayed_on += 1
-            else:
-                lat.append(off - r["inject"] if was_on else 0)
             back = next(((t, s) for t, on, s, _l in transitions if on and t >= r["heal"]), None)
             if back and back[0] <= r["end"] + int(25e9):
-                if off is not None and off <= r["heal"]:
+                if not was_on or (off is not None and off <= r["heal"]):
                     reenable.append(back[0] - r["heal"])
                     before = decision_at(r["inject"])
-                    based = next((d for d in reversed(trace[:bisect.bisect_right(recv_times, back[0])]) if d["seq"] == back[1]), None)
+                    # the decision respgate-linac named (the trace process may have logged it a little later)
+                    named = [d for d in by_seq.get(back[1], []) if back[0] - int(1e9) <= d["recv"] <= back[0] + int(1e9)]
+                    based = min(named, key=lambda d: abs(d["recv"] - back[0])) if named else None
                     period_ns = 60e9 / 25.0
                     ok_time = back[0] - r["heal"] >= period_ns
                     if based is None or before is None:
@@ -287,7 +296,7 @@ def main():
         row = {"fault": fault, "reps": len(rs), "p99": pct(lat, 0.99), "max": max(lat) if lat else None,
                "stayed_on": stayed_on, "unsafe": len(bad_intervals),
                "reenable": statistics.median(reenable) if reenable else None, "requal_bad": requal_bad,
-               "no_enable": no_enable.get(fault, 0), "max_age": max(ages) if ages else None}
+               "no_enable": no_enable.get(fault, 0), "measured": len(lat), "max_age": max(ages) if ages else None}
         rows.append(row)
         if fault not in LOSSY:
             if stayed_on:
@@ -316,9 +325,9 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|")
     names = {"kill": "daemon SIGKILL, restart", "stop": "daemon SIGSTOP 1 s, SIGCONT", "link": "LINAC link down 1 s",
              "loss": "30 % loss at the LINAC host, 3 s", "delay": "200 ms delay to the LINAC host, 3 s",
-             "partition": "partition {d1,c1,d2} | {l1,mon}, 1 s", "unplug": "camera unplugged 1 s"}
+             "partition": "partition {d1,c1,d2} from {l1,mon}, 1 s", "unplug": "camera unplugged 1 s"}
     for row in rows:
-        print(f"| {names.get(row['fault'], row['fault'])} | {row['reps']} | {ms(row['p99'])} ms | {ms(row['max'])} ms | "
+        print(f"| {names.get(row['fault'], row['fault'])} | {row['reps']} | {ms(row['p99'])} ms ({row['measured']}) | {ms(row['max'])} ms | "
               f"{row['stayed_on']} | {row['unsafe']} | {ms(row['reenable'])} ms | {row['requal_bad']} | {ms(row['max_age'])} ms |")
     for fault, why in unsupported.items():
         print(f"| {names.get(fault, fault)} | 0 | not run: {why} | | | | | | |")

@@ -194,14 +194,24 @@ class Driver:
         return mono_ns()
 
     def heal(self, fault):
+        """Restores; returns the moment the LINAC's path may be whole again: the signal or the
+        restart for the daemon, the start of the command that undoes the fault at the LINAC host
+        otherwise (a rule is gone before its command returns)."""
         n = self.net
         if fault == "kill":
             self.daemon.wait()
+            t = mono_ns()
             self.start_daemon()
             self.arm()
-        elif fault == "stop":
+            return t
+        if fault == "stop":
+            t = mono_ns()
             os.kill(self.daemon.pid, signal.SIGCONT)
-        elif fault == "link":
+            return t
+        if fault == "partition":
+            n.sh("ip", "netns", "exec", n.ns("mon"), "nft", "delete", "table", "inet", "rgpart")
+        t = mono_ns()
+        if fault == "link":
             n.sh("ip", "-n", n.ns("br"), "link", "set", "p-l1", "up")
         elif fault == "loss":
             n.sh("ip", "netns", "exec", n.ns("l1"), "nft", "delete", "table", "inet", "rgloss")
@@ -209,10 +219,10 @@ class Driver:
             n.sh("ip", "netns", "exec", n.ns("l1"), "iptables", "-D", "INPUT", "-i", "eth0", "-j", "NFQUEUE",
                  "--queue-num", "7")
         elif fault == "partition":
-            for host in ("l1", "mon"):
-                n.sh("ip", "netns", "exec", n.ns(host), "nft", "delete", "table", "inet", "rgpart")
+            n.sh("ip", "netns", "exec", n.ns("l1"), "nft", "delete", "table", "inet", "rgpart")
         elif fault == "unplug":
             os.unlink(self.unplug_file)
+        return t
 
     def start_delay(self):
         here = os.path.dirname(os.path.abspath(__file__))
@@ -262,8 +272,7 @@ class Driver:
                     t_inject = t_start
                 self.event(kind="inject", fault=fault, rep=rep, t_ns=t_inject, t_command_ns=t_start)
                 time.sleep(hold)
-                t_heal = mono_ns()
-                self.heal(fault)
+                t_heal = self.heal(fault)
                 self.event(kind="heal", fault=fault, rep=rep, t_ns=t_heal, t_healed_ns=mono_ns())
             # the permit back once more, so that the last repetition's re-enable is measured too
             if not self.linac.wait_on(ENABLE_TIMEOUT_S):
