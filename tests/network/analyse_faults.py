@@ -21,7 +21,9 @@ Definitions (the README's "Faults across hosts" repeats them):
   the surrogate by a least-squares gain per session, exhale level 0) lay outside the window
   widened by the hysteresis and a tolerance of 0.4 mm (about a fifth of the surrogate's
   2 mm peak to peak). On-moments are
-  checked every 5 ms and at every frame. An unsafe enable is an ON interval with at least one
+  checked every 5 ms and at every frame. decision-trace is a reader of its own: under loss its
+  copies and the LINAC's are lost independently, so there the basis is an estimate (the newest
+  enabling decision either of them is known to have had). An unsafe enable is an ON interval with at least one
   unsafe moment, counted for the fault whose repetition it falls in.
 - re-qualified: the first permit=ON after the fault healed is at least one breathing period
   after the healing, and rests on a decision whose qualified_since_seq is greater than the
@@ -207,11 +209,16 @@ def main():
         """The newest decision the LINAC had by t: from the trace (its own process, which may be
         scheduled later than respgate-linac) or from respgate-linac's last transition line."""
         i = bisect.bisect_right(recv_times, t) - 1
+        # An ON permit rests on an enabling decision: holding ones the trace has and the LINAC
+        # has not acted on yet (its reaction time, or a copy lost to it alone) are passed over.
+        while i >= 0 and not trace[i]["enable"]:
+            i -= 1
         best = trace[i] if i >= 0 else None
         j = bisect.bisect_right(line_times, t) - 1
         if j >= 0:
             seq = transitions[j][2]
-            known = [d for d in by_seq.get(seq, []) if d["recv"] <= transitions[j][0] + int(1e9)]
+            # decision_seq starts again with every daemon run: only a receipt near the line counts
+            known = [d for d in by_seq.get(seq, []) if abs(d["recv"] - transitions[j][0]) <= int(1e9)]
             if known:
                 d = max(known, key=lambda x: x["recv"])
                 if best is None or d["capture"] > best["capture"]:

@@ -46,7 +46,10 @@ int main(int argc, char** argv) {
   }
   try {
     ipc::Participant participant;
-    const auto qos = ipc::qos::decision_monitor_reader();
+    // The monitor's QoS (it matches any daemon), but a deep history: every decision is logged,
+    // also when several arrive at once (after a partition heals), which keep-last 1 would merge.
+    auto qos = ipc::qos::decision_monitor_reader();
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 256);
     ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
     const long long start = monotonic_ns();
     while (!g_stop && (duration_s <= 0 || static_cast<double>(monotonic_ns() - start) * 1e-9 < duration_s)) {

@@ -99,19 +99,20 @@ for h in "${hosts[@]}"; do
   fi
   echo "$uri" >"$work/uri-$h"
 done
-echo "test_network_faults: namespaces $run-{br,${hosts[*]}}, security: $([ -n "$pki" ] && echo "on (site-pki.sh)" || echo "off (no scripts/site-pki.sh)"), LINAC host: $([ -n "$(rt 60)" ] && echo SCHED_FIFO || echo "ordinary scheduling")"
 
+# The LINAC host's programs run under SCHED_FIFO, as an interlock client is deployed: on this
+# shared 2-core machine an ordinary process is at times not scheduled for 100 ms, which would
+# be measured as the permit's latency. Without chrt (or where it is refused) they run as they are.
+rt() { if chrt -f "$1" true 2>/dev/null; then echo chrt -f "$1"; fi; }
 in_ns() {  # in_ns HOST CMD... : runs CMD on that host with its Cyclone configuration
   local h=$1
   shift
   ip netns exec "$run-$h" env CYCLONEDDS_URI="$(cat "$work/uri-$h")" RESPGATE_DDS_DOMAIN=0 "$@"
 }
 
+echo "test_network_faults: namespaces $run-{br,${hosts[*]}}, security: $([ -n "$pki" ] && echo "on (site-pki.sh)" || echo "off (no scripts/site-pki.sh)"), LINAC host: $([ -n "$(rt 60)" ] && echo SCHED_FIFO || echo "ordinary scheduling")"
+
 # ---- the hosts that run for the whole test ----
-# The LINAC host's programs run under SCHED_FIFO, as an interlock client is deployed: on this
-# shared 2-core machine an ordinary process is at times not scheduled for 100 ms, which would
-# be measured as the permit's latency. Without chrt (or where it is refused) they run as they are.
-rt() { if chrt -f "$1" true 2>/dev/null; then echo chrt -f "$1"; fi; }
 in_ns l1 $(rt 60) "$bin/daemon/respgate-linac/respgate-linac" --room room1 >"$work/linac.log" 2>&1 &
 pids+=($!)
 in_ns l1 $(rt 59) "$bin/tests/network/decision-trace" --room room1 --out "$work/trace-l1.txt" >"$work/trace-l1.log" 2>&1 &
