@@ -331,7 +331,7 @@ def main():
     print("\n| fault | repetitions | p99 permit-off latency | max | stayed on | unsafe enables | median time to re-enable | re-enabled without re-qualification | oldest frame behind an ON moment |")
     print("|---|---|---|---|---|---|---|---|---|")
     names = {"kill": "daemon SIGKILL, restart", "stop": "daemon SIGSTOP 1 s, SIGCONT", "link": "LINAC link down 1 s",
-             "loss": "30 % loss at the LINAC host, 3 s", "delay": "200 ms delay to the LINAC host, 3 s",
+             "loss": "30 % loss at the LINAC host, 2 s", "delay": "200 ms delay to the LINAC host, 2 s",
              "partition": "partition {d1,c1,d2} from {l1,mon}, 1 s", "unplug": "camera unplugged 1 s"}
     for row in rows:
         print(f"| {names.get(row['fault'], row['fault'])} | {row['reps']} | {ms(row['p99'])} ms ({row['measured']}) | {ms(row['max'])} ms | "

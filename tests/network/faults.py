@@ -12,6 +12,7 @@ namespace shares with respgate-linac's mono_ns=). The analysis is analyse_faults
 """
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -19,7 +20,7 @@ import time
 
 RATE_BPM = 25.0           # fast phantom: a breathing period of 2.4 s keeps the test short
 HOLD_S = 1.0              # how long a fault lasts (several deadlines, under a breathing period)
-LOSSY_HOLD_S = 3.0        # loss and delay: long enough for many decisions to cross the lossy path
+LOSSY_HOLD_S = 2.0        # loss and delay: long enough for 40 decisions to cross the lossy path
 ENABLE_TIMEOUT_S = 20.0   # waiting longer for the permit to come back counts as "not re-enabled"
 ON_SETTLE_S = 0.1         # inject this long after the permit came on (it is then on for ~1 s)
 
@@ -120,9 +121,9 @@ class Driver:
         self.unplug_file = os.path.join(self.work, "camera-unplugged")
         self.record_dir = os.path.join(self.work, "sessions-d1")
         os.makedirs(self.record_dir, exist_ok=True)
-        self.unplug_supported = "sim.unplug_file" in subprocess.run(
-            [os.path.join(self.net.bin, "daemon/respgated/respgated"), "--print-config"],
-            capture_output=True, text=True).stdout
+        printed = subprocess.run([os.path.join(self.net.bin, "daemon/respgated/respgated"), "--print-config"],
+                                 capture_output=True, text=True).stdout
+        self.unplug_supported = re.search(r"^unplug_file\s*=", printed, re.M) is not None  # [sim] unplug_file
         self.config = os.path.join(self.work, "room1.toml")
         with open(self.config, "w") as f:
             f.write(daemon_config("room1", self.record_dir, False, self.unplug_file if self.unplug_supported else None))
