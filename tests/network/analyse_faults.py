@@ -315,7 +315,7 @@ def main():
         if requal_bad:
             failures.append(f"{fault}: {requal_bad} re-enable(s) without re-qualification")
         if row["no_enable"]:
-            failures.append(f"{fault}: the permit did not come back {row['no_enable']} time(s) within 20 s")
+            failures.append(f"{fault}: the permit did not come back {row['no_enable']} time(s) within 15 s")
     outside_faults = [t for t, _ in unsafe if not any(r["inject"] <= t < r["end"] for r in reps)]
     if outside_faults:
         failures.append(f"{len(outside_faults)} unsafe moment(s) outside any fault (normal gating)")

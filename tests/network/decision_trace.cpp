@@ -14,6 +14,12 @@
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"
 #include "ipc/topics.hpp"
+// Where the ipc layer puts each room's topics in a DDS partition of its own (the per-room grants
+// of DDS Security), the trace joins the room's partition, as respgate-linac does.
+#if __has_include("ipc/partition.hpp")
+#include "ipc/partition.hpp"
+#define RESPGATE_TRACE_ROOM_PARTITION 1
+#endif
 
 namespace {
 
@@ -45,7 +51,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+#ifdef RESPGATE_TRACE_ROOM_PARTITION
+    ipc::Participant participant(ipc::Partition::room(room));
+#else
     ipc::Participant participant;
+#endif
     // The monitor's QoS (it matches any daemon), but a deep history: every decision is logged,
     // also when several arrive at once (after a partition heals), which keep-last 1 would merge.
     auto qos = ipc::qos::decision_monitor_reader();

@@ -21,7 +21,7 @@ import time
 RATE_BPM = 25.0           # fast phantom: a breathing period of 2.4 s keeps the test short
 HOLD_S = 1.0              # how long a fault lasts (several deadlines, under a breathing period)
 LOSSY_HOLD_S = 2.0        # loss and delay: long enough for 40 decisions to cross the lossy path
-ENABLE_TIMEOUT_S = 20.0   # waiting longer for the permit to come back counts as "not re-enabled"
+ENABLE_TIMEOUT_S = 15.0   # waiting longer for the permit to come back counts as "not re-enabled"
 ON_SETTLE_S = 0.1         # inject this long after the permit came on (it is then on for ~1 s)
 
 ADDR = {"d1": "10.99.0.11", "l1": "10.99.0.12", "c1": "10.99.0.13", "mon": "10.99.0.14", "d2": "10.99.0.15"}
@@ -154,6 +154,15 @@ class Driver:
         print(f"faults: the console could not arm room1: {r.stdout.strip()} {r.stderr.strip()}", file=sys.stderr)
         return False
 
+    def recover(self):
+        """The permit did not come back: a fresh daemon (a new writer, learning anew), so that
+        the next faults are measured from a working system again."""
+        print("faults: the permit did not come back within the timeout; restarting room1's daemon", flush=True)
+        self.stop_daemon()
+        self.start_daemon()
+        self.arm()
+        self.linac.wait_on(ENABLE_TIMEOUT_S)
+
     def stop_daemon(self):
         if self.daemon and self.daemon.poll() is None:
             os.kill(self.daemon.pid, signal.SIGCONT)
@@ -263,6 +272,7 @@ class Driver:
                 if not self.linac.wait_on(ENABLE_TIMEOUT_S):
                     self.event(kind="no_enable", fault=fault, rep=rep, t_ns=mono_ns())
                     failures += 1
+                    self.recover()
                     if failures >= 2:  # the permit does not come back: further repetitions measure nothing
                         print(f"faults: {fault}: the permit did not come back twice; stopping this fault")
                         break
@@ -278,6 +288,7 @@ class Driver:
             # the permit back once more, so that the last repetition's re-enable is measured too
             if not self.linac.wait_on(ENABLE_TIMEOUT_S):
                 self.event(kind="no_enable", fault=fault, rep=self.reps, t_ns=mono_ns())
+                self.recover()
             self.event(kind="fault_done", fault=fault, t_ns=mono_ns())
             print(f"faults: {fault}: done in {time.monotonic() - start:.0f} s", flush=True)
             if fault == "delay" and self.delay_proc:
