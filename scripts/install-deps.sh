@@ -21,6 +21,7 @@ packages=(
   util-linux                             # tests/: prlimit (a disk that fills mid-session)
   systemd                                # tests/: systemd-analyze verify of the unit
   openssl                                # scripts/site-pki.sh: the site's DDS Security PKI
+  iproute2 nftables iptables iputils-ping # tests/network: namespaces, veth, bridge; loss, partitions, NFQUEUE delay
 )
 
 missing=()

@@ -57,7 +57,7 @@ TEST_CASE("respgated: a lost camera holds, is reported and reopened; the beam co
                                "\"\n[gate]\nwindow_lower = -1.0\nwindow_upper = 3.0\nrequired_regular_cycles = 2\n");
   test::NotifySocket notify(test::temp_path("notify-camera.sock"));
   REQUIRE(notify.ok());
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("cam"), static_cast<dds_domainid_t>(domain));
   const auto dqos = ipc::qos::decision_reader(std::chrono::nanoseconds(kPeriodNs));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, dqos.get());
   const auto sqos = ipc::qos::status_reader();

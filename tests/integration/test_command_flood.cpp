@@ -96,7 +96,7 @@ respgate_v1_Command make_command(const char* issuer, std::uint64_t id, const cha
 // One flooder: its own participant and issuer; refused kinds only (never arm or disarm, so that
 // what the operator does is what the test sees).
 void flood(int domain, int index, std::atomic<int>& ready, std::atomic<bool>& go, std::atomic<std::uint64_t>& written) {
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
   ipc::Writer<respgate_v1_Command> writer(participant, ipc::qos::command_writer().get());
   const std::int64_t match_end = now_ns() + 20'000'000'000;
   while (writer.matched_subscriptions() == 0 && now_ns() < match_end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -140,7 +140,7 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
                             test::temp_path("flood.log"));
   REQUIRE(daemon.started());
 
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
   Decisions decisions;
   std::atomic<bool> collecting{true};
   std::thread collector([&] {

@@ -51,7 +51,7 @@ struct Operator {
   ipc::Writer<respgate_v1_Command> commands{participant, ipc::qos::command_writer().get()};
   ipc::Reader<respgate_v1_CommandAck> acks{participant, ipc::qos::command_ack_reader().get()};
   std::uint64_t id = 0;
-  explicit Operator(int domain) : participant(static_cast<dds_domainid_t>(domain)) {}
+  explicit Operator(int domain) : participant(ipc::Partition::room("creplay"), static_cast<dds_domainid_t>(domain)) {}
 
   std::optional<respgate_v1_CommandAck> send(const char* kind, double lower = 0, double upper = 0, const char* region = "",
                                              const char* quantity = "") {

@@ -61,7 +61,7 @@ TEST_CASE("respgated: a second daemon for a served room refuses to start with ex
   mkdir(runtime_dir.c_str(), 0750);
   const std::string config = test::temp_path("dup.toml");
   test::write_file(config, "[daemon]\nroom_id = \"dup\"\n");
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("dup"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_monitor_reader();
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
 
@@ -123,7 +123,7 @@ TEST_CASE("respgated: two daemons of one room that missed each other at start bo
   const int domain = 100 + static_cast<int>((getpid() + 89) % 100);
   const std::string config = test::temp_path("dup2.toml");
   test::write_file(config, "[daemon]\nroom_id = \"dup2\"\n");
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("dup2"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_monitor_reader();
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
 

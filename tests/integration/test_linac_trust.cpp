@@ -35,7 +35,7 @@ std::string linac_path() { return test::binary_dir() + "/daemon/respgate-linac/r
 // (qualified_since_seq 0), as a writer that does not run the gate.
 class FakeWriter {
  public:
-  FakeWriter(int domain, std::string room) : participant_(static_cast<dds_domainid_t>(domain)), room_(std::move(room)) {
+  FakeWriter(int domain, std::string room) : participant_(ipc::Partition::room(room), static_cast<dds_domainid_t>(domain)), room_(std::move(room)) {
     qos_ = ipc::qos::decision_writer(std::chrono::milliseconds(50));
     writer_ = std::make_unique<ipc::Writer<respgate_v1_GatingDecision>>(participant_, qos_.get());
   }

@@ -162,7 +162,7 @@ TEST_CASE("respgated: the watchdog is fed only while every thread beats; a stuck
   NotifySocket notify(test::temp_path("notify-threads.sock"));
   REQUIRE(notify.ok());
 
-  ipc::Participant participant(static_cast<dds_domainid_t>(domain));
+  ipc::Participant participant(ipc::Partition::room("wdt"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
   test::ChildProcess daemon({test::respgated_path(), "--config", config, "--arm-at-start"},
