@@ -17,7 +17,9 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
   const auto timeout_ns = static_cast<std::int64_t>(options.frame_timeout_periods * static_cast<double>(options.frame_period_ns));
   std::int64_t last_decision_ns = monotonic_ns();
   std::int64_t last_frame_ns = last_decision_ns;
-  StallDetector stall(timeout_ns);  // re-qualification after a stall (live sources only)
+  // Re-qualification after a stall (live sources only); core/stall_detector.hpp says why the
+  // decision gap allows at least two frame periods.
+  StallDetector stall(timeout_ns, std::max(timeout_ns, 2 * options.frame_period_ns));
   FrameResult result;
   const auto push = [&](const FrameResult& r) {
     if (options.replay) {
@@ -108,7 +110,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
         upstream |= kHoldOverrun;
         state.overruns.fetch_add(1, std::memory_order_relaxed);
       }
-      if (!options.replay && stall.frame(frame.capture_ns)) pipeline.requalify();
+      if (!options.replay && stall.frame(frame.capture_ns, t0)) pipeline.requalify();
       pipeline.process(frame, state.armed.load(std::memory_order_relaxed), upstream, result);
       const std::int64_t t1 = monotonic_ns();
       if (!state.session_couch_ready.load(std::memory_order_relaxed) && pipeline.geometry()) {
@@ -150,6 +152,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
       push(result);
       state.missing_frame_decisions.fetch_add(1, std::memory_order_relaxed);
       last_decision_ns = now;
+      stall.decided(now);
       continue;
     }
     sleep_for_ns(options.idle_poll_ns);

@@ -286,12 +286,29 @@ TEST_CASE("qualified_since_seq: the start of the run, then the start of the newe
 
 TEST_CASE("stall detector: a capture gap longer than the timeout, once; late frames are no stall") {
   constexpr std::int64_t kMs = 1'000'000;
-  StallDetector s(75 * kMs);
-  CHECK_FALSE(s.frame(500 * kMs));  // the first frame
-  std::int64_t c = 500 * kMs;
-  for (int k = 0; k < 20; ++k) CHECK_FALSE(s.frame(c += 50 * kMs));  // 20 Hz, however late taken
-  CHECK_FALSE(s.frame(c += 75 * kMs));  // one frame lost at 1.5 periods: exactly the timeout
-  CHECK(s.frame(c += 100 * kMs));       // the source skipped, or the daemon was suspended
-  CHECK_FALSE(s.frame(c += 50 * kMs));  // once
-  CHECK(s.frame(c += 2'000 * kMs));
+  StallDetector s(75 * kMs, 100 * kMs);
+  std::int64_t c = 500 * kMs, now = 510 * kMs;
+  CHECK_FALSE(s.frame(c, now));  // the first frame
+  for (int k = 0; k < 20; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 50 * kMs));  // 20 Hz
+  for (int k = 0; k < 5; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 90 * kMs));  // late, but decided
+  CHECK_FALSE(s.frame(c += 75 * kMs, now += 75 * kMs));  // one frame lost at 1.5 periods: exactly the timeout
+  CHECK(s.frame(c += 100 * kMs, now += 50 * kMs));       // the source skipped
+  CHECK_FALSE(s.frame(c += 50 * kMs, now += 50 * kMs));  // once
+  CHECK(s.frame(c += 2'000 * kMs, now += 2'000 * kMs));
+}
+
+TEST_CASE("stall detector: the daemon suspended while the source buffered its frames") {
+  constexpr std::int64_t kMs = 1'000'000;
+  StallDetector s(75 * kMs, 100 * kMs);
+  std::int64_t c = 0, now = 5 * kMs;
+  for (int k = 0; k < 10; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 50 * kMs));
+  now += 1'000 * kMs;                                   // SIGSTOP for a second, then SIGCONT
+  CHECK(s.frame(c += 50 * kMs, now));                   // the burst: consecutive capture slots
+  for (int k = 0; k < 19; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 1 * kMs));
+  s.decided(now += 80 * kMs);                           // no frame: a no_fresh_frame decision
+  CHECK_FALSE(s.frame(c += 55 * kMs, now += 50 * kMs));
+  now += 1'000 * kMs;                                   // suspended again; on SIGCONT the loop
+  s.decided(now);                                       // first holds for want of a frame,
+  CHECK(s.frame(c += 50 * kMs, now += 1 * kMs));        // and the burst's first frame re-qualifies
+  CHECK_FALSE(s.frame(c += 50 * kMs, now += 1 * kMs));
 }

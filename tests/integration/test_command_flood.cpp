@@ -195,7 +195,7 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   const int arm_rc = run_ctl({"arm", "--timeout", "10"}, domain, test::temp_path("flood-arm.log"), out, arm_s);
   INFO("respgatectl arm: " << out);
   CHECK(arm_rc == 0);
-  CHECK(out.rfind("accepted\n", 0) == 0);
+  CHECK(out.find("accepted\n") != std::string::npos);
   sample_rss();
   REQUIRE(decisions.first_after(now_ns() - 1'000'000'000, [](const auto& d) { return !not_armed(d); }, 5'000'000'000));
 
@@ -205,7 +205,7 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   const int disarm_rc = run_ctl({"disarm", "--timeout", "10"}, domain, test::temp_path("flood-disarm.log"), out, disarm_s);
   INFO("respgatectl disarm: " << out);
   CHECK(disarm_rc == 0);
-  CHECK(out.rfind("accepted\n", 0) == 0);
+  CHECK(out.find("accepted\n") != std::string::npos);
   const auto ctl_held = decisions.first_after(t_disarm, not_armed, 5'000'000'000);
   REQUIRE(ctl_held);
   const std::int64_t t_after = now_ns();

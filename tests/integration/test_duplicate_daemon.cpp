@@ -110,7 +110,9 @@ TEST_CASE("respgated: a second daemon for a served room refuses to start with ex
   test::ChildProcess neighbour({test::respgated_path(), "--config", other_config}, env_for(domain, runtime_dir),
                                test::temp_path("dup-other.log"));
   std::vector<Seen> other_room;
-  collect(decisions, "dup-other", other_room, now_ns() + 20'000'000'000, [&] { return other_room.size() > 5; });
+  ipc::Participant other_participant(ipc::Partition::room("dup-other"), static_cast<dds_domainid_t>(domain));
+  ipc::Reader<respgate_v1_GatingDecision> other_decisions(other_participant, qos.get());
+  collect(other_decisions, "dup-other", other_room, now_ns() + 20'000'000'000, [&] { return other_room.size() > 5; });
   CHECK(other_room.size() > 5);
   neighbour.signal(SIGTERM);
   CHECK(neighbour.wait_exit(std::chrono::seconds(10)) == 0);

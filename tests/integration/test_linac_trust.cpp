@@ -76,7 +76,9 @@ std::string daemon_config(const std::string& room) {
   const std::string path = test::temp_path(room + ".toml");
   // A window wide enough that the beam stays on once the gate tracks; one regular cycle
   // qualifies.
+  // (beyond the clinical limits: the test widens them).
   test::write_file(path, "[daemon]\nroom_id = \"" + room + "\"\n[sim]\nrate_bpm = 15.0\n"
+                         "[limits]\nwindow_max_mm = 50.0\nwindow_max_width_mm = 60.0\n"
                          "[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
                          "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
                          "max_period_deviation = 1.0\narm_at_start = true\n");

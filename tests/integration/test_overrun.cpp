@@ -49,10 +49,11 @@ TEST_CASE("respgated holds with processing_overrun when frames come faster than 
 
 TEST_CASE("processing_overrun is released once processing has caught up") {
   // The camera driver blocks for 0.5 s once; the frames that were due meanwhile then arrive in
-  // a burst, late: those hold with processing_overrun, and the frames after them do not.
+  // a burst, late: those hold with processing_overrun, and the frames after them do not. (The
+  // camera counts as lost only after 2 s here: a reopen would restart its stream, no burst.)
   const int domain = 100 + static_cast<int>((getpid() + 23) % 100);
   const std::string config = test::temp_path("overrun2.toml");
-  test::write_file(config, "[daemon]\nroom_id = \"overrun2\"\n[sim]\nhang_after_s = 5.0\nhang_duration_s = 0.5\n"
+  test::write_file(config, "[daemon]\nroom_id = \"overrun2\"\nsource_lost_after_ms = 2000\n[sim]\nhang_after_s = 5.0\nhang_duration_s = 0.5\n"
                            "[gate]\narm_at_start = true\n");
   ipc::Participant participant(ipc::Partition::room("overrun2"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_monitor_reader();
@@ -62,7 +63,7 @@ TEST_CASE("processing_overrun is released once processing has caught up") {
   REQUIRE(daemon.started());
   std::uint64_t first_late = 0, last_late = 0, last_seq = 0;
   const std::int64_t start = test::now_ns();
-  while (test::now_ns() - start < 9'000'000'000) {
+  while (test::now_ns() - start < 11'000'000'000) {  // start-up takes ~2 s (the duplicate-daemon check)
     decisions.take_each(std::chrono::milliseconds(50), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
       if (d.hold_reasons & kHoldNoFreshFrame) return;
       last_seq = d.frame_seq;

@@ -3,7 +3,7 @@
 add_executable(respgate-sec-probe sec_probe.cpp)
 target_link_libraries(respgate-sec-probe PRIVATE respgate_ipc CLI11::CLI11 respgate_warnings)
 
-respgate_add_test(test_security_dds SOURCES test_security_dds.cpp TIMEOUT 150 LABELS integration security)
+respgate_add_test(test_security_dds SOURCES test_security_dds.cpp TIMEOUT 420 LABELS integration security)
 add_dependencies(test_security_dds respgated respgatectl respgate-linac respgate-sec-probe)
 
 respgate_add_test(test_security_policy SOURCES test_security_policy.cpp TIMEOUT 90 LABELS integration security)

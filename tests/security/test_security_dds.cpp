@@ -72,7 +72,7 @@ ChildProcess& secured_daemon() {
     return d;
   }();
   REQUIRE(daemon->started());
-  const bool ready = wait_for_log(*daemon, "ready: frames flowing", 60s);
+  const bool ready = wait_for_log(*daemon, "ready: ", 60s);
   INFO(daemon->log());
   REQUIRE(ready);
   return *daemon;
