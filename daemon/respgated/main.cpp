@@ -350,6 +350,11 @@ int main(int argc, char** argv) {
     pub_options.version = RESPGATE_VERSION;
     pub_options.secured = security.secured;
     pub_options.frame_period_ns = period_ns;
+    // Twice the frame timeout: on a live source a decision normally reaches the publisher within
+    // milliseconds of its frame; later than this, the daemon was suspended with decisions queued.
+    if (!replay)
+      pub_options.stale_after_ns =
+          2 * static_cast<std::int64_t>(cfg.frame_timeout_periods * static_cast<double>(period_ns));
     pub_options.status_period_ns = static_cast<std::int64_t>(cfg.status_period_ms) * 1'000'000;
     pub_options.record = recording_on ? record_ring.get() : nullptr;  // [recording/issue 5]
     pub_options.recording_file = recording_path;

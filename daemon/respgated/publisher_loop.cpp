@@ -38,7 +38,19 @@ class Publisher {
     timings_ns_.reserve(4096);
   }
 
-  void publish(const FrameResult& r, std::int64_t now_ns) {
+  void publish(const FrameResult& result, std::int64_t now_ns) {
+    const bool stale = options_.stale_after_ns > 0 && result.has_frame && now_ns - result.capture_ns > options_.stale_after_ns;
+    if (!stale) return publish_as_decided(result, now_ns);
+    stale_ = result;  // fixed-size copy: nothing allocated
+    stale_.beam_enable = false;
+    stale_.hold_reasons |= kHoldOverrun;
+    stale_.qualified = false;
+    stale_.cycle_completed = false;
+    state_.overruns.fetch_add(1, std::memory_order_relaxed);
+    publish_as_decided(stale_, now_ns);
+  }
+
+  void publish_as_decided(const FrameResult& r, std::int64_t now_ns) {
     // [commands/issue 4] The surrogate can change by command: the result names the one it used.
     if (r.gating_region_index >= 0 && static_cast<std::size_t>(r.gating_region_index) < options_.region_names.size()) {
       gating_region_ = options_.region_names[static_cast<std::size_t>(r.gating_region_index)];
@@ -154,6 +166,7 @@ class Publisher {
   std::vector<std::uint32_t> timings_ns_;
   std::uint64_t decision_seq_ = 0;
   QualificationTracker qualification_;
+  FrameResult stale_;  // a decision that waited too long in the result ring, as published
   std::uint64_t last_seq_ = 0;
   std::int64_t last_capture_ns_ = 0;
   std::uint64_t last_received_ = 0;

@@ -25,6 +25,10 @@ struct PublisherOptions {
   bool secured = false;  // the participant runs with DDS Security (DaemonStatus.secured)
   std::int64_t frame_period_ns = 50'000'000;
   std::int64_t status_period_ns = 1'000'000'000;
+  // A decision on a frame captured longer ago than this when it reaches the publisher (the
+  // daemon was suspended with decisions in the result ring) is published as a hold
+  // (processing_overrun, not qualified). 0: never (replays, whose frames carry recorded times).
+  std::int64_t stale_after_ns = 0;
   const ThreadSupervisor* supervisor = nullptr;  // null: nothing supervised (tests)
   // Another participant's decisions for the room hold the beam (duplicate_daemon) until this
   // long after the newest one.

@@ -3,33 +3,14 @@
 // and never comes back on.
 #include <catch2/catch.hpp>
 
-#include <sstream>
-
 #include "daemon_process.hpp"
+#include "linac_log.hpp"
 
 using namespace respgate;
 
 namespace {
 
 using test::now_ns;
-
-struct Transition {
-  std::int64_t mono_ns;
-  bool on;
-  std::string line;
-};
-
-std::vector<Transition> transitions(const std::string& log) {
-  std::vector<Transition> out;
-  std::istringstream in(log);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto m = line.find("mono_ns="), p = line.find("permit=");
-    if (m == std::string::npos || p == std::string::npos) continue;
-    out.push_back({std::stoll(line.substr(m + 8)), line.compare(p + 7, 2, "ON") == 0, line});
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -53,14 +34,14 @@ TEST_CASE("respgate-linac: permit on with the gate, off within the deadline afte
   const std::int64_t start = now_ns();
   bool on = false;
   while (!on && now_ns() - start < 30'000'000'000) {
-    const auto t = transitions(linac.log());
+    const auto t = test::permit_transitions(linac.log());
     on = !t.empty() && t.back().on;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   INFO("linac log:\n" << linac.log() << "\ndaemon log:\n" << daemon.log());
   REQUIRE(on);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  REQUIRE(transitions(linac.log()).back().on);  // still on: a steady permit
+  REQUIRE(test::permit_transitions(linac.log()).back().on);  // still on: a steady permit
 
   const std::int64_t killed_ns = now_ns();
   daemon.signal(SIGKILL);
@@ -69,8 +50,8 @@ TEST_CASE("respgate-linac: permit on with the gate, off within the deadline afte
   linac.signal(SIGTERM);
   CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
 
-  const auto t = transitions(linac.log());
-  const Transition* off = nullptr;
+  const auto t = test::permit_transitions(linac.log());
+  const test::PermitTransition* off = nullptr;
   bool on_after_kill = false;
   for (const auto& tr : t) {
     if (tr.mono_ns < killed_ns) continue;

@@ -10,4 +10,6 @@ set_tests_properties(test_network_faults PROPERTIES
   SKIP_RETURN_CODE 77
   RUN_SERIAL TRUE
   LABELS "integration;network"
-  ENVIRONMENT "RESPGATE_SOURCE_DIR=${CMAKE_SOURCE_DIR};RESPGATE_BINARY_DIR=${CMAKE_BINARY_DIR}")
+  # CI runs 10 repetitions of each fault (the suite stays under 30 minutes); the README's table
+  # comes from the script's default of 20.
+  ENVIRONMENT "RESPGATE_NET_REPS=10;RESPGATE_SOURCE_DIR=${CMAKE_SOURCE_DIR};RESPGATE_BINARY_DIR=${CMAKE_BINARY_DIR}")

@@ -50,6 +50,8 @@ LATENCY_SLACK_NS = 20_000_000  # respgate-linac's 5 ms loop and scheduling on a 
 # older by the capture-to-receive time. Older than deadline + one frame period counts as stale.
 STALE_SLACK_NS = FRAME_PERIOD_NS
 LOSSY = ("loss", "delay")
+# respgate-linac's reasons for an OFF that count as silence (core/beam_permit.cpp).
+SILENCE_REASONS = re.compile(r"older than the deadline|lost \(liveliness\)")
 
 
 def read_linac(path):
@@ -278,7 +280,12 @@ def main():
             if permit_at(late) or any(on and late <= t < r["heal"] for t, on, _s, _l in transitions):
                 stayed_on += 1
             back = next(((t, s) for t, on, s, _l in transitions if on and t >= r["heal"]), None)
-            if back and back[0] <= r["end"] + int(25e9):
+            # Under loss or delay decisions keep arriving: the permit may go off only because the
+            # gate held (out of window), and then comes back without re-qualification, rightly.
+            # It must re-qualify when it went off for silence (stale, writer lost).
+            silenced = any(not on and r["inject"] <= t <= r["heal"] and SILENCE_REASONS.search(line)
+                           for t, on, _s, line in transitions)
+            if back and back[0] <= r["end"] + int(25e9) and (fault not in LOSSY or silenced):
                 if not was_on or (off is not None and off <= r["heal"]):
                     reenable.append(back[0] - r["heal"])
                     before = decision_at(r["inject"])
