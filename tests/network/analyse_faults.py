@@ -50,6 +50,8 @@ LATENCY_SLACK_NS = 20_000_000  # respgate-linac's 5 ms loop and scheduling on a 
 # older by the capture-to-receive time. Older than deadline + one frame period counts as stale.
 STALE_SLACK_NS = FRAME_PERIOD_NS
 LOSSY = ("loss", "delay")
+# Faults in which the daemon itself sees no frames (the rest cut only its path to the LINAC).
+DAEMON_STALLS = ("kill", "stop", "unplug")
 # respgate-linac's reasons for an OFF that count as silence (core/beam_permit.cpp).
 SILENCE_REASONS = re.compile(r"older than the deadline|lost \(liveliness\)")
 
@@ -293,7 +295,11 @@ def main():
                     named = [d for d in by_seq.get(back[1], []) if back[0] - int(1e9) <= d["recv"] <= back[0] + int(1e9)]
                     based = min(named, key=lambda d: abs(d["recv"] - back[0])) if named else None
                     period_ns = 60e9 / 25.0
-                    ok_time = back[0] - r["heal"] >= period_ns
+                    # The daemon's gate must have seen a complete cycle after the silence began:
+                    # after the heal where the daemon itself stalled (it saw no frames), after the
+                    # injection where only the path to the LINAC failed (the gate saw every frame).
+                    since = r["heal"] if fault in DAEMON_STALLS else r["inject"]
+                    ok_time = back[0] - since >= period_ns
                     if based is None or before is None:
                         ok_field = False
                     elif based["writer"] != before["writer"]:
