@@ -9,10 +9,14 @@ const char* describe(PermitOffReason r) {
     case PermitOffReason::kNone: return "permit";
     case PermitOffReason::kNoDecision: return "no decision yet";
     case PermitOffReason::kHeld: return "decision holds the beam";
-    case PermitOffReason::kStale: return "newest decision older than the deadline";
+    case PermitOffReason::kStale: return "newest decision older than the deadline (none came since)";
     case PermitOffReason::kWriterLost: return "respgated lost (liveliness)";
     case PermitOffReason::kConflict: return "two respgated writers for one room";
     case PermitOffReason::kRequalifying: return "waiting for the gate to re-qualify after a silence or a new writer";
+    case PermitOffReason::kDelayed:
+      return "decisions arrive made longer ago than the deadline (network delay, or the clocks are not synchronised)";
+    case PermitOffReason::kClockAhead:
+      return "decisions arrive from this host's future (the daemon's clock runs ahead: synchronise the clocks)";
   }
   return "unknown";
 }
@@ -39,9 +43,20 @@ BeamPermit::Writer& BeamPermit::track(std::uint64_t handle) {
   return writers_[oldest];
 }
 
+std::int64_t BeamPermit::age_at(std::int64_t now_ns) const {
+  // Within the tolerance a decision from the future counts as made at its receipt.
+  return std::max<std::int64_t>(newest_.age_at_receipt_ns, 0) + (now_ns - newest_.received_ns);
+}
+
 bool BeamPermit::current_gone(std::int64_t now_ns) const {
   const Writer* w = find(newest_.writer);
-  return w == nullptr || !w->alive || now_ns - newest_.received_ns >= config_.deadline_ns;
+  return w == nullptr || !w->alive || age_at(now_ns) >= config_.deadline_ns;
+}
+
+PermitOffReason BeamPermit::timeliness(const DecisionEvent& d) const {
+  if (d.age_at_receipt_ns < -config_.clock_tolerance_ns) return PermitOffReason::kClockAhead;
+  if (d.age_at_receipt_ns >= config_.deadline_ns) return PermitOffReason::kDelayed;
+  return PermitOffReason::kNone;
 }
 
 void BeamPermit::adopt(const DecisionEvent& d) {
@@ -54,21 +69,28 @@ void BeamPermit::adopt(const DecisionEvent& d) {
 bool BeamPermit::on_decision(const DecisionEvent& d) {
   const bool was_gone = have_current_ && current_gone(d.received_ns);
   Writer& w = track(d.writer);
+  w.last_received_ns = d.received_ns;
+  if (have_current_ && d.writer != newest_.writer && !was_gone) {
+    ++rejected_;  // a second writer for the room: refused, and a conflict, however old its decision
+    w.alive = true;
+    w.lost = false;
+    w.refused = true;
+    w.last_refused_ns = d.received_ns;
+    return false;
+  }
+  if (const PermitOffReason untimely = timeliness(d); untimely != PermitOffReason::kNone) {
+    // Not accepted: for the permit the writer stayed silent, so that the decisions after the
+    // delay find the newest accepted one past the deadline and wait for re-qualification.
+    ++rejected_;
+    ++untimely_;
+    last_untimely_reason_ = untimely;
+    last_untimely_ns_ = d.received_ns;
+    return false;
+  }
   const bool was_lost = !w.alive || w.lost;
   w.alive = true;  // it just wrote
   w.lost = false;
-  w.last_received_ns = d.received_ns;
-  if (!have_current_) {
-    adopt(d);
-    return true;
-  }
-  if (d.writer != newest_.writer) {
-    if (!was_gone) {
-      ++rejected_;  // a second writer for the room: refused, and a conflict
-      w.refused = true;
-      w.last_refused_ns = d.received_ns;
-      return false;
-    }
+  if (!have_current_ || d.writer != newest_.writer) {
     adopt(d);
     return true;
   }
@@ -77,7 +99,7 @@ bool BeamPermit::on_decision(const DecisionEvent& d) {
     return false;
   }
   // Back after a silence: the gate must re-qualify after the last decision before it.
-  if (was_lost || d.received_ns - newest_.received_ns >= config_.deadline_ns)
+  if (was_lost || age_at(d.received_ns) >= config_.deadline_ns)
     barrier_seq_ = std::max(barrier_seq_, newest_.decision_seq);
   newest_ = d;
   ++accepted_;
@@ -100,7 +122,9 @@ void BeamPermit::on_liveliness_unknown() {
 }
 
 PermitOffReason BeamPermit::off_reason(std::int64_t now_ns) const {
-  if (!have_current_) return PermitOffReason::kNoDecision;
+  if (!have_current_)
+    return last_untimely_ns_ != 0 && now_ns - last_untimely_ns_ < config_.deadline_ns ? last_untimely_reason_
+                                                                                       : PermitOffReason::kNoDecision;
   for (std::size_t i = 0; i < writer_count_; ++i) {
     const Writer& w = writers_[i];
     // A decision of another writer was refused lately, whether that writer is alive or not.
@@ -110,10 +134,19 @@ PermitOffReason BeamPermit::off_reason(std::int64_t now_ns) const {
   }
   const Writer* current = find(newest_.writer);
   if (current == nullptr || !current->alive) return PermitOffReason::kWriterLost;
-  if (now_ns - newest_.received_ns >= config_.deadline_ns) return PermitOffReason::kStale;
+  if (age_at(now_ns) >= config_.deadline_ns) return why_too_old(now_ns);
   if (!newest_.beam_enable || newest_.hold_reasons != 0) return PermitOffReason::kHeld;
   if (newest_.qualified_since_seq <= barrier_seq_) return PermitOffReason::kRequalifying;
   return PermitOffReason::kNone;
+}
+
+// The newest accepted decision is as old as the deadline: say whether decisions stopped coming
+// (a silence) or keep coming too old (delay, clocks).
+PermitOffReason BeamPermit::why_too_old(std::int64_t now_ns) const {
+  if (last_untimely_ns_ > newest_.received_ns && now_ns - last_untimely_ns_ < config_.deadline_ns)
+    return last_untimely_reason_;
+  const std::int64_t since_receipt_ns = now_ns - newest_.received_ns;
+  return newest_.age_at_receipt_ns > since_receipt_ns ? PermitOffReason::kDelayed : PermitOffReason::kStale;
 }
 
 }  // namespace respgate

@@ -14,14 +14,20 @@
 // The permit is on only while all of these hold:
 //   - no decision of another writer of the room was refused in the last
 //     kConflictQuietDeadlines deadlines (no conflict);
-//   - the adopted writer is alive and its newest accepted decision was received less than
-//     deadline_ns ago (receive time: the daemon's clock may be on another host);
+//   - the adopted writer is alive and its newest accepted decision was made less than
+//     deadline_ns ago: its age when it arrived (this host's wall clock minus the decision's
+//     decision_utc_ns) plus the time since. A constant network delay therefore counts: a
+//     decision that arrives already as old as the deadline is refused (delayed), and one that
+//     arrives from more than clock_tolerance_ns in this host's future is refused too (the
+//     daemon's clock runs ahead, and its ages cannot be trusted). Both clocks must be
+//     synchronised (NTP or PTP); a clock that runs behind makes decisions look older and holds,
+//     one that runs ahead by less than the tolerance shortens the real bound by that much;
 //   - that decision enables the beam (beam_enable and an empty hold mask);
 //   - it reports the gate qualified after the requalification barrier
 //     (qualified_since_seq > barrier, see core/qualification.hpp). The barrier is the
 //     decision_seq of the last decision accepted before a silence: when a decision of the
-//     adopted writer arrives deadline_ns or more after the previous one, or after its
-//     liveliness was lost, the barrier becomes that previous decision's seq S, so the beam
+//     adopted writer arrives once the previous one is deadline_ns old or more (a silence, or
+//     a delay during which decisions were refused), or after its liveliness was lost, the barrier becomes that previous decision's seq S, so the beam
 //     comes back only once the daemon's gate has seen a complete regular cycle after S. For a
 //     newly adopted writer the barrier is its first accepted decision_seq.
 // Decisions of the adopted writer are accepted only with a decision_seq greater than the last
@@ -38,6 +44,9 @@ namespace respgate {
 
 struct PermitConfig {
   std::int64_t deadline_ns = 150'000'000;  // three frame periods at 20 Hz
+  // How far a decision may come from this host's future before it is refused: the daemon's
+  // clock runs ahead. NTP keeps hosts on one LAN within a millisecond or two.
+  std::int64_t clock_tolerance_ns = 20'000'000;
 };
 
 struct DecisionEvent {
@@ -47,6 +56,9 @@ struct DecisionEvent {
   bool beam_enable = false;
   HoldMask hold_reasons = 0;
   std::int64_t received_ns = 0;  // local monotonic receive time
+  // This host's wall clock at receipt minus the decision's decision_utc_ns (negative: the
+  // daemon's clock runs ahead of this host's).
+  std::int64_t age_at_receipt_ns = 0;
 };
 
 enum class PermitOffReason {
@@ -57,6 +69,8 @@ enum class PermitOffReason {
   kWriterLost,     // liveliness lost
   kConflict,       // two writers for one room
   kRequalifying,   // after a silence or a new writer: the gate has not re-qualified since
+  kDelayed,        // decisions arrive made longer ago than the deadline (network delay, or clocks)
+  kClockAhead,     // decisions arrive from this host's future (the daemon's clock runs ahead)
 };
 
 const char* describe(PermitOffReason r);
@@ -68,7 +82,8 @@ class BeamPermit {
 
   explicit BeamPermit(PermitConfig config = {}) : config_(config) {}
 
-  // Returns false when the decision was not accepted (duplicate, out of order, conflict).
+  // Returns false when the decision was not accepted (duplicate, out of order, conflict,
+  // delayed, from the future).
   bool on_decision(const DecisionEvent& d);
   // A liveliness change of one writer (ignored for writers that never wrote for this room).
   void on_writer_alive(std::uint64_t writer, bool alive);
@@ -84,6 +99,9 @@ class BeamPermit {
   [[nodiscard]] std::uint64_t newest_seq() const { return newest_.decision_seq; }
   [[nodiscard]] std::uint64_t barrier_seq() const { return barrier_seq_; }
   [[nodiscard]] std::uint64_t adopted_writer() const { return have_current_ ? newest_.writer : 0; }
+  // How long ago the newest accepted decision was made, by this host's clock (-1: none yet).
+  [[nodiscard]] std::int64_t newest_age_ns(std::int64_t now_ns) const { return have_current_ ? age_at(now_ns) : -1; }
+  [[nodiscard]] std::uint64_t untimely() const { return untimely_; }
 
  private:
   struct Writer {
@@ -98,6 +116,9 @@ class BeamPermit {
   [[nodiscard]] const Writer* find(std::uint64_t handle) const;
   [[nodiscard]] bool current_gone(std::int64_t now_ns) const;
   void adopt(const DecisionEvent& d);
+  [[nodiscard]] PermitOffReason timeliness(const DecisionEvent& d) const;
+  [[nodiscard]] std::int64_t age_at(std::int64_t now_ns) const;
+  [[nodiscard]] PermitOffReason why_too_old(std::int64_t now_ns) const;
 
   PermitConfig config_;
   std::array<Writer, kMaxWriters> writers_{};
@@ -107,6 +128,9 @@ class BeamPermit {
   std::uint64_t barrier_seq_ = 0;
   std::uint64_t accepted_ = 0;
   std::uint64_t rejected_ = 0;
+  std::uint64_t untimely_ = 0;  // refused as delayed or from the future
+  PermitOffReason last_untimely_reason_ = PermitOffReason::kNone;
+  std::int64_t last_untimely_ns_ = 0;
 };
 
 }  // namespace respgate

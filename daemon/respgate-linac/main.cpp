@@ -1,14 +1,18 @@
 // respgate-linac: the LINAC side of the gate. Subscribes to one room's decisions and holds a
 // beam permit (core/beam_permit.hpp): on only while the newest decision of the room's own
-// daemon enables the beam, is younger than the deadline, its writer is alive, no second
+// daemon enables the beam, was made less than the deadline ago (by the wall clocks of both
+// hosts, which must be synchronised: a delayed link holds), its writer is alive, no second
 // writer speaks for the room, and after a silence only once the daemon's gate re-qualified.
 // Liveliness is tracked per writer (liveliness_events.hpp). Every transition is logged with
 // its timestamps and how late it came; the permit goes to an InterlockOutput (a log for now).
 // Under systemd (Type=notify): READY once the reader is up, the watchdog fed only while this
 // loop runs and the reader answers.
-//   respgate-linac [--room ID] [--deadline-ms MS] [--duration S] [--require-security [--development-setup]]
+//   respgate-linac [--room ID] [--deadline-ms MS] [--clock-tolerance-ms MS] [--duration S]
+//                  [--require-security [--development-setup]]
 // --require-security (the systemd unit): refuse to run without DDS Security, exit 77
 // (ipc::kExitUnsecured), unless --development-setup says explicitly that this is a bench.
+#include <sys/timex.h>
+
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -31,10 +35,25 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-std::int64_t monotonic_ns() {
+std::int64_t clock_ns(clockid_t clock) {
   timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  clock_gettime(clock, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+std::int64_t monotonic_ns() { return clock_ns(CLOCK_MONOTONIC); }
+
+// Decision ages compare the daemon's wall clock with this host's: say whether the kernel
+// considers this host's clock synchronised (by an NTP or PTP daemon), and its error bound.
+void report_clock_synchronisation(double tolerance_ms) {
+  timex tx{};
+  const int state = adjtimex(&tx);
+  if (state == -1 || state == TIME_ERROR || (tx.status & STA_UNSYNC) != 0)
+    std::printf("respgate-linac: this host's clock is NOT synchronised (adjtimex): decision ages are only as good as "
+                "the clocks; decisions from more than %.0f ms in the future are refused, older ones hold\n",
+                tolerance_ms);
+  else
+    std::printf("respgate-linac: this host's clock is synchronised, estimated error %.3f ms (adjtimex)\n",
+                static_cast<double>(tx.esterror) * 1e-3);
 }
 
 // The longest deadline: AAPM TG-142 asks the gating chain's beam on/off timing to be within
@@ -97,6 +116,12 @@ int main(int argc, char** argv) {
       ->check(cli::Finite)
       ->check(kDeadlineRange)
       ->capture_default_str();
+  double clock_tolerance_ms = 20.0;
+  app.add_option("--clock-tolerance-ms", clock_tolerance_ms,
+                 "how far a decision may come from this host's future (the daemon's clock ahead) before it is refused")
+      ->check(cli::Finite)
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
   app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)")
       ->check(cli::Finite)
       ->check(CLI::NonNegativeNumber);
@@ -122,8 +147,10 @@ int main(int argc, char** argv) {
     const auto qos = ipc::qos::decision_monitor_reader();
     LivelinessEvents liveliness;
     ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get(), liveliness.listener());
-    BeamPermit permit(PermitConfig{static_cast<std::int64_t>(deadline_ms * 1e6)});
+    BeamPermit permit(PermitConfig{static_cast<std::int64_t>(deadline_ms * 1e6),
+                                   static_cast<std::int64_t>(clock_tolerance_ms * 1e6)});
     LogInterlockOutput output;
+    report_clock_synchronisation(clock_tolerance_ms);
     std::printf("respgate-linac: room %s, deadline %.0f ms; permit OFF until a fresh enabling decision\n", room.c_str(),
                 deadline_ms);
     std::fflush(stdout);
@@ -136,8 +163,9 @@ int main(int argc, char** argv) {
       decisions.take_each(std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
         if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
         const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
+        const std::int64_t age_at_receipt_ns = clock_ns(CLOCK_REALTIME) - d.decision_utc_ns;
         permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable, d.hold_reasons,
-                            monotonic_ns()});
+                            monotonic_ns(), age_at_receipt_ns});
         say_why_waiting(permit, writer_before, barrier_before);
       });
       if (liveliness.drain([&](const LivelinessEvent& e) { permit.on_writer_alive(e.writer, e.alive); }))
@@ -147,7 +175,7 @@ int main(int argc, char** argv) {
       char text[200];
       std::snprintf(text, sizeof text, "reason=\"%s\" decision_seq=%llu decision_age_ms=%.1f", describe(why),
                     static_cast<unsigned long long>(permit.newest_seq()),
-                    permit.newest_received_ns() ? static_cast<double>(now - permit.newest_received_ns()) * 1e-6 : -1.0);
+                    permit.newest_age_ns(now) >= 0 ? static_cast<double>(permit.newest_age_ns(now)) * 1e-6 : -1.0);
       const bool on = why == PermitOffReason::kNone;
       output.set(on, now, text);
       if (on != last_permit) sd_notify(0, on ? "STATUS=permit ON" : "STATUS=permit OFF");
@@ -157,8 +185,10 @@ int main(int argc, char** argv) {
     }
     output.set(false, monotonic_ns(), "reason=\"stopping\"");
     sd_notify(0, "STOPPING=1");
-    std::printf("respgate-linac: %llu decisions accepted, %llu refused (duplicate, out of order or conflicting)\n",
-                static_cast<unsigned long long>(permit.accepted()), static_cast<unsigned long long>(permit.rejected()));
+    std::printf("respgate-linac: %llu decisions accepted, %llu refused (duplicate, out of order, conflicting, or "
+                "%llu of them delayed or from the future)\n",
+                static_cast<unsigned long long>(permit.accepted()), static_cast<unsigned long long>(permit.rejected()),
+                static_cast<unsigned long long>(permit.untimely()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "respgate-linac: %s\n", e.what());
     return 2;

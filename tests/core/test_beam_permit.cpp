@@ -10,6 +10,12 @@ constexpr std::int64_t kMs = 1'000'000;
 DecisionEvent enable(std::uint64_t seq, std::int64_t at_ms, std::uint64_t writer = 1, std::uint64_t since = 0) {
   return {writer, seq, since, true, 0, at_ms * kMs};
 }
+// The same, arriving `age_ms` after it was made by the daemon's clock.
+DecisionEvent enable_aged(std::uint64_t seq, std::int64_t at_ms, std::int64_t age_ms, std::uint64_t since) {
+  DecisionEvent d = enable(seq, at_ms, 1, since);
+  d.age_at_receipt_ns = age_ms * kMs;
+  return d;
+}
 // A writer adopted with decision 1 and qualified since decision 2: the permit is on from 2.
 BeamPermit qualified_permit(std::uint64_t writer = 1) {
   BeamPermit p;
@@ -173,4 +179,54 @@ TEST_CASE("permit: more writers than it tracks: the adopted one is never forgott
   std::uint64_t seq = 3;
   for (std::int64_t t = 100; t <= 1600; t += 100) p.on_decision(enable(seq++, t, 1, 2));
   CHECK(p.permit(1600 * kMs));  // ten deadlines after the others' last decisions
+}
+
+TEST_CASE("permit: the deadline runs from when the decision was made, not from its receipt") {
+  BeamPermit p = qualified_permit(1);  // deadline 150 ms
+  REQUIRE(p.on_decision(enable_aged(3, 20, 100, 2)));  // 100 ms on the way
+  CHECK(p.permit(20 * kMs));
+  CHECK(p.permit(69 * kMs));
+  CHECK(p.off_reason(70 * kMs) == PermitOffReason::kDelayed);  // made 150 ms ago
+  CHECK(p.newest_age_ns(70 * kMs) == 150 * kMs);
+}
+
+TEST_CASE("permit: a delay as long as the deadline holds for as long as it lasts, then re-qualification") {
+  BeamPermit p = qualified_permit(1);
+  std::uint64_t seq = 3;
+  for (std::int64_t t = 20; t <= 100; t += 50) REQUIRE(p.on_decision(enable_aged(seq++, t, 1, 2)));
+  CHECK(p.permit(100 * kMs));
+  // From 100 ms every decision arrives 200 ms after it was made, for 5 s (longer than a
+  // breathing cycle); the gate itself keeps reporting the old qualification.
+  for (std::int64_t t = 300; t <= 5300; t += 50) {
+    CHECK_FALSE(p.on_decision(enable_aged(seq++, t, 200, 2)));
+    CHECK(p.off_reason(t * kMs) == PermitOffReason::kDelayed);
+    CHECK(p.off_reason((t + 49) * kMs) == PermitOffReason::kDelayed);
+  }
+  CHECK(p.untimely() == 101);
+  // The delay ends: fresh decisions, but the permit's last backed decision is 5 s old: the gate
+  // must have re-qualified after it.
+  CHECK(p.on_decision(enable_aged(seq++, 5350, 1, 2)));
+  CHECK(p.off_reason(5350 * kMs) == PermitOffReason::kRequalifying);
+  CHECK(p.on_decision(enable_aged(seq, 5400, 1, seq - 1)));
+  CHECK(p.permit(5400 * kMs));
+}
+
+TEST_CASE("permit: a decision from this host's future beyond the clock tolerance is refused") {
+  BeamPermit p = qualified_permit(1);  // tolerance 20 ms
+  CHECK(p.on_decision(enable_aged(3, 20, -19, 2)));  // within: counts as made at its receipt
+  CHECK(p.permit(20 * kMs));
+  CHECK(p.off_reason(170 * kMs) == PermitOffReason::kStale);
+  CHECK_FALSE(p.on_decision(enable_aged(4, 180, -21, 2)));
+  CHECK(p.off_reason(180 * kMs) == PermitOffReason::kClockAhead);
+  CHECK(p.off_reason(400 * kMs) == PermitOffReason::kStale);  // and silence once they stop
+}
+
+TEST_CASE("permit: a new writer whose decisions arrive too old is never adopted") {
+  BeamPermit p;
+  DecisionEvent old_first = enable(1, 10, 7, 0);
+  old_first.age_at_receipt_ns = 150 * kMs;
+  CHECK_FALSE(p.on_decision(old_first));
+  CHECK(p.adopted_writer() == 0);
+  CHECK(p.off_reason(11 * kMs) == PermitOffReason::kDelayed);  // says why nothing is accepted
+  CHECK(p.off_reason(200 * kMs) == PermitOffReason::kNoDecision);
 }

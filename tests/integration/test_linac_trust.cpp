@@ -7,11 +7,13 @@
 //   - a second writer for the room holds (conflict) and never keeps the permit on for a
 //     frozen daemon;
 //   - a writer that is not a daemon (reports no qualification) never turns the permit on;
+//   - decisions that arrive made longer ago than the deadline (by the wall clocks) are refused;
 //   - the deadline is bounded, and NaN or infinities are refused by every tool.
 #include <catch2/catch.hpp>
 
 #include <atomic>
 #include <cstdio>
+#include <ctime>
 #include <thread>
 
 #include "daemon_process.hpp"
@@ -35,7 +37,11 @@ std::string linac_path() { return test::binary_dir() + "/daemon/respgate-linac/r
 // (qualified_since_seq 0), as a writer that does not run the gate.
 class FakeWriter {
  public:
-  FakeWriter(int domain, std::string room) : participant_(ipc::Partition::room(room), static_cast<dds_domainid_t>(domain)), room_(std::move(room)) {
+  // made_before_ms: how long before its write each decision claims to have been made.
+  FakeWriter(int domain, std::string room, std::int64_t made_before_ms = 0)
+      : participant_(ipc::Partition::room(room), static_cast<dds_domainid_t>(domain)),
+        room_(std::move(room)),
+        made_before_ns_(made_before_ms * 1'000'000) {
     qos_ = ipc::qos::decision_writer(std::chrono::milliseconds(50));
     writer_ = std::make_unique<ipc::Writer<respgate_v1_GatingDecision>>(participant_, qos_.get());
   }
@@ -49,6 +55,7 @@ class FakeWriter {
         d.decision_seq = ++seq_;
         d.frame_seq = seq_;
         d.decision_ns = test::now_ns();
+        d.decision_utc_ns = wall_clock_ns() - made_before_ns_;
         d.beam_enable = true;
         d.hold_reasons = 0;
         d.qualified_since_seq = 0;
@@ -70,6 +77,13 @@ class FakeWriter {
   std::thread thread_;
   std::atomic<bool> running_{false};
   std::uint64_t seq_ = 0;
+  std::int64_t made_before_ns_ = 0;
+
+  static std::int64_t wall_clock_ns() {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  }
 };
 
 std::string daemon_config(const std::string& room) {
@@ -222,6 +236,33 @@ TEST_CASE("respgate-linac: a writer that is no daemon never turns the permit on"
   REQUIRE(at != std::string::npos);
   const auto from = log.rfind(' ', at - 1) + 1;
   CHECK(std::stoll(log.substr(from, at - from)) > 20);
+}
+
+// The count N in respgate-linac's closing line "... N <what>".
+long long closing_count(const std::string& log, const std::string& what) {
+  const auto at = log.find(" " + what);
+  if (at == std::string::npos) return -1;
+  const auto from = log.rfind(' ', at - 1) + 1;
+  return std::stoll(log.substr(from, at - from));
+}
+
+TEST_CASE("respgate-linac: decisions made longer ago than the deadline are refused, as delayed") {
+  const int domain = domain_for(79);
+  const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
+  FakeWriter fake(domain, "trust4", 200);  // a 200 ms delay on the way, or a clock 200 ms behind
+  test::ChildProcess linac({linac_path(), "--room", "trust4", "--deadline-ms", "150"}, {env},
+                           test::temp_path("trust4-linac.log"));
+  REQUIRE(linac.started());
+  fake.start();
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  fake.stop();
+  linac.signal(SIGTERM);
+  CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
+  const std::string log = linac.log();
+  INFO(log);
+  CHECK(log.find("permit=ON") == std::string::npos);
+  CHECK(closing_count(log, "decisions accepted") == 0);
+  CHECK(closing_count(log, "of them delayed") > 20);
 }
 
 namespace {

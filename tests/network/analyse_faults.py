@@ -11,8 +11,9 @@ All times are CLOCK_MONOTONIC, which every namespace shares with the one kernel.
 
 Definitions (the README's "Faults across hosts" repeats them):
 - permit-off latency: from the injection to the first permit=OFF after it. A fault during
-  which the permit never went off "stayed on"; for loss and delay that is acceptable when
-  every on-moment was backed (below), for every other fault it is a failure.
+  which the permit never went off "stayed on"; for loss that is acceptable when every
+  on-moment was backed (below), for every other fault (a delay too: decisions made longer ago
+  than the deadline are refused) it is a failure.
 - unsafe moment: the permit is ON at time t and either (a) the decision it rests on (the newest
   one the LINAC host had received by t) was made on a frame captured more than the LINAC's
   deadline + one frame period before t (stale: the LINAC acts on an old
@@ -46,14 +47,16 @@ HYSTERESIS_MM = 0.2       # gate.hysteresis, the daemon's default (faults.py doe
 FRAME_PERIOD_NS = 50_000_000
 SAMPLE_NS = 5_000_000
 LATENCY_SLACK_NS = 20_000_000  # respgate-linac's 5 ms loop and scheduling on a loaded 2-core machine
-# The LINAC measures its deadline from the receive time: the picture behind an ON moment may be
-# older by the capture-to-receive time. Older than deadline + one frame period counts as stale.
+# The LINAC measures its deadline from the decision's time (by the wall clocks): the picture
+# behind an ON moment may be older by the capture-to-decision time. Older than deadline + one
+# frame period counts as stale.
 STALE_SLACK_NS = FRAME_PERIOD_NS
-LOSSY = ("loss", "delay")
+LOSSY = ("loss",)
 # Faults in which the daemon itself sees no frames (the rest cut only its path to the LINAC).
 DAEMON_STALLS = ("kill", "stop", "unplug")
 # respgate-linac's reasons for an OFF that count as silence (core/beam_permit.cpp).
-SILENCE_REASONS = re.compile(r"older than the deadline|lost \(liveliness\)")
+SILENCE_REASONS = re.compile(r"older than the deadline|lost \(liveliness\)|made longer ago than the deadline|"
+                             r"from this host's future")
 
 
 def read_linac(path):
@@ -282,7 +285,7 @@ def main():
             if permit_at(late) or any(on and late <= t < r["heal"] for t, on, _s, _l in transitions):
                 stayed_on += 1
             back = next(((t, s) for t, on, s, _l in transitions if on and t >= r["heal"]), None)
-            # Under loss or delay decisions keep arriving: the permit may go off only because the
+            # Under loss decisions keep arriving: the permit may go off only because the
             # gate held (out of window), and then comes back without re-qualification, rightly.
             # It must re-qualify when it went off for silence (stale, writer lost).
             silenced = any(not on and r["inject"] <= t <= r["heal"] and SILENCE_REASONS.search(line)
@@ -344,7 +347,7 @@ def main():
     print("\n| fault | repetitions | p99 permit-off latency | max | stayed on | unsafe enables | median time to re-enable | re-enabled without re-qualification | oldest frame behind an ON moment |")
     print("|---|---|---|---|---|---|---|---|---|")
     names = {"kill": "daemon SIGKILL, restart", "stop": "daemon SIGSTOP 1 s, SIGCONT", "link": "LINAC link down 1 s",
-             "loss": "30 % loss at the LINAC host, 2 s", "delay": "200 ms delay to the LINAC host, 2 s",
+             "loss": "30 % loss at the LINAC host, 2 s", "delay": "200 ms delay to the LINAC host, 4 s",
              "partition": "partition {d1,c1,d2} from {l1,mon}, 1 s", "unplug": "camera unplugged 1 s"}
     for row in rows:
         print(f"| {names.get(row['fault'], row['fault'])} | {row['reps']} | {ms(row['p99'])} ms ({row['measured']}) | {ms(row['max'])} ms | "

@@ -20,7 +20,9 @@ import time
 
 RATE_BPM = 25.0           # fast phantom: a breathing period of 2.4 s keeps the test short
 HOLD_S = 1.0              # how long a fault lasts (several deadlines, under a breathing period)
-LOSSY_HOLD_S = 2.0        # loss and delay: long enough for 40 decisions to cross the lossy path
+LOSSY_HOLD_S = 2.0        # loss: long enough for 40 decisions to cross the lossy path
+DELAY_HOLD_S = 4.0        # delay: longer than a breathing cycle, so a permit that followed the
+                          # delayed decisions would be seen (and re-qualification could finish)
 ENABLE_TIMEOUT_S = 15.0   # waiting longer for the permit to come back counts as "not re-enabled"
 ON_SETTLE_S = 0.1         # inject this long after the permit came on (it is then on for ~1 s)
 
@@ -265,7 +267,7 @@ class Driver:
             if fault == "delay" and not self.start_delay():
                 self.event(kind="unsupported", fault=fault, why="the NFQUEUE delay program did not start")
                 continue
-            hold = LOSSY_HOLD_S if fault in ("loss", "delay") else HOLD_S
+            hold = {"loss": LOSSY_HOLD_S, "delay": DELAY_HOLD_S}.get(fault, HOLD_S)
             failures = 0
             start = time.monotonic()
             for rep in range(self.reps):
