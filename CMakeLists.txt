@@ -27,7 +27,7 @@ target_compile_options(respgate_warnings INTERFACE
     -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual>
   $<$<AND:$<BOOL:${RESPGATE_WERROR}>,$<COMPILE_LANGUAGE:CXX>>:-Werror>)
 
-# The repository root is the include root: #include "core/frame.hpp".
+# The repository root is the include root: #include "core/camera/frame.hpp".
 include_directories(${CMAKE_SOURCE_DIR})
 
 add_subdirectory(idl)

@@ -1,10 +1,11 @@
-# drivers/: frame sources behind drivers/frame_source.hpp.
+# drivers/: frame sources behind drivers/frame_source.hpp, and calibration files on disk.
 add_library(respgate_drivers STATIC
   sim/sim_phantom.cpp
   sim/phantom_body.cpp
   sim/breathing_model.cpp
   sim/sim_random.cpp
   sim/sim_calibration.cpp
+  calibration/calibration_file.cpp
 )
 target_link_libraries(respgate_drivers PUBLIC respgate_core Threads::Threads PRIVATE respgate_warnings)
 

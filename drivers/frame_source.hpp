@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "core/camera_model.hpp"
-#include "core/frame.hpp"
+#include "core/camera/camera_model.hpp"
+#include "core/camera/frame.hpp"
 
 namespace respgate {
 

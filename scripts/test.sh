@@ -15,7 +15,7 @@ build_preset tsan test_spsc_ring
 RESPGATE_RING_ITEMS=1000000 TSAN_OPTIONS="halt_on_error=1" "$repo_root/build/tsan/tests/core/test_spsc_ring"
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (core) and the phantom"
-asan_tests=(test_core test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit)
+asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit)
 build_preset asan "${asan_tests[@]}"
 (cd "$repo_root/build/asan" && ctest -R "^($(IFS='|'; echo "${asan_tests[*]}"))\$" -j "$jobs" --output-on-failure)
 echo "== libFuzzer: the recording reader (clang, ASan+UBSan), a bounded 30 s run"

@@ -46,7 +46,7 @@
 #include "core/filters/mean_filter.hpp"
 #include "core/filters/temporal_average.hpp"
 #include "core/filters/temporal_variance.hpp"
-#include "core/frame.hpp"
+#include "core/camera/frame.hpp"
 
 namespace respgate {
 

@@ -8,7 +8,7 @@
 // buffers, no allocation.
 #include <cstdint>
 
-#include "core/frame.hpp"
+#include "core/camera/frame.hpp"
 
 namespace respgate {
 

@@ -29,7 +29,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/frame.hpp"
+#include "core/camera/frame.hpp"
 
 namespace respgate {
 

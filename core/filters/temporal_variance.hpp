@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "core/filters/noise_model.hpp"
-#include "core/frame.hpp"
+#include "core/camera/frame.hpp"
 
 namespace respgate {
 

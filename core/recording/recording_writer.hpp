@@ -10,8 +10,8 @@
 #include <string_view>
 #include <vector>
 
-#include "core/frame.hpp"
-#include "core/raw_phase_frame.hpp"
+#include "core/camera/frame.hpp"
+#include "core/camera/raw_phase_frame.hpp"
 #include "core/recording/recording_format.hpp"
 
 namespace respgate::recording {

@@ -1,4 +1,4 @@
-// respgate-calibrate: builds the distance calibration file (core/distance_calibration.hpp)
+// respgate-calibrate: builds the distance calibration file (core/tof/distance_calibration.hpp)
 // that respgated loads with pipeline.calibration_file.
 //
 //   respgate-calibrate --simulate --out FILE [--frames N] [--intensity-bias-mm S] ...
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include "drivers/calibration/calibration_file.hpp"
 #include "daemon/common/cli_checks.hpp"
 
 #include "drivers/sim/sim_calibration.hpp"
@@ -72,7 +73,7 @@ int main(int argc, char** argv) {
     std::cerr << "respgate-calibrate: calibration failed: " << error << "\n";
     return 1;
   }
-  if (!cal->save(out_path, error)) {
+  if (!save_distance_calibration(*cal, out_path, error)) {
     std::cerr << "respgate-calibrate: " << out_path << ": " << error << "\n";
     return 1;
   }

@@ -11,7 +11,7 @@
 
 #include <dds/dds.h>
 
-#include "core/spsc_ring.hpp"
+#include "core/rt/spsc_ring.hpp"
 
 namespace respgate {
 

@@ -1,5 +1,5 @@
 // respgate-linac: the LINAC side of the gate. Subscribes to one room's decisions and holds a
-// beam permit (core/beam_permit.hpp): on only while the newest decision of the room's own
+// beam permit (core/gating/beam_permit.hpp): on only while the newest decision of the room's own
 // daemon enables the beam, was made less than the deadline ago (by the wall clocks of both
 // hosts, which must be synchronised: a delayed link holds), its writer is alive, no second
 // writer speaks for the room, and after a silence only once the daemon's gate re-qualified.
@@ -20,7 +20,7 @@
 #include <CLI/CLI.hpp>
 #include <systemd/sd-daemon.h>
 
-#include "core/beam_permit.hpp"
+#include "core/gating/beam_permit.hpp"
 #include "daemon/common/cli_checks.hpp"
 #include "interlock_output.hpp"
 #include "ipc/participant.hpp"

@@ -14,7 +14,7 @@
 #include "stop_signal.hpp"
 #include "text.hpp"
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"

@@ -17,7 +17,7 @@
 #include <memory>
 #include <string>
 
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/recorded_commands.hpp"
 #include "drivers/replay/replay_source.hpp"

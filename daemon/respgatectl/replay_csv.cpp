@@ -3,7 +3,7 @@
 #include <charconv>
 #include <cmath>
 
-#include "core/breathing_analysis.hpp"
+#include "core/signals/breathing_analysis.hpp"
 
 namespace respgate::ctl {
 

@@ -1,6 +1,6 @@
 #include "text.hpp"
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 
 #include <cstdarg>
 #include <cstdio>

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/spsc_ring.hpp"
+#include "core/rt/spsc_ring.hpp"
 #include "daemon/respgated/commands.hpp"
 
 namespace respgate {

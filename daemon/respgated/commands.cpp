@@ -7,7 +7,7 @@
 #include <cstring>
 #include <string_view>
 
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "ipc/topics.hpp"
 
 namespace respgate {

@@ -19,9 +19,9 @@
 #include <unordered_map>
 #include <vector>
 
-#include "core/gate.hpp"
-#include "core/spsc_ring.hpp"
-#include "core/window_limits.hpp"
+#include "core/gating/gate.hpp"
+#include "core/rt/spsc_ring.hpp"
+#include "core/gating/window_limits.hpp"
 #include "respgate.h"
 
 namespace respgate {

@@ -10,6 +10,8 @@
 
 #include <toml++/toml.h>
 
+#include "drivers/calibration/calibration_file.hpp"
+
 namespace respgate {
 
 namespace {
@@ -282,7 +284,7 @@ const std::vector<KeySpec>& key_specs() {
                    c.pipeline.calibration.reset();
                    if (path.empty()) return {};
                    std::string why;
-                   auto cal = DistanceCalibration::load(path, why);
+                   auto cal = load_distance_calibration(path, why);
                    if (!cal) return "cannot use calibration file \"" + path + "\": " + why;
                    c.pipeline.calibration = std::make_shared<const DistanceCalibration>(std::move(*cal));
                    return {};
@@ -419,7 +421,7 @@ const std::vector<KeySpec>& key_specs() {
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));
     s.push_back(boolean("gate.arm_at_start", "false", "Start armed; allowed only with source.kind = \"sim\" (demos and tests)",
                         [](DaemonConfig& c, bool v) { c.arm_at_start = v; }));
-    // [limits] Clinical limits on the windows (core/window_limits.hpp says why these defaults).
+    // [limits] Clinical limits on the windows (core/gating/window_limits.hpp says why these defaults).
     s.push_back(real("limits.window_min_mm", "-5.0",
                      "Lowest lower edge of a displacement window (mm below the end-exhale baseline)", -100.0, 0.0,
                      [](DaemonConfig& c, double v) { c.limits.min_mm = v; }));

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "core/pipeline.hpp"
-#include "core/window_limits.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/gating/window_limits.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 namespace respgate {

@@ -1,11 +1,11 @@
 #pragma once
 // The couch re-check thread (normal priority): takes the frame copies that processing hands
 // over now and then (the pipeline's calibrated and filtered frame, as the session's couch was
-// detected on), detects the couch again (core/couch_monitor.hpp, milliseconds of work) and
+// detected on), detects the couch again (core/scene/couch_monitor.hpp, milliseconds of work) and
 // raises or clears SharedState::couch_moved by CouchRecheckRule, which processing turns into
 // the couch_moved hold reason. Off the real-time path by construction. Every verdict is
 // logged at debug level with its numbers; changes of the hold at info / error.
-#include "core/couch_monitor.hpp"
+#include "core/scene/couch_monitor.hpp"
 #include "daemon/respgated/shared_state.hpp"
 
 namespace respgate {

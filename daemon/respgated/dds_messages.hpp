@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "respgate.h"
 
 namespace respgate {
@@ -16,7 +16,7 @@ struct DecisionContext {
   std::uint64_t decision_seq = 0;
   std::int64_t decision_ns = 0;
   std::int64_t decision_utc_ns = 0;
-  std::uint64_t qualified_since_seq = 0;  // core/qualification.hpp
+  std::uint64_t qualified_since_seq = 0;  // core/gating/qualification.hpp
 };
 
 respgate_v1_GatingDecision to_decision(const FrameResult& r, const DecisionContext& ctx);

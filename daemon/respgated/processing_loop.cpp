@@ -2,7 +2,7 @@
 
 #include <array>
 
-#include "core/stall_detector.hpp"
+#include "core/gating/stall_detector.hpp"
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/realtime.hpp"
 
@@ -17,7 +17,7 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
   const auto timeout_ns = static_cast<std::int64_t>(options.frame_timeout_periods * static_cast<double>(options.frame_period_ns));
   std::int64_t last_decision_ns = monotonic_ns();
   std::int64_t last_frame_ns = last_decision_ns;
-  // Re-qualification after a stall (live sources only); core/stall_detector.hpp says why the
+  // Re-qualification after a stall (live sources only); core/gating/stall_detector.hpp says why the
   // decision gap allows at least two frame periods.
   StallDetector stall(timeout_ns, std::max(timeout_ns, 2 * options.frame_period_ns));
   FrameResult result;

@@ -5,7 +5,7 @@
 // silent. Never allocates, locks or logs in steady state.
 // [commands/issue 4] Operator commands from commands.commands are applied between frames
 // (before the next frame or missing-frame decision) and answered on commands.outcomes.
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/commands.hpp"  // [commands/issue 4]
 #include "daemon/respgated/recorded_commands.hpp"

@@ -5,7 +5,7 @@
 #include <memory>
 #include <vector>
 
-#include "core/qualification.hpp"
+#include "core/gating/qualification.hpp"
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/dds_messages.hpp"
 #include "daemon/respgated/duplicate_daemon.hpp"

@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "core/recording/recording_reader.hpp"
 #include "drivers/replay/file_byte_source.hpp"
 

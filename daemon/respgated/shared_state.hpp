@@ -1,14 +1,14 @@
 #pragma once
 // What the daemon's threads share: flags, counters and heartbeats, all lock-free atomics.
-// Frames and results themselves travel through SPSC rings (core/spsc_ring.hpp).
+// Frames and results themselves travel through SPSC rings (core/rt/spsc_ring.hpp).
 #include <atomic>
 #include <cstdint>
 
-#include "core/frame_pool.hpp"
-#include "core/hold_reasons.hpp"
-#include "core/pipeline.hpp"
-#include "core/plane_fit.hpp"
-#include "core/spsc_ring.hpp"
+#include "core/rt/frame_pool.hpp"
+#include "core/gating/hold_reasons.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/geometry/plane_fit.hpp"
+#include "core/rt/spsc_ring.hpp"
 
 namespace respgate {
 

@@ -2,7 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 
 namespace respgate {
 

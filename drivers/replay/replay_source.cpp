@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "core/tof_decode.hpp"
+#include "core/tof/tof_decode.hpp"
 #include "drivers/replay/file_byte_source.hpp"
 
 namespace respgate {

@@ -2,7 +2,7 @@
 // A recorded session (.rgrec, core/recording/) as a FrameSource: respgated runs it instead of
 // a camera, respgatectl replay runs it offline. Frames come out exactly as recorded (depth,
 // amplitude, seq, t_ns as capture_ns, truth channels); a file of RAW_PHASE records is decoded
-// with core/tof_decode. Damaged parts of the file are skipped and listed in issues(), each
+// with core/tof/tof_decode. Damaged parts of the file are skipped and listed in issues(), each
 // with its byte offset; a file whose header is unusable is refused by the constructor.
 //
 // Pacing: with realtime_pacing, frames are due at their recorded intervals (a recorded gap
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "core/raw_phase_frame.hpp"
+#include "core/camera/raw_phase_frame.hpp"
 #include "core/recording/recording_reader.hpp"
 #include "drivers/frame_source.hpp"
 

@@ -3,8 +3,8 @@
 #include <chrono>
 #include <cmath>
 
-#include "core/plane_fit.hpp"
-#include "core/ray_table.hpp"
+#include "core/geometry/plane_fit.hpp"
+#include "core/camera/ray_table.hpp"
 
 namespace respgate {
 

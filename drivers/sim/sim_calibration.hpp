@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "core/distance_calibration.hpp"
+#include "core/tof/distance_calibration.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 namespace respgate {

@@ -15,8 +15,8 @@
 
 #include <unistd.h>
 
-#include "core/ray_table.hpp"
-#include "core/tof_decode.hpp"
+#include "core/camera/ray_table.hpp"
+#include "core/tof/tof_decode.hpp"
 #include "drivers/sim/breathing_model.hpp"
 #include "drivers/sim/phantom_body.hpp"
 #include "drivers/sim/sim_random.hpp"

@@ -16,7 +16,7 @@
 //   rise is d at the crest on the midline and zero where the torso meets the couch.
 //
 // Camera: centre at (0, 0, camera_height_mm), looking down (-Z). Camera axes as in
-// core/camera_model.hpp (x right, y down, z forward). Untilted, camera x = world -Y and
+// core/camera/camera_model.hpp (x right, y down, z forward). Untilted, camera x = world -Y and
 // camera y = world -X, so image rows (v) run along the body with the HEAD AT THE TOP
 // (v = 0 looks towards +X) and columns (u) run across (u = 0 looks towards +Y). The mount
 // is tilted by camera_tilt_deg about the camera x axis; positive tilt turns the optical
@@ -73,7 +73,7 @@
 
 #include <Eigen/Geometry>
 
-#include "core/raw_phase_frame.hpp"
+#include "core/camera/raw_phase_frame.hpp"
 #include "drivers/frame_source.hpp"
 
 namespace respgate {
@@ -116,7 +116,7 @@ struct PhantomConfig {
   double couch_shift_after_s = -1.0;       // the couch, with the patient, goes down by couch_shift_mm
   double couch_shift_mm = 10.0;            //   (depth path only; every depth grows by shift / cos of the ray)
   // ToF raw samples and distance errors (issue 3; see "Raw samples, intensity bias, board" above)
-  bool raw_phase = false;          // render c0..c3 and decode them with core/tof_decode
+  bool raw_phase = false;          // render c0..c3 and decode them with core/tof/tof_decode
   double modulation_hz = 20e6;     // with raw_phase: unambiguous range c / (2 f) = 7.49 m at 20 MHz
   double intensity_bias_mm = 0.0;  // scale of the systematic intensity-related distance error; 0 = none
   std::string scene = "patient";   // "patient" (couch, floor, breathing torso) or "board"

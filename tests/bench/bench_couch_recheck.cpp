@@ -1,4 +1,4 @@
-// Benchmark: the couch re-check (core/couch_monitor.hpp) on every n-th frame of the phantom,
+// Benchmark: the couch re-check (core/scene/couch_monitor.hpp) on every n-th frame of the phantom,
 // against the couch the pipeline found at session start, on the frame the daemon hands it
 // (the pipeline's filtered frame) and, for comparison, on the raw frame. Prints per size and
 // frame kind how many re-checks found no couch or a moved couch, and the largest shift and
@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "core/couch_monitor.hpp"
-#include "core/pipeline.hpp"
+#include "core/scene/couch_monitor.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 using namespace respgate;

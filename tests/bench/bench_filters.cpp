@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "core/filters/filter_chain.hpp"
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "tests/support/statistics.hpp"
 

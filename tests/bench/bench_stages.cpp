@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "drivers/sim/sim_calibration.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "tests/support/allocation_counter.hpp"

@@ -16,7 +16,7 @@
 #include <Eigen/Eigenvalues>
 #include <catch2/catch.hpp>
 
-#include "core/ray_table.hpp"
+#include "core/camera/ray_table.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 #include "tests/support/allocation_counter.hpp"

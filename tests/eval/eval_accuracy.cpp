@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "tests/support/statistics.hpp"
 

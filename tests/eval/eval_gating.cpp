@@ -10,7 +10,7 @@
 #include <cstring>
 #include <vector>
 
-#include "core/pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 using namespace respgate;

@@ -1,4 +1,4 @@
-// respgate-eval-prediction: the gate's latency compensation (core/signal_predictor.hpp) on
+// respgate-eval-prediction: the gate's latency compensation (core/gating/signal_predictor.hpp) on
 // real breathing traces and on the phantom. For horizons of 100, 200 and 300 ms it prints the
 // RMS error of the predicted surrogate against what the trace really did, beside the error of
 // using the newest sample unchanged (no compensation).
@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "core/signal_predictor.hpp"
+#include "core/gating/signal_predictor.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 using namespace respgate;

@@ -17,7 +17,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
 get_filename_component(RESPGATE_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)  # core/camera_model.hpp (a struct only is used)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)  # core/camera/camera_model.hpp (a struct only is used)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 

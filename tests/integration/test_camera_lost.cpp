@@ -15,7 +15,7 @@
 #include <functional>
 #include <vector>
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"

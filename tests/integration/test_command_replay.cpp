@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <optional>
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"

@@ -6,10 +6,10 @@
 #include <limits>
 #include <string>
 
-#include "core/gate.hpp"
-#include "core/hold_reasons.hpp"
-#include "core/pipeline.hpp"
-#include "core/window_limits.hpp"
+#include "core/gating/gate.hpp"
+#include "core/gating/hold_reasons.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/gating/window_limits.hpp"
 #include "daemon/respgated/commands.hpp"
 #include "ipc/topics.hpp"
 

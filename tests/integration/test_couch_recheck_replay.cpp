@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <regex>
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "session_files.hpp"
 

@@ -13,7 +13,7 @@
 #include <map>
 #include <vector>
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "ipc/participant.hpp"

@@ -3,7 +3,7 @@
 // counted, and the beam never comes on with the overrun bit set.
 #include <catch2/catch.hpp>
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"

@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <set>
 
-#include "core/hold_reasons.hpp"
+#include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"

@@ -54,7 +54,7 @@ STALE_SLACK_NS = FRAME_PERIOD_NS
 LOSSY = ("loss",)
 # Faults in which the daemon itself sees no frames (the rest cut only its path to the LINAC).
 DAEMON_STALLS = ("kill", "stop", "unplug")
-# respgate-linac's reasons for an OFF that count as silence (core/beam_permit.cpp).
+# respgate-linac's reasons for an OFF that count as silence (core/gating/beam_permit.cpp).
 SILENCE_REASONS = re.compile(r"older than the deadline|lost \(liveliness\)|made longer ago than the deadline|"
                              r"from this host's future")
 

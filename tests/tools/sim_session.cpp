@@ -11,7 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/camera_model.hpp"
+#include "core/camera/camera_model.hpp"
 #include "core/recording/recording_writer.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 

@@ -1,0 +1,1 @@
+respgate_add_test(test_ray_table SOURCES test_ray_table.cpp LIBS respgate_camera)

@@ -1,0 +1,1 @@
+respgate_add_test(test_filters SOURCES test_filters.cpp LIBS respgate_drivers respgate_filters)

@@ -1,0 +1,2 @@
+// Threads belong to the edges, never to core/.
+#include <thread>

@@ -1,0 +1,2 @@
+respgate_add_test(test_couch_detection SOURCES test_couch_detection.cpp LIBS respgate_drivers respgate_scene)
+respgate_add_test(test_couch_recheck SOURCES test_couch_recheck.cpp LIBS respgate_drivers respgate_scene)
