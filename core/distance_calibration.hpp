@@ -26,7 +26,7 @@
 //     (each layer's distance is the block's mean true radial distance to that board), clamped
 //     to the nearest layer outside their range.
 //
-// Speed (issue 3): prepare() turns every block's layers into cubic polynomials per spline
+// Speed: prepare() turns every block's layers into cubic polynomials per spline
 // segment (coefficients in a - a_k, from the same Hermite form as kochanek_bartels()) and
 // the reciprocals of the layer spacings, once; apply() then finds the segment and evaluates
 // a polynomial per layer, walking the image block by block (no division per pixel to find

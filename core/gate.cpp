@@ -21,7 +21,7 @@ void Gate::requalify() {
   inside_ = false;
 }
 
-// [commands/issue 4] Parameter setters.
+// Parameter setters.
 bool Gate::set_amplitude_window(double lower, double upper) {
   if (!std::isfinite(lower) || !std::isfinite(upper) || !(lower < upper)) return false;
   config_.window_lower = lower;

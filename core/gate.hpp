@@ -94,7 +94,7 @@ class Gate {
   // regular cycle on samples after this call (see above). Allocation-free.
   void requalify();
   [[nodiscard]] bool requalifying() const { return requalifying_; }
-  // [commands/issue 4] Parameter changes (operator commands, applied between frames).
+  // Parameter changes (operator commands, applied between frames).
   // Each returns false and changes nothing when the values are invalid. None allocates.
   // Amplitude window (GateConfig::window_unit), lower < upper, finite; switches to amplitude
   // gating; the beam must enter the new window through its inner (hysteresis) edge again.

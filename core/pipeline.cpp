@@ -8,7 +8,7 @@
 namespace respgate {
 
 namespace {
-// [speed/issue 3] Laps of the optional stage timing: nothing when times is null.
+// Laps of the optional stage timing: nothing when times is null.
 class StageClock {
  public:
   explicit StageClock(PipelineStageTimes* times) : times_(times) {
@@ -27,7 +27,7 @@ class StageClock {
 };
 }  // namespace
 
-void Pipeline::set_stage_times(PipelineStageTimes* times) {  // [speed/issue 3]
+void Pipeline::set_stage_times(PipelineStageTimes* times) {
   stage_times_ = times;
   filters_.set_stage_times(times ? &times->filters : nullptr);
 }
@@ -39,19 +39,19 @@ Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& con
       segmenter_(config.segmentation),
       extractor_(config.signals),
       gate_(config.gate),
-      analysis_(config.analysis),  // [regions/issue 3]
-      filters_(config.filters, intrinsics.width, intrinsics.height) {  // [filters/issue 3]
-  filtered_.resize(intrinsics.width, intrinsics.height);             // [filters/issue 3]
+      analysis_(config.analysis),
+      filters_(config.filters, intrinsics.width, intrinsics.height) {
+  filtered_.resize(intrinsics.width, intrinsics.height);
   cloud_.resize(intrinsics.width, intrinsics.height);
   couch_pixels_.reserve(cloud_.points.size());
-  if (config_.calibration) {  // [tof/issue 3]
+  if (config_.calibration) {
     if (config_.calibration->width() != intrinsics.width || config_.calibration->height() != intrinsics.height)
       throw std::invalid_argument("Pipeline: the distance calibration is for another image size");
     calibrated_.resize(intrinsics.width, intrinsics.height);
   }
 }
 
-// [tof/issue 3] The distance calibration stage: a corrected copy in a preallocated frame.
+// The distance calibration stage: a corrected copy in a preallocated frame.
 const Frame& Pipeline::calibrated(const Frame& frame) {
   if (!config_.calibration) return frame;
   std::copy(frame.depth.begin(), frame.depth.end(), calibrated_.depth.begin());
@@ -81,7 +81,7 @@ bool Pipeline::establish_geometry(const Frame& frame, HoldMask& reasons) {
     reasons |= kHoldNoPatient;
     return false;
   }
-  // [regions/issue 3] The gating region by name against this session's regions.
+  // The gating region by name against this session's regions.
   const int gate_region = config_.gate_region_name.empty() ? config_.gate.region_index
                                                           : g.region_index(config_.gate_region_name.c_str());
   if (gate_region < 0 || gate_region >= g.region_count) {
@@ -96,7 +96,7 @@ bool Pipeline::establish_geometry(const Frame& frame, HoldMask& reasons) {
   couch_tolerance_mm_ = std::max(4.0 * couch->fit.rms_mm, config_.couch.inlier_mm);
   geometry_ = g;
   extractor_.reset_reference();
-  analysis_.configure(g);  // [regions/issue 3]
+  analysis_.configure(g);
   return true;
 }
 
@@ -130,10 +130,10 @@ void Pipeline::process(const Frame& frame, bool armed, HoldMask upstream, FrameR
     decide(frame.capture_ns, armed, reasons, out);
     return;
   }
-  StageClock clock(stage_times_);              // [speed/issue 3]
-  const Frame& corrected = calibrated(frame);  // [tof/issue 3]
+  StageClock clock(stage_times_);
+  const Frame& corrected = calibrated(frame);
   if (config_.calibration) clock.lap(PipelineStageTimes::kCalibration);
-  filters_.apply(corrected, filtered_);        // [filters/issue 3] sizes checked above
+  filters_.apply(corrected, filtered_);        // sizes checked above
   clock.lap(PipelineStageTimes::kFilters);
   cloud_.fill(filtered_, rays_, config_.min_amplitude);
   clock.lap(PipelineStageTimes::kPointCloud);
@@ -147,7 +147,7 @@ void Pipeline::process(const Frame& frame, bool armed, HoldMask upstream, FrameR
   clock.lap(PipelineStageTimes::kCouchCheck);
   extractor_.compute(cloud_, *geometry_, out.regions);
   clock.lap(PipelineStageTimes::kRegions);
-  analysis_.update(frame.capture_ns, out.regions);  // [regions/issue 3]
+  analysis_.update(frame.capture_ns, out.regions);
   clock.lap(PipelineStageTimes::kAnalysis);
   out.region_count = geometry_->region_count;
   last_regions_ = out.regions;
@@ -165,7 +165,7 @@ void Pipeline::process_missing_frame(std::int64_t now_ns, bool armed, HoldMask r
   decide(now_ns, armed, reasons | kHoldNoFreshFrame, out);
 }
 
-// [commands/issue 4] Operator commands. config_.gate follows the gate's own configuration.
+// Operator commands. config_.gate follows the gate's own configuration.
 bool Pipeline::set_amplitude_window(double lower, double upper) {
   if (!gate_.set_amplitude_window(lower, upper)) return false;
   config_.gate = gate_.config();
@@ -223,8 +223,8 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
     relearn_on_arm_ = false;
   }
   was_armed_ = armed;
-  out.breathing = analysis_.result();  // [regions/issue 3] the last one when no frame came
-  const auto r = static_cast<std::size_t>(gate_region_index_);  // [regions/issue 3]
+  out.breathing = analysis_.result();  // the last one when no frame came
+  const auto r = static_cast<std::size_t>(gate_region_index_);
   if (out.has_frame && out.region_count > gate_region_index_) {
     const RegionSignal& s = out.regions[r];
     in.signal = config_.gate.quantity == GatingQuantity::kDisplacement ? s.displacement_mm : s.volume_ml;
@@ -240,7 +240,7 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
   out.baseline = g.baseline;
   out.window_lower = config_.gate.window_lower;
   out.window_upper = config_.gate.window_upper;
-  // [commands/issue 4] Before the geometry, a region still known only by name is unresolved (-1).
+  // Before the geometry, a region still known only by name is unresolved (-1).
   out.gating_region_index = geometry_ || config_.gate_region_name.empty() ? (geometry_ ? gate_region_index_ : config_.gate.region_index) : -1;
   out.gating_quantity = config_.gate.quantity;
   out.breathing_rate_bpm = g.rate_bpm;

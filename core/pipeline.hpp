@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "core/body_geometry.hpp"
-#include "core/breathing_analysis.hpp"  // [regions/issue 3]
+#include "core/breathing_analysis.hpp"
 #include "core/couch_detection.hpp"
-#include "core/distance_calibration.hpp"  // [tof/issue 3]
-#include "core/filters/filter_chain.hpp"  // [filters/issue 3]
+#include "core/distance_calibration.hpp"
+#include "core/filters/filter_chain.hpp"
 #include "core/frame.hpp"
 #include "core/gate.hpp"
 #include "core/point_cloud.hpp"
@@ -30,7 +30,7 @@ struct PipelineConfig {
   SegmentationParams segmentation;
   SignalParams signals;
   GateConfig gate;
-  // [regions/issue 3] The gating region by name, resolved against the session's regions when
+  // The gating region by name, resolved against the session's regions when
   // the geometry is established (a name the layout lacks holds with no_patient). Empty: use
   // gate.region_index.
   std::string gate_region_name;
@@ -39,12 +39,12 @@ struct PipelineConfig {
   // with clearly more energy (auto_surrogate_margin times), and the gate learns again.
   bool auto_surrogate = false;
   double auto_surrogate_margin = 1.25;
-  BreathingAnalysisParams analysis;  // [regions/issue 3]
+  BreathingAnalysisParams analysis;
   double couch_check_share = 0.5;    // share of couch pixels that must still lie on the couch
-  // [tof/issue 3] Optional distance calibration, applied to every frame before the point cloud
+  // Optional distance calibration, applied to every frame before the point cloud
   // (null: none). Must match the camera size (the constructor throws std::invalid_argument).
   std::shared_ptr<const DistanceCalibration> calibration;
-  // [filters/issue 3] Depth filters, applied after the calibration and before the point cloud,
+  // Depth filters, applied after the calibration and before the point cloud,
   // to a preallocated working copy (the caller's frame is not modified). Defaults and why:
   // core/filters/filter_chain.hpp. The constructor throws std::invalid_argument when
   // filters.check() is not empty.
@@ -65,10 +65,10 @@ struct FrameResult {
   double window_lower = 0.0, window_upper = 0.0;
   double breathing_rate_bpm = 0.0;
   double phase = 0.0;  // breathing phase 0..1, 0 = end of inhale; NaN while unknown
-  BreathingAnalysisResult breathing;  // [regions/issue 3] per-region energy, alpha, type
+  BreathingAnalysisResult breathing;  // per-region energy, alpha, type
   std::array<float, kMaxTruthChannels> truth{};
   int truth_count = 0;
-  // [commands/issue 4] The surrogate this decision used (it can change by command);
+  // The surrogate this decision used (it can change by command);
   // -1: not from the pipeline (a hold decided by the daemon).
   int gating_region_index = -1;
   GatingQuantity gating_quantity = GatingQuantity::kDisplacement;
@@ -78,7 +78,7 @@ struct FrameResult {
   bool cycle_completed = false;
 };
 
-// [speed/issue 3] Optional per-stage timing of process() for benchmarks (Pipeline::
+// Optional per-stage timing of process() for benchmarks (Pipeline::
 // set_stage_times): nanoseconds of each stage of the last process(), 0 for a stage not
 // reached (a camera fault, a frame before the session geometry) or off (no calibration). On
 // the frame that establishes the geometry, kCouchCheck includes the detection.
@@ -97,7 +97,7 @@ class Pipeline {
   // No frame arrived in time: a decision that holds, keeping the last signals.
   void process_missing_frame(std::int64_t now_ns, bool armed, HoldMask reasons, FrameResult& out);
 
-  // [commands/issue 4] Operator commands, applied between frames (never during process()).
+  // Operator commands, applied between frames (never during process()).
   // Each returns false and changes nothing when the values are invalid; none allocates.
   // See Gate::set_amplitude_window / set_phase_window.
   bool set_amplitude_window(double lower, double upper);
@@ -124,7 +124,7 @@ class Pipeline {
   [[nodiscard]] std::vector<std::string> region_names() const;
   [[nodiscard]] const PipelineConfig& config() const { return config_; }
   [[nodiscard]] const RayTable& rays() const { return rays_; }
-  // [speed/issue 3] Benchmarks: when not null, process() writes its stage times there (a clock
+  // Benchmarks: when not null, process() writes its stage times there (a clock
   // read per stage); null (the default) costs nothing. No allocation either way.
   void set_stage_times(PipelineStageTimes* times);
 
@@ -132,7 +132,7 @@ class Pipeline {
   bool establish_geometry(const Frame& frame, HoldMask& reasons);
   [[nodiscard]] bool couch_still_there() const;
   void decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResult& out);
-  const Frame& calibrated(const Frame& frame);  // [tof/issue 3] frame itself when no calibration
+  const Frame& calibrated(const Frame& frame);  // frame itself when no calibration
 
   PipelineConfig config_;
   RayTable rays_;
@@ -145,18 +145,18 @@ class Pipeline {
   bool relearn_on_arm_ = false;  // a parameter changed since the gate was last armed
   bool was_armed_ = false;       // the previous decision's arming
   void choose_surrogate_automatically();
-  BreathingAnalyzer analysis_;  // [regions/issue 3]
-  int gate_region_index_ = 0;   // [regions/issue 3] resolved from the name at session start
+  BreathingAnalyzer analysis_;
+  int gate_region_index_ = 0;   // resolved from the name at session start
   std::optional<SessionGeometry> geometry_;
   std::vector<std::uint32_t> couch_pixels_;  // for the per-frame plausibility check
   double couch_tolerance_mm_ = 0.0;
   std::array<RegionSignal, kMaxRegions> last_regions_{};
   std::uint64_t last_seq_ = 0;
   bool have_seq_ = false;
-  Frame calibrated_;  // [tof/issue 3] sized at construction when a calibration is set
-  FilterChain filters_;  // [filters/issue 3]
-  Frame filtered_;       // [filters/issue 3] the working copy, sized at construction
-  PipelineStageTimes* stage_times_ = nullptr;  // [speed/issue 3]
+  Frame calibrated_;  // sized at construction when a calibration is set
+  FilterChain filters_;
+  Frame filtered_;       // the working copy, sized at construction
+  PipelineStageTimes* stage_times_ = nullptr;
 };
 
 }  // namespace respgate

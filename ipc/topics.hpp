@@ -31,7 +31,7 @@ struct TopicTraits<respgate_v1_DaemonStatus> {
   static constexpr const char* name() { return respgate_v1_TOPIC_DAEMON_STATUS; }
 };
 
-// [commands/issue 4]
+// Operator commands and their acknowledgements.
 template <>
 struct TopicTraits<respgate_v1_Command> {
   static const dds_topic_descriptor_t* descriptor() { return &respgate_v1_Command_desc; }

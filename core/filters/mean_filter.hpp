@@ -15,7 +15,7 @@
 // on every machine. Amplitude is not changed. apply() works in place through a scratch
 // copy sized at construction: no allocation.
 //
-// How it is fast (issue 3, "Speed"). The edge test depends on the centre pixel, so the
+// How it is fast. The edge test depends on the centre pixel, so the
 // window sum is not separable (a box sum with a min/max pre-check would help only where the
 // whole window lies within edge_mm; on the phantom that is 42 % of the pixels, the floor's
 // and the couch's noise put the rest out of it). Instead every window tap is computed for 8

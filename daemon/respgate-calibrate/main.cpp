@@ -6,8 +6,9 @@
 // --simulate captures the boards from the simulated phantom: a plane of 8 grey-level stripes
 // perpendicular to the optical axis at 1.0, 1.2 and 1.4 m, each distance with the stripes
 // shifted through 8 positions so that every pixel sees every grey level, raw phase samples
-// decoded by core, with the phantom's intensity bias on. Reading recorded board captures from
-// session files comes with recording (issue 5).
+// decoded by core, with the phantom's intensity bias on. Board captures from recorded session
+// files cannot be read yet: the session format has no board metadata (grey level per pixel,
+// board distance) that a calibration needs.
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -24,8 +25,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "Build a respgate distance calibration (offset LUT per pixel block, intensity and distance, plus a per-pixel "
       "offset) from board captures.\n"
-      "Today the captures come from the simulated phantom (--simulate); reading recorded board captures from session "
-      "files comes with recording (issue 5)."};
+      "Today the captures come from the simulated phantom (--simulate); board captures from recorded session files "
+      "cannot be read yet."};
   bool simulate = false;
   std::string out_path;
   SimCalibrationParams p;
@@ -54,7 +55,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (!simulate) {
-    std::cerr << "respgate-calibrate: only --simulate is available; reading recorded captures comes with recording (issue 5)\n";
+    std::cerr << "respgate-calibrate: only --simulate is available; board captures from recorded session files cannot be read yet\n";
     return 64;  // EX_USAGE
   }
   std::string error;

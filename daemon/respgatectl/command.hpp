@@ -30,14 +30,14 @@ struct Command {
 
 Command add_monitor_command(CLI::App& parent);
 Command add_status_command(CLI::App& parent);
-// [commands/issue 4] commands.cpp: one Command each, answered by a CommandAck.
+// The operator commands, in commands.cpp: one DDS Command each, answered by a CommandAck.
 Command add_arm_command(CLI::App& parent);
 Command add_disarm_command(CLI::App& parent);
 Command add_set_window_command(CLI::App& parent);
 Command add_set_phase_window_command(CLI::App& parent);
 Command add_set_surrogate_command(CLI::App& parent);
 Command add_reset_baseline_command(CLI::App& parent);
-// [replay/issue 5] replay.cpp: offline replay of a session file, no DDS.
+// replay.cpp: offline replay of a session file, no DDS.
 Command add_replay_command(CLI::App& parent);
 
 }  // namespace respgate::ctl

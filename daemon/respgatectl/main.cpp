@@ -17,14 +17,14 @@ using AddCommand = respgate::ctl::Command (*)(CLI::App&);
 constexpr AddCommand kCommands[] = {
     respgate::ctl::add_monitor_command,
     respgate::ctl::add_status_command,
-    // [commands/issue 4]
+    // The operator commands (DDS Command, answered by a CommandAck).
     respgate::ctl::add_arm_command,
     respgate::ctl::add_disarm_command,
     respgate::ctl::add_set_window_command,
     respgate::ctl::add_set_phase_window_command,
     respgate::ctl::add_set_surrogate_command,
     respgate::ctl::add_reset_baseline_command,
-    respgate::ctl::add_replay_command,  // [replay/issue 5]
+    respgate::ctl::add_replay_command,  // offline, no DDS
 };
 
 }  // namespace

@@ -1,5 +1,5 @@
 // respgatectl replay FILE [--csv OUT] [--config TOML] [--loops N] [--disarmed]
-// [replay/issue 5] Runs a recorded session through the same pipeline and gate as respgated,
+// Runs a recorded session through the same pipeline and gate as respgated,
 // offline and as fast as the machine goes, and writes one CSV row per frame (replay_csv.hpp).
 // The configuration is the daemon's (--config, else its defaults). The gate is armed from the
 // first frame unless --disarmed: respgated started with --replay FILE --arm-at-start publishes

@@ -1,5 +1,5 @@
 #pragma once
-// [replay/issue 5] The CSV of `respgatectl replay`: one row per frame, columns
+// The CSV of `respgatectl replay`: one row per frame, columns
 //   seq, t_ns, <region>.displacement_mm, <region>.volume_ml (every region, layout order),
 //   gating_signal, phase, breathing_type, beam_enable, hold_reasons, window_lower, window_upper
 //   (the amplitude window in force), truth.<channel>...

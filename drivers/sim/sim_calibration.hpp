@@ -1,5 +1,5 @@
 #pragma once
-// Distance calibration on the simulated phantom (issue 3): board captures for
+// Distance calibration on the simulated phantom: board captures for
 // core/CalibrationBuilder, and the flat-board error measurement used by respgate-calibrate,
 // tests/core/test_tof and tests/bench/bench_calibration. Not for the real-time path.
 #include <functional>

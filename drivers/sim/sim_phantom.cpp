@@ -42,7 +42,7 @@ constexpr double kFrameMarchStep_mm = 2.0;   // along the ray, per frame, inside
 constexpr double kRootTolerance_mm = 1e-3;
 constexpr std::int64_t kResyncAfter_ns = 1'000'000'000;  // behind by more: restart the schedule
 
-// Raw samples and the intensity bias (issue 3; the model is in the header).
+// Raw samples and the intensity bias (the model is in the header).
 constexpr double kAmbientOffset = 400.0;           // correlation offset B = this + A
 constexpr double kBiasAmplitudeScale = 1500.0;     // the bias falls as exp(-A / this)
 constexpr double kBiasWiggleRange_mm = 7494.8;     // c / (2 * 20 MHz): the wiggle has period range / 4
@@ -232,7 +232,7 @@ struct SimPhantom::Impl {
   void render_dynamic_pixels();
   void render_camera_effects(Frame& out);
   void render_garbage(Frame& out);
-  // Issue 3: board scene, raw samples, intensity bias.
+  // Board scene, raw samples, intensity bias (for the ToF decode and the distance calibration).
   void build_board_scene(const RayTable& rays);
   void setup_raw_and_bias();
   void render_raw_camera_effects(Frame& out);
@@ -294,7 +294,7 @@ struct SimPhantom::Impl {
     return cfg.cough_mm * (x < 0.2 ? x / 0.2 : (1.0 - x) / 0.8);
   }
 
-  // Issue 3.
+  // Board scene, raw samples, intensity bias.
   bool board = false;                   // scene "board"
   std::vector<std::int8_t> board_level;  // per pixel, board scene only
   bool bias_on = false;
@@ -551,7 +551,7 @@ void SimPhantom::Impl::render_scene(std::uint64_t seq, Frame& out) {
   out.truth_count = 5;
 }
 
-// ---- Issue 3: board scene, raw samples, intensity bias ----------------------------------------
+// ---- Board scene, raw samples, intensity bias -------------------------------------------------
 
 void SimPhantom::Impl::setup_raw_and_bias() {
   board = cfg.scene == "board";

@@ -44,7 +44,7 @@
 // abdomen_lag_s. Session time of frame seq is seq / frame_rate_hz, so paced and unpaced
 // runs give the same frames; frame seq is a pure function of (config, seq).
 //
-// Raw samples, intensity bias, board (issue 3):
+// Raw samples, intensity bias, board (what the ToF decode and the distance calibration are tested on):
 // - raw_phase: each pixel's correlation samples c_k = B + A cos(phi + k pi/2) (u16, clipped at
 //   65535 = saturated), phi = 2 pi d / range, A its amplitude, B = 400 (ambient) + A, with
 //   Gaussian noise of one fixed sigma on every sample, chosen so that the decoded depth noise
@@ -115,7 +115,7 @@ struct PhantomConfig {
   double switch_breathing_after_s = -1.0;  // chest and abdominal amplitudes swap (breathing type changes)
   double couch_shift_after_s = -1.0;       // the couch, with the patient, goes down by couch_shift_mm
   double couch_shift_mm = 10.0;            //   (depth path only; every depth grows by shift / cos of the ray)
-  // ToF raw samples and distance errors (issue 3; see "Raw samples, intensity bias, board" above)
+  // ToF raw samples and distance errors (see "Raw samples, intensity bias, board" above)
   bool raw_phase = false;          // render c0..c3 and decode them with core/tof_decode
   double modulation_hz = 20e6;     // with raw_phase: unambiguous range c / (2 f) = 7.49 m at 20 MHz
   double intensity_bias_mm = 0.0;  // scale of the systematic intensity-related distance error; 0 = none

@@ -1,4 +1,4 @@
-// Regions (issue 3): layouts (halves, grid, custom), exact clipping of triangles at region
+// Regions: layouts (halves, grid, custom), exact clipping of triangles at region
 // borders, per-region quality figures, the breathing type, and the configuration of regions.
 #include <catch2/catch.hpp>
 

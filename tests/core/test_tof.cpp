@@ -1,5 +1,5 @@
 // ToF decode (known answers, wrap-around, saturation), the phantom's raw-sample mode, the
-// Kochanek-Bartels spline, the distance calibration file and its effect (issue 3).
+// Kochanek-Bartels spline, the distance calibration file and its effect.
 #include <catch2/catch.hpp>
 
 #include <cmath>

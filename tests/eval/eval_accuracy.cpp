@@ -1,5 +1,5 @@
 // respgate-eval: accuracy of the respiratory signals against the simulated phantom's ground
-// truth, in the form of the dissertation's table (issue 3). For each simulated session it runs
+// truth, in the form of the dissertation's table. For each simulated session it runs
 // the same core::Pipeline as the daemon and prints, per region and signal, the Pearson
 // correlation with the truth (gain and offset do not change it, so it is the correlation after
 // gain/offset correction), and for a rigid object the RMS of each signal.

@@ -1,4 +1,4 @@
-// respgated's session recording (issue 5), end to end:
+// respgated's session recording, end to end:
 //   - a session with frames: the file holds every published decision (SIGNALS), the frames
 //     and their truth, a session_start and a session_end whose counters add up; it reads back
 //     without a single issue, and replays offline;

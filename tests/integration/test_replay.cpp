@@ -1,6 +1,6 @@
-// Replay (issue 5): a session file of the phantom played offline by `respgatectl replay` and
+// Replay: a session file of the phantom played offline by `respgatectl replay` and
 // by respgated.
-//   - the offline replay writes one row per frame, with every column the issue lists, and two
+//   - the offline replay writes one row per frame, with every column replay_csv.hpp lists, and two
 //     runs give byte-identical CSV;
 //   - respgated replaying the file (real-time pacing, armed at start) publishes over DDS and
 //     records exactly the offline replay's decisions, frame by frame;

@@ -1,4 +1,4 @@
-// Replay-driven soak (issue 5): a recorded session looped through respgated as fast as it
+// Replay-driven soak: a recorded session looped through respgated as fast as it
 // goes, for RESPGATE_SOAK_SECONDS of wall time (default 30: with the reference run, about 70 s of
 // the CI budget; set it to hours for a real soak).
 // Checks, at the end:

@@ -1,4 +1,4 @@
-# Recording format tests (issue 5): round trips, robustness (truncation at every byte, bit flips,
+# Recording format tests: round trips, robustness (truncation at every byte, bit flips,
 # garbage, absurd lengths), and an independent Python implementation both ways
 # (independent_writer.py, run as /usr/bin/python3 with numpy). The libFuzzer target of the
 # reader is a project of its own: tests/fuzz/.

@@ -1,4 +1,4 @@
-// The session recording format (issue 5): the writer's bytes against the spec, round trips of
+// The session recording format (docs/recording-format.md): the writer's bytes against the spec, round trips of
 // every record type, no allocation in the writer and none per record in the reader.
 // Robustness: test_recording_robustness.cpp; the header JSON and the independent Python
 // implementation: test_recording_interop.cpp.

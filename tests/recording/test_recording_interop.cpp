@@ -1,5 +1,5 @@
 // The session header JSON (round trip bit for bit, the checks), and the recording format
-// against an independent implementation (issue 5): tests/recording/independent_writer.py,
+// against an independent implementation: tests/recording/independent_writer.py,
 // written from the spec with the Python standard library and numpy, run as Debian's
 // /usr/bin/python3. Python writes, C++ reads; C++ writes, Python reads. (One translation unit
 // for everything that needs nlohmann/json.hpp: it is slow to compile.)

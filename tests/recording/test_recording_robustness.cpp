@@ -1,4 +1,4 @@
-// The recording reader against what power cuts, bad disks and other writers produce (issue 5):
+// The recording reader against what power cuts, bad disks and other writers produce:
 // truncation at every byte, every single-bit flip, garbage between records, absurd lengths,
 // bad headers and versions, and random corruption (same result however the bytes arrive).
 #include <catch2/catch.hpp>
