@@ -1,9 +1,11 @@
 #pragma once
-// A fixed set of frames allocated at start, handed between the acquisition thread and the
-// processing thread by index through two SPSC rings:
-//   free ring:   processing -> acquisition (slots ready to be filled)
-//   filled ring: acquisition -> processing (slots holding a new frame)
-// Neither side allocates or locks in steady state. A slot is owned by exactly one side.
+// A fixed set of frames allocated at start, handed from one producer thread to one consumer
+// thread by index through two SPSC rings:
+//   free ring:   consumer -> producer (slots ready to be filled)
+//   filled ring: producer -> consumer (slots holding a new frame)
+// respgated has three: acquisition -> processing (the camera's frames), processing -> couch
+// re-check (snapshots) and processing -> recorder (frame copies). Neither side allocates or
+// locks in steady state. A slot is owned by exactly one side at a time.
 #include <array>
 #include <bit>
 #include <cstdint>
@@ -38,7 +40,8 @@ class FramePool {
 
  private:
   std::array<Frame, Slots> frames_;
-  // Rings one larger than needed in power-of-two terms so that all slots fit in either.
+  // Each ring's capacity is Slots rounded up to a power of two (at least 2), so every slot fits
+  // in either ring: publish_filled() and release() of a slot taken from the other ring never fail.
   SpscRing<Index, (Slots <= 2 ? 2 : std::bit_ceil(Slots))> free_;
   SpscRing<Index, (Slots <= 2 ? 2 : std::bit_ceil(Slots))> filled_;
 };

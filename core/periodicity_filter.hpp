@@ -1,13 +1,14 @@
 #pragma once
 // The periodicity filter (as in the Varian RPM): holds the beam as soon as breathing turns
 // irregular and releases it only after regular breathing is established again.
-//   - a completed cycle whose period or amplitude departs from the median of the recent
-//     regular cycles by more than the configured share is irregular;
-//   - a sample far outside the expected course of the cycle (beyond the recent ends of inhale
-//     and exhale, or away from every value of the previous cycle within +-10% of a period of
-//     the same phase, by more than outlier_share of the amplitude: a cough, a movement) is
-//     irregular at once, in the same frame;
-//   - no end of inhale for longer than max_period_factor median periods is irregular (apnoea,
+//   - a completed cycle whose period or amplitude departs from the reference by more than the
+//     configured share is irregular; the reference is the first completed cycle, then follows
+//     each regular cycle as an exponential average (0.7 old + 0.3 new), never an odd one;
+//   - a sample far outside the expected course of the cycle (beyond the last ends of inhale
+//     and exhale, or away from every value of the previous cycle within +-10% of a reference
+//     period of the same phase, by more than outlier_share of the reference amplitude: a
+//     cough, a movement) is irregular at once, in the same frame;
+//   - no end of inhale for longer than max_period_factor reference periods is irregular (apnoea,
 //     breath hold that was not planned);
 //   - after anything irregular, required_regular_cycles regular cycles release the hold; if
 //     breathing settled into a new regular pattern (that many cycles in a row that agree with
