@@ -3,8 +3,8 @@
 // where the breathing will be when the LINAC's beam actually switches.
 //
 // Prediction is a linear extrapolation from the newest sample with the least-squares slope of
-// the last slope_window_s. On the real traces of ../shared/data/breathing it beat predicting from the
-// previous cycle (real cycles vary too much; see tests/eval/eval_prediction.cpp and the
+// the last slope_window_s. On recorded breathing traces (a Varian RPM trace and 27 external-marker
+// recordings) it beat predicting from the previous cycle (real cycles vary too much; see tests/eval/eval_prediction.cpp and the
 // README's figures). Allocation-free.
 #include <array>
 #include <cstdint>

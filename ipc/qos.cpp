@@ -11,7 +11,7 @@ namespace {
 // the publisher must never be held up for long, a lost sample is counted instead.
 constexpr dds_duration_t kMaxBlocking_ns = DDS_MSECS(1);
 constexpr int32_t kSampleDepth = 32;
-// Decisions: deadline and liveliness lease in frame periods (see ../shared/notes/cyclonedds.md).
+// Decisions: deadline and liveliness lease in frame periods.
 // The deadline must be strictly shorter than the lease. Measured with 0.10.2: when the lease
 // expires first (or at the same time), the instance goes not-alive and the reader never reports
 // a deadline miss for it again; with the deadline first, misses fire every period from then

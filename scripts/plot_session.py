@@ -6,7 +6,7 @@
 One panel per region (displacement and volume, on two axes), then the gating signal with its
 window and the beam-on bands, then the hold reasons over time (one row per reason that
 occurs). Needs only numpy and matplotlib (Debian: python3-numpy python3-matplotlib); reads
-the session format itself (../shared/spec/recording-format.md), so it works without a build.
+the session format itself (docs/recording-format.md), so it works without a build.
 """
 import argparse
 import json

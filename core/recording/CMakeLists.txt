@@ -1,4 +1,4 @@
-# core/recording/: the .rgrec session format (../shared/spec/recording-format.md).
+# core/recording/: the .rgrec session format (docs/recording-format.md).
 # zlib for CRC-32 (the spec's CRC is zlib's), nlohmann-json for the JSON header and records.
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

@@ -1,5 +1,5 @@
 // The session header as JSON (both directions), CRC-32, record type names. See
-// ../shared/spec/recording-format.md.
+// docs/recording-format.md.
 #include "core/recording/recording_format.hpp"
 
 #include <zlib.h>

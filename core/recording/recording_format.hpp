@@ -1,6 +1,6 @@
 #pragma once
-// The session recording format, version 1 (".rgrec"), as ../shared/spec/recording-format.md
-// defines it: constants, the session header, and the limits a reader enforces before it
+// The session recording format, version 1 (".rgrec"), as docs/recording-format.md
+// describes it: constants, the session header, and the limits a reader enforces before it
 // trusts any length field. Encoding: recording_writer.hpp; decoding: recording_reader.hpp.
 // Pure computation on bytes: the file itself is opened by drivers/ (replay) and daemon/
 // (recorder) behind ByteSource / byte vectors.

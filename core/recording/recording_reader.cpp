@@ -1,4 +1,4 @@
-// Decoding of the session recording (../shared/spec/recording-format.md), record by record,
+// Decoding of the session recording (docs/recording-format.md), record by record,
 // robust against truncation, corruption and garbage: see recording_reader.hpp.
 //
 // The buffer is a window over the source: buffer_[begin_, end_) holds the file bytes from

@@ -1,4 +1,4 @@
-// Encoding of the session recording (../shared/spec/recording-format.md): every function grows
+// Encoding of the session recording (docs/recording-format.md): every function grows
 // the caller's vector by exactly one unit and writes it in place (no temporary buffers), so that
 // a vector with enough capacity is never reallocated.
 #include "core/recording/recording_writer.hpp"

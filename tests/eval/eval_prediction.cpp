@@ -2,9 +2,10 @@
 // real breathing traces and on the phantom. For horizons of 100, 200 and 300 ms it prints the
 // RMS error of the predicted surrogate against what the trace really did, beside the error of
 // using the newest sample unchanged (no compensation).
-//   respgate-eval-prediction [DATA_DIR]   (default: ../shared/data/breathing)
-// Traces: the Varian RPM trace (rpm/*.vxp, 25 Hz, cm) and the external-marker recordings
-// (extmarker/*.csv, about 10 Hz, mm; the axis with the most motion), resampled to 20 Hz.
+//   respgate-eval-prediction [DATA_DIR]
+// Traces under DATA_DIR (not part of the repository): Varian RPM traces (rpm/*.vxp, 25 Hz, cm)
+// and external-marker recordings (extmarker/*.csv, about 10 Hz, mm; the axis with the most
+// motion), resampled to 20 Hz. Without DATA_DIR only the phantom is evaluated.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -120,7 +121,7 @@ void evaluate(const Trace& tr) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::filesystem::path dir = argc > 1 ? argv[1] : "../shared/data/breathing";
+  const std::filesystem::path dir = argc > 1 ? argv[1] : "";
   std::printf("Prediction error, RMS in mm: predicted / newest sample unchanged\n\n");
   std::printf("| trace | length | 100 ms | 200 ms | 300 ms |\n|---|---|---|---|---|\n");
   {
@@ -138,6 +139,10 @@ int main(int argc, char** argv) {
       tr.value_mm.push_back(f.truth[1]);
     }
     evaluate(tr);
+  }
+  if (dir.empty()) {
+    std::fprintf(stderr, "no DATA_DIR given: the phantom only (DATA_DIR holds rpm/*.vxp and extmarker/*.csv traces)\n");
+    return 0;
   }
   std::vector<std::filesystem::path> files;
   if (std::filesystem::is_directory(dir / "rpm"))

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """An independent implementation of the respgate session recording format, version 1 (.rgrec),
-written from ../shared/spec/recording-format.md alone: the Python standard library (struct,
-zlib, json) and numpy. tests/recording/test_recording_python.cpp runs it (as /usr/bin/python3)
+written from the format's description alone (docs/recording-format.md), not from the C++ code:
+the Python standard library (struct, zlib, json) and numpy. tests/recording/test_recording_interop.cpp runs it (as /usr/bin/python3)
 both ways:
 
   independent_writer.py write OUT.rgrec
