@@ -78,7 +78,7 @@ std::string command_record_json(const CommandRecord& r, const std::vector<std::s
   s["gating_region"] = region_name(r.state.region_index, region_names);
   s["gating_quantity"] = gating_quantity_name(r.state.quantity);
   j["state"] = std::move(s);
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 }  // namespace respgate

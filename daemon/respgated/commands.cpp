@@ -151,11 +151,52 @@ std::string describe_command(const respgate_v1_Command& c) {
   return quoted(kind).substr(1, kind.size());  // the kind itself, control bytes masked
 }
 
+namespace {
+// Well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF). The issuer
+// goes into acks, logs and the session's JSON records, which must stay valid text.
+struct Utf8Lead {
+  std::size_t continuation_bytes;
+  std::uint32_t bits;
+  std::uint32_t least;  // the smallest code point of this length (shorter is an overlong form)
+};
+bool utf8_lead(unsigned char c, Utf8Lead& lead) {
+  if ((c & 0xE0) == 0xC0) lead = {1, c & 0x1Fu, 0x80};
+  else if ((c & 0xF0) == 0xE0) lead = {2, c & 0x0Fu, 0x800};
+  else if ((c & 0xF8) == 0xF0) lead = {3, c & 0x07u, 0x10000};
+  else return false;
+  return true;
+}
+bool is_utf8(std::string_view text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* const end = p + text.size();
+  while (p < end) {
+    if (*p < 0x80) {
+      ++p;
+      continue;
+    }
+    Utf8Lead lead{};
+    if (!utf8_lead(*p, lead) || static_cast<std::size_t>(end - p) <= lead.continuation_bytes) return false;
+    std::uint32_t code = lead.bits;
+    for (std::size_t i = 1; i <= lead.continuation_bytes; ++i) {
+      if ((p[i] & 0xC0) != 0x80) return false;
+      code = (code << 6) | (p[i] & 0x3Fu);
+    }
+    if (code < lead.least || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
+    p += lead.continuation_bytes + 1;
+  }
+  return true;
+}
+}  // namespace
+
 Validation validate_command(const respgate_v1_Command& c, const CommandContext& context, CommandIdHistory& history) {
   Validation v;
   const std::string issuer(ipc::bounded_view(c.issuer));
   if (issuer.empty()) {
     v.reason = "issuer is empty: every command must name its issuer";
+    return v;
+  }
+  if (!is_utf8(issuer)) {
+    v.reason = "issuer is not valid UTF-8 text";
     return v;
   }
   if (!history.insert(issuer, c.command_id)) {

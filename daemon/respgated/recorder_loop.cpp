@@ -195,7 +195,7 @@ class Recorder {
     end["commands_rate_limited"] = state_.commands_rate_limited.load();
     end["command_records_lost"] = state_.command_records_lost.load();
     buffer_.clear();
-    recording::append_event(buffer_, now, end.dump());
+    recording::append_event(buffer_, now, end.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
     std::string error;
     if (sink_->write(buffer_.data(), buffer_.size(), error)) state_.recording_bytes.fetch_add(buffer_.size());
   }
@@ -242,7 +242,7 @@ class Recorder {
       start["region_names"] = options_.region_names;
       start["frames_recorded"] = options_.frames;
       start["armed"] = options_.armed_at_start;  // replays start as the session did
-      recording::append_event(buffer_, monotonic_ns(), start.dump());
+      recording::append_event(buffer_, monotonic_ns(), start.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
     }
     constexpr std::size_t kBatchBytes = 1u << 20;
     std::size_t next_decision = 0;

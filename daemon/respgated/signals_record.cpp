@@ -40,7 +40,7 @@ std::string signals_record_json(const FrameResult& r, const std::vector<std::str
   j["phase"] = r.phase;
   j["alpha"] = r.breathing.alpha;
   j["breathing_type"] = breathing_type_name(r.breathing.type);
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 }  // namespace respgate

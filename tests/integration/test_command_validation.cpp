@@ -10,6 +10,7 @@
 #include "core/gating/hold_reasons.hpp"
 #include "core/pipeline/pipeline.hpp"
 #include "core/gating/window_limits.hpp"
+#include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/commands.hpp"
 #include "ipc/topics.hpp"
 
@@ -102,9 +103,28 @@ TEST_CASE("invalid commands are refused with a readable reason") {
   auto anonymous = command("arm", ++id);
   anonymous.issuer[0] = '\0';
   refused(anonymous, "issuer is empty");
+  auto not_text = command("arm", ++id);
+  ipc::copy_bounded(not_text.issuer, "op\xC3(\xFF");
+  refused(not_text, "issuer is not valid UTF-8");
+  auto overlong = command("arm", ++id);
+  ipc::copy_bounded(overlong.issuer, "\xC0\xAF");  // '/' as an overlong form
+  refused(overlong, "issuer is not valid UTF-8");
+  auto accented = command("arm", ++id);
+  ipc::copy_bounded(accented.issuer, "th\xC3\xA9rapeute \xE2\x9C\x93");  // é and a check mark: fine
+  CHECK(validate_command(accented, ctx, h).valid);
   auto control = command("a\x01rm", ++id);
   const Validation v = validate_command(control, ctx, h);
   CHECK(v.reason.find('\x01') == std::string::npos);  // never echoed
+}
+
+TEST_CASE("a command record with bytes that are no UTF-8 is still written, as valid JSON") {
+  GateCommand g;
+  g.kind = CommandKind::kArm;
+  ipc::copy_bounded(g.issuer, "op\xFF");
+  const CommandRecord r = processing_record(g, CommandOutcome{}, 1);
+  std::string json;
+  REQUIRE_NOTHROW(json = command_record_json(r, {"thorax"}, WindowLimits{}));
+  CHECK(json.find("\xEF\xBF\xBD") != std::string::npos);  // U+FFFD in place of the byte
 }
 
 TEST_CASE("a command id is used once per issuer, whatever the first outcome") {
