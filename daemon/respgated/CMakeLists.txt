@@ -7,21 +7,25 @@ add_library(respgated_lib STATIC
   commands.cpp
   config.cpp
   couch_check_loop.cpp
+  daemon.cpp
   dds_messages.cpp
   duplicate_daemon.cpp
   health_report.cpp
+  latency_window.cpp
+  loop_thread.cpp
   processing_loop.cpp
   publisher_loop.cpp
   realtime.cpp
   recorder_loop.cpp
   signals_record.cpp
   supervision.cpp
+  wakeup.cpp
 )
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(respgated_lib
   PUBLIC respgate_core respgate_drivers respgate_replay respgate_recording respgate_ipc tomlplusplus::tomlplusplus spdlog::spdlog Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
 
-add_executable(respgated main.cpp)
+add_executable(respgated main.cpp command_line.cpp service.cpp)
 target_compile_definitions(respgated PRIVATE RESPGATE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(respgated PRIVATE respgated_lib CLI11::CLI11 PkgConfig::SYSTEMD respgate_warnings)

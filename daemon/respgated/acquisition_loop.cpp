@@ -9,6 +9,8 @@ namespace respgate {
 
 namespace {
 
+constexpr std::int64_t kFreeSlotWait_ns = 10'000'000;  // far below the acquisition's heartbeat timeout
+
 // The lost-source state of the acquisition thread: when the source was declared lost, when
 // to try the next reopen, and whether the source is open (worth reading) meanwhile.
 class SourceRecovery {
@@ -68,7 +70,7 @@ class SourceRecovery {
 
 }  // namespace
 
-void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& state, const AcquisitionOptions& options) {
+void run_acquisition(std::stop_token stop, FrameSource& source, DaemonFramePool& pool, SharedState& state, const AcquisitionOptions& options) {
   name_this_thread("rg-acquire");
   if (options.realtime) state.realtime_acquisition = make_this_thread_realtime(options.rt_priority);
 
@@ -81,7 +83,9 @@ void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& st
   DaemonFramePool::Index slot = 0;
   bool have_slot = false;
   const std::chrono::nanoseconds timeout(options.read_timeout_ns);
-  while (state.running.load(std::memory_order_relaxed)) {
+  std::stop_callback wake_on_stop(stop, [&] { state.acquisition_wakeup.notify(); });
+  while (!stop.stop_requested()) {
+    const std::uint32_t seen = state.acquisition_wakeup.epoch();
     const std::int64_t now = monotonic_ns();
     state.acquisition.beat(now);
     if (recovery.lost()) {
@@ -89,9 +93,10 @@ void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& st
       if (!recovery.readable()) continue;
     }
     if (!have_slot) have_slot = pool.acquire_free(slot);
-    // [replay/issue 5] A recorded session waits for processing instead of losing frames.
+    // A recorded session waits for processing instead of losing frames; processing wakes it
+    // when it releases a slot (bounded: the loop beats meanwhile).
     if (!have_slot && options.wait_for_free_slot) {
-      sleep_for_ns(250'000);
+      state.acquisition_wakeup.wait_for(seen, kFreeSlotWait_ns);
       continue;
     }
     Frame& target = have_slot ? pool.frame(slot) : spare;
@@ -102,6 +107,7 @@ void run_acquisition(FrameSource& source, DaemonFramePool& pool, SharedState& st
         state.frames_received.fetch_add(1, std::memory_order_relaxed);
         if (have_slot && pool.publish_filled(slot)) {
           have_slot = false;
+          state.processing_wakeup.notify();
         } else {
           state.frames_dropped.fetch_add(1, std::memory_order_relaxed);
         }

@@ -121,6 +121,7 @@ class CommandServer {
     v.command.token = ++next_token_;
     v.command.queued_ns = now;
     const bool queued = p.urgent ? channel_.urgent.try_push(v.command) : channel_.commands.try_push(v.command);
+    if (queued) state_.processing_wakeup.notify();  // applied before processing's next decision
     if (!queued) {  // cannot happen: outstanding counts what the ring holds
       refuse(p, "busy: command queue full", &c);
       return;
@@ -316,11 +317,11 @@ class CommandServer {
 
 }  // namespace
 
-void run_commands(ipc::Participant& participant, CommandChannel& channel, SharedState& state,
+void run_commands(std::stop_token stop, ipc::Participant& participant, CommandChannel& channel, SharedState& state,
                   const CommandLoopOptions& options) {
   name_this_thread("rg-command");
   CommandServer server(participant, channel, state, options);
-  while (state.running.load(std::memory_order_relaxed)) {
+  while (!stop.stop_requested()) {
     state.commands.beat(monotonic_ns());  // supervision.hpp
     try {
       // Short waits: acks waiting for their issuer's reader are looked at between them.

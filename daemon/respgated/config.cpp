@@ -180,8 +180,10 @@ const std::vector<KeySpec>& key_specs() {
     // [source]
     s.push_back(choice("source.kind", "sim",
                        "Frame source: the simulated breathing phantom, or a recorded session (source.replay_file)",
-                       {"sim", "replay"}, [](DaemonConfig& c, const std::string& v) { c.source_kind = v; }));
-    // [replay/issue 5]
+                       {"sim", "replay"}, [](DaemonConfig& c, const std::string& v) {
+                         c.source_kind = v == "replay" ? SourceKind::kReplay : SourceKind::kSim;
+                       }));
+    // [source] replay: a recorded session instead of a camera.
     s.push_back(path_key("source.replay_file", "The session file (.rgrec) source.kind = \"replay\" plays",
                          [](DaemonConfig& c, const std::string& v) { c.replay_file = v; }));
     s.push_back(choice("source.replay_pacing", "realtime",
@@ -191,7 +193,7 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(integer("source.replay_loops", "1",
                         "How many times the file is played, each pass continuing the last one's time (0: for ever)", 0,
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.replay_loops = static_cast<int>(v); }));
-    // [recording] (issue 5)
+    // [recording]
     s.push_back(path_key("recording.directory",
                          "Directory of the session files (one per run); empty: $STATE_DIRECTORY/sessions under systemd, "
                          "otherwise nothing is recorded",
@@ -252,7 +254,7 @@ const std::vector<KeySpec>& key_specs() {
                      -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.couch_shift_after_s = v; }));
     s.push_back(real("sim.couch_shift_mm", "10.0", "Event: how far the couch goes down", -100.0, 100.0,
                      [](DaemonConfig& c, double v) { c.sim.couch_shift_mm = v; }));
-    // [sim] ToF raw samples and distance error (issue 3)
+    // [sim] ToF raw samples and distance error
     s.push_back(boolean("sim.raw_phase", "false",
                         "Render the four raw correlation samples per pixel and decode them with core's ToF decode",
                         [](DaemonConfig& c, bool v) { c.sim.raw_phase = v; }));
@@ -271,7 +273,7 @@ const std::vector<KeySpec>& key_specs() {
                        [](DaemonConfig& c, const std::string& v) { c.pipeline.segmentation.head = parse_head(v); }));
     s.push_back(real("pipeline.patient_min_height_mm", "30.0", "Points this far above the couch belong to the patient", 5.0,
                      200.0, [](DaemonConfig& c, double v) { c.pipeline.segmentation.min_height_mm = v; }));
-    // [tof/issue 3] The distance calibration file, loaded and validated here.
+    // The distance calibration file, loaded and validated here.
     s.push_back({"pipeline.calibration_file", "\"\"",
                  "Distance calibration file written by respgate-calibrate (empty: no calibration); a file that cannot be "
                  "loaded, or is for another image size, refuses the configuration",
@@ -287,7 +289,7 @@ const std::vector<KeySpec>& key_specs() {
                    c.pipeline.calibration = std::make_shared<const DistanceCalibration>(std::move(*cal));
                    return {};
                  }});
-    // [regions] (issue 3; the custom regions, [[regions.custom]], are read by read_custom_regions)
+    // [regions] (the custom regions, [[regions.custom]], are read by read_custom_regions)
     s.push_back(choice("regions.layout", "halves",
                        "How the torso is divided: two halves (thorax, abdomen), a grid of grid_rows x grid_cols "
                        "(\"r<row>c<col>\", row 0 at the head end), or the [[regions.custom]] tables",
@@ -301,13 +303,13 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(integer("regions.grid_cols", "1", "Grid layout: columns across the body (rows x cols at most 16)", 1,
                         kMaxRegions,
                         [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_cols = static_cast<int>(v); }));
-    // [analysis] (issue 3)
+    // [analysis]
     s.push_back(real("analysis.energy_window_s", "5.0",
                      "Breathing type: the regions' energies are summed over this long; the type is unknown before", 2.0,
                      120.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.energy_window_s = v; }));
     s.push_back(real("analysis.lambda", "0.7", "Breathing type: abdominal when the abdominal share of the energy exceeds this",
                      0.0, 1.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.lambda = v; }));
-    // [filters] (issue 3) Depth filters before the point cloud; defaults and why: core/filters/filter_chain.hpp.
+    // [filters] Depth filters before the point cloud; defaults and why: core/filters/filter_chain.hpp.
     s.push_back(boolean("filters.mask_enabled", "true", "Invalid-pixel mask: dark, saturated and out-of-range pixels",
                         [](DaemonConfig& c, bool v) { c.pipeline.filters.mask.enabled = v; }));
     s.push_back(integer("filters.mask_min_amplitude", "40", "Mask: pixels with a lower amplitude are invalid", 0, 65535,
@@ -569,7 +571,7 @@ void read_custom_regions(const toml::node& node, DaemonConfig& config, std::vect
 void walk(const toml::table& table, const std::string& prefix, DaemonConfig& config, std::vector<ConfigError>& errors) {
   for (auto&& [k, node] : table) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-    if (key == kCustomRegionsKey) {  // [regions/issue 3] the only array of tables
+    if (key == kCustomRegionsKey) {  // the only array of tables
       read_custom_regions(node, config, errors);
       continue;
     }
@@ -610,15 +612,15 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
       errors.push_back({"gate.phase_upper", "phase window [" + show(c.pipeline.gate.phase_lower) + ", " +
                                                 show(c.pipeline.gate.phase_upper) + "] is " + describe_window_limit(l, c.limits)});
   }
-  if (c.arm_at_start && c.source_kind != "sim" && c.source_kind != "replay")
+  if (c.arm_at_start && !is_test_source(c.source_kind))
     errors.push_back({"gate.arm_at_start", "allowed only with the simulated or replayed source; a clinical source is armed by the operator"});
-  // [replay/issue 5]
-  if (c.source_kind == "replay" && c.replay_file.empty())
+  // A replay needs its file, and only a replay has one.
+  if (c.source_kind == SourceKind::kReplay && c.replay_file.empty())
     errors.push_back({"source.replay_file", "source.kind = \"replay\" needs the session file to play"});
-  if (c.source_kind != "replay" && !c.replay_file.empty())
+  if (c.source_kind != SourceKind::kReplay && !c.replay_file.empty())
     errors.push_back({"source.replay_file", "a session file is given, but source.kind is not \"replay\""});
 
-  // [regions/issue 3] The layout, then the gating region by name against its region names.
+  // The layout, then the gating region by name against its region names.
   RegionLayout& layout = c.pipeline.segmentation.layout;
   if (layout.kind != RegionLayoutKind::kCustom && !layout.custom.empty())
     errors.push_back({kCustomRegionsKey, "custom regions are given, but regions.layout is not \"custom\""});
@@ -662,10 +664,10 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
     }
   }
   c.sim.depth_unit_mm = 0.25f;
-  // [filters/issue 3] Keys that only make sense together (each is range-checked on its own above).
+  // Keys that only make sense together (each is range-checked on its own above).
   if (const std::string why = c.pipeline.filters.check(); !why.empty()) errors.push_back({"filters", why});
-  // [tof/issue 3] The calibration must be for the camera's image size.
-  if (c.pipeline.calibration && c.source_kind == "sim" &&
+  // The calibration must be for the camera's image size.
+  if (c.pipeline.calibration && c.source_kind == SourceKind::kSim &&
       (c.pipeline.calibration->width() != c.sim.width || c.pipeline.calibration->height() != c.sim.height))
     errors.push_back({"pipeline.calibration_file",
                       "calibration file \"" + c.calibration_file + "\" is for " + std::to_string(c.pipeline.calibration->width()) +
@@ -728,7 +730,7 @@ std::string default_config_toml() {
     }
     out += "# " + s.doc + "\n" + s.key.substr(dot + 1) + " = " + s.default_toml + "\n";
   }
-  // [regions/issue 3] The custom regions: an array of tables, none by default.
+  // The custom regions: an array of tables, none by default.
   out += "\n# With regions.layout = \"custom\": one table per region, in the session's order. Boxes in body\n"
          "# coordinates relative to the torso. unit = \"fraction\" (default): along 0 (head end of the torso)\n"
          "# .. 1 (feet end), across 0 (the rho1_min side) .. 1 (the rho1_max side); unit = \"mm\": along in mm\n"
@@ -742,6 +744,16 @@ std::string default_config_toml() {
          "# across_min = 0.3\n"
          "# across_max = 0.7\n";
   return out;
+}
+
+const char* source_kind_name(SourceKind kind) {
+  switch (kind) {
+    case SourceKind::kSim:
+      return "sim";
+    case SourceKind::kReplay:
+      return "replay";
+  }
+  return "unknown";
 }
 
 }  // namespace respgate

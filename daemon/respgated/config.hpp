@@ -11,7 +11,15 @@
 
 namespace respgate {
 
-// [recording/issue 5] Where and what respgated records (daemon/respgated/recorder_loop.hpp).
+// Where frames come from (source.kind). A type, not a string: every place that treats the
+// kinds differently is found by the compiler when a kind (a real camera) is added.
+enum class SourceKind { kSim, kReplay };
+const char* source_kind_name(SourceKind kind);  // "sim", "replay": the configuration's and the session file's words
+// Simulated or recorded frames, never a patient: --arm-at-start and --skip-duplicate-check are
+// allowed only for these.
+constexpr bool is_test_source(SourceKind kind) { return kind == SourceKind::kSim || kind == SourceKind::kReplay; }
+
+// Where and what respgated records (daemon/respgated/recorder_loop.hpp).
 struct RecordingConfig {
   std::string directory;  // "" : $STATE_DIRECTORY/sessions under systemd, otherwise no recording
   bool frames = false;    // also the depth frames (about 160 kB each at 200x200), not only signals
@@ -32,19 +40,19 @@ struct DaemonConfig {
   int duplicate_check_ms = 2000;       // at start: how long to look for another daemon of the room
   int couch_check_misses = 3;         // re-checks in a row that find no couch hold (couch_moved)
   bool replay_couch_check = false;    // run the live re-check on a replay too (QA; timing-dependent)
-  std::string source_kind = "sim";
+  SourceKind source_kind = SourceKind::kSim;
   PhantomConfig sim;
   PipelineConfig pipeline;
-  std::string calibration_file;  // [tof/issue 3] pipeline.calibration_file; loaded into pipeline.calibration
+  std::string calibration_file;  // pipeline.calibration_file; loaded into pipeline.calibration
   std::string gate_region = "abdomen";
   bool arm_at_start = false;  // only with the simulated or replayed source (demos, tests)
-  RecordingConfig recording;  // [recording/issue 5]
+  RecordingConfig recording;  // recording.*
   // Clinical limits on the gate's windows (limits.*), for the configuration and every command.
   WindowLimits limits;
   // Operator commands: per-issuer rate limit (commands.*).
   double command_rate_per_s = 10.0;
   int command_burst = 20;
-  // [replay/issue 5] source.kind = "replay": a recorded session instead of a camera.
+  // source.kind = "replay": a recorded session instead of a camera.
   std::string replay_file;
   bool replay_realtime_pacing = true;
   int replay_loops = 1;  // 0: for ever

@@ -9,6 +9,8 @@ namespace respgate {
 
 namespace {
 
+constexpr std::int64_t kIdleWait_ns = 500'000'000;  // a tenth of the re-check's heartbeat timeout
+
 void log_verdict(const CouchCheck& c, std::uint64_t seq, const CouchRecheckRule& rule, bool was_holding) {
   if (c.found)
     spdlog::debug("couch re-check frame {}: {} ({:.2f} mm, {:.3f} deg, {} points, rms {:.1f} mm)", seq,
@@ -34,15 +36,17 @@ void log_verdict(const CouchCheck& c, std::uint64_t seq, const CouchRecheckRule&
 
 }  // namespace
 
-void run_couch_check(CouchMonitor& monitor, SnapshotPool& snapshots, SharedState& state, int misses_to_hold) {
+void run_couch_check(std::stop_token stop, CouchMonitor& monitor, SnapshotPool& snapshots, SharedState& state, int misses_to_hold) {
   name_this_thread("rg-couch");
   CouchRecheckRule rule(misses_to_hold);
   std::uint64_t checks = 0, not_found = 0, holds = 0;
-  while (state.running.load(std::memory_order_relaxed)) {
+  std::stop_callback wake_on_stop(stop, [&] { state.couch_check_wakeup.notify(); });
+  while (!stop.stop_requested()) {
+    const std::uint32_t seen = state.couch_check_wakeup.epoch();
     state.couch_check.beat(monotonic_ns());  // supervision.hpp
     SnapshotPool::Index slot = 0;
     if (!snapshots.take_filled(slot)) {
-      sleep_for_ns(50'000'000);
+      state.couch_check_wakeup.wait_for(seen, kIdleWait_ns);
       continue;
     }
     if (state.session_couch_ready.load(std::memory_order_acquire)) {

@@ -41,7 +41,7 @@ respgate_v1_RespiratorySample to_sample(const FrameResult& r, const std::string&
     out.volume_ml = r.regions[i].volume_ml;
     out.valid_points = r.regions[i].valid_points;
     out.fit_residual_mm = r.regions[i].fit_residual_mm;
-    out.coverage = r.regions[i].coverage;             // [regions/issue 3]
+    out.coverage = r.regions[i].coverage;
     out.energy_mm2 = r.breathing.energy_mm2[i];
   }
   s.regions._buffer = regions_storage.data();
@@ -49,7 +49,7 @@ respgate_v1_RespiratorySample to_sample(const FrameResult& r, const std::string&
   s.regions._maximum = static_cast<std::uint32_t>(kMaxRegions);
   s.regions._release = false;
   s.breathing_rate_bpm = static_cast<float>(r.breathing_rate_bpm);
-  s.alpha = r.breathing.alpha;  // [regions/issue 3]
+  s.alpha = r.breathing.alpha;
   ipc::copy_bounded(s.breathing_type, breathing_type_name(r.breathing.type));
   return s;
 }

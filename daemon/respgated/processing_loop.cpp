@@ -1,5 +1,6 @@
 #include "daemon/respgated/processing_loop.hpp"
 
+#include <algorithm>
 #include <array>
 
 #include "core/stall_detector.hpp"
@@ -8,7 +9,7 @@
 
 namespace respgate {
 
-void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
+void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
                     SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
                     const ProcessingOptions& options) {
   name_this_thread("rg-process");
@@ -21,17 +22,29 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
   // decision gap allows at least two frame periods.
   StallDetector stall(timeout_ns, std::max(timeout_ns, 2 * options.frame_period_ns));
   FrameResult result;
+  Wakeup& wakeup = state.processing_wakeup;
+  std::stop_callback wake_on_stop(stop, [&] { wakeup.notify(); });
   const auto push = [&](const FrameResult& r) {
     if (options.replay) {
-      while (!results.try_push(r) && state.running.load(std::memory_order_relaxed)) {
+      while (!stop.stop_requested()) {
+        const std::uint32_t seen = wakeup.epoch();
+        if (results.try_push(r)) break;
         state.processing.beat(monotonic_ns());
-        sleep_for_ns(options.idle_poll_ns);
+        wakeup.wait_for(seen, options.frame_period_ns);
       }
-      return;
+    } else if (!results.try_push(r)) {
+      state.results_dropped.fetch_add(1, std::memory_order_relaxed);
     }
-    if (!results.try_push(r)) state.results_dropped.fetch_add(1, std::memory_order_relaxed);
+    state.publisher_wakeup.notify();
   };
-  // [recording/issue 5] Reasons the daemon adds to every decision of its own.
+  // With nothing to do: until the next missing-frame decision is due, a frame period at most
+  // (the heartbeat; a replay has no frame timeout).
+  const auto idle_wait_ns = [&](std::int64_t now_ns) {
+    if (options.replay) return options.frame_period_ns;
+    const std::int64_t due_ns = std::max(last_frame_ns + timeout_ns + 1, last_decision_ns + options.frame_period_ns);
+    return std::clamp<std::int64_t>(due_ns - now_ns, 0, options.frame_period_ns);
+  };
+  // Reasons the daemon adds to every decision of its own.
   const auto daemon_reasons = [&]() -> HoldMask {
     HoldMask m = state.source_fault.load(std::memory_order_relaxed) ? HoldMask{kHoldCameraFault} : HoldMask{0};
     m |= state.external_holds.load(std::memory_order_relaxed);  // watchdog, duplicate_daemon
@@ -90,7 +103,8 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
     }
   };
 
-  while (state.running.load(std::memory_order_relaxed)) {
+  while (!stop.stop_requested()) {
+    const std::uint32_t epoch = wakeup.epoch();  // before the rings are looked at: no wake-up is lost
     const std::int64_t now = monotonic_ns();
     state.processing.beat(now);
     apply_commands(now);
@@ -126,18 +140,21 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
       if (frame.seq % options.snapshot_every_frames == 0 && seen.seq == frame.seq && snapshots.acquire_free(snap)) {
         snapshots.frame(snap) = seen;
         snapshots.publish_filled(snap);
+        state.couch_check_wakeup.notify();
       }
-      // [recording/issue 5] A copy for the recorder; none free: the disk is behind, count it.
+      // A copy for the recorder; none free: the disk is behind, count it.
       if (options.record_frames) {
         RecordFramePool::Index rec = 0;
         if (options.record_frames->acquire_free(rec)) {
           options.record_frames->frame(rec) = frame;
           options.record_frames->publish_filled(rec);
+          state.recorder_wakeup.notify();
         } else {
           state.frames_not_recorded.fetch_add(1, std::memory_order_relaxed);
         }
       }
       pool.release(slot);  // cannot fail: the free ring holds every slot
+      state.acquisition_wakeup.notify();
       push(result);
       if (!timings.try_push(static_cast<std::uint32_t>(std::min<std::int64_t>(t1 - t0, UINT32_MAX))))
         state.timings_dropped.fetch_add(1, std::memory_order_relaxed);
@@ -155,10 +172,9 @@ void run_processing(Pipeline& pipeline, DaemonFramePool& pool, ResultRing& resul
       stall.decided(now);
       continue;
     }
-    sleep_for_ns(options.idle_poll_ns);
+    wakeup.wait_for(epoch, idle_wait_ns(now));
   }
   if (options.command_records) stamp_records(false, 0);  // applied after the last frame
-  state.processing_stopped.store(true, std::memory_order_release);
 }
 
 }  // namespace respgate

@@ -33,7 +33,7 @@ class Publisher {
         decisions_(participant, decision_qos_.get()),
         samples_(participant, sample_qos_.get()),
         status_(participant, status_qos_.get()),
-        gating_region_(options.gating_region),      // [commands/issue 4]
+        gating_region_(options.gating_region),
         gating_quantity_(options.gating_quantity) {
     timings_ns_.reserve(4096);
   }
@@ -51,7 +51,7 @@ class Publisher {
   }
 
   void publish_as_decided(const FrameResult& r, std::int64_t now_ns) {
-    // [commands/issue 4] The surrogate can change by command: the result names the one it used.
+    // The surrogate can change by command: the result names the one it used.
     if (r.gating_region_index >= 0 && static_cast<std::size_t>(r.gating_region_index) < options_.region_names.size()) {
       gating_region_ = options_.region_names[static_cast<std::size_t>(r.gating_region_index)];
       gating_quantity_ = r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
@@ -75,9 +75,12 @@ class Publisher {
       state_.publish_errors.fetch_add(1, std::memory_order_relaxed);
       spdlog::error("publishing decision {}: {}", decision_seq_, e.what());
     }
-    // [recording/issue 5] Recorded whether or not DDS took it: the file says what was decided.
+    // Recorded whether or not DDS took it: the file says what was decided.
     last_capture_ns_ = r.capture_ns;
-    if (options_.record && !options_.record->try_push(r))
+    if (!options_.record) return;
+    if (options_.record->try_push(r))
+      state_.recorder_wakeup.notify();
+    else
       state_.decisions_not_recorded.fetch_add(1, std::memory_order_relaxed);
   }
 
@@ -128,7 +131,6 @@ class Publisher {
     s.realtime_scheduling = state_.realtime_acquisition.load() && state_.realtime_processing.load();
     s.source_reopens = state_.source_reopens.load();
     s.secured = options_.secured;
-    // [recording/issue 5]
     static constexpr const char* kRecordingNames[] = {"off", "ok", "failed"};
     const int recording = std::clamp(state_.recording.load(), 0, 2);
     ipc::copy_bounded(s.recording, kRecordingNames[recording]);
@@ -161,7 +163,7 @@ class Publisher {
   ipc::Writer<respgate_v1_GatingDecision> decisions_;
   ipc::Writer<respgate_v1_RespiratorySample> samples_;
   ipc::Writer<respgate_v1_DaemonStatus> status_;
-  std::string gating_region_, gating_quantity_;  // [commands/issue 4] of the newest pipeline result
+  std::string gating_region_, gating_quantity_;  // of the newest pipeline result (commands can change them)
   std::array<respgate_v1_RegionSignal, kMaxRegions> region_storage_{};
   std::vector<std::uint32_t> timings_ns_;
   std::uint64_t decision_seq_ = 0;
@@ -185,7 +187,7 @@ void set_external_hold(SharedState& state, HoldMask bits, bool on) {
     state.external_holds.fetch_and(~bits, std::memory_order_relaxed);
 }
 
-void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRing& timings, SharedState& state,
+void run_publisher(std::stop_token stop, ipc::Participant& participant, ResultRing& results, TimingRing& timings, SharedState& state,
                    PublisherHealth& health, const PublisherOptions& options) {
   name_this_thread("rg-publish");
   Publisher pub(participant, state, options);
@@ -197,13 +199,18 @@ void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRin
   std::int64_t next_status_ns = monotonic_ns();
   std::int64_t last_watchdog_hold_ns = 0;
   FrameResult r;
-  while (state.running.load(std::memory_order_relaxed)) {
+  std::stop_callback wake_on_stop(stop, [&] { state.publisher_wakeup.notify(); });
+  while (!stop.stop_requested()) {
+    const std::uint32_t seen = state.publisher_wakeup.epoch();  // before the ring is looked at
     std::int64_t now = monotonic_ns();
     state.publisher.beat(now);
+    bool took = false;
     while (results.try_pop(r)) {
       pub.publish(r, monotonic_ns());
       health.first_decision.store(true);
+      took = true;
     }
+    if (took) state.processing_wakeup.notify();  // a replay's processing may wait for room
     now = monotonic_ns();
     const LateMask late = options.supervisor ? options.supervisor->late(now, late_bit(WatchedThread::kPublisher)) : 0;
     set_external_hold(state, kHoldWatchdog, late != 0);
@@ -226,12 +233,14 @@ void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRin
       next_status_ns += options.status_period_ns;
       if (next_status_ns < now) next_status_ns = now + options.status_period_ns;
     }
-    sleep_for_ns(1'000'000);
+    // Until the next decision, a frame period at most: supervision, the watchdog's own holds
+    // and the status go on while no decision comes.
+    state.publisher_wakeup.wait_for(seen, std::clamp<std::int64_t>(next_status_ns - now, 0, options.frame_period_ns));
   }
-  // The decisions processing made before it stopped are published (and recorded) too, so
-  // that every counter adds up; then the last word of this daemon: an explicit HOLD, so the
-  // LINAC need not wait for a deadline.
-  for (int i = 0; i < 1000 && !state.processing_stopped.load(std::memory_order_acquire); ++i) sleep_for_ns(1'000'000);
+  // Processing has stopped by now (the daemon stops the loops in the order of the data): the
+  // decisions it made before are published (and recorded) too, so that every counter adds
+  // up; then the last word of this daemon: an explicit HOLD, so the LINAC need not wait for
+  // a deadline.
   while (results.try_pop(r)) pub.publish(r, monotonic_ns());
   pub.publish_hold(kHoldShuttingDown | kHoldNotArmed, monotonic_ns());
   pub.publish_status(monotonic_ns(), "stopping");

@@ -1,11 +1,14 @@
 #pragma once
-// The publisher thread (not real-time): drains the result ring into DDS (a GatingDecision
-// and a RespiratorySample per frame), publishes DaemonStatus periodically, and supervises the
-// other threads (supervision.hpp): a late thread holds the beam (watchdog: processing adds the
-// bit to its decisions; a late real-time thread makes the publisher publish HOLD on its own as
-// well). It also watches for another daemon's decisions for the room (duplicate_daemon.hpp),
-// and reports faults once, when they start and end (health_report.hpp).
+// The publisher loop (not real-time): drains the result ring into DDS (a GatingDecision and
+// a RespiratorySample per frame) as soon as processing wakes it, publishes DaemonStatus
+// periodically, and supervises the other threads (supervision.hpp): a late thread holds the
+// beam (watchdog: processing adds the bit to its decisions; a late real-time thread makes the
+// publisher publish HOLD on its own as well). It also watches for another daemon's decisions for the room (duplicate_daemon.hpp),
+// and reports faults once, when they start and end (health_report.hpp). When stop is
+// requested it publishes what is left in the result ring (processing has stopped before),
+// an explicit HOLD (shutting_down) and a last status.
 #include <atomic>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -34,7 +37,7 @@ struct PublisherOptions {
   // long after the newest one.
   bool watch_duplicates = true;
   std::int64_t duplicate_release_ns = 2'000'000'000;
-  // [recording/issue 5] Every decision published also goes to the recorder (null: none).
+  // Every decision published also goes to the recorder (null: none), which it wakes.
   RecordDecisionRing* record = nullptr;
   std::string recording_file;  // for DaemonStatus
 };
@@ -43,7 +46,7 @@ struct PublisherHealth {
   std::atomic<bool> first_decision{false}; // at least one decision published (READY)
 };
 
-void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRing& timings,
+void run_publisher(std::stop_token stop, ipc::Participant& participant, ResultRing& results, TimingRing& timings,
                    SharedState& state, PublisherHealth& health, const PublisherOptions& options);
 
 }  // namespace respgate

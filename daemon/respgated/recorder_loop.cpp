@@ -84,6 +84,8 @@ std::unique_ptr<RecordSink> open_session_file(const std::string& directory, cons
 
 namespace {
 
+constexpr std::int64_t kIdleWait_ns = 20'000'000;  // with nothing to write: the periodic work's pace
+
 class Recorder {
  public:
   Recorder(RecordSink* sink, RecordDecisionRing& ring, RecordFramePool* frames, SharedState& state,
@@ -312,16 +314,20 @@ class Recorder {
 }  // namespace
 
 void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePool* frames, SharedState& state,
-                  const RecorderOptions& options, const std::atomic<bool>& stop) {
+                  const RecorderOptions& options, std::stop_token stop) {
   name_this_thread("rg-record");
   Recorder recorder(sink, decisions, frames, state, options);
-  while (!stop.load(std::memory_order_acquire)) {
+  std::stop_callback wake_on_stop(stop, [&] { state.recorder_wakeup.notify(); });
+  while (!stop.stop_requested()) {
+    const std::uint32_t seen = state.recorder_wakeup.epoch();
     const std::int64_t now = monotonic_ns();
     state.recorder.beat(now);  // supervision.hpp
     recorder.drain(now);
     recorder.flush(now, false);
     recorder.update_health(now);
-    if (!recorder.busy()) sleep_for_ns(5'000'000);
+    // Woken by each decision or frame copy; bounded for the periodic sync, retries and the
+    // audit lag check.
+    if (!recorder.busy()) state.recorder_wakeup.wait_for(seen, kIdleWait_ns);
   }
   // Everything left (the publisher's last decisions are in by now); a failing disk gets a few
   // retries, bounded.

@@ -1,7 +1,6 @@
 #pragma once
-// [recording/issue 5] The recorder thread: writes the session file (core/recording/) off the
-// real-time path. Every published decision arrives on a ring from the publisher and is moved
-// at once into memory of the recorder's own, so a slow or full disk never fills the ring and
+// The recorder loop: writes the session file (core/recording/) off the real-time path.
+// Every published decision arrives on a ring from the publisher and is moved at once into memory of the recorder's own, so a slow or full disk never fills the ring and
 // never slows the gate: decisions wait in memory (up to max_pending_decisions, about an hour)
 // until the disk takes them. Frames (when recorded) arrive as copies in a small pool; when
 // the disk is slow the pool runs full and processing counts the frames it could not hand
@@ -15,6 +14,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -56,10 +56,10 @@ struct RecorderOptions {
   bool armed_at_start = false;
 };
 
-// Runs until stop is set (after the publisher has stopped: its last decisions are recorded
-// too), then writes what is left (a bounded time) and a session_end EVENT, and returns.
+// Runs until stop is requested (after the publisher has stopped: its last decisions are
+// recorded too; the publisher and processing wake it for each decision and frame copy), then writes what is left (a bounded time) and a session_end EVENT, and returns.
 // sink null: the file could not be opened; every decision counts as not recorded.
 void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePool* frames, SharedState& state,
-                  const RecorderOptions& options, const std::atomic<bool>& stop);
+                  const RecorderOptions& options, std::stop_token stop);
 
 }  // namespace respgate

@@ -1,6 +1,8 @@
 #pragma once
-// What the daemon's threads share: flags, counters and heartbeats, all lock-free atomics.
-// Frames and results themselves travel through SPSC rings (core/spsc_ring.hpp).
+// What the daemon's threads share: flags, counters, heartbeats and wake-ups, all lock-free.
+// Frames and results themselves travel through SPSC rings (core/spsc_ring.hpp); the thread
+// that fills a ring wakes the one that empties it (wakeup.hpp). Stopping is not in here:
+// every loop stops by its thread's stop token (loop_thread.hpp).
 #include <atomic>
 #include <cstdint>
 
@@ -9,6 +11,7 @@
 #include "core/pipeline.hpp"
 #include "core/plane_fit.hpp"
 #include "core/spsc_ring.hpp"
+#include "daemon/respgated/wakeup.hpp"
 
 namespace respgate {
 
@@ -17,8 +20,8 @@ using DaemonFramePool = FramePool<kFrameSlots>;
 using ResultRing = SpscRing<FrameResult, 64>;
 using TimingRing = SpscRing<std::uint32_t, 1024>;  // processing time per frame, ns
 using SnapshotPool = FramePool<2>;                 // frames for the couch re-check thread
-// [recording/issue 5] To the recorder thread: every published decision (from the publisher),
-// and frame copies (from processing, when frames are recorded). The recorder drains the
+// To the recorder thread: every published decision (from the publisher), and frame copies
+// (from processing, when frames are recorded). The recorder drains the
 // decision ring into memory of its own at once, so a slow disk never fills it.
 using RecordDecisionRing = SpscRing<FrameResult, 1024>;
 using RecordFramePool = FramePool<16>;
@@ -29,17 +32,21 @@ struct Heartbeat {
 };
 
 struct SharedState {
-  std::atomic<bool> running{true};
   std::atomic<bool> armed{false};
   std::atomic<bool> source_fault{false};  // the source reported a fault on its newest read
   std::atomic<bool> source_ended{false};
-  std::atomic<bool> processing_stopped{false};  // set by processing as it returns (stop sequence)
+  std::atomic<bool> loop_failed{false};  // a loop ended on an exception (loop_thread.hpp): the daemon stops
   std::atomic<bool> realtime_acquisition{false};
   std::atomic<bool> realtime_processing{false};
 
   // Every long-running thread beats at the top of its loop; supervision.hpp says how late
   // each may be. recorder and couch_check beat only when those threads run.
   Heartbeat acquisition, processing, publisher, commands, recorder, couch_check;
+  // Each loop sleeps on its own wake-up, bounded, when there is nothing to do; whoever hands
+  // it work notifies it. processing: a frame, a command, room in the result ring (replay);
+  // acquisition: a free frame slot (replay); publisher: a result; recorder: a decision or a
+  // frame copy; couch_check: a snapshot.
+  Wakeup processing_wakeup, acquisition_wakeup, publisher_wakeup, recorder_wakeup, couch_check_wakeup;
   // Reasons the non-real-time threads add to every decision processing makes: watchdog (a
   // thread missed its beat, set by the publisher's supervision) and duplicate_daemon (another
   // respgated decides for this room). Set and cleared with fetch_or / fetch_and.
@@ -67,8 +74,8 @@ struct SharedState {
   std::atomic<std::int64_t> last_decision_published_ns{0};
   std::atomic<std::uint32_t> last_hold_reasons{0};
 
-  // [commands/issue 4] Operator commands (command thread). armed above is written by the
-  // processing thread (an arm/disarm command, between frames) once the threads run.
+  // Operator commands (command thread). armed above is written by the processing thread (an
+  // arm/disarm command, between frames) once the threads run.
   std::atomic<std::uint64_t> commands_received{0};    // of this room
   std::atomic<std::uint64_t> commands_accepted{0};
   std::atomic<std::uint64_t> commands_refused{0};
@@ -83,7 +90,7 @@ struct SharedState {
   std::atomic<bool> couch_moved{false};  // set by the re-check, read by processing
   std::atomic<std::uint64_t> couch_checks{0};
 
-  // [recording/issue 5] Written by the recorder thread (recorder_loop.hpp), except
+  // Written by the recorder thread (recorder_loop.hpp), except
   // frames_not_recorded (processing: no free frame slot) and decisions_not_recorded (also the
   // publisher: the ring was full).
   enum class Recording : int { kOff = 0, kOk = 1, kFailed = 2 };

@@ -1,5 +1,5 @@
 #pragma once
-// [recording/issue 5] The SIGNALS record of a session file: one published decision and the
+// The SIGNALS record of a session file: one published decision and the
 // signals it was made from, as the JSON object ../shared/spec/recording-format.md asks for.
 // Keys: seq, t_ns, has_frame, beam_enable, hold_reasons (the mask), hold (its names),
 // regions [{name, displacement_mm, volume_ml, valid_points, fit_residual_mm, coverage,

@@ -23,12 +23,13 @@ inline constexpr LateMask late_bit(WatchedThread t) { return 1u << static_cast<u
 // - acquisition: max(10 frame periods, 500 ms). A read blocks at most 2 frame periods; a
 //   reopen attempt at most 100 ms (FrameSource::reopen), with beats between attempts.
 // - processing: max(10 frame periods, 500 ms). A frame takes well under one period.
-// - publisher: 1 s. Its loop runs every millisecond; a reliable write blocks at most 1 ms.
+// - publisher: 1 s. It waits at most a frame period for a decision (woken by each); a
+//   reliable write blocks at most 1 ms.
 // - commands: 3 s. It waits 10 ms for commands, and at most 500 ms per acknowledgement for the
 //   issuer's reader to match.
 // - recorder: 10 s. A write or fdatasync on a busy disk can take seconds; a disk that is
 //   slower still is reported by the recorder itself (recording_failed in audit mode).
-// - couch re-check: 5 s. It sleeps 50 ms between snapshots; one check takes milliseconds to
+// - couch re-check: 5 s. It waits at most 500 ms for a snapshot (woken by each); one check takes milliseconds to
 //   tens of milliseconds, several times that on a loaded host.
 struct WatchTimeouts {
   std::int64_t acquisition_ns = 500'000'000;

@@ -13,6 +13,8 @@ add_dependencies(test_watchdog respgated)
 
 respgate_add_test(test_supervision SOURCES test_supervision.cpp LIBS respgated_lib TIMEOUT 30)
 
+respgate_add_test(test_daemon_loops SOURCES test_daemon_loops.cpp LIBS respgated_lib TIMEOUT 30)
+
 respgate_add_test(test_camera_lost SOURCES test_camera_lost.cpp
   LIBS respgate_ipc respgate_core TIMEOUT 180 LABELS integration)
 add_dependencies(test_camera_lost respgated)

@@ -21,7 +21,7 @@ TEST_CASE("config: the empty file gives the documented defaults") {
   const ConfigResult r = parse_config("", "empty");
   REQUIRE(r.ok());
   CHECK(r.config.room_id == "room1");
-  CHECK(r.config.source_kind == "sim");
+  CHECK(r.config.source_kind == SourceKind::kSim);
   CHECK_FALSE(r.config.arm_at_start);
   CHECK(r.config.pipeline.gate.region_index == 1);  // abdomen
 }

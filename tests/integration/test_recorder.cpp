@@ -128,14 +128,13 @@ TEST_CASE("a slow disk loses frames, counted, and never a decision") {
   TestSink sink;
   sink.delay_ms = 150;  // each write: far slower than the frames come
   const RecorderOptions o = options(true);
-  std::atomic<bool> stop{false};
-  std::thread recorder([&] { run_recorder(&sink, *ring, frames.get(), state, o, stop); });
+  std::jthread recorder([&](std::stop_token stop) { run_recorder(&sink, *ring, frames.get(), state, o, stop); });
   constexpr std::uint64_t kCount = 300;
   for (std::uint64_t seq = 1; seq <= kCount; ++seq) {
     produce(seq, *ring, frames.get(), state);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  stop = true;
+  recorder.request_stop();
   recorder.join();
 
   const ReadBack back = read_back(sink.bytes());
@@ -157,8 +156,7 @@ TEST_CASE("a failing disk: unhealthy while failing, decisions kept in memory and
   auto ring = std::make_unique<RecordDecisionRing>();
   TestSink sink;
   const RecorderOptions o = options(false);
-  std::atomic<bool> stop{false};
-  std::thread recorder([&] { run_recorder(&sink, *ring, nullptr, state, o, stop); });
+  std::jthread recorder([&](std::stop_token stop) { run_recorder(&sink, *ring, nullptr, state, o, stop); });
   std::uint64_t seq = 0;
   for (; seq < 20; ++seq) produce(seq + 1, *ring, nullptr, state);
   CHECK(wait_for([&] { return state.decisions_recorded.load() == 20; }, 2000));
@@ -175,7 +173,7 @@ TEST_CASE("a failing disk: unhealthy while failing, decisions kept in memory and
 
   sink.failing = false;
   CHECK(wait_for([&] { return state.recording_healthy.load() && state.decisions_recorded.load() == 60; }, 3000));
-  stop = true;
+  recorder.request_stop();
   recorder.join();
   const ReadBack back = read_back(sink.bytes());
   CHECK(back.issues == 0);
@@ -188,11 +186,10 @@ TEST_CASE("without a session file every decision counts as not recorded and the 
   SharedState state;
   auto ring = std::make_unique<RecordDecisionRing>();
   const RecorderOptions o = options(false);
-  std::atomic<bool> stop{false};
-  std::thread recorder([&] { run_recorder(nullptr, *ring, nullptr, state, o, stop); });
+  std::jthread recorder([&](std::stop_token stop) { run_recorder(nullptr, *ring, nullptr, state, o, stop); });
   for (std::uint64_t seq = 1; seq <= 10; ++seq) produce(seq, *ring, nullptr, state);
   CHECK(wait_for([&] { return state.decisions_not_recorded.load() == 10; }, 2000));
   CHECK_FALSE(state.recording_healthy.load());
-  stop = true;
+  recorder.request_stop();
   recorder.join();
 }
