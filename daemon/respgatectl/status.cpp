@@ -49,9 +49,10 @@ void print_status(const respgate_v1_DaemonStatus& s) {
   std::printf("  samples dropped      %llu\n", static_cast<unsigned long long>(s.samples_dropped));
   std::printf("  processing p50       %.0f us\n", static_cast<double>(s.processing_p50_us));
   std::printf("  processing max       %.0f us\n", static_cast<double>(s.processing_max_us));
+  std::printf("  capture->publish p99 %.0f us (last minute)\n", static_cast<double>(s.capture_to_publish_p99_us));
   std::printf("  real-time scheduling %s\n", s.realtime_scheduling ? "yes (SCHED_FIFO)" : "no");
   std::printf("  DDS Security         %s\n", s.secured ? "yes" : "NO (unsecured participant)");
-  // [recording/issue 5]
+  // Session recording.
   std::printf("  recording            %s\n", str(bounded_view(s.recording)).c_str());
   std::printf("  recording file       %s\n", str(bounded_view(s.recording_file)).c_str());
   std::printf("  recorded bytes       %llu\n", static_cast<unsigned long long>(s.recording_bytes));

@@ -10,6 +10,7 @@
 #include "daemon/respgated/dds_messages.hpp"
 #include "daemon/respgated/duplicate_daemon.hpp"
 #include "daemon/respgated/health_report.hpp"
+#include "daemon/respgated/latency_window.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/qos.hpp"
@@ -21,6 +22,13 @@
 namespace respgate {
 
 namespace {
+
+constexpr std::int64_t kLatencyWindow_ns = 60'000'000'000;  // DaemonStatus.capture_to_publish_p99_us
+
+// Room for twice the decisions a minute of frames brings (frame rates vary a little).
+std::size_t latency_capacity(std::int64_t frame_period_ns) {
+  return static_cast<std::size_t>(2 * kLatencyWindow_ns / std::max<std::int64_t>(frame_period_ns, 1'000'000)) + 64;
+}
 
 class Publisher {
  public:
@@ -34,7 +42,8 @@ class Publisher {
         samples_(participant, sample_qos_.get()),
         status_(participant, status_qos_.get()),
         gating_region_(options.gating_region),
-        gating_quantity_(options.gating_quantity) {
+        gating_quantity_(options.gating_quantity),
+        latency_(kLatencyWindow_ns, latency_capacity(options.frame_period_ns)) {
     timings_ns_.reserve(4096);
   }
 
@@ -66,6 +75,7 @@ class Publisher {
         const std::int64_t capture_utc = ctx.decision_utc_ns - (now_ns - r.capture_ns);
         samples_.write(to_sample(r, options_.room_id, options_.region_names, capture_utc, region_storage_));
       }
+      if (r.has_frame) latency_.add(now_ns, monotonic_ns() - r.capture_ns);  // capture to written
       state_.decisions_published.fetch_add(1, std::memory_order_relaxed);
       state_.last_decision_published_ns.store(now_ns, std::memory_order_relaxed);
       state_.last_hold_reasons.store(d.hold_reasons, std::memory_order_relaxed);
@@ -139,6 +149,7 @@ class Publisher {
     s.decisions_not_recorded = state_.decisions_not_recorded.load();
     s.recording_bytes = state_.recording_bytes.load();
     s.commands_rate_limited = state_.commands_rate_limited.load();
+    s.capture_to_publish_p99_us = static_cast<float>(latency_.p99_ns(now_ns)) * 1e-3f;
     try {
       status_.write(s);
     } catch (const ipc::DdsError& e) {
@@ -166,6 +177,7 @@ class Publisher {
   std::string gating_region_, gating_quantity_;  // of the newest pipeline result (commands can change them)
   std::array<respgate_v1_RegionSignal, kMaxRegions> region_storage_{};
   std::vector<std::uint32_t> timings_ns_;
+  LatencyWindow latency_;  // capture to written, decisions with a frame, for DaemonStatus
   std::uint64_t decision_seq_ = 0;
   QualificationTracker qualification_;
   FrameResult stale_;  // a decision that waited too long in the result ring, as published

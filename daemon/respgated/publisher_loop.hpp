@@ -1,12 +1,13 @@
 #pragma once
-// The publisher loop (not real-time): drains the result ring into DDS (a GatingDecision and
-// a RespiratorySample per frame) as soon as processing wakes it, publishes DaemonStatus
-// periodically, and supervises the other threads (supervision.hpp): a late thread holds the
-// beam (watchdog: processing adds the bit to its decisions; a late real-time thread makes the
-// publisher publish HOLD on its own as well). It also watches for another daemon's decisions for the room (duplicate_daemon.hpp),
-// and reports faults once, when they start and end (health_report.hpp). When stop is
-// requested it publishes what is left in the result ring (processing has stopped before),
-// an explicit HOLD (shutting_down) and a last status.
+// The publisher loop (not real-time): drains the result ring into DDS (a GatingDecision and a
+// RespiratorySample per frame) as soon as processing wakes it, publishes DaemonStatus
+// periodically (with the capture-to-publish p99 of the last minute), and supervises the other
+// threads (supervision.hpp): a late thread holds the beam (watchdog: processing adds the bit to
+// its decisions; a late real-time thread makes the publisher publish HOLD on its own as well).
+// It also watches for another daemon's decisions for the room (duplicate_daemon.hpp), and
+// reports faults once, when they start and end (health_report.hpp). When stop is requested it
+// publishes what is left in the result ring (processing has stopped before), an explicit HOLD
+// (shutting_down) and a last status.
 #include <atomic>
 #include <stop_token>
 #include <string>

@@ -46,6 +46,7 @@ TEST_CASE("respgatectl status prints the room's newest status", "[ctl][dds]") {
   copy_bounded(s.source, "sim: phantom 200x200 @ 20 Hz");
   s.frames_dropped = 3;
   s.hold_reasons = respgate_v1_HOLD_NOT_ARMED;
+  s.capture_to_publish_p99_us = 1234.0f;
   writer.write(s);
 
   const CommandResult ok = run_command(ctl(kDomainCtlStatus, "--room room7 status --timeout 5"));
@@ -54,6 +55,7 @@ TEST_CASE("respgatectl status prints the room's newest status", "[ctl][dds]") {
   CHECK(ok.output.find("running") != std::string::npos);
   CHECK(ok.output.find("not_armed") != std::string::npos);
   CHECK(ok.output.find("frames dropped       3") != std::string::npos);
+  CHECK(ok.output.find("capture->publish p99 1234 us") != std::string::npos);
 
   const CommandResult none =
       run_command(ctl(kDomainCtlStatus, "--room room8 status --timeout 0.5"));

@@ -160,6 +160,7 @@ TEST_CASE("DaemonStatus round trip", "[ipc][dds]") {
   sent.processing_max_us = 15000.0f;
   sent.hold_reasons = respgate_v1_HOLD_OUT_OF_WINDOW;
   sent.realtime_scheduling = true;
+  sent.capture_to_publish_p99_us = 2500.0f;
   writer.write(sent);
 
   const auto got = take_copies(reader, 1);
@@ -178,6 +179,7 @@ TEST_CASE("DaemonStatus round trip", "[ipc][dds]") {
   CHECK(s.frames_dropped == 2);
   CHECK(s.decisions_published == 1232);
   CHECK(s.samples_dropped == 1);
+  CHECK(s.capture_to_publish_p99_us == 2500.0f);
   CHECK(s.processing_p50_us == 8100.5f);
   CHECK(s.processing_max_us == 15000.0f);
   CHECK(s.hold_reasons == respgate_v1_HOLD_OUT_OF_WINDOW);
