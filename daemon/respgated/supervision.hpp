@@ -3,7 +3,7 @@
 // (shared_state.hpp) at the top of its loop; a thread whose newest beat is older than its
 // timeout is late. A late thread holds the beam (watchdog: the publisher publishes HOLD itself
 // and processing adds the bit to its own decisions) and stops the systemd watchdog pings
-// (main.cpp), so that systemd restarts a daemon whose thread stays stuck. Pure computation on
+// (service.cpp), so that systemd restarts a daemon whose thread stays stuck. Pure computation on
 // the heartbeats: no threads, no I/O, no allocation in late().
 #include <array>
 #include <cstdint>

@@ -14,3 +14,10 @@ target_link_libraries(bench_stages PRIVATE respgate_drivers respgate_core respga
 # The couch re-check on the phantom's filtered and raw frames: misses, false moves, shift, tilt.
 add_executable(bench_couch_recheck bench_couch_recheck.cpp)
 target_link_libraries(bench_couch_recheck PRIVATE respgate_drivers respgate_core respgate_warnings)
+# End-to-end latency of the real daemon on the phantom: capture to decision written to DDS and
+# to decision received by a subscriber on this host, histogram with p50/p99/max per frame
+# rate. Needs respgated built; run inside the loopback namespace (README, "Latency").
+add_executable(bench_decision_latency bench_decision_latency.cpp)
+target_link_libraries(bench_decision_latency PRIVATE respgate_ipc respgate_warnings)
+target_compile_definitions(bench_decision_latency PRIVATE RESPGATE_BENCH_BINARY_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(bench_decision_latency respgated)
