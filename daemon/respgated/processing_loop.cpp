@@ -9,6 +9,12 @@
 
 namespace respgate {
 
+namespace {
+
+constexpr std::int64_t kStopDrain_ns = 1'000'000'000;  // far above a publisher's time for a ring of decisions
+
+}  // namespace
+
 void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
                     SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
                     const ProcessingOptions& options) {
@@ -24,14 +30,25 @@ void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& p
   FrameResult result;
   Wakeup& wakeup = state.processing_wakeup;
   std::stop_callback wake_on_stop(stop, [&] { wakeup.notify(); });
+  // A replay waits for room even once its stop is requested: the publisher runs until
+  // processing has returned (GatingDaemon::stop), so every decision made is published. The
+  // wait after the stop is bounded, for a publisher that failed.
+  const auto push_waiting = [&](const FrameResult& r) {
+    std::int64_t give_up_ns = 0;
+    while (true) {
+      const std::uint32_t seen = wakeup.epoch();
+      if (results.try_push(r)) return;
+      const std::int64_t now_ns = monotonic_ns();
+      state.processing.beat(now_ns);
+      if (stop.stop_requested() && give_up_ns == 0) give_up_ns = now_ns + kStopDrain_ns;
+      if (give_up_ns != 0 && now_ns > give_up_ns) break;
+      wakeup.wait_for(seen, options.frame_period_ns);
+    }
+    state.results_dropped.fetch_add(1, std::memory_order_relaxed);
+  };
   const auto push = [&](const FrameResult& r) {
     if (options.replay) {
-      while (!stop.stop_requested()) {
-        const std::uint32_t seen = wakeup.epoch();
-        if (results.try_push(r)) break;
-        state.processing.beat(monotonic_ns());
-        wakeup.wait_for(seen, options.frame_period_ns);
-      }
+      push_waiting(r);
     } else if (!results.try_push(r)) {
       state.results_dropped.fetch_add(1, std::memory_order_relaxed);
     }
