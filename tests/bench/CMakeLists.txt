@@ -1,14 +1,14 @@
 # Benchmarks print figures; they are built with the tests but not run by CTest.
 add_executable(bench_pipeline bench_pipeline.cpp)
 target_link_libraries(bench_pipeline PRIVATE respgate_drivers respgate_core respgate_warnings)
-# Depth filters: time per filter, flying pixels removed, signals with and without (issue 3).
+# Depth filters: time per filter, flying pixels removed, signals with and without.
 add_executable(bench_filters bench_filters.cpp)
 target_link_libraries(bench_filters PRIVATE respgate_drivers respgate_core respgate_warnings)
-# Distance calibration on the phantom, with and without (issue 3).
+# Distance calibration on the phantom, with and without.
 add_executable(bench_calibration bench_calibration.cpp)
 target_link_libraries(bench_calibration PRIVATE respgate_drivers respgate_core respgate_warnings)
 # Time of each pipeline stage (median, p99) per resolution, share of the frame period, and a
-# no-allocation check of the steady-state process() (issue 3, "Speed").
+# no-allocation check of the steady-state process().
 add_executable(bench_stages bench_stages.cpp)
 target_link_libraries(bench_stages PRIVATE respgate_drivers respgate_core respgate_warnings)
 # The couch re-check on the phantom's filtered and raw frames: misses, false moves, shift, tilt.

@@ -33,7 +33,7 @@ add_dependencies(test_linac_trust respgated respgate-linac respgatectl respgate-
 respgate_add_test(test_couch_moved SOURCES test_couch_moved.cpp LIBS respgate_ipc respgate_core TIMEOUT 90 LABELS integration)
 add_dependencies(test_couch_moved respgated)
 
-# [commands/issue 4] Operator commands: validation (pure) and end to end (daemon + respgatectl).
+# Operator commands: validation (pure) and end to end (daemon + respgatectl).
 respgate_add_test(test_command_validation SOURCES test_command_validation.cpp LIBS respgated_lib TIMEOUT 30)
 
 respgate_add_test(test_commands SOURCES test_commands.cpp
@@ -45,7 +45,7 @@ add_dependencies(test_overrun respgated)
 # It overloads the machine on purpose: never beside the timing-sensitive tests.
 set_tests_properties(test_overrun PROPERTIES RUN_SERIAL TRUE)
 
-# [recording, replay/issue 5] Session files through the daemon and respgatectl replay.
+# Recording and replay: session files through the daemon and respgatectl replay.
 # Session-file helpers, compiled once (the JSON library is slow to compile).
 find_package(nlohmann_json 3 REQUIRED)
 add_library(respgate_test_sessions STATIC session_files.cpp)
