@@ -10,6 +10,7 @@
 #include "daemon/respgated/dds_messages.hpp"
 #include "daemon/respgated/duplicate_daemon.hpp"
 #include "daemon/respgated/health_report.hpp"
+#include "daemon/respgated/latency_window.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/qos.hpp"
@@ -22,6 +23,13 @@ namespace respgate {
 
 namespace {
 
+constexpr std::int64_t kLatencyWindow_ns = 60'000'000'000;  // DaemonStatus.capture_to_publish_p99_us
+
+// Room for twice the decisions a minute of frames brings (frame rates vary a little).
+std::size_t latency_capacity(std::int64_t frame_period_ns) {
+  return static_cast<std::size_t>(2 * kLatencyWindow_ns / std::max<std::int64_t>(frame_period_ns, 1'000'000)) + 64;
+}
+
 class Publisher {
  public:
   Publisher(ipc::Participant& participant, SharedState& state, const PublisherOptions& options)
@@ -33,8 +41,9 @@ class Publisher {
         decisions_(participant, decision_qos_.get()),
         samples_(participant, sample_qos_.get()),
         status_(participant, status_qos_.get()),
-        gating_region_(options.gating_region),      // [commands/issue 4]
-        gating_quantity_(options.gating_quantity) {
+        gating_region_(options.gating_region),
+        gating_quantity_(options.gating_quantity),
+        latency_(kLatencyWindow_ns, latency_capacity(options.frame_period_ns)) {
     timings_ns_.reserve(4096);
   }
 
@@ -51,7 +60,7 @@ class Publisher {
   }
 
   void publish_as_decided(const FrameResult& r, std::int64_t now_ns) {
-    // [commands/issue 4] The surrogate can change by command: the result names the one it used.
+    // The surrogate can change by command: the result names the one it used.
     if (r.gating_region_index >= 0 && static_cast<std::size_t>(r.gating_region_index) < options_.region_names.size()) {
       gating_region_ = options_.region_names[static_cast<std::size_t>(r.gating_region_index)];
       gating_quantity_ = r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
@@ -66,6 +75,7 @@ class Publisher {
         const std::int64_t capture_utc = ctx.decision_utc_ns - (now_ns - r.capture_ns);
         samples_.write(to_sample(r, options_.room_id, options_.region_names, capture_utc, region_storage_));
       }
+      if (r.has_frame) latency_.add(now_ns, monotonic_ns() - r.capture_ns);  // capture to written
       state_.decisions_published.fetch_add(1, std::memory_order_relaxed);
       state_.last_decision_published_ns.store(now_ns, std::memory_order_relaxed);
       state_.last_hold_reasons.store(d.hold_reasons, std::memory_order_relaxed);
@@ -75,9 +85,12 @@ class Publisher {
       state_.publish_errors.fetch_add(1, std::memory_order_relaxed);
       spdlog::error("publishing decision {}: {}", decision_seq_, e.what());
     }
-    // [recording/issue 5] Recorded whether or not DDS took it: the file says what was decided.
+    // Recorded whether or not DDS took it: the file says what was decided.
     last_capture_ns_ = r.capture_ns;
-    if (options_.record && !options_.record->try_push(r))
+    if (!options_.record) return;
+    if (options_.record->try_push(r))
+      state_.recorder_wakeup.notify();
+    else
       state_.decisions_not_recorded.fetch_add(1, std::memory_order_relaxed);
   }
 
@@ -128,7 +141,6 @@ class Publisher {
     s.realtime_scheduling = state_.realtime_acquisition.load() && state_.realtime_processing.load();
     s.source_reopens = state_.source_reopens.load();
     s.secured = options_.secured;
-    // [recording/issue 5]
     static constexpr const char* kRecordingNames[] = {"off", "ok", "failed"};
     const int recording = std::clamp(state_.recording.load(), 0, 2);
     ipc::copy_bounded(s.recording, kRecordingNames[recording]);
@@ -137,6 +149,7 @@ class Publisher {
     s.decisions_not_recorded = state_.decisions_not_recorded.load();
     s.recording_bytes = state_.recording_bytes.load();
     s.commands_rate_limited = state_.commands_rate_limited.load();
+    s.capture_to_publish_p99_us = static_cast<float>(latency_.p99_ns(now_ns)) * 1e-3f;
     try {
       status_.write(s);
     } catch (const ipc::DdsError& e) {
@@ -161,9 +174,10 @@ class Publisher {
   ipc::Writer<respgate_v1_GatingDecision> decisions_;
   ipc::Writer<respgate_v1_RespiratorySample> samples_;
   ipc::Writer<respgate_v1_DaemonStatus> status_;
-  std::string gating_region_, gating_quantity_;  // [commands/issue 4] of the newest pipeline result
+  std::string gating_region_, gating_quantity_;  // of the newest pipeline result (commands can change them)
   std::array<respgate_v1_RegionSignal, kMaxRegions> region_storage_{};
   std::vector<std::uint32_t> timings_ns_;
+  LatencyWindow latency_;  // capture to written, decisions with a frame, for DaemonStatus
   std::uint64_t decision_seq_ = 0;
   QualificationTracker qualification_;
   FrameResult stale_;  // a decision that waited too long in the result ring, as published
@@ -185,7 +199,7 @@ void set_external_hold(SharedState& state, HoldMask bits, bool on) {
     state.external_holds.fetch_and(~bits, std::memory_order_relaxed);
 }
 
-void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRing& timings, SharedState& state,
+void run_publisher(std::stop_token stop, ipc::Participant& participant, ResultRing& results, TimingRing& timings, SharedState& state,
                    PublisherHealth& health, const PublisherOptions& options) {
   name_this_thread("rg-publish");
   Publisher pub(participant, state, options);
@@ -197,13 +211,18 @@ void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRin
   std::int64_t next_status_ns = monotonic_ns();
   std::int64_t last_watchdog_hold_ns = 0;
   FrameResult r;
-  while (state.running.load(std::memory_order_relaxed)) {
+  std::stop_callback wake_on_stop(stop, [&] { state.publisher_wakeup.notify(); });
+  while (!stop.stop_requested()) {
+    const std::uint32_t seen = state.publisher_wakeup.epoch();  // before the ring is looked at
     std::int64_t now = monotonic_ns();
     state.publisher.beat(now);
+    bool took = false;
     while (results.try_pop(r)) {
       pub.publish(r, monotonic_ns());
       health.first_decision.store(true);
+      took = true;
     }
+    if (took) state.processing_wakeup.notify();  // a replay's processing may wait for room
     now = monotonic_ns();
     const LateMask late = options.supervisor ? options.supervisor->late(now, late_bit(WatchedThread::kPublisher)) : 0;
     set_external_hold(state, kHoldWatchdog, late != 0);
@@ -226,12 +245,14 @@ void run_publisher(ipc::Participant& participant, ResultRing& results, TimingRin
       next_status_ns += options.status_period_ns;
       if (next_status_ns < now) next_status_ns = now + options.status_period_ns;
     }
-    sleep_for_ns(1'000'000);
+    // Until the next decision, a frame period at most: supervision, the watchdog's own holds
+    // and the status go on while no decision comes.
+    state.publisher_wakeup.wait_for(seen, std::clamp<std::int64_t>(next_status_ns - now, 0, options.frame_period_ns));
   }
-  // The decisions processing made before it stopped are published (and recorded) too, so
-  // that every counter adds up; then the last word of this daemon: an explicit HOLD, so the
-  // LINAC need not wait for a deadline.
-  for (int i = 0; i < 1000 && !state.processing_stopped.load(std::memory_order_acquire); ++i) sleep_for_ns(1'000'000);
+  // Processing has stopped by now (the daemon stops the loops in the order of the data): the
+  // decisions it made before are published (and recorded) too, so that every counter adds
+  // up; then the last word of this daemon: an explicit HOLD, so the LINAC need not wait for
+  // a deadline.
   while (results.try_pop(r)) pub.publish(r, monotonic_ns());
   pub.publish_hold(kHoldShuttingDown | kHoldNotArmed, monotonic_ns());
   pub.publish_status(monotonic_ns(), "stopping");
