@@ -1,4 +1,4 @@
-// Benchmark (issue 3, "Speed"): the time of each pipeline stage, as Pipeline::process() runs
+// Benchmark: the time of each pipeline stage, as Pipeline::process() runs
 // them, on frames of the simulated phantom at 176x144, 200x200, 320x240, 512x424 and
 // 640x480: median and 99th percentile per stage (microseconds), the whole process() and its
 // share of the 20 Hz frame period (50 ms), and the heap allocations counted in the
@@ -11,11 +11,13 @@
 // timing hook off. Frames are rendered between process() calls (not timed, not counted).
 // The first frames (session start: couch detection, segmentation, filter warm-up) are not
 // counted. Not a test: timings on a shared machine are noisy; repeat and compare medians.
-//   bench_stages [frames_per_resolution=300] [calibration=1]
+//   bench_stages [frames_per_resolution=300] [calibration=1] [sizes=176x144,200x200,320x240,512x424,640x480]
+// e.g. `bench_stages 300 0 200x200,640x480`: the two sizes of the speed targets, no calibration.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -29,8 +31,25 @@ using namespace respgate;
 
 namespace {
 
-constexpr int kSizes[][2] = {{176, 144}, {200, 200}, {320, 240}, {512, 424}, {640, 480}};
-constexpr int kSizeCount = static_cast<int>(std::size(kSizes));
+constexpr int kDefaultSizes[][2] = {{176, 144}, {200, 200}, {320, 240}, {512, 424}, {640, 480}};
+constexpr int kMaxSizes = 8;
+int g_sizes[kMaxSizes][2] = {};  // the sizes measured: the defaults or the command line's
+int g_size_count = 0;
+
+// "WxH,WxH,...": false when malformed or too many.
+bool parse_sizes(const char* text) {
+  g_size_count = 0;
+  for (const char* p = text; *p != '\0';) {
+    int w = 0, h = 0, used = 0;
+    if (g_size_count == kMaxSizes || std::sscanf(p, "%dx%d%n", &w, &h, &used) != 2 || w < 32 || h < 32) return false;
+    g_sizes[g_size_count][0] = w;
+    g_sizes[g_size_count][1] = h;
+    ++g_size_count;
+    p += used;
+    if (*p == ',') ++p;
+  }
+  return g_size_count > 0;
+}
 constexpr int kWarmupFrames = 20;  // after the session geometry is established
 constexpr double kFramePeriodUs = 50'000.0;
 
@@ -123,10 +142,12 @@ std::string cell(const std::vector<double>& us) {
   return buf;
 }
 
-void print_table(const char* title, const Figures (&figs)[kSizeCount], bool with_calibration) {
+void print_table(const char* title, const Figures (&all)[kMaxSizes], bool with_calibration) {
+  const std::span<const Figures> figs(all, static_cast<std::size_t>(g_size_count));
   std::printf("\n%s\n", title);
   std::printf("%-22s", "stage (us, med / p99)");
-  for (const auto& s : kSizes) std::printf(" %17s", (std::to_string(s[0]) + "x" + std::to_string(s[1])).c_str());
+  for (int s = 0; s < g_size_count; ++s)
+    std::printf(" %17s", (std::to_string(g_sizes[s][0]) + "x" + std::to_string(g_sizes[s][1])).c_str());
   std::printf("\n");
   for (int r = 0; r < kRowCount; ++r) {
     if (!with_calibration && kRows[r].index == PipelineStageTimes::kCalibration && !kRows[r].filter_step) continue;
@@ -166,16 +187,28 @@ void print_table(const char* title, const Figures (&figs)[kSizeCount], bool with
 int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::max(std::atoi(argv[1]), 10) : 300;
   const bool with_calibration = argc > 2 ? std::atoi(argv[2]) != 0 : true;
+  if (argc > 3) {
+    if (!parse_sizes(argv[3])) {
+      std::fprintf(stderr, "bench_stages: sizes as WxH[,WxH...] (at most %d), not '%s'\n", kMaxSizes, argv[3]);
+      return 2;
+    }
+  } else {
+    for (const auto& s : kDefaultSizes) {
+      g_sizes[g_size_count][0] = s[0];
+      g_sizes[g_size_count][1] = s[1];
+      ++g_size_count;
+    }
+  }
   std::printf("bench_stages: %d steady-state frames per size (stage times from half of them, whole process() from the other half)\n",
               frames);
   bool all_ok = true;
   long allocations = 0;
 
-  Figures plain[kSizeCount];
-  for (int s = 0; s < kSizeCount; ++s) {
+  Figures plain[kMaxSizes];
+  for (int s = 0; s < g_size_count; ++s) {
     PhantomConfig pc;
-    pc.width = kSizes[s][0];
-    pc.height = kSizes[s][1];
+    pc.width = g_sizes[s][0];
+    pc.height = g_sizes[s][1];
     plain[s] = run(pc, PipelineConfig{}, frames);
     all_ok = all_ok && plain[s].ok;
     allocations += plain[s].allocations;
@@ -183,18 +216,18 @@ int main(int argc, char** argv) {
   print_table("1. default configuration (PipelineConfig{}: mask, temporal variance, 5x5 mean; no calibration)", plain, false);
 
   if (with_calibration) {
-    Figures calibrated[kSizeCount];
-    for (int s = 0; s < kSizeCount; ++s) {
+    Figures calibrated[kMaxSizes];
+    for (int s = 0; s < g_size_count; ++s) {
       SimCalibrationParams p;
-      p.camera.width = kSizes[s][0];
-      p.camera.height = kSizes[s][1];
+      p.camera.width = g_sizes[s][0];
+      p.camera.height = g_sizes[s][1];
       p.camera.raw_phase = true;
       p.camera.intensity_bias_mm = 30.0;
       p.frames_per_board = 3;
       std::string error;
       const auto cal = calibrate_on_phantom(p, error);
       if (!cal) {
-        std::fprintf(stderr, "calibration at %dx%d failed: %s\n", kSizes[s][0], kSizes[s][1], error.c_str());
+        std::fprintf(stderr, "calibration at %dx%d failed: %s\n", g_sizes[s][0], g_sizes[s][1], error.c_str());
         all_ok = false;
         continue;
       }
