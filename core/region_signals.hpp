@@ -80,7 +80,12 @@
 #include <vector>
 
 #include "core/body_geometry.hpp"
+#include "core/displacement_field.hpp"
+#include "core/pixel_model.hpp"
 #include "core/point_cloud.hpp"
+#include "core/region_displacement.hpp"
+#include "core/region_volume.hpp"
+#include "core/signal_smoother.hpp"
 
 namespace respgate {
 
@@ -117,28 +122,43 @@ class RegionSignalExtractor {
   [[nodiscard]] const SignalParams& params() const { return params_; }
 
  private:
-  struct PixelModel {
-    float ray_x = 0, ray_y = 0, ray_z = 0;  // unit ray (camera coordinates), from the first valid sample
-    float ref_mm = 0;                       // reference radial distance
-    float noise_var = 0;                    // of the displacement, mm^2
-    float resid_var = 0;                    // of the residual to the region's displacement, mm^2
-    float last_resid = 0;
-    std::uint32_t last_frame = 0;  // frame of the last update
-    std::uint16_t count = 0;       // updates of the reference (0: none yet)
-    std::uint16_t diff_count = 0;  // updates of noise_var
-    std::int8_t region = -1;       // the region whose displacement this pixel follows; -1: static
-    std::uint8_t in_estimate = 0;  // 1: its displacement counts (founders at once, others after learning)
-    std::uint8_t outlier_run = 0;  // frames in a row it was rejected
+  // The frame's constants: the couch frame, the regions, the thresholds.
+  struct FrameConstants {
+    Eigen::Matrix3f rot;     // camera to couch coordinates: rot (p - origin)
+    Eigen::Vector3f origin;
+    Eigen::Vector3f up_cam;  // the couch normal in camera coordinates
+    RegionBoxes layout;
+    float min_height_mm = 0.0f;
+    float edge_mm = 0.0f;
+    PixelLearning learning;
+  };
+  // The frame's per-region sums and estimates.
+  struct FrameSums {
+    // Heights of the region's points above the couch (their sum and sum of squares, shifted by
+    // the first point's height for conditioning): the fit residual and the plane's distance.
+    std::array<double, kMaxRegions> h_shift{}, h_sum{}, h_sum2{};
+    std::array<std::uint32_t, kMaxRegions> member_count{};
+    // The points' displacements: all, and those within an edge step of the last displacement.
+    std::array<DisplacementSums, kMaxRegions> all{}, near_last{};
+    std::array<double, kMaxRegions> s{};           // the regions' displacements, before smoothing
+    std::array<std::uint32_t, kMaxRegions> used{};  // the points they were made from
+    PixelRect near_rect;                             // holds the pixels near the regions
   };
 
-  // Adaptive causal smoothing of one signal (see "Smoothing" above).
-  struct Smoother {
-    double x = 0, s1 = 0, s2 = 0;       // output; the last two inputs
-    double d1_var = 0, d2_var = 0;      // of first and second differences of the input
-    std::uint32_t n = 0, n2 = 0, chain = 0;
-    double gain = 1.0;                  // of the last update
-    double update(double y, double k_min);
-  };
+  // The named parts of compute(), in their order.
+  void prepare(const PointCloud& cloud, const Eigen::Matrix3f& rot);
+  void scan_pixels(const PointCloud& cloud, const FrameConstants& k, bool full_scan, FrameSums& sums);
+  void take_point(const PointCloud& cloud, const FrameConstants& k, std::size_t i, FrameSums& sums);
+  void estimate_displacements(const PointCloud& cloud, const FrameConstants& k, bool first, FrameSums& sums);
+  void update_pixel_models(const PointCloud& cloud, const FrameConstants& k, bool first, bool field,
+                           const FrameSums& sums);
+  void place_model_vertices(const FrameConstants& k, bool field, const FrameSums& sums);
+  [[nodiscard]] VolumeSums accumulate_volumes(const PointCloud& cloud, const FrameConstants& k,
+                                              const PixelRect& near_rect) const;
+  void publish(const SessionGeometry& geometry, const FrameSums& sums, const VolumeSums& volume,
+               std::array<RegionSignal, kMaxRegions>& out);
+  double plane_distance_mm(const SessionGeometry& geometry, std::size_t r, const FrameSums& sums, double h_mean_mm,
+                           double displacement_mm);
 
   SignalParams params_;
   // Per pixel, this frame:
@@ -146,30 +166,20 @@ class RegionSignalExtractor {
   std::vector<std::int8_t> region_of_;         // region index or -1
   std::vector<float> delta_mm_;                // displacement along the couch normal
   std::vector<float> vertex_mm_;               // the mesh vertex's radial distance
-  std::vector<std::uint8_t> status_;           // which vertex: see region_signals.cpp
-  std::vector<float> w_, wd_, row_w_, row_wd_;  // the displacement field's weighted sums
-  std::vector<double> col_w_, col_wd_;          // per column
+  std::vector<std::uint8_t> status_;           // VertexStatus: which vertex
+  DisplacementField field_;                    // under the volume
+  int field_width_ = 0;
   std::vector<std::uint32_t> members_;         // pixels in at least one region
   std::vector<std::uint32_t> near_;            // pixels near the regions
+  // Per pixel, learned:
   std::vector<PixelModel> model_;
-  std::array<Smoother, kMaxRegions> smooth_displacement_{}, smooth_volume_{};
+  Eigen::Matrix3f model_rotation_ = Eigen::Matrix3f::Zero();  // the couch frame of the models' up shares
+  std::array<AdaptiveSmoother, kMaxRegions> smooth_displacement_{}, smooth_volume_{};
   std::array<double, kMaxRegions> reference_distance_mm_{};  // NaN until a plane fit gave it
   std::array<double, kMaxRegions> last_raw_mm_{};            // the last displacement, before smoothing
   std::uint32_t frame_ = 0;  // frames since the reference
-  int scan_v0_ = 0, scan_v1_ = -1, scan_u0_ = 0, scan_u1_ = -1;  // the image rectangle scanned (inclusive)
+  PixelRect scan_;           // the image rectangle scanned (empty: the whole image)
   bool have_reference_ = false;
 };
-
-// Volume (ml) between a triangle (couch coordinates, z = height) and the couch plane:
-// its area projected on the couch plane times its mean height (exposed for tests and tools).
-double triangle_volume_ml(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c);
-
-// The part of a triangle's prism inside a region's rectangle (exact clipping).
-struct ClippedTriangle {
-  double area_mm2 = 0.0;  // projected on the couch plane
-  double volume_ml = 0.0;
-};
-ClippedTriangle clip_triangle_to_box(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                                     const RegionBox& box);
 
 }  // namespace respgate
