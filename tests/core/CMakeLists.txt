@@ -1,8 +1,12 @@
 respgate_add_test(test_core SOURCES
   test_couch_detection.cpp
   test_couch_recheck.cpp
+  test_pixel_model.cpp
   test_ray_table.cpp
+  test_region_displacement.cpp
   test_region_signals.cpp
+  test_region_volume.cpp
+  test_signal_smoother.cpp
   LIBS respgate_drivers respgate_core)
 
 # The whole pipeline on simulated sessions of up to a minute or so: too slow for the sanitizer run.
