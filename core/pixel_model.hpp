@@ -12,6 +12,7 @@ namespace respgate {
 
 inline constexpr float kMinNoiseVar_mm2 = 0.01f;         // weights stop growing below 0.1 mm of noise
 inline constexpr std::uint16_t kMinVarianceSamples = 4;  // before that a pixel's variances are not used
+inline constexpr std::uint16_t kMaxModelCount = 60000;    // the counts stop here
 
 struct PixelModel {
   float ray_x = 0, ray_y = 0, ray_z = 0;  // unit ray (camera coordinates), from the first valid sample
@@ -57,7 +58,26 @@ void start_pixel_model(PixelModel& m, const Eigen::Vector3f& ray, float up, floa
 
 // An inlier sample (its residual to the region's displacement within outlier_limit2): the
 // reference moves by a share of the residual, the variances learn from its frame-to-frame change.
-void learn_inlier(PixelModel& m, float resid_mm, int region, const PixelLearning& l);
+// Inline: it runs for most near pixels of every frame.
+inline void learn_inlier(PixelModel& m, float resid_mm, int region, const PixelLearning& l) {
+  m.outlier_run = 0;
+  // The reference learns: a running mean of the sample's distance at zero displacement.
+  m.ref_mm -= std::max(1.0f / static_cast<float>(m.count + 1), l.beta_min) * resid_mm / m.up;
+  if (m.count < kMaxModelCount) ++m.count;
+  m.region = static_cast<std::int8_t>(region);
+  if (!m.in_estimate && m.count >= l.join_frames) m.in_estimate = 1;
+  if (m.last_frame + 1 == l.frame) {
+    const float diff = resid_mm - m.last_resid;
+    if (m.diff_count < kMaxModelCount) ++m.diff_count;
+    const float beta_v = std::max(1.0f / static_cast<float>(m.diff_count), l.beta_min);
+    m.noise_var += beta_v * (0.5f * diff * diff - m.noise_var);
+    const float r2 =
+        m.diff_count > kMinVarianceSamples ? std::min(resid_mm * resid_mm, l.k2 * m.resid_var) : resid_mm * resid_mm;
+    m.resid_var += beta_v * (r2 - m.resid_var);
+  }
+  m.last_resid = resid_mm;
+  m.last_frame = l.frame;
+}
 
 // A rejected sample; the 8th in a row makes the pixel learn its reference again from this
 // sample (it was flying when the reference was taken, or the surface there changed), out of

@@ -54,6 +54,44 @@ void RegionSignalExtractor::prepare(const PointCloud& cloud, const Eigen::Matrix
   model_rotation_ = rot;
 }
 
+void RegionSignalExtractor::take_point(const PointCloud& cloud, const FrameConstants& k, std::size_t i,
+                                       FrameSums& sums) {
+  // Membership by the pixel's reference point (its surface at zero displacement), not by its
+  // current, noisy point: which points a region averages must not depend on their noise (a
+  // point taken only when its noise pushed it in would bias the mean, and the reference
+  // learning would turn that bias into a drift).
+  const PixelModel& m = model_[i];
+  Eigen::Vector3f q = couch_points_[i];
+  float delta = 0.0f;
+  if (m.count > 0) {
+    const float step = m.ref_mm - cloud.distance_mm[i];  // along the ray, to the reference point
+    delta = step * m.up;
+    q += step * (k.rot * m.ray());
+  }
+  delta_mm_[i] = delta;
+  if (q.z() < k.min_height_mm) return;  // the couch
+  const bool estimates = m.count > 0 && m.in_estimate;
+  const float wt = estimates ? weight_of(m) : 0.0f;
+  for (std::size_t r = 0; r < k.layout.count; ++r) {
+    if (!(*k.layout.exact)[r].contains(q.x(), q.y())) continue;
+    if (region_of_[i] < 0) {
+      region_of_[i] = static_cast<std::int8_t>(r);
+      members_.push_back(static_cast<std::uint32_t>(i));
+    }
+    // Heights shifted by the region's first point's height, for conditioning.
+    if (sums.member_count[r] == 0) sums.h_shift[r] = couch_points_[i].z();
+    const double hz = couch_points_[i].z() - sums.h_shift[r];
+    sums.h_sum[r] += hz;
+    sums.h_sum2[r] += hz * hz;
+    ++sums.member_count[r];
+    if (estimates) {
+      sums.all[r].add(wt, delta);
+      if (std::abs(delta - static_cast<float>(last_raw_mm_[r])) <= k.edge_mm) sums.near_last[r].add(wt, delta);
+    }
+    if (k.layout.disjoint) break;
+  }
+}
+
 void RegionSignalExtractor::scan_pixels(const PointCloud& cloud, const FrameConstants& k, bool full_scan,
                                         FrameSums& sums) {
   const int w = cloud.width, h = cloud.height;
@@ -98,44 +136,6 @@ void RegionSignalExtractor::scan_pixels(const PointCloud& cloud, const FrameCons
   }
 }
 
-void RegionSignalExtractor::take_point(const PointCloud& cloud, const FrameConstants& k, std::size_t i,
-                                       FrameSums& sums) {
-  // Membership by the pixel's reference point (its surface at zero displacement), not by its
-  // current, noisy point: which points a region averages must not depend on their noise (a
-  // point taken only when its noise pushed it in would bias the mean, and the reference
-  // learning would turn that bias into a drift).
-  const PixelModel& m = model_[i];
-  Eigen::Vector3f q = couch_points_[i];
-  float delta = 0.0f;
-  if (m.count > 0) {
-    const float step = m.ref_mm - cloud.distance_mm[i];  // along the ray, to the reference point
-    delta = step * m.up;
-    q += step * (k.rot * m.ray());
-  }
-  delta_mm_[i] = delta;
-  if (q.z() < k.min_height_mm) return;  // the couch
-  const float wt = weight_of(m);
-  const bool estimates = m.count > 0 && m.in_estimate;
-  for (std::size_t r = 0; r < k.layout.count; ++r) {
-    if (!(*k.layout.exact)[r].contains(q.x(), q.y())) continue;
-    if (region_of_[i] < 0) {
-      region_of_[i] = static_cast<std::int8_t>(r);
-      members_.push_back(static_cast<std::uint32_t>(i));
-    }
-    // Heights shifted by the region's first point's height, for conditioning.
-    if (sums.member_count[r] == 0) sums.h_shift[r] = couch_points_[i].z();
-    const double hz = couch_points_[i].z() - sums.h_shift[r];
-    sums.h_sum[r] += hz;
-    sums.h_sum2[r] += hz * hz;
-    ++sums.member_count[r];
-    if (estimates) {
-      sums.all[r].add(wt, delta);
-      if (std::abs(delta - static_cast<float>(last_raw_mm_[r])) <= k.edge_mm) sums.near_last[r].add(wt, delta);
-    }
-    if (k.layout.disjoint) break;
-  }
-}
-
 void RegionSignalExtractor::estimate_displacements(const PointCloud& cloud, const FrameConstants& k, bool first,
                                                    FrameSums& sums) {
   const std::size_t regions = k.layout.count;
@@ -175,15 +175,21 @@ void RegionSignalExtractor::estimate_displacements(const PointCloud& cloud, cons
   }
 }
 
+std::array<float, kMaxRegions + 1> RegionSignalExtractor::followed_displacements_mm(const FrameSums& sums) {
+  // What a pixel of region r follows, at r + 1: the region's displacement (0 while unknown);
+  // at 0 the static pixels' (of no region): 0.
+  std::array<float, kMaxRegions + 1> follow{};
+  for (std::size_t r = 0; r < kMaxRegions; ++r)
+    follow[r + 1] = std::isfinite(sums.s[r]) ? static_cast<float>(sums.s[r]) : 0.0f;
+  return follow;
+}
+
 void RegionSignalExtractor::update_pixel_models(const PointCloud& cloud, const FrameConstants& k, bool first,
                                                 bool field, const FrameSums& sums) {
   // Near pixels: outliers, the weights of the displacement field under the volume, and the
   // per-pixel model learns from this frame.
   if (field) field_.clear(sums.near_rect);
-  const auto region_s = [&](int r) {
-    return r >= 0 && std::isfinite(sums.s[static_cast<std::size_t>(r)]) ? static_cast<float>(sums.s[static_cast<std::size_t>(r)])
-                                                                        : 0.0f;
-  };
+  const std::array<float, kMaxRegions + 1> follow_mm = followed_displacements_mm(sums);
   for (const std::uint32_t i : near_) {
     PixelModel& m = model_[i];
     if (m.count > 0) {
@@ -195,7 +201,7 @@ void RegionSignalExtractor::update_pixel_models(const PointCloud& cloud, const F
     if (!cloud.valid[i]) continue;
     const float d = cloud.distance_mm[i];
     const int r = region_of_[i];
-    const float sr = region_s(r);
+    const float sr = follow_mm[static_cast<std::size_t>(r + 1)];
     if (m.count == 0) {  // first seen: its reference from this sample; its vertex is measured
       const Eigen::Vector3f ray = cloud.points[i] / d;
       start_pixel_model(m, ray, -k.up_cam.dot(ray), d, sr, r, first, k.learning.frame);
@@ -219,6 +225,7 @@ void RegionSignalExtractor::update_pixel_models(const PointCloud& cloud, const F
 void RegionSignalExtractor::place_model_vertices(const FrameConstants& k, bool field, const FrameSums& sums) {
   // Model vertices: reference moved by the local displacement (the region's where the
   // neighbourhood has no weighted point).
+  const std::array<float, kMaxRegions + 1> follow_mm = followed_displacements_mm(sums);
   for (const std::uint32_t i : near_) {
     if (status_[i] != kModel) continue;
     const PixelModel& m = model_[i];
@@ -226,12 +233,7 @@ void RegionSignalExtractor::place_model_vertices(const FrameConstants& k, bool f
     // Rounding in the running sums can leave a tiny positive weight where all are zero.
     const float wsum = field ? field_.weight(i) : 0.0f;
     const bool local = field && wsum > 1e-3f * kMinNoiseVar_mm2;
-    float displacement = 0.0f;
-    if (local) {
-      displacement = field_.weighted_mm(i) / wsum;
-    } else if (m.region >= 0 && std::isfinite(sums.s[static_cast<std::size_t>(m.region)])) {
-      displacement = static_cast<float>(sums.s[static_cast<std::size_t>(m.region)]);
-    }
+    const float displacement = local ? field_.weighted_mm(i) / wsum : follow_mm[static_cast<std::size_t>(m.region + 1)];
     const float d = vertex_mm_[i] - displacement / m.up;
     vertex_mm_[i] = d;
     couch_points_[i] = k.rot * (ray * d - k.origin);
@@ -257,8 +259,7 @@ VolumeSums RegionSignalExtractor::accumulate_volumes(const PointCloud& cloud, co
   const int v_lo = std::max(scan_.row_min, near_rect.row_min - 1), v_hi = std::min(scan_.row_max - 1, near_rect.row_max);
   const int c_lo = std::max(scan_.col_min, near_rect.col_min - 1), c_hi = std::min(scan_.col_max - 1, near_rect.col_max);
   const auto width = static_cast<std::size_t>(cloud.width);
-  for (int v = v_lo; v <= v_hi; ++v)
-    for (int u = c_lo; u <= c_hi; ++u) add_quad(mesh, k.layout, cloud.index(u, v), width, sums);
+  add_quads(mesh, k.layout, v_lo, v_hi, c_lo, c_hi, width, sums);
   return sums;
 }
 

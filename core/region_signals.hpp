@@ -148,10 +148,12 @@ class RegionSignalExtractor {
   // The named parts of compute(), in their order.
   void prepare(const PointCloud& cloud, const Eigen::Matrix3f& rot);
   void scan_pixels(const PointCloud& cloud, const FrameConstants& k, bool full_scan, FrameSums& sums);
-  void take_point(const PointCloud& cloud, const FrameConstants& k, std::size_t i, FrameSums& sums);
+  // Inlined into the scan (called for most pixels of every frame).
+  [[gnu::always_inline]] inline void take_point(const PointCloud& cloud, const FrameConstants& k, std::size_t i, FrameSums& sums);
   void estimate_displacements(const PointCloud& cloud, const FrameConstants& k, bool first, FrameSums& sums);
   void update_pixel_models(const PointCloud& cloud, const FrameConstants& k, bool first, bool field,
                            const FrameSums& sums);
+  static std::array<float, kMaxRegions + 1> followed_displacements_mm(const FrameSums& sums);
   void place_model_vertices(const FrameConstants& k, bool field, const FrameSums& sums);
   [[nodiscard]] VolumeSums accumulate_volumes(const PointCloud& cloud, const FrameConstants& k,
                                               const PixelRect& near_rect) const;

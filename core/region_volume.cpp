@@ -164,7 +164,8 @@ void add_triangle(const MeshView& mesh, const RegionBoxes& layout, std::size_t i
   }
 }
 
-void add_quad(const MeshView& mesh, const RegionBoxes& layout, std::size_t i00, std::size_t width, VolumeSums& sums) {
+// Inline in add_quads: the per-quad call would cost as much as the common case itself.
+inline void add_quad_inline(const MeshView& mesh, const RegionBoxes& layout, std::size_t i00, std::size_t width, VolumeSums& sums) {
   const std::size_t i10 = i00 + 1, i01 = i00 + width, i11 = i01 + 1;
   // The common case first, for both triangles at once: four vertices, no edge, the quad's
   // couch-plane bounds inside one region box (disjoint layouts). Same sums as add_triangle.
@@ -201,6 +202,18 @@ void add_quad(const MeshView& mesh, const RegionBoxes& layout, std::size_t i00, 
   }
   add_triangle(mesh, layout, i00, i10, i01, sums);
   add_triangle(mesh, layout, i11, i01, i10, sums);
+}
+
+void add_quad(const MeshView& mesh, const RegionBoxes& layout, std::size_t i00, std::size_t width, VolumeSums& sums) {
+  add_quad_inline(mesh, layout, i00, width, sums);
+}
+
+void add_quads(const MeshView& mesh, const RegionBoxes& layout, int v0, int v1, int u0, int u1, std::size_t width,
+               VolumeSums& sums) {
+  for (int v = v0; v <= v1; ++v) {
+    const std::size_t row = static_cast<std::size_t>(v) * width;
+    for (int u = u0; u <= u1; ++u) add_quad_inline(mesh, layout, row + static_cast<std::size_t>(u), width, sums);
+  }
 }
 
 }  // namespace respgate

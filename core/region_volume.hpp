@@ -81,5 +81,8 @@ void add_triangle(const MeshView& mesh, const RegionBoxes& layout, std::size_t i
 // Adds the two triangles of the pixel quad with top-left pixel i00 (row stride width):
 // (00, 10, 01) and (11, 01, 10).
 void add_quad(const MeshView& mesh, const RegionBoxes& layout, std::size_t i00, std::size_t width, VolumeSums& sums);
+// Adds the quads with top-left pixel in rows v0..v1 and columns u0..u1 (inclusive).
+void add_quads(const MeshView& mesh, const RegionBoxes& layout, int v0, int v1, int u0, int u1, std::size_t width,
+               VolumeSums& sums);
 
 }  // namespace respgate
