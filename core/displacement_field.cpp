@@ -45,15 +45,33 @@ void DisplacementField::smooth_rows(const PixelRect& rect, int radius) {
       sw += w[u];
       swd += wd[u];
     }
-    for (int u = c0; u <= c1; ++u) {
-      const int in = u + radius, gone = u - radius - 1;
-      if (in <= c1) {
-        sw += w[in];
-        swd += wd[in];
+    // Two stretches without tests in the loop (the window's leading edge inside the row, its
+    // trailing edge not yet; both inside), then the rest with them.
+    const int lead_end = c1 - radius;        // last u whose pixel u + radius is in the row
+    const int trail_start = c0 + radius + 1;  // first u whose pixel u - radius - 1 is in the row
+    int u = c0;
+    for (; u <= std::min(lead_end, trail_start - 1); ++u) {
+      sw += w[u + radius];
+      swd += wd[u + radius];
+      out_w[u] = static_cast<float>(sw);
+      out_wd[u] = static_cast<float>(swd);
+    }
+    for (; u >= trail_start && u <= lead_end; ++u) {
+      sw += w[u + radius];
+      swd += wd[u + radius];
+      sw -= w[u - radius - 1];
+      swd -= wd[u - radius - 1];
+      out_w[u] = static_cast<float>(sw);
+      out_wd[u] = static_cast<float>(swd);
+    }
+    for (; u <= c1; ++u) {
+      if (u <= lead_end) {
+        sw += w[u + radius];
+        swd += wd[u + radius];
       }
-      if (gone >= c0) {
-        sw -= w[gone];
-        swd -= wd[gone];
+      if (u >= trail_start) {
+        sw -= w[u - radius - 1];
+        swd -= wd[u - radius - 1];
       }
       out_w[u] = static_cast<float>(sw);
       out_wd[u] = static_cast<float>(swd);

@@ -34,8 +34,8 @@ void RegionSignalExtractor::prepare(const PointCloud& cloud, const Eigen::Matrix
     field_.resize(cloud.width, cloud.height);
     field_width_ = cloud.width;
     model_.resize(n);
-    members_.reserve(n);
-    near_.reserve(n);
+    members_.resize(n);
+    near_.resize(n);
     have_reference_ = false;
   }
   if (!have_reference_) {
@@ -76,7 +76,7 @@ void RegionSignalExtractor::take_point(const PointCloud& cloud, const FrameConst
     if (!(*k.layout.exact)[r].contains(q.x(), q.y())) continue;
     if (region_of_[i] < 0) {
       region_of_[i] = static_cast<std::int8_t>(r);
-      members_.push_back(static_cast<std::uint32_t>(i));
+      members_.push(static_cast<std::uint32_t>(i));
     }
     // Heights shifted by the region's first point's height, for conditioning.
     if (sums.member_count[r] == 0) sums.h_shift[r] = couch_points_[i].z();
@@ -123,7 +123,7 @@ void RegionSignalExtractor::scan_pixels(const PointCloud& cloud, const FrameCons
         near = model_[i].count > 0;  // it had a model: it was near (its model point stands in)
       }
       if (!near) continue;
-      near_.push_back(static_cast<std::uint32_t>(i));
+      near_.push(static_cast<std::uint32_t>(i));
       if (first_u < 0) first_u = uu;
       last_u = uu;
       if (cloud.valid[i]) take_point(cloud, k, i, sums);

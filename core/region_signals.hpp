@@ -112,6 +112,21 @@ struct SignalParams {
   double smoothing_max_lag_frames = 1.5;
 };
 
+// Pixel indices of one frame, sized once per camera size: each pixel at most once, so a push
+// needs neither a capacity check nor an allocation.
+struct PixelList {
+  std::vector<std::uint32_t> index;
+  std::size_t size = 0;
+  void resize(std::size_t pixels) {
+    index.resize(pixels);
+    size = 0;
+  }
+  void clear() { size = 0; }
+  void push(std::uint32_t i) { index[size++] = i; }
+  [[nodiscard]] const std::uint32_t* begin() const { return index.data(); }
+  [[nodiscard]] const std::uint32_t* end() const { return index.data() + size; }
+};
+
 class RegionSignalExtractor {
  public:
   explicit RegionSignalExtractor(SignalParams params = {}) : params_(params) {}
@@ -171,8 +186,8 @@ class RegionSignalExtractor {
   std::vector<std::uint8_t> status_;           // VertexStatus: which vertex
   DisplacementField field_;                    // under the volume
   int field_width_ = 0;
-  std::vector<std::uint32_t> members_;         // pixels in at least one region
-  std::vector<std::uint32_t> near_;            // pixels near the regions
+  PixelList members_;                          // pixels in at least one region
+  PixelList near_;                             // pixels near the regions
   // Per pixel, learned:
   std::vector<PixelModel> model_;
   Eigen::Matrix3f model_rotation_ = Eigen::Matrix3f::Zero();  // the couch frame of the models' up shares
