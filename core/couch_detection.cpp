@@ -186,13 +186,110 @@ std::string CouchDetector::describe_candidates() const {
   return out;
 }
 
+bool CouchDetector::in_peak(std::size_t i, int peak) const {
+  const int nb = bins_per_axis_;
+  const int b = bin_[i];
+  return b >= 0 && std::abs(b % nb - peak % nb) <= 1 && std::abs(b / nb - peak / nb) <= 1;
+}
+
+CouchDetector::Component CouchDetector::fill_component(std::size_t seed, int label, int peak) {
+  const int w = grid_.width, h = grid_.height;
+  std::size_t qhead = 0, qtail = 0;
+  queue_[qtail++] = static_cast<std::uint32_t>(seed);
+  label_[seed] = label;
+  double weight = 0.0;
+  while (qhead < qtail) {
+    const std::size_t c = queue_[qhead++];
+    weight += grid_amplitude_[c];
+    const int u = static_cast<int>(c % static_cast<std::size_t>(w)), v = static_cast<int>(c / static_cast<std::size_t>(w));
+    const int nu[4] = {u - 1, u + 1, u, u};
+    const int nv[4] = {v, v, v - 1, v + 1};
+    for (int j = 0; j < 4; ++j) {
+      if (nu[j] < 0 || nu[j] >= w || nv[j] < 0 || nv[j] >= h) continue;
+      const std::size_t m = grid_.index(nu[j], nv[j]);
+      if (label_[m] >= 0 || !in_peak(m, peak)) continue;
+      label_[m] = label;
+      queue_[qtail++] = static_cast<std::uint32_t>(m);
+    }
+  }
+  return {label, weight, qtail};
+}
+
+std::size_t CouchDetector::heaviest_components(int peak, Components& best) {
+  // Connected components of the peak's pixels: parallel planes (couch, floor, a flat torso
+  // top) share a peak but not a component.
+  const std::size_t n = grid_.points.size();
+  std::fill(label_.begin(), label_.end(), -1);
+  std::size_t kept = 0;
+  int next_label = 0;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (label_[seed] >= 0 || !in_peak(seed, peak)) continue;
+    const Component c = fill_component(seed, next_label++, peak);
+    if (static_cast<double>(c.size) < params_.min_seed_share * static_cast<double>(n)) continue;
+    // Keep the heaviest components of this peak, heaviest first.
+    std::size_t pos = std::min(kept, kComponentsPerPeak);
+    while (pos > 0 && best[pos - 1].weight < c.weight) --pos;
+    if (pos < kComponentsPerPeak) {
+      for (std::size_t j = std::min(kept, kComponentsPerPeak - 1); j > pos; --j) best[j] = best[j - 1];
+      best[pos] = c;
+      kept = std::min(kept + 1, kComponentsPerPeak);
+    }
+  }
+  return kept;
+}
+
+void CouchDetector::add_candidate(const PointCloud& cloud, const Component& component, double min_support) {
+  // Least-squares plane through every raw point in the component's cells, then refined.
+  const int w = grid_.width, h = grid_.height;
+  PlaneAccumulator acc;
+  bool shifted = false;
+  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+    if (!cloud.valid[i]) continue;
+    const int u = static_cast<int>(i % static_cast<std::size_t>(cloud.width)) / stride_;
+    const int v = static_cast<int>(i / static_cast<std::size_t>(cloud.width)) / stride_;
+    if (u >= w || v >= h || label_[grid_.index(u, v)] != component.label) continue;
+    if (!shifted) {
+      acc.reset(cloud.points[i].cast<double>());
+      shifted = true;
+    }
+    acc.add(cloud.points[i]);
+  }
+  const std::optional<PlaneFit> fit = refine(cloud, acc, false);
+  if (!fit || static_cast<double>(fit->count) < min_support) return;
+  // Pieces of one plane (the strips of couch beside the patient, the floor left and right
+  // of the couch) refine to nearly the same plane: keep the one that more points support
+  // (a piece seen alone can settle slightly tilted), not the one that came first.
+  Candidate* slot = nullptr;
+  for (std::size_t j = 0; j < candidate_count_ && !slot; ++j)
+    if (std::abs(candidates_[j].fit.plane.offset - fit->plane.offset) < params_.inlier_mm &&
+        candidates_[j].fit.plane.normal.dot(fit->plane.normal) > 0.9994)  // 2 degrees
+      slot = &candidates_[j];
+  if (slot && slot->fit.count >= fit->count) return;
+  if (!slot) slot = &candidates_[candidate_count_++];
+  slot->fit = *fit;
+  slot->acc = acc;
+  slot->component_pixels = component.size * static_cast<std::size_t>(stride_ * stride_);
+  slot->far_above_share = share_far_above(cloud, fit->plane);
+}
+
+const CouchDetector::Candidate* CouchDetector::choose_couch() const {
+  // The floor has the couch and the patient a metre above it; a flat torso top or a box on the
+  // couch lies above the couch, so of the remaining planes the couch is the one farthest from
+  // the camera.
+  const Candidate* chosen = nullptr;
+  for (std::size_t k = 0; k < candidate_count_; ++k) {
+    const Candidate& c = candidates_[k];
+    if (c.far_above_share > params_.max_far_above_share || c.fit.rms_mm > params_.max_rms_mm) continue;
+    if (!chosen || c.fit.plane.offset > chosen->fit.plane.offset) chosen = &c;
+  }
+  return chosen;
+}
+
 std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, const Frame& frame) {
   decimate(cloud, frame);
   smooth();
   compute_bins();
-  const int w = grid_.width, h = grid_.height;
   const std::size_t n = grid_.points.size();
-  const int nb = bins_per_axis_;
   candidate_count_ = 0;
   label_.resize(n);
   queue_.resize(n);
@@ -201,97 +298,12 @@ std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, con
   std::array<int, kMaxPeaks> peaks{};
   const std::size_t peak_count = find_peaks(peaks);
   for (std::size_t p = 0; p < peak_count; ++p) {
-    const int peak_a = peaks[p] % nb, peak_b = peaks[p] / nb;
-    const auto in_peak = [&](std::size_t i) {
-      const int b = bin_[i];
-      return b >= 0 && std::abs(b % nb - peak_a) <= 1 && std::abs(b / nb - peak_b) <= 1;
-    };
-    // Connected components of the peak's pixels: parallel planes (couch, floor, a flat torso
-    // top) share a peak but not a component.
-    std::fill(label_.begin(), label_.end(), -1);
-    struct Component {
-      int label;
-      double weight;
-      std::size_t size;
-    };
-    std::array<Component, kComponentsPerPeak> best{};
-    std::size_t kept = 0;
-    int next_label = 0;
-    for (std::size_t seed = 0; seed < n; ++seed) {
-      if (label_[seed] >= 0 || !in_peak(seed)) continue;
-      std::size_t qhead = 0, qtail = 0;
-      queue_[qtail++] = static_cast<std::uint32_t>(seed);
-      label_[seed] = next_label;
-      double weight = 0.0;
-      while (qhead < qtail) {
-        const std::size_t c = queue_[qhead++];
-        weight += grid_amplitude_[c];
-        const int u = static_cast<int>(c % static_cast<std::size_t>(w)), v = static_cast<int>(c / static_cast<std::size_t>(w));
-        const int nu[4] = {u - 1, u + 1, u, u};
-        const int nv[4] = {v, v, v - 1, v + 1};
-        for (int j = 0; j < 4; ++j) {
-          if (nu[j] < 0 || nu[j] >= w || nv[j] < 0 || nv[j] >= h) continue;
-          const std::size_t m = grid_.index(nu[j], nv[j]);
-          if (label_[m] >= 0 || !in_peak(m)) continue;
-          label_[m] = next_label;
-          queue_[qtail++] = static_cast<std::uint32_t>(m);
-        }
-      }
-      if (static_cast<double>(qtail) >= params_.min_seed_share * static_cast<double>(n)) {
-        // Keep the heaviest components of this peak, heaviest first.
-        std::size_t pos = std::min(kept, kComponentsPerPeak);
-        while (pos > 0 && best[pos - 1].weight < weight) --pos;
-        if (pos < kComponentsPerPeak) {
-          for (std::size_t j = std::min(kept, kComponentsPerPeak - 1); j > pos; --j) best[j] = best[j - 1];
-          best[pos] = {next_label, weight, qtail};
-          kept = std::min(kept + 1, kComponentsPerPeak);
-        }
-      }
-      ++next_label;
-    }
-    for (std::size_t k = 0; k < kept && candidate_count_ < kMaxCandidates; ++k) {
-      // Least-squares plane through every raw point in the component's cells, then refined.
-      PlaneAccumulator acc;
-      bool shifted = false;
-      for (std::size_t i = 0; i < cloud.points.size(); ++i) {
-        if (!cloud.valid[i]) continue;
-        const int u = static_cast<int>(i % static_cast<std::size_t>(cloud.width)) / stride_;
-        const int v = static_cast<int>(i / static_cast<std::size_t>(cloud.width)) / stride_;
-        if (u >= w || v >= h || label_[grid_.index(u, v)] != best[k].label) continue;
-        if (!shifted) {
-          acc.reset(cloud.points[i].cast<double>());
-          shifted = true;
-        }
-        acc.add(cloud.points[i]);
-      }
-      const std::optional<PlaneFit> fit = refine(cloud, acc, false);
-      if (!fit || static_cast<double>(fit->count) < min_support) continue;
-      // Pieces of one plane (the strips of couch beside the patient, the floor left and right
-      // of the couch) refine to nearly the same plane: keep the one that more points support
-      // (a piece seen alone can settle slightly tilted), not the one that came first.
-      Candidate* slot = nullptr;
-      for (std::size_t j = 0; j < candidate_count_ && !slot; ++j)
-        if (std::abs(candidates_[j].fit.plane.offset - fit->plane.offset) < params_.inlier_mm &&
-            candidates_[j].fit.plane.normal.dot(fit->plane.normal) > 0.9994)  // 2 degrees
-          slot = &candidates_[j];
-      if (slot && slot->fit.count >= fit->count) continue;
-      if (!slot) slot = &candidates_[candidate_count_++];
-      slot->fit = *fit;
-      slot->acc = acc;
-      slot->component_pixels = best[k].size * static_cast<std::size_t>(stride_ * stride_);
-      slot->far_above_share = share_far_above(cloud, fit->plane);
-    }
+    Components best{};
+    const std::size_t kept = heaviest_components(peaks[p], best);
+    for (std::size_t k = 0; k < kept && candidate_count_ < kMaxCandidates; ++k) add_candidate(cloud, best[k], min_support);
   }
 
-  // The couch: the lowest flat plane with nothing large far above it. The floor has the couch
-  // and the patient a metre above it; a flat torso top or a box on the couch lies above the
-  // couch, so of the remaining planes the couch is the one farthest from the camera.
-  const Candidate* chosen = nullptr;
-  for (std::size_t k = 0; k < candidate_count_; ++k) {
-    const Candidate& c = candidates_[k];
-    if (c.far_above_share > params_.max_far_above_share || c.fit.rms_mm > params_.max_rms_mm) continue;
-    if (!chosen || c.fit.plane.offset > chosen->fit.plane.offset) chosen = &c;
-  }
+  const Candidate* chosen = choose_couch();
   if (!chosen) return std::nullopt;
   mask_.resize(cloud.points.size());
   const std::optional<PlaneFit> fit = refine(cloud, chosen->acc, true);

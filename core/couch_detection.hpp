@@ -76,10 +76,27 @@ class CouchDetector {
     double far_above_share = 0.0;
   };
 
+  // A connected component of one histogram peak's pixels (the decimated grid).
+  struct Component {
+    int label = -1;
+    double weight = 0.0;  // amplitude sum
+    std::size_t size = 0;  // grid pixels
+  };
+  using Components = std::array<Component, kComponentsPerPeak>;
+
   void decimate(const PointCloud& cloud, const Frame& frame);
   void smooth();
   void compute_bins();
   std::size_t find_peaks(std::array<int, kMaxPeaks>& peaks) const;
+  // The peak's heaviest components (heaviest first; their count), labelled in label_.
+  std::size_t heaviest_components(int peak, Components& best);
+  // Flood fill from seed over the peak's pixels: the component's amplitude and size.
+  Component fill_component(std::size_t seed, int label, int peak);
+  [[nodiscard]] bool in_peak(std::size_t i, int peak) const;
+  // The component's plane as a candidate, unless a better-supported piece of it is one.
+  void add_candidate(const PointCloud& cloud, const Component& component, double min_support);
+  // The lowest flat plane with nothing large far above it; nullptr if none.
+  [[nodiscard]] const Candidate* choose_couch() const;
   std::optional<PlaneFit> refine(const PointCloud& cloud, PlaneAccumulator acc, bool write_mask);
   [[nodiscard]] double share_far_above(const PointCloud& cloud, const Plane& plane) const;
 
