@@ -202,13 +202,8 @@ int BodySegmenter::head_side_along(const Eigen::Vector2d& mean, const Eigen::Vec
   return 0;
 }
 
-SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane& couch, SessionGeometry& out) {
-  // A provisional in-plane basis (e1, e2) so that heights and plane positions are cheap.
-  const Eigen::Vector3d up = couch.normal;  // towards the camera
-  Eigen::Vector3d e1 = up.unitOrthogonal();
-  Eigen::Vector3d e2 = up.cross(e1);
-  const Eigen::Vector3d on_plane = -couch.offset * up;  // foot of the camera on the plane
-
+void BodySegmenter::collect_patient_points(const PointCloud& cloud, const Plane& couch, const Eigen::Vector3d& e1,
+                                           const Eigen::Vector3d& e2, const Eigen::Vector3d& on_plane) {
   patient_.clear();
   pixels_.clear();
   for (int v = 0; v < cloud.height; ++v)
@@ -222,10 +217,11 @@ SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane
       patient_.emplace_back(d.dot(e1), d.dot(e2), height);
       pixels_.emplace_back(u, v);
     }
-  if (patient_.size() < params_.min_patient_points) return SegmentationResult::kNoPatient;
+}
 
+Eigen::Vector2d BodySegmenter::head_axis(Eigen::Vector2d& mean, SessionGeometry& out) {
   // Karhunen-Loeve transform of the in-plane positions: the first axis runs along the body.
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  mean = Eigen::Vector2d::Zero();
   for (const auto& p : patient_) mean += p.head<2>();
   mean /= static_cast<double>(patient_.size());
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
@@ -241,26 +237,59 @@ SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane
 
   // Sign the long axis towards the head: moving along +axis must move the pixel towards the
   // image direction of the head, configured or (kAuto) found from the body's shape.
-  bool sign_known = false;
   out.head_found_automatically = false;
   if (params_.head == HeadDirection::kAuto) {
     const int head_side = head_side_along(mean, axis);
     if (head_side != 0) {
-      if (head_side < 0) axis = -axis;
-      sign_known = true;
       out.head_found_automatically = true;
+      return head_side < 0 ? Eigen::Vector2d(-axis) : axis;
     }
   }
-  if (!sign_known) {
-    const Eigen::Vector2d head_dir =
-        head_image_direction(params_.head == HeadDirection::kAuto ? params_.head_fallback : params_.head);
-    double agreement = 0.0;
-    for (std::size_t i = 0; i < patient_.size(); ++i) {
-      const double along = (patient_[i].head<2>() - mean).dot(axis);
-      agreement += along * (pixels_[i].cast<double>() - pixel_mean).dot(head_dir);
-    }
-    if (agreement < 0.0) axis = -axis;
+  const Eigen::Vector2d head_dir =
+      head_image_direction(params_.head == HeadDirection::kAuto ? params_.head_fallback : params_.head);
+  double agreement = 0.0;
+  for (std::size_t i = 0; i < patient_.size(); ++i) {
+    const double along = (patient_[i].head<2>() - mean).dot(axis);
+    agreement += along * (pixels_[i].cast<double>() - pixel_mean).dot(head_dir);
   }
+  return agreement < 0.0 ? Eigen::Vector2d(-axis) : axis;
+}
+
+bool BodySegmenter::torso_extent(SessionGeometry& out) {
+  // Along rho0.
+  scratch_.clear();
+  for (const auto& p : patient_) scratch_.push_back(p.x());
+  const double r0_min = percentile(scratch_, 0.0), r0_max = percentile(scratch_, 1.0);
+  along_.resize(patient_.size());
+  for (std::size_t i = 0; i < patient_.size(); ++i) along_[i] = patient_[i].x();
+  const auto [torso_lo, torso_hi] = torso_run(r0_min, r0_max, along_);
+  // Across, of the torso's points.
+  scratch_.clear();
+  for (const auto& p : patient_)
+    if (p.x() >= torso_lo && p.x() < torso_hi) scratch_.push_back(p.y());
+  if (scratch_.size() < params_.min_patient_points) return false;
+  const double width_lo = percentile(scratch_, 0.01) - 20.0;  // margin: the flanks breathe too
+  const double width_hi = percentile(scratch_, 0.99) + 20.0;
+  out.torso_rho0_min_mm = torso_lo;
+  out.torso_rho0_max_mm = torso_hi;
+  out.torso_rho1_min_mm = width_lo;
+  out.torso_rho1_max_mm = width_hi;
+  out.torso_length_mm = torso_hi - torso_lo;
+  out.torso_width_mm = width_hi - width_lo;
+  return true;
+}
+
+SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane& couch, SessionGeometry& out) {
+  // A provisional in-plane basis (e1, e2) so that heights and plane positions are cheap.
+  const Eigen::Vector3d up = couch.normal;  // towards the camera
+  Eigen::Vector3d e1 = up.unitOrthogonal();
+  Eigen::Vector3d e2 = up.cross(e1);
+  const Eigen::Vector3d on_plane = -couch.offset * up;  // foot of the camera on the plane
+
+  collect_patient_points(cloud, couch, e1, e2, on_plane);
+  if (patient_.size() < params_.min_patient_points) return SegmentationResult::kNoPatient;
+  Eigen::Vector2d mean;
+  const Eigen::Vector2d axis = head_axis(mean, out);
 
   const Eigen::Vector3d rho0 = (axis.x() * e1 + axis.y() * e2).normalized();
   const Eigen::Vector3d rho1 = up.cross(rho0);
@@ -280,27 +309,7 @@ SegmentationResult BodySegmenter::establish(const PointCloud& cloud, const Plane
   }
   // rho1 = up x rho0 is (-a_y, a_x) in (e1, e2) because e2 = up x e1.
 
-  // Torso extent along rho0.
-  scratch_.clear();
-  for (const auto& p : patient_) scratch_.push_back(p.x());
-  const double r0_min = percentile(scratch_, 0.0), r0_max = percentile(scratch_, 1.0);
-  along_.resize(patient_.size());
-  for (std::size_t i = 0; i < patient_.size(); ++i) along_[i] = patient_[i].x();
-  const auto [torso_lo, torso_hi] = torso_run(r0_min, r0_max, along_);
-
-  scratch_.clear();
-  for (const auto& p : patient_)
-    if (p.x() >= torso_lo && p.x() < torso_hi) scratch_.push_back(p.y());
-  if (scratch_.size() < params_.min_patient_points) return SegmentationResult::kNoPatient;
-  const double width_lo = percentile(scratch_, 0.01) - 20.0;  // margin: the flanks breathe too
-  const double width_hi = percentile(scratch_, 0.99) + 20.0;
-
-  out.torso_rho0_min_mm = torso_lo;
-  out.torso_rho0_max_mm = torso_hi;
-  out.torso_rho1_min_mm = width_lo;
-  out.torso_rho1_max_mm = width_hi;
-  out.torso_length_mm = torso_hi - torso_lo;
-  out.torso_width_mm = width_hi - width_lo;
+  if (!torso_extent(out)) return SegmentationResult::kNoPatient;
   lay_out_regions(params_.layout, out);
   if (out.region_count == 0) return SegmentationResult::kNoPatient;
   return SegmentationResult::kOk;

@@ -133,6 +133,16 @@ class BodySegmenter {
   std::pair<double, double> torso_run(double r0_min, double r0_max, const std::vector<double>& along);
   // +1: the head is towards +axis, -1: towards -axis, 0: the shape cannot tell.
   int head_side_along(const Eigen::Vector2d& mean, const Eigen::Vector2d& axis);
+  // The points between min_height_mm and max_height_mm above the couch, in patient_ (in-plane
+  // basis e1, e2 from on_plane; height) and pixels_.
+  void collect_patient_points(const PointCloud& cloud, const Plane& couch, const Eigen::Vector3d& e1,
+                              const Eigen::Vector3d& e2, const Eigen::Vector3d& on_plane);
+  // The body's long axis in (e1, e2) (Karhunen-Loeve transform of the in-plane positions),
+  // signed towards the head; mean: the points' in-plane mean.
+  Eigen::Vector2d head_axis(Eigen::Vector2d& mean, SessionGeometry& out);
+  // The torso box along and across the body axis (patient_ in body coordinates); false when
+  // too few points lie in it.
+  bool torso_extent(SessionGeometry& out);
 };
 
 }  // namespace respgate
