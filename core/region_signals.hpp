@@ -74,6 +74,23 @@
 // small either way. A step beyond 4 sigma of the filter's expectation (cough, patient or couch
 // motion) passes at once. L = 0: no smoothing.
 //
+// The parts, in the order compute() runs them (each with its unit test in tests/core/):
+//  1. scan (scan_pixels): couch coordinates of the scanned pixels, the pixels near the regions,
+//     membership by reference point, each point's displacement against its reference, and the
+//     regions' sums;
+//  2. displacement (estimate_displacements, core/region_displacement.hpp): first estimate,
+//     outliers, refined estimate;
+//  3. per-pixel model (update_pixel_models, core/pixel_model.hpp): outliers, relearning, the
+//     reference's and variances' update, the weights of the displacement field;
+//  4. volume (core/displacement_field.hpp, place_model_vertices, core/region_volume.hpp): the
+//     field's window sums, the model vertices, the triangles with exact clipping;
+//  5. smoothing (publish, core/signal_smoother.hpp): the adaptive smoother, coverage, residual,
+//     the plane's distance.
+// Cost: about 1 ms per frame at 200x200 and 9-10 ms at 640x480 on one core of the 2-core VM
+// (README, "Processing time per stage"); it grows with the pixels near the regions, so with
+// the camera's resolution. The per-pixel work is kept in the order of operations of the first
+// version (sums in the same order, the same float expressions): a change of speed must leave
+// the replay CSVs byte-identical (tests/bench/check_replay_identical.sh).
 // All buffers are sized on the first frame of a camera size; compute() then allocates nothing.
 #include <array>
 #include <cstdint>

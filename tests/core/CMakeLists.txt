@@ -17,7 +17,7 @@ respgate_add_test(test_pipeline SOURCES
 
 respgate_add_test(test_filters SOURCES test_filters.cpp LIBS respgate_drivers respgate_core)
 
-# ToF decode, raw-sample phantom, distance calibration (issue 3).
+# ToF decode, raw-sample phantom, distance calibration.
 respgate_add_test(test_tof SOURCES test_tof.cpp LIBS respgate_drivers respgate_core)
 
 # Separate so that .ci/run can build and run it under ThreadSanitizer alone.
@@ -25,7 +25,7 @@ respgate_add_test(test_spsc_ring SOURCES test_spsc_ring.cpp LIBS respgate_core T
 
 respgate_add_test(test_beam_permit SOURCES test_beam_permit.cpp LIBS respgate_core)
 
-# Regions, exact clipping, per-region quality, breathing type, region configuration (issue 3).
+# Regions, exact clipping, per-region quality, breathing type, region configuration.
 respgate_add_test(test_regions SOURCES test_regions.cpp LIBS respgate_drivers respgate_core respgated_lib)
 
 respgate_add_test(test_breathing_cycles SOURCES test_breathing_cycles.cpp LIBS respgate_core)
