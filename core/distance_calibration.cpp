@@ -444,12 +444,7 @@ void CalibrationBuilder::end_board() {
   open_ = false;
 }
 
-std::optional<DistanceCalibration> CalibrationBuilder::build(std::string& error) const {
-  if (boards_.empty() || open_) {
-    error = boards_.empty() ? "no board captured" : "a board is still open";
-    return std::nullopt;
-  }
-  // Distance layers: the distinct board distances (within 1 mm), ascending.
+std::vector<double> CalibrationBuilder::layer_distances(std::string& error) const {
   std::vector<double> layer_d;
   for (const Board& b : boards_)
     if (std::none_of(layer_d.begin(), layer_d.end(), [&](double d) { return std::abs(d - b.distance_mm) <= 1.0; }))
@@ -457,70 +452,71 @@ std::optional<DistanceCalibration> CalibrationBuilder::build(std::string& error)
   std::sort(layer_d.begin(), layer_d.end());
   if (layer_d.size() > 8) {
     error = "more than 8 board distances";
-    return std::nullopt;
+    return {};
   }
+  return layer_d;
+}
+
+bool CalibrationBuilder::fill_block_layer(DistanceCalibration& cal, int bx, int by, int layer,
+                                          const std::vector<double>& layer_d, std::string& error) const {
   const int w = rays_.width(), h = rays_.height(), bs = params_.block_size, levels = params_.levels;
   const int layers = static_cast<int>(layer_d.size());
-  DistanceCalibration cal(w, h, bs, levels, layers);
+  const int block = by * cal.blocks_x() + bx;
   const auto layer_of = [&](const Board& b) {
     for (int l = 0; l < layers; ++l)
       if (std::abs(layer_d[static_cast<std::size_t>(l)] - b.distance_mm) <= 1.0) return l;
     return 0;
   };
-
   struct Acc {
     double amp = 0, err = 0;
     int count = 0;
   };
-  for (int by = 0; by < cal.blocks_y(); ++by) {
-    for (int bx = 0; bx < cal.blocks_x(); ++bx) {
-      const int block = by * cal.blocks_x() + bx;
-      for (int l = 0; l < layers; ++l) {
-        std::vector<Acc> acc(static_cast<std::size_t>(levels));
-        double sum_true = 0.0;
-        int n_true = 0;
-        for (const Board& b : boards_) {
-          if (layer_of(b) != l) continue;
-          for (int v = by * bs; v < std::min(h, (by + 1) * bs); ++v)
-            for (int u = bx * bs; u < std::min(w, (bx + 1) * bs); ++u) {
-              const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-              if (!std::isfinite(b.error_mm[i])) continue;
-              Acc& a = acc[static_cast<std::size_t>(b.level[i])];
-              a.amp += b.amplitude[i];
-              a.err += b.error_mm[i];
-              ++a.count;
-              sum_true += b.true_mm[i];
-              ++n_true;
-            }
-        }
-        std::vector<std::pair<float, float>> knots;
-        for (int k = 0; k < levels; ++k) {
-          const Acc& a = acc[static_cast<std::size_t>(k)];
-          if (a.count < params_.min_pixels_per_knot) {
-            error = "block (" + std::to_string(bx) + ", " + std::to_string(by) + ") at " +
-                    std::to_string(static_cast<int>(std::lround(layer_d[static_cast<std::size_t>(l)]))) + " mm: grey level " +
-                    std::to_string(k) + " has " + std::to_string(a.count) + " usable pixels (need " +
-                    std::to_string(params_.min_pixels_per_knot) + ")";
-            return std::nullopt;
-          }
-          knots.emplace_back(static_cast<float>(a.amp / a.count), static_cast<float>(a.err / a.count));
-        }
-        std::sort(knots.begin(), knots.end());
-        for (int k = 0; k < levels; ++k) {
-          const auto& [amp, kappa] = knots[static_cast<std::size_t>(k)];
-          if (k > 0 && !(amp > knots[static_cast<std::size_t>(k - 1)].first)) {
-            error = "block (" + std::to_string(bx) + ", " + std::to_string(by) + "): two grey levels have the same amplitude";
-            return std::nullopt;
-          }
-          cal.knot_amplitude(block, l)[k] = amp;
-          cal.knot_kappa_mm(block, l)[k] = kappa;
-        }
-        cal.layer_distance_mm(block, l) = static_cast<float>(sum_true / n_true);
+  std::vector<Acc> acc(static_cast<std::size_t>(levels));
+  double sum_true = 0.0;
+  int n_true = 0;
+  for (const Board& b : boards_) {
+    if (layer_of(b) != layer) continue;
+    for (int v = by * bs; v < std::min(h, (by + 1) * bs); ++v)
+      for (int u = bx * bs; u < std::min(w, (bx + 1) * bs); ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        if (!std::isfinite(b.error_mm[i])) continue;
+        Acc& a = acc[static_cast<std::size_t>(b.level[i])];
+        a.amp += b.amplitude[i];
+        a.err += b.error_mm[i];
+        ++a.count;
+        sum_true += b.true_mm[i];
+        ++n_true;
       }
-    }
   }
-  // The per-pixel offset: what the block table leaves, averaged over every board the pixel
-  // saw, weighted by amplitude^2 (the inverse of the noise variance, which falls as 1/a).
+  std::vector<std::pair<float, float>> knots;
+  for (int k = 0; k < levels; ++k) {
+    const Acc& a = acc[static_cast<std::size_t>(k)];
+    if (a.count < params_.min_pixels_per_knot) {
+      error = "block (" + std::to_string(bx) + ", " + std::to_string(by) + ") at " +
+              std::to_string(static_cast<int>(std::lround(layer_d[static_cast<std::size_t>(layer)]))) + " mm: grey level " +
+              std::to_string(k) + " has " + std::to_string(a.count) + " usable pixels (need " +
+              std::to_string(params_.min_pixels_per_knot) + ")";
+      return false;
+    }
+    knots.emplace_back(static_cast<float>(a.amp / a.count), static_cast<float>(a.err / a.count));
+  }
+  std::sort(knots.begin(), knots.end());
+  for (int k = 0; k < levels; ++k) {
+    const auto& [amp, kappa] = knots[static_cast<std::size_t>(k)];
+    if (k > 0 && !(amp > knots[static_cast<std::size_t>(k - 1)].first)) {
+      error = "block (" + std::to_string(bx) + ", " + std::to_string(by) + "): two grey levels have the same amplitude";
+      return false;
+    }
+    cal.knot_amplitude(block, layer)[k] = amp;
+    cal.knot_kappa_mm(block, layer)[k] = kappa;
+  }
+  cal.layer_distance_mm(block, layer) = static_cast<float>(sum_true / n_true);
+  return true;
+}
+
+void CalibrationBuilder::fill_pixel_offsets(DistanceCalibration& cal) const {
+  // Weighted by amplitude^2: the inverse of the noise variance, which falls as 1/a.
+  const int w = rays_.width(), h = rays_.height(), bs = params_.block_size;
   std::vector<double> sum_w(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0), sum_wr(sum_w.size(), 0.0);
   for (const Board& b : boards_)
     for (int v = 0; v < h; ++v)
@@ -536,6 +532,22 @@ std::optional<DistanceCalibration> CalibrationBuilder::build(std::string& error)
       }
   for (std::size_t i = 0; i < sum_w.size(); ++i)
     cal.pixel_offset_mm()[i] = sum_w[i] > 0.0 ? static_cast<float>(sum_wr[i] / sum_w[i]) : 0.0f;
+}
+
+std::optional<DistanceCalibration> CalibrationBuilder::build(std::string& error) const {
+  if (boards_.empty() || open_) {
+    error = boards_.empty() ? "no board captured" : "a board is still open";
+    return std::nullopt;
+  }
+  const std::vector<double> layer_d = layer_distances(error);
+  if (layer_d.empty()) return std::nullopt;
+  const int layers = static_cast<int>(layer_d.size());
+  DistanceCalibration cal(rays_.width(), rays_.height(), params_.block_size, params_.levels, layers);
+  for (int by = 0; by < cal.blocks_y(); ++by)
+    for (int bx = 0; bx < cal.blocks_x(); ++bx)
+      for (int l = 0; l < layers; ++l)
+        if (!fill_block_layer(cal, bx, by, l, layer_d, error)) return std::nullopt;
+  fill_pixel_offsets(cal);
   if (std::string why = cal.check(); !why.empty()) {
     error = "built table is invalid: " + why;
     return std::nullopt;

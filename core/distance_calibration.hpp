@@ -200,6 +200,15 @@ class CalibrationBuilder {
     std::vector<float> amplitude;  // mean amplitude
     std::vector<float> true_mm;    // true radial distance
   };
+  // The distinct board distances (within 1 mm), ascending; empty (and error) if more than 8.
+  [[nodiscard]] std::vector<double> layer_distances(std::string& error) const;
+  // One block's knots (mean amplitude, mean error per grey level) at one distance layer, and
+  // the layer's mean true distance; false (and error) without enough pixels or with two grey
+  // levels of the same amplitude.
+  bool fill_block_layer(DistanceCalibration& cal, int bx, int by, int layer, const std::vector<double>& layer_d,
+                        std::string& error) const;
+  // The per-pixel offset: what the block table leaves, amplitude^2-weighted over the boards.
+  void fill_pixel_offsets(DistanceCalibration& cal) const;
   CalibrationBuildParams params_;
   RayTable rays_;
   std::vector<Board> boards_;
