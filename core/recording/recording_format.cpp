@@ -106,39 +106,59 @@ bool get_int(const Json& object, const char* key, const char* path, std::int64_t
   return true;
 }
 
-bool parse_header(const Json& root, const ReaderLimits& limits, SessionHeader& h, std::string& error) {
-  if (!root.is_object()) {
-    error = "session header is not a JSON object";
+bool parse_format_version(const Json& root, SessionHeader& h, std::string& error) {
+  const Json* version = find_key(root, "format_version");
+  if (version == nullptr) {
+    error = "format_version is missing";
     return false;
   }
-  {
-    const Json* version = find_key(root, "format_version");
-    if (version == nullptr) {
-      error = "format_version is missing";
-      return false;
-    }
-    if (!version->is_number_integer() || version->get<std::int64_t>() != kFormatVersion) {
-      error = "format_version " + json_excerpt(*version) + " is not supported (this reader reads version " +
-              std::to_string(kFormatVersion) + ")";
-      return false;
-    }
-    h.format_version = kFormatVersion;
+  if (!version->is_number_integer() || version->get<std::int64_t>() != kFormatVersion) {
+    error = "format_version " + json_excerpt(*version) + " is not supported (this reader reads version " +
+            std::to_string(kFormatVersion) + ")";
+    return false;
   }
-  if (!get_string(root, "created_utc", "created_utc", false, h.created_utc, error)) return false;
-  if (!get_string(root, "room_id", "room_id", false, h.room_id, error)) return false;
-  if (const Json* source = find_key(root, "source"); source != nullptr) {
-    if (!source->is_object()) {
-      error = "source must be an object";
-      return false;
-    }
-    if (!get_string(*source, "kind", "source.kind", false, h.source.kind, error) ||
-        !get_string(*source, "model", "source.model", false, h.source.model, error) ||
-        !get_string(*source, "serial", "source.serial", false, h.source.serial, error) ||
-        !get_string(*source, "notes", "source.notes", false, h.source.notes, error)) {
-      return false;
-    }
-  }
+  h.format_version = kFormatVersion;
+  return true;
+}
 
+bool parse_source(const Json& root, SessionHeader& h, std::string& error) {
+  const Json* source = find_key(root, "source");
+  if (source == nullptr) return true;
+  if (!source->is_object()) {
+    error = "source must be an object";
+    return false;
+  }
+  return get_string(*source, "kind", "source.kind", false, h.source.kind, error) &&
+         get_string(*source, "model", "source.model", false, h.source.model, error) &&
+         get_string(*source, "serial", "source.serial", false, h.source.serial, error) &&
+         get_string(*source, "notes", "source.notes", false, h.source.notes, error);
+}
+
+// camera's depth unit and kind, and the modulation frequency of raw-phase sessions.
+bool parse_depth(const Json& camera, SessionHeader& h, std::string& error) {
+  double unit = 0.0;
+  if (!get_double(camera, "depth_unit_mm", "camera.depth_unit_mm", true, true, unit, error)) return false;
+  if (unit > static_cast<double>(FLT_MAX) || !(static_cast<float>(unit) > 0.0f)) {
+    error = "camera.depth_unit_mm = " + number_text(unit) + " is out of the range of a float";
+    return false;
+  }
+  h.depth_unit_mm = static_cast<float>(unit);
+  if (!get_string(camera, "depth_kind", "camera.depth_kind", true, h.depth_kind, error)) return false;
+  if (h.depth_kind != "radial" && h.depth_kind != "z") {
+    error = "camera.depth_kind \"" + h.depth_kind.substr(0, 40) + "\" is not \"radial\" or \"z\"";
+    return false;
+  }
+  h.modulation_hz.reset();
+  if (const Json* modulation = find_key(camera, "modulation_hz"); modulation != nullptr && !modulation->is_null()) {
+    double hz = 0.0;
+    if (!get_double(camera, "modulation_hz", "camera.modulation_hz", true, true, hz, error)) return false;
+    h.modulation_hz = hz;
+  }
+  return true;
+}
+
+// camera: size (within the reader's limits), intrinsics, depth unit and kind, modulation.
+bool parse_camera(const Json& root, const ReaderLimits& limits, SessionHeader& h, std::string& error) {
   const Json* camera = find_key(root, "camera");
   if (camera == nullptr || !camera->is_object()) {
     error = camera == nullptr ? "camera is missing" : "camera must be an object";
@@ -167,48 +187,44 @@ bool parse_header(const Json& root, const ReaderLimits& limits, SessionHeader& h
       !get_double(*camera, "p2", "camera.p2", true, false, c.p2, error)) {
     return false;
   }
-  double unit = 0.0;
-  if (!get_double(*camera, "depth_unit_mm", "camera.depth_unit_mm", true, true, unit, error)) return false;
-  if (unit > static_cast<double>(FLT_MAX) || !(static_cast<float>(unit) > 0.0f)) {
-    error = "camera.depth_unit_mm = " + number_text(unit) + " is out of the range of a float";
-    return false;
-  }
-  h.depth_unit_mm = static_cast<float>(unit);
-  if (!get_string(*camera, "depth_kind", "camera.depth_kind", true, h.depth_kind, error)) return false;
-  if (h.depth_kind != "radial" && h.depth_kind != "z") {
-    error = "camera.depth_kind \"" + h.depth_kind.substr(0, 40) + "\" is not \"radial\" or \"z\"";
-    return false;
-  }
-  h.modulation_hz.reset();
-  if (const Json* modulation = find_key(*camera, "modulation_hz"); modulation != nullptr && !modulation->is_null()) {
-    double hz = 0.0;
-    if (!get_double(*camera, "modulation_hz", "camera.modulation_hz", true, true, hz, error)) return false;
-    h.modulation_hz = hz;
-  }
+  return parse_depth(*camera, h, error);
+}
 
-  if (!get_double(root, "frame_rate_hz", "frame_rate_hz", true, true, h.frame_rate_hz, error)) return false;
-
+bool parse_truth_channels(const Json& root, const ReaderLimits& limits, SessionHeader& h, std::string& error) {
   h.truth_channels.clear();
-  if (const Json* channels = find_key(root, "truth_channels"); channels != nullptr) {
-    if (!channels->is_array()) {
-      error = "truth_channels must be an array of strings";
+  const Json* channels = find_key(root, "truth_channels");
+  if (channels == nullptr) return true;
+  if (!channels->is_array()) {
+    error = "truth_channels must be an array of strings";
+    return false;
+  }
+  if (channels->size() > limits.max_truth_values) {
+    error = "truth_channels has " + std::to_string(channels->size()) + " names, over the limit of " +
+            std::to_string(limits.max_truth_values);
+    return false;
+  }
+  for (std::size_t i = 0; i < channels->size(); ++i) {
+    const Json& name = (*channels)[i];
+    if (!name.is_string()) {
+      error = "truth_channels[" + std::to_string(i) + "] must be a string";
       return false;
     }
-    if (channels->size() > limits.max_truth_values) {
-      error = "truth_channels has " + std::to_string(channels->size()) + " names, over the limit of " +
-              std::to_string(limits.max_truth_values);
-      return false;
-    }
-    for (std::size_t i = 0; i < channels->size(); ++i) {
-      const Json& name = (*channels)[i];
-      if (!name.is_string()) {
-        error = "truth_channels[" + std::to_string(i) + "] must be a string";
-        return false;
-      }
-      h.truth_channels.push_back(name.get<std::string>());
-    }
+    h.truth_channels.push_back(name.get<std::string>());
   }
   return true;
+}
+
+bool parse_header(const Json& root, const ReaderLimits& limits, SessionHeader& h, std::string& error) {
+  if (!root.is_object()) {
+    error = "session header is not a JSON object";
+    return false;
+  }
+  return parse_format_version(root, h, error) &&
+         get_string(root, "created_utc", "created_utc", false, h.created_utc, error) &&
+         get_string(root, "room_id", "room_id", false, h.room_id, error) && parse_source(root, h, error) &&
+         parse_camera(root, limits, h, error) &&
+         get_double(root, "frame_rate_hz", "frame_rate_hz", true, true, h.frame_rate_hz, error) &&
+         parse_truth_channels(root, limits, h, error);
 }
 
 }  // namespace
