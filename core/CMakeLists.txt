@@ -61,9 +61,14 @@ respgate_stage(scene
   DEPENDS geometry camera)
 # Per-region breathing signals and their analysis.
 respgate_stage(signals
-  SOURCES region_signals.cpp breathing_analysis.cpp
-  HEADERS region_signals.hpp breathing_analysis.hpp
+  SOURCES region_signals.cpp pixel_model.cpp region_displacement.cpp displacement_field.cpp region_volume.cpp
+          signal_smoother.cpp breathing_analysis.cpp
+  HEADERS region_signals.hpp pixel_model.hpp region_displacement.hpp displacement_field.hpp region_volume.hpp
+          signal_smoother.hpp breathing_analysis.hpp
   DEPENDS scene geometry camera)
+# The per-frame hot loops: -O3 vectorises them; without -ffast-math the results are the same.
+set_source_files_properties(signals/region_signals.cpp signals/region_volume.cpp signals/displacement_field.cpp
+                            signals/pixel_model.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 # Gating: cycles, periodicity, prediction, the gate, hold reasons, window limits, the LINAC's
 # beam permit, qualification and stalls.
 respgate_stage(gating
