@@ -76,8 +76,12 @@ QosPtr sample() {
 // sample limit is exactly depth x instances, so it is never what rejects a sample: a rejected
 // reliable sample makes Cyclone retry its delivery, holding up every other command behind it.
 constexpr dds_duration_t kCommandMaxBlocking_ns = DDS_MSECS(100);
-constexpr int32_t kCommandDepth = 16;
-constexpr int32_t kCommandMaxIssuers = 1024;
+// A reader that rejects a sample stalls Cyclone's delivery of user data to every reader of the
+// daemon (the Disarm topic's too) while the sample is retried: the issuer limit is set high
+// enough that only tens of thousands of live issuers reach it (4 x 65536 samples of about
+// 300 bytes: some 80 MB at most), and an operator needs 4 waiting commands at most.
+constexpr int32_t kCommandDepth = 4;
+constexpr int32_t kCommandMaxIssuers = 65536;
 constexpr int32_t kCommandAckDepth = 16;
 
 QosPtr command(bool reader) {
@@ -88,6 +92,19 @@ QosPtr command(bool reader) {
   dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
   // Per writer, samples in the order written (the default, stated).
   dds_qset_destination_order(q.get(), DDS_DESTINATIONORDER_BY_RECEPTION_TIMESTAMP);
+  return q;
+}
+
+// Disarms: one instance (a keyless topic), keep-last. A reader never rejects a sample (the
+// newest push out the oldest), so a writer is never held up and nothing waits behind a flood;
+// the daemon takes them as they come, and any one of them disarms.
+constexpr int32_t kDisarmDepth = 64;
+
+QosPtr disarm() {
+  QosPtr q = make_qos();
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kCommandMaxBlocking_ns);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kDisarmDepth);
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
   return q;
 }
 
@@ -117,6 +134,8 @@ QosPtr status_reader() { return status(); }
 
 QosPtr command_writer() { return command(false); }
 QosPtr command_reader() { return command(true); }
+QosPtr disarm_writer() { return disarm(); }
+QosPtr disarm_reader() { return disarm(); }
 QosPtr command_ack_writer() { return command_ack(); }
 QosPtr command_ack_reader() { return command_ack(); }
 

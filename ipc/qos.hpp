@@ -43,14 +43,18 @@ QosPtr sample_reader();
 QosPtr status_writer();
 QosPtr status_reader();
 
-// Command: reliable, keep-last 16 per (room, issuer) instance, volatile. The reader holds at
-// most 1024 issuers' instances and 16 x 1024 samples (bounded memory under any flood; a burst
-// of one issuer beyond 16 before the daemon takes them overwrites that issuer's oldest). Each
+// Command: reliable, keep-last 4 per (room, issuer) instance, volatile. The reader holds at
+// most 65536 issuers' instances and 4 x 65536 samples (bounded memory under any flood; a burst
+// of one issuer beyond 4 before the daemon takes them overwrites that issuer's oldest). Each
 // issuer's commands arrive in the order it wrote them. The writer blocks at most 100 ms.
 // Volatile: a command written before the daemon's reader matched is not delivered (the
 // sender waits for the match first, see respgatectl).
 QosPtr command_writer();
 QosPtr command_reader();
+// Disarms (their own keyless topic): reliable, keep-last 64, volatile; a reader never rejects
+// a sample, so a flood of commands or disarms holds no disarm up.
+QosPtr disarm_writer();
+QosPtr disarm_reader();
 // CommandAck: reliable, keep-last 16 per (room, issuer) instance, volatile: an issuer's burst
 // of acks is not overwritten before it takes them.
 QosPtr command_ack_writer();

@@ -36,19 +36,20 @@ class Reader {
   // sample and calls fn(const T&, const dds_sample_info_t&) for each one with valid data.
   // The samples are loans of the reader: fn must copy what it keeps. Returns the number of
   // valid samples passed to fn. If fn throws, the loan is returned and the exception passes.
+  // max_samples bounds one call (a caller that serves something else between calls).
   template <class F>
-  std::size_t take_each(std::chrono::nanoseconds timeout, F&& fn) {
+  std::size_t take_each(std::chrono::nanoseconds timeout, F&& fn, std::size_t max_samples = SIZE_MAX) {
     if (timeout.count() > 0) {
       check(dds_waitset_wait(waitset_.get(), nullptr, 0,
                              static_cast<dds_duration_t>(timeout.count())),
             "dds_waitset_wait");
     }
-    std::size_t valid = 0;
-    for (;;) {
+    std::size_t valid = 0, taken = 0;
+    while (taken < max_samples) {
       void* samples[kBatch] = {};  // null pointers: Cyclone lends its own buffers
       dds_sample_info_t infos[kBatch];
-      const dds_return_t n = check(dds_take(reader_.get(), samples, infos, kBatch, kBatch),
-                                   "dds_take");
+      const auto batch = static_cast<uint32_t>(std::min<std::size_t>(kBatch, max_samples - taken));
+      const dds_return_t n = check(dds_take(reader_.get(), samples, infos, batch, batch), "dds_take");
       if (n == 0) break;
       const LoanGuard loan{reader_.get(), samples, n};
       for (dds_return_t i = 0; i < n; ++i) {
@@ -56,7 +57,8 @@ class Reader {
         fn(*static_cast<const T*>(samples[i]), infos[i]);
         ++valid;
       }
-      if (n < static_cast<dds_return_t>(kBatch)) break;
+      taken += static_cast<std::size_t>(n);
+      if (n < static_cast<dds_return_t>(batch)) break;
     }
     return valid;
   }
@@ -85,6 +87,13 @@ class Reader {
   }
 
   dds_entity_t get() const { return reader_.get(); }
+  dds_entity_t read_condition() const { return read_condition_.get(); }
+
+  // take_each's wait also ends when `other` has data: one loop serving two topics.
+  template <class U>
+  void wake_also_on(const Reader<U>& other) {
+    check(dds_waitset_attach(waitset_.get(), other.read_condition(), 1), "dds_waitset_attach");
+  }
 
  private:
   static constexpr uint32_t kBatch = 32;

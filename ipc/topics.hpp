@@ -39,6 +39,12 @@ struct TopicTraits<respgate_v1_Command> {
 };
 
 template <>
+struct TopicTraits<respgate_v1_Disarm> {
+  static const dds_topic_descriptor_t* descriptor() { return &respgate_v1_Disarm_desc; }
+  static constexpr const char* name() { return respgate_v1_TOPIC_DISARM; }
+};
+
+template <>
 struct TopicTraits<respgate_v1_CommandAck> {
   static const dds_topic_descriptor_t* descriptor() { return &respgate_v1_CommandAck_desc; }
   static constexpr const char* name() { return respgate_v1_TOPIC_COMMAND_ACK; }

@@ -119,13 +119,13 @@ rules() {
       room=${id#daemon-}; p=respgate.$room
       topics_block publish "$p" GatingDecision RespiratorySample DaemonStatus CommandAck
       # its own room's status and decisions: a second daemon of the same room is detected
-      topics_block subscribe "$p" Command DaemonStatus GatingDecision ;;
+      topics_block subscribe "$p" Command Disarm DaemonStatus GatingDecision ;;
     linac-*)
       room=${id#linac-}; p=respgate.$room
       topics_block subscribe "$p" GatingDecision DaemonStatus ;;
     console-*)
       room=${id#console-}; p=respgate.$room
-      topics_block publish "$p" Command
+      topics_block publish "$p" Command Disarm
       topics_block subscribe "$p" CommandAck DaemonStatus GatingDecision RespiratorySample ;;
     monitor)
       # every room: the wildcard matches any respgate.ROOM partition, now and later

@@ -1,5 +1,6 @@
 // respgatectl's operator commands: each sends one Command to the room's
-// respgated and waits for its CommandAck.
+// respgated and waits for its CommandAck; disarm goes on the Disarm topic (idl/respgate.idl:
+// no flood of commands can hold it up).
 //   arm | disarm | set-window LOWER UPPER | set-phase-window LOWER UPPER |
 //   set-surrogate REGION [--quantity displacement_mm|volume_ml] | reset-baseline
 //   options of each: --issuer NAME (default respgatectl@<hostname>:<pid>), --timeout S (3)
@@ -23,6 +24,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 
 namespace respgate::ctl {
@@ -56,9 +58,25 @@ std::uint64_t time_based_id() {
   return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
 }
 
+// A disarm as the Disarm topic's sample.
+respgate_v1_Disarm as_disarm(const respgate_v1_Command& c) {
+  respgate_v1_Disarm d{};
+  ipc::copy_bounded(d.room_id, ipc::bounded_view(c.room_id));
+  ipc::copy_bounded(d.issuer, ipc::bounded_view(c.issuer));
+  d.command_id = c.command_id;
+  return d;
+}
+
 int send_command(const char* kind, const CommandOptions& options, const GlobalOptions& globals) {
   ipc::Participant participant = open_participant(globals);
-  ipc::Writer<respgate_v1_Command> writer(participant, ipc::qos::command_writer().get());
+  const bool disarm = std::string_view(kind) == "disarm";
+  std::optional<ipc::Writer<respgate_v1_Command>> writer;
+  std::optional<ipc::Writer<respgate_v1_Disarm>> disarm_writer;
+  if (disarm)
+    disarm_writer.emplace(participant, ipc::qos::disarm_writer().get());
+  else
+    writer.emplace(participant, ipc::qos::command_writer().get());
+  const auto matched = [&] { return disarm ? disarm_writer->matched_subscriptions() : writer->matched_subscriptions(); };
   ipc::Reader<respgate_v1_CommandAck> acks(participant, ipc::qos::command_ack_reader().get());
 
   respgate_v1_Command c{};
@@ -79,11 +97,14 @@ int send_command(const char* kind, const CommandOptions& options, const GlobalOp
   };
   // Both topics are volatile: write only once a daemon's command reader and ack writer are
   // matched, or the command (or its answer) goes nowhere.
-  while (writer.matched_subscriptions() == 0 || acks.matched_publications() == 0) {
+  while (matched() == 0 || acks.matched_publications() == 0) {
     if (std::chrono::steady_clock::now() >= deadline) return no_answer();
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  writer.write(c);
+  if (disarm)
+    disarm_writer->write(as_disarm(c));
+  else
+    writer->write(c);
 
   std::optional<respgate_v1_CommandAck> ack;
   while (!ack) {

@@ -34,6 +34,9 @@ constexpr std::size_t kMaxQueuedAcks = 4096;  // beyond: the oldest is written a
 constexpr std::size_t kMaxKnownWriters = 4096;
 // Rate-limited commands are logged as one summary this often, never one by one.
 constexpr std::int64_t kRateLimitReport_ns = 5'000'000'000;
+constexpr std::size_t kDisarmLogLines = 20;  // per report period; the rest are counted
+constexpr std::size_t kCommandBatch = 16;  // commands taken between two looks at the disarms
+constexpr std::size_t kCommandBatchesPerPoll = 64;  // then the acks and outcomes are served
 constexpr std::size_t kMaxReportedIssuers = 64;
 
 struct GuidLess {
@@ -47,6 +50,7 @@ struct Pending {
   dds_instance_handle_t publication = 0;  // the issuer's writer
   GateCommand command;
   bool urgent = false;
+  bool from_disarm_topic = false;  // its writer is a Disarm writer
 };
 
 struct QueuedAck {
@@ -70,15 +74,28 @@ class CommandServer {
         state_(state),
         options_(options),
         reader_qos_(ipc::qos::command_reader()),
+        disarm_qos_(ipc::qos::disarm_reader()),
         ack_qos_(ipc::qos::command_ack_writer()),
         reader_(participant, reader_qos_.get()),
+        disarms_(participant, disarm_qos_.get()),
         acks_(participant, ack_qos_.get()),
         limiter_(options.context.rate_per_s, options.context.burst),
         last_state_(options.initial_state),
-        next_report_ns_(monotonic_ns() + kRateLimitReport_ns) {}
+        next_report_ns_(monotonic_ns() + kRateLimitReport_ns) {
+    reader_.wake_also_on(disarms_);
+  }
 
   void poll(std::chrono::nanoseconds wait) {
-    reader_.take_each(wait, [&](const respgate_v1_Command& c, const dds_sample_info_t& info) { receive(c, info); });
+    // Commands in batches with the disarms taken between them: a flood of commands never keeps
+    // a disarm waiting longer than one batch.
+    take_disarms();
+    for (std::size_t batch = 0; batch < kCommandBatchesPerPoll; ++batch) {
+      const std::size_t n = reader_.take_each(
+          batch == 0 ? wait : std::chrono::nanoseconds::zero(),
+          [&](const respgate_v1_Command& c, const dds_sample_info_t& info) { receive(c, info); }, kCommandBatch);
+      take_disarms();
+      if (n < kCommandBatch) break;
+    }
     answer_outcomes();
     const std::int64_t now = monotonic_ns();
     flush_acks(now);
@@ -129,6 +146,49 @@ class CommandServer {
     ++outstanding;
     p.command = v.command;
     pending_.emplace(v.command.token, std::move(p));
+  }
+
+  void take_disarms() {
+    disarms_.take_each(std::chrono::nanoseconds::zero(),
+                       [&](const respgate_v1_Disarm& d, const dds_sample_info_t& info) { receive_disarm(d, info); });
+  }
+
+  // A sample of the Disarm topic: it disarms this room, whatever its room_id (it arrived in
+  // this room's partition), its issuer or its command_id say; no rate limit, no history.
+  void receive_disarm(const respgate_v1_Disarm& d, const dds_sample_info_t& info) {
+    state_.commands_received.fetch_add(1, std::memory_order_relaxed);
+    const std::int64_t now = monotonic_ns();
+    respgate_v1_Command c{};
+    ipc::copy_bounded(c.room_id, options_.context.room_id);
+    ipc::copy_bounded(c.issuer, ipc::bounded_view(d.issuer));
+    c.command_id = d.command_id;
+    ipc::copy_bounded(c.kind, "disarm");
+    Pending p{std::string(ipc::bounded_view(c.issuer)), c.command_id, "disarm (Disarm topic)", info.publication_handle, {},
+              true};
+    p.from_disarm_topic = true;
+    if (++disarms_this_period_ <= kDisarmLogLines) {
+      spdlog::info("command {} from {}: {}{}", p.command_id, p.issuer, p.description,
+                   ipc::bounded_view(d.room_id) == options_.context.room_id ? "" : " (names another room: disarms this one)");
+    }
+    if (urgent_pending_ >= kUrgentQueueDepth) answer_outcomes();
+    if (urgent_pending_ >= kUrgentQueueDepth) {  // a disarm is waiting already: this one is answered with it
+      publish(p, true, "coalesced with a disarm already waiting");
+      return;
+    }
+    GateCommand g;
+    g.kind = CommandKind::kDisarm;
+    ipc::copy_bounded(g.issuer, p.issuer);
+    g.command_id = c.command_id;
+    g.token = ++next_token_;
+    g.queued_ns = now;
+    if (!channel_.urgent.try_push(g)) {  // cannot happen: urgent_pending_ counts what the ring holds
+      publish(p, true, "coalesced with a disarm already waiting");
+      return;
+    }
+    state_.processing_wakeup.notify();
+    ++urgent_pending_;
+    p.command = g;
+    pending_.emplace(g.token, std::move(p));
   }
 
   void answer_outcomes() {
@@ -204,7 +264,7 @@ class CommandServer {
     a.phase_upper = last_state_.phase_upper;
     ipc::copy_bounded(a.gating_region, region_name(last_state_.region_index));
     ipc::copy_bounded(a.gating_quantity, gating_quantity_name(last_state_.quantity));
-    q.have_participant = participant_of(p.publication, q.participant);
+    q.have_participant = participant_of(p.from_disarm_topic ? disarms_.get() : reader_.get(), p.publication, q.participant);
     q.deadline_ns = monotonic_ns() + kAckReaderWait_ns;
     if (acks_waiting_.size() >= kMaxQueuedAcks) {
       write_ack(acks_waiting_.front().ack);
@@ -243,12 +303,12 @@ class CommandServer {
   }
 
   // The participant of a matched Command writer (remembered; false when it is gone already).
-  bool participant_of(dds_instance_handle_t publication, dds_guid_t& out) {
+  bool participant_of(dds_entity_t reader, dds_instance_handle_t publication, dds_guid_t& out) {
     if (const auto it = writers_.find(publication); it != writers_.end()) {
       out = it->second;
       return true;
     }
-    dds_builtintopic_endpoint_t* writer = dds_get_matched_publication_data(reader_.get(), publication);
+    dds_builtintopic_endpoint_t* writer = dds_get_matched_publication_data(reader, publication);
     if (!writer) return false;
     out = writer->participant_key;
     dds_builtintopic_free_endpoint(writer);
@@ -279,6 +339,10 @@ class CommandServer {
 
   void report(std::int64_t now) {
     next_report_ns_ = now + kRateLimitReport_ns;
+    if (disarms_this_period_ > kDisarmLogLines)
+      spdlog::warn("{} disarms in the last {} s ({} of them logged one by one)", disarms_this_period_,
+                   kRateLimitReport_ns / 1'000'000'000, kDisarmLogLines);
+    disarms_this_period_ = 0;
     if (limited_total_ > 0) {
       std::string who;
       for (const auto& [issuer, n] : limited_) who += (who.empty() ? "" : ", ") + issuer + ": " + std::to_string(n);
@@ -297,8 +361,9 @@ class CommandServer {
   CommandChannel& channel_;
   SharedState& state_;
   const CommandLoopOptions& options_;
-  ipc::QosPtr reader_qos_, ack_qos_;
+  ipc::QosPtr reader_qos_, disarm_qos_, ack_qos_;
   ipc::Reader<respgate_v1_Command> reader_;
+  ipc::Reader<respgate_v1_Disarm> disarms_;
   ipc::Writer<respgate_v1_CommandAck> acks_;
   CommandIdHistory history_;
   IssuerRateLimiter limiter_;
@@ -313,6 +378,7 @@ class CommandServer {
   std::map<std::string, std::uint64_t> limited_;  // this report period, by issuer
   std::uint64_t limited_total_ = 0, limited_others_ = 0;
   std::int64_t next_report_ns_;
+  std::size_t disarms_this_period_ = 0;  // a flood of disarms is logged as a summary
 };
 
 }  // namespace

@@ -291,3 +291,94 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   // Two lines (received, answered) per command taken, none per command dropped.
   CHECK(flood_lines <= 2 * (written.load() - rate_limited) + 100);
 }
+
+TEST_CASE("more command issuers than the reader holds: a disarm on its own topic still gets through") {
+  const int domain = 200 + static_cast<int>((getpid() + 17) % 30);
+  const std::string config_path = test::temp_path("flood-issuers.toml");
+  test::write_file(config_path, kConfig);
+  test::ChildProcess daemon({test::respgated_path(), "--config", config_path}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
+                            test::temp_path("flood-issuers.log"));
+  REQUIRE(daemon.started());
+  ipc::Participant participant(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
+  const auto decision_qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
+  ipc::Reader<respgate_v1_GatingDecision> decisions(participant, decision_qos.get());
+  ipc::Writer<respgate_v1_Command> commands(participant, ipc::qos::command_writer().get());
+  ipc::Writer<respgate_v1_Disarm> disarms(participant, ipc::qos::disarm_writer().get());
+  ipc::Reader<respgate_v1_CommandAck> acks(participant, ipc::qos::command_ack_reader().get());
+  const std::int64_t match_end = now_ns() + 20'000'000'000;
+  while ((commands.matched_subscriptions() == 0 || disarms.matched_subscriptions() == 0 ||
+          acks.matched_publications() == 0) &&
+         now_ns() < match_end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  REQUIRE(disarms.matched_subscriptions() > 0);
+  // The newest decision's hold mask, waiting up to timeout for one made after t_ns.
+  const auto decision_after = [&](std::int64_t t_ns, bool want_not_armed, std::int64_t timeout_ns) -> std::int64_t {
+    const std::int64_t end = now_ns() + timeout_ns;
+    std::int64_t found = -1;
+    while (found < 0 && now_ns() < end)
+      decisions.take_each(std::chrono::milliseconds(2), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+        if (found < 0 && d.decision_ns >= t_ns && not_armed(d) == want_not_armed) found = d.decision_ns;
+      });
+    return found;
+  };
+  commands.write(make_command("operator", 1, "arm", 0.0, 0.0));
+  REQUIRE(decision_after(now_ns(), false, 10'000'000'000) > 0);
+
+  const double rss_before = rss_mb(daemon.pid());
+  // One participant writing for 4096 issuers (instances) at once, as fast as it can.
+  constexpr int kIssuers = 4096;
+  std::atomic<bool> flooding{true};
+  std::atomic<int> issuers_written{0};
+  std::thread flooder([&] {
+    ipc::Participant p(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
+    ipc::Writer<respgate_v1_Command> w(p, ipc::qos::command_writer().get());
+    while (w.matched_subscriptions() == 0 && flooding.load()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int round = 1; flooding.load(); ++round)
+      for (int i = 0; i < kIssuers && flooding.load(); ++i) {
+        const std::string issuer = "many-" + std::to_string(i);
+        try {
+          w.write(make_command(issuer.c_str(), static_cast<std::uint64_t>(round), "bogus", 0.0, 0.0));
+        } catch (const std::exception&) {  // the writer blocked past its 100 ms: go on
+        }
+        if (round == 1) issuers_written.store(i + 1);
+      }
+  });
+  struct Stop {
+    std::atomic<bool>& flag;
+    std::thread& t;
+    ~Stop() {
+      flag = false;
+      if (t.joinable()) t.join();
+    }
+  } stop_flooder{flooding, flooder};
+  const std::int64_t flood_end = now_ns() + 30'000'000'000;
+  while (issuers_written.load() < kIssuers && now_ns() < flood_end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  INFO("issuers written: " << issuers_written.load());
+  REQUIRE(issuers_written.load() == kIssuers);
+
+  respgate_v1_Disarm d{};
+  ipc::copy_bounded(d.room_id, "flood");
+  ipc::copy_bounded(d.issuer, "operator");
+  d.command_id = 2;
+  const std::int64_t t_write = now_ns();
+  disarms.write(d);
+  const std::int64_t held_ns = decision_after(t_write, true, 5'000'000'000);
+  REQUIRE(held_ns > 0);
+  bool acked = false;
+  const std::int64_t ack_end = now_ns() + 5'000'000'000;
+  while (!acked && now_ns() < ack_end)
+    acks.take_each(std::chrono::milliseconds(10), [&](const respgate_v1_CommandAck& a, const dds_sample_info_t&) {
+      acked = acked || (ipc::bounded_view(a.issuer) == "operator" && a.command_id == 2 && a.accepted && !a.armed);
+    });
+  CHECK(acked);
+  std::printf("flood of %d issuers: disarm on its topic, write -> first decision holding not_armed: %.1f ms; "
+              "daemon RSS %.1f MB before the flood, %.1f MB after\n",
+              kIssuers, static_cast<double>(held_ns - t_write) * 1e-6, rss_before, rss_mb(daemon.pid()));
+  flooding = false;
+  flooder.join();
+  daemon.signal(SIGTERM);
+  CHECK(daemon.wait_exit(std::chrono::seconds(15)) == 0);
+  const std::string log = daemon.log();
+  INFO(log.substr(log.size() > 3000 ? log.size() - 3000 : 0));
+  CHECK(log.find("samples rejected") == std::string::npos);  // the command reader held every issuer
+}

@@ -49,7 +49,7 @@ ok "governance"
 pubs() { sed -n '/<publish>/,/<\/publish>/p' "$pki/$1/permissions.xml" | grep -o 'respgate_v1_[A-Za-z]*\|respgate\.[A-Za-z0-9*._-]*' | tr '\n' ' '; }
 [ -z "$(pubs monitor)" ] || fail "monitor publishes: $(pubs monitor)"
 [ -z "$(pubs linac-room1)" ] || fail "linac publishes: $(pubs linac-room1)"
-[ "$(pubs console-room1)" = "respgate_v1_Command respgate.room1 " ] || fail "console publishes: $(pubs console-room1)"
+[ "$(pubs console-room1)" = "respgate_v1_Command respgate_v1_Disarm respgate.room1 " ] || fail "console publishes: $(pubs console-room1)"
 grep -q "<partition>respgate.\*</partition>" "$pki/monitor/permissions.xml" || fail "monitor does not read every room"
 ok "grants"
 
