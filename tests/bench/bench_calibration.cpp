@@ -1,4 +1,4 @@
-// Benchmark / report (issue 3): how much the distance calibration removes of the simulated
+// Benchmark / report: how much the distance calibration removes of the simulated
 // intensity-related distance error. Builds a calibration on the phantom (boards of 8 grey
 // levels at 1.0, 1.2, 1.4 m, 8 stripe shifts each, raw phase samples decoded by core), then
 // measures a striped board at distances between and beyond the calibration distances, with
