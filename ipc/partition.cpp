@@ -11,8 +11,8 @@ constexpr std::size_t kMaxRoomIdChars = 63;  // the IDL's string<63> room_id
 bool valid_room_id(std::string_view room_id) noexcept {
   if (room_id.empty() || room_id.size() > kMaxRoomIdChars) return false;
   for (const char c : room_id) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.';
+    const bool ok =
+        (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
     if (!ok) return false;
   }
   return true;

@@ -38,8 +38,8 @@ QosPtr reliable_keep_last(int32_t depth) {
 // not by the writer history, so set it explicitly to the newest sample per instance (room).
 void transient_local_newest(dds_qos_t* q) {
   dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
-  dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED,
-                              DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                              DDS_LENGTH_UNLIMITED);
 }
 
 dds_duration_t periods(std::chrono::nanoseconds frame_period, int64_t n) {
@@ -53,8 +53,7 @@ QosPtr decision(std::chrono::nanoseconds frame_period) {
   dds_qset_deadline(q.get(), periods(frame_period, kDecisionDeadlinePeriods));
   // MANUAL_BY_TOPIC: only a write or assert_liveliness by the decision writer itself keeps it
   // alive, so a daemon whose gate thread hangs is seen as lost even if its process lives on.
-  dds_qset_liveliness(q.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC,
-                      periods(frame_period, kDecisionLeasePeriods));
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC, periods(frame_period, kDecisionLeasePeriods));
   return q;
 }
 

@@ -22,12 +22,10 @@ class Reader {
   // callbacks run on Cyclone's threads, one at a time per reader: they must never block.
   Reader(const Participant& p, const dds_qos_t* reader_qos, const dds_listener_t* listener = nullptr)
       : topic_(create_topic<T>(p)),
-        reader_(check(dds_create_reader(p.subscriber(), topic_.get(), reader_qos, listener),
-                      "dds_create_reader")),
+        reader_(check(dds_create_reader(p.subscriber(), topic_.get(), reader_qos, listener), "dds_create_reader")),
         // Any state: the condition stays triggered while anything (data or an instance state
         // change without data) is in the reader, and take_each takes it all.
-        read_condition_(check(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
-                              "dds_create_readcondition")),
+        read_condition_(check(dds_create_readcondition(reader_.get(), DDS_ANY_STATE), "dds_create_readcondition")),
         waitset_(check(dds_create_waitset(p.get()), "dds_create_waitset")) {
     check(dds_waitset_attach(waitset_.get(), read_condition_.get(), 0), "dds_waitset_attach");
   }
@@ -40,8 +38,7 @@ class Reader {
   template <class F>
   std::size_t take_each(std::chrono::nanoseconds timeout, F&& fn, std::size_t max_samples = SIZE_MAX) {
     if (timeout.count() > 0) {
-      check(dds_waitset_wait(waitset_.get(), nullptr, 0,
-                             static_cast<dds_duration_t>(timeout.count())),
+      check(dds_waitset_wait(waitset_.get(), nullptr, 0, static_cast<dds_duration_t>(timeout.count())),
             "dds_waitset_wait");
     }
     std::size_t valid = 0, taken = 0;
@@ -66,23 +63,20 @@ class Reader {
   // Liveliness of the matched writers; reading it resets the *_change fields.
   dds_liveliness_changed_status_t liveliness_changed() {
     dds_liveliness_changed_status_t st{};
-    check(dds_get_liveliness_changed_status(reader_.get(), &st),
-          "dds_get_liveliness_changed_status");
+    check(dds_get_liveliness_changed_status(reader_.get(), &st), "dds_get_liveliness_changed_status");
     return st;
   }
 
   // Deadline misses (per instance); reading it resets total_count_change.
   dds_requested_deadline_missed_status_t deadline_missed() {
     dds_requested_deadline_missed_status_t st{};
-    check(dds_get_requested_deadline_missed_status(reader_.get(), &st),
-          "dds_get_requested_deadline_missed_status");
+    check(dds_get_requested_deadline_missed_status(reader_.get(), &st), "dds_get_requested_deadline_missed_status");
     return st;
   }
 
   uint32_t matched_publications() const {
     dds_subscription_matched_status_t st{};
-    check(dds_get_subscription_matched_status(reader_.get(), &st),
-          "dds_get_subscription_matched_status");
+    check(dds_get_subscription_matched_status(reader_.get(), &st), "dds_get_subscription_matched_status");
     return st.current_count;
   }
 

@@ -23,9 +23,8 @@ std::string property(const dds_qos_t* q, const char* name) {
 SecurityState from_builtin(const Participant& participant) {
   dds_guid_t own{};
   check(dds_get_guid(participant.get(), &own), "dds_get_guid");
-  const Entity reader(check(
-      dds_create_reader(participant.get(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
-      "dds_create_reader(DCPSParticipant)"));
+  const Entity reader(check(dds_create_reader(participant.get(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
+                            "dds_create_reader(DCPSParticipant)"));
   constexpr int32_t kBatch = 64;
   SecurityState state;
   // Local entities are in the built-in reader as soon as it exists; remote ones may be too, so
@@ -33,8 +32,7 @@ SecurityState from_builtin(const Participant& participant) {
   for (bool found = false; !found;) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const dds_return_t n =
-        check(dds_take(reader.get(), samples, infos, kBatch, kBatch), "dds_take(DCPSParticipant)");
+    const dds_return_t n = check(dds_take(reader.get(), samples, infos, kBatch, kBatch), "dds_take(DCPSParticipant)");
     if (n == 0) break;
     for (dds_return_t i = 0; i < n && !found; ++i) {
       if (!infos[i].valid_data) continue;
@@ -93,31 +91,27 @@ std::string describe(const SecurityState& state, const Partition& partition) {
 
 namespace respgate::ipc {
 
-SecurityVerdict judge_security(const SecurityState& state, bool require_security,
-                               bool development_setup) noexcept {
+SecurityVerdict judge_security(const SecurityState& state, bool require_security, bool development_setup) noexcept {
   if (state.secured) return SecurityVerdict::kSecured;
   if (!require_security) return SecurityVerdict::kUnsecuredNotRequired;
   return development_setup ? SecurityVerdict::kUnsecuredDevelopment : SecurityVerdict::kRefused;
 }
 
-std::string security_message(SecurityVerdict verdict, const SecurityState& state,
-                             const Partition& partition, const std::string& override_hint) {
+std::string security_message(SecurityVerdict verdict, const SecurityState& state, const Partition& partition,
+                             const std::string& override_hint) {
   const std::string what = "DDS: " + describe(state, partition);
   switch (verdict) {
-    case SecurityVerdict::kSecured:
-      return what;
+    case SecurityVerdict::kSecured: return what;
     case SecurityVerdict::kUnsecuredNotRequired:
       return what + "; any participant on this domain can read and write: loopback, demos and tests only";
     case SecurityVerdict::kUnsecuredDevelopment:
       return what + "; DDS Security is required (--require-security) but " + override_hint +
              " says this is a DEVELOPMENT SETUP: never use it beside a patient";
-    case SecurityVerdict::kRefused:
-      break;
+    case SecurityVerdict::kRefused: break;
   }
   return what + "; refusing to start: --require-security needs DDS Security (CYCLONEDDS_URI=" +
          "file://NET.xml,file://PKI/IDENTITY/security.xml, see README \"Deploying on a network\"); " +
-         "on a development bench only: " + override_hint + " (exit " +
-         std::to_string(kExitUnsecured) + ")";
+         "on a development bench only: " + override_hint + " (exit " + std::to_string(kExitUnsecured) + ")";
 }
 
 }  // namespace respgate::ipc

@@ -44,8 +44,7 @@ enum class SecurityVerdict {
   kUnsecuredDevelopment,  // unsecured, required, but the development override is set: warn
   kRefused,               // unsecured and required: the tool exits kExitUnsecured
 };
-SecurityVerdict judge_security(const SecurityState& state, bool require_security,
-                               bool development_setup) noexcept;
+SecurityVerdict judge_security(const SecurityState& state, bool require_security, bool development_setup) noexcept;
 
 // Exit status of a tool that refuses to run unsecured (sysexits.h EX_NOPERM). The units list it
 // in RestartPreventExitStatus=: a restart cannot fix a missing PKI.
@@ -53,8 +52,8 @@ inline constexpr int kExitUnsecured = 77;
 
 // The message to log for a verdict (one line; names what to do about it). override_hint names
 // the tool's development override, e.g. "security.development_setup = true".
-std::string security_message(SecurityVerdict verdict, const SecurityState& state,
-                             const Partition& partition, const std::string& override_hint);
+std::string security_message(SecurityVerdict verdict, const SecurityState& state, const Partition& partition,
+                             const std::string& override_hint);
 
 // Extracts the first <subject_name> of a permissions document (its clear text; S/MIME
 // signed with -text keeps the XML readable). "" when there is none.

@@ -12,9 +12,9 @@ namespace respgate::ipc {
 
 template <class T>
 Entity create_topic(const Participant& participant) {
-  return Entity(check(dds_create_topic(participant.get(), TopicTraits<T>::descriptor(),
-                                       TopicTraits<T>::name(), nullptr, nullptr),
-                      "dds_create_topic"));
+  return Entity(
+      check(dds_create_topic(participant.get(), TopicTraits<T>::descriptor(), TopicTraits<T>::name(), nullptr, nullptr),
+            "dds_create_topic"));
 }
 
 }  // namespace respgate::ipc

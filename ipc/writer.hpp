@@ -24,22 +24,18 @@ class Writer {
  public:
   Writer(const Participant& p, const dds_qos_t* writer_qos)
       : topic_(create_topic<T>(p)),
-        writer_(check(dds_create_writer(room_publisher(p), topic_.get(), writer_qos, nullptr),
-                      "dds_create_writer")) {}
+        writer_(check(dds_create_writer(room_publisher(p), topic_.get(), writer_qos, nullptr), "dds_create_writer")) {}
 
   void write(const T& sample) { check(dds_write(writer_.get(), &sample), "dds_write"); }
 
   // For MANUAL_BY_TOPIC liveliness when there is nothing to write (every write asserts too).
-  void assert_liveliness() {
-    check(dds_assert_liveliness(writer_.get()), "dds_assert_liveliness");
-  }
+  void assert_liveliness() { check(dds_assert_liveliness(writer_.get()), "dds_assert_liveliness"); }
 
   dds_entity_t get() const { return writer_.get(); }
 
   uint32_t matched_subscriptions() const {
     dds_publication_matched_status_t st{};
-    check(dds_get_publication_matched_status(writer_.get(), &st),
-          "dds_get_publication_matched_status");
+    check(dds_get_publication_matched_status(writer_.get(), &st), "dds_get_publication_matched_status");
     return st.current_count;
   }
 

@@ -18,6 +18,7 @@ packages=(
   python3 python3-numpy                  # tests/: independent writer of the recording format
   python3-matplotlib                     # scripts/: plots of sessions and replays
   clang libclang-rt-14-dev               # tests/: libFuzzer target of the recording reader
+  clang-format                           # tests/: the source format check (.clang-format)
   util-linux                             # tests/: prlimit (a disk that fills mid-session)
   systemd                                # tests/: systemd-analyze verify of the unit
   openssl                                # scripts/site-pki.sh: the site's DDS Security PKI

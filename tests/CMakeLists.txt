@@ -23,6 +23,10 @@ function(respgate_add_test name)
     ENVIRONMENT "CYCLONEDDS_URI=${RESPGATE_LOOPBACK_URI};RESPGATE_SOURCE_DIR=${CMAKE_SOURCE_DIR};RESPGATE_BINARY_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
+# Every C++ file as .clang-format says (skipped where clang-format is missing).
+add_test(NAME source_format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check-format.sh)
+set_tests_properties(source_format PROPERTIES SKIP_RETURN_CODE 77)
+
 add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(ipc)

@@ -7,7 +7,9 @@
 namespace respgate {
 
 BilateralFilter::BilateralFilter(const BilateralParams& params, int width, int height)
-    : p_(params), width_(width), height_(height),
+    : p_(params),
+      width_(width),
+      height_(height),
       scratch_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
   p_.radius = std::clamp(p_.radius, 1, BilateralParams::kMaxRadius);
   const int r = p_.radius, side = 2 * r + 1;
@@ -15,7 +17,8 @@ BilateralFilter::BilateralFilter(const BilateralParams& params, int width, int h
   const double ss = 2.0 * p_.sigma_spatial_px * p_.sigma_spatial_px;
   for (int y = -r; y <= r; ++y)
     for (int x = -r; x <= r; ++x)
-      spatial_[static_cast<std::size_t>((y + r) * side + (x + r))] = static_cast<float>(std::exp(-(x * x + y * y) / ss));
+      spatial_[static_cast<std::size_t>((y + r) * side + (x + r))] =
+          static_cast<float>(std::exp(-(x * x + y * y) / ss));
   for (int k = 0; k <= kRangeTable; ++k) {
     const double z = 4.0 * static_cast<double>(k) / kRangeTable;  // |delta| / sigma_r
     range_[static_cast<std::size_t>(k)] = k == kRangeTable ? 0.0f : static_cast<float>(std::exp(-0.5 * z * z));

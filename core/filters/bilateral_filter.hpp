@@ -40,8 +40,8 @@ class BilateralFilter {
   BilateralParams p_;
   int width_, height_;
   std::vector<std::uint16_t> scratch_;
-  std::vector<float> spatial_;                   // (2r+1)^2, row-major
-  std::array<float, kRangeTable + 1> range_{};   // weight at |delta| = k / kRangeTable * 4 sigma_r
+  std::vector<float> spatial_;                  // (2r+1)^2, row-major
+  std::array<float, kRangeTable + 1> range_{};  // weight at |delta| = k / kRangeTable * 4 sigma_r
 };
 
 }  // namespace respgate

@@ -19,7 +19,8 @@ class StepClock {
   void lap(int step) {
     if (!times_) return;
     const auto now = std::chrono::steady_clock::now();
-    times_->ns[static_cast<std::size_t>(step)] = std::chrono::duration_cast<std::chrono::nanoseconds>(now - last_).count();
+    times_->ns[static_cast<std::size_t>(step)] =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(now - last_).count();
     last_ = now;
   }
 
@@ -30,7 +31,8 @@ class StepClock {
 }  // namespace
 
 const char* FilterStageTimes::name(int step) {
-  static constexpr const char* kNames[kStepCount] = {"copy", "mask", "temporal_variance", "temporal_average", "mean", "bilateral"};
+  static constexpr const char* kNames[kStepCount] = {"copy", "mask",     "temporal_variance", "temporal_average",
+                                                     "mean", "bilateral"};
   return step >= 0 && step < kStepCount ? kNames[step] : "?";
 }
 
@@ -111,8 +113,8 @@ bool FilterChain::apply(const Frame& in, Frame& out) {
   clock.lap(FilterStageTimes::kCopy);
 
   if (have_seq_) {
-    const int window = std::max(variance_ ? config_.temporal_variance.frames : 0,
-                                average_ ? config_.temporal_average.frames : 0);
+    const int window =
+        std::max(variance_ ? config_.temporal_variance.frames : 0, average_ ? config_.temporal_average.frames : 0);
     if (in.seq <= last_seq_ || in.seq - last_seq_ > static_cast<std::uint64_t>(window)) reset();
   }
   last_seq_ = in.seq;

@@ -41,12 +41,12 @@
 #include <optional>
 #include <string>
 
+#include "core/camera/frame.hpp"
 #include "core/filters/bilateral_filter.hpp"
 #include "core/filters/invalid_mask.hpp"
 #include "core/filters/mean_filter.hpp"
 #include "core/filters/temporal_average.hpp"
 #include "core/filters/temporal_variance.hpp"
-#include "core/camera/frame.hpp"
 
 namespace respgate {
 

@@ -14,10 +14,10 @@ namespace respgate {
 
 struct InvalidMaskParams {
   bool enabled = true;
-  std::uint16_t min_amplitude = 40;             // same default as PipelineConfig::min_amplitude
-  std::uint16_t saturation_amplitude = 65535;   // at or above: saturated (65535 = only full scale)
-  double min_depth_mm = 100.0;                  // closer than any couch set-up
-  double max_depth_mm = 7500.0;                 // the unambiguous range at 20 MHz
+  std::uint16_t min_amplitude = 40;            // same default as PipelineConfig::min_amplitude
+  std::uint16_t saturation_amplitude = 65535;  // at or above: saturated (65535 = only full scale)
+  double min_depth_mm = 100.0;                 // closer than any couch set-up
+  double max_depth_mm = 7500.0;                // the unambiguous range at 20 MHz
 };
 
 class InvalidMaskFilter {

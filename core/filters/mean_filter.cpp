@@ -26,7 +26,8 @@ MeanFilter::MeanFilter(const MeanFilterParams& params, int width, int height)
 void MeanFilter::row_plain(int v, int edge, std::uint16_t* out) const {
   const int r = p_.radius;
   const auto stride = static_cast<std::size_t>(stride_);
-  const std::uint16_t* centre = scratch_.data() + static_cast<std::size_t>(v + r) * stride + static_cast<std::size_t>(r);
+  const std::uint16_t* centre =
+      scratch_.data() + static_cast<std::size_t>(v + r) * stride + static_cast<std::size_t>(r);
   for (int u = 0; u < width_; ++u) {
     const int c = centre[u];
     if (c == 0) continue;  // invalid stays invalid (out is already 0 there)
@@ -38,7 +39,8 @@ void MeanFilter::row_plain(int v, int edge, std::uint16_t* out) const {
       for (int x = 0; x <= 2 * r; ++x) {
         // Branch-free: |d - c| <= edge as one unsigned compare; invalid (0) never counts.
         const int d = row[x];
-        const std::uint32_t ok = (d != 0) & (static_cast<std::uint32_t>(d - c + edge) <= static_cast<std::uint32_t>(2 * edge));
+        const std::uint32_t ok =
+            (d != 0) & (static_cast<std::uint32_t>(d - c + edge) <= static_cast<std::uint32_t>(2 * edge));
         sum += ok * static_cast<std::uint32_t>(d);
         count += ok;
       }
@@ -80,10 +82,11 @@ void MeanFilter::row_sse2(int v, int edge, std::uint16_t* out) {
   const std::uint64_t* recip = reciprocal_.data();
   for (int u = 0; u < width_; ++u) {
     const std::uint32_t c = centre[u];
-    if (c == 0) continue;  // invalid stays invalid
+    if (c == 0) continue;                                             // invalid stays invalid
     const std::uint32_t n = row_count_[static_cast<std::size_t>(u)];  // >= 1: the centre itself
     // The sum of the kept depths, n c + sum(d - c), is positive and below 2^24.
-    const auto total = static_cast<std::uint32_t>(static_cast<std::int32_t>(n * c) + row_sum_[static_cast<std::size_t>(u)]);
+    const auto total =
+        static_cast<std::uint32_t>(static_cast<std::int32_t>(n * c) + row_sum_[static_cast<std::size_t>(u)]);
     out[u] = static_cast<std::uint16_t>((static_cast<std::uint64_t>(total + n / 2) * recip[n]) >> 32);
   }
 }

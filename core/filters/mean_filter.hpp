@@ -34,9 +34,9 @@
 namespace respgate {
 
 struct MeanFilterParams {
-  bool enabled = true;  // on by default: see core/filters/filter_chain.hpp
-  int radius = 2;         // window (2 radius + 1)^2: 2 = 5x5
-  double edge_mm = 30.0;  // neighbours differing by more are on the other side of an edge
+  bool enabled = true;                  // on by default: see core/filters/filter_chain.hpp
+  int radius = 2;                       // window (2 radius + 1)^2: 2 = 5x5
+  double edge_mm = 30.0;                // neighbours differing by more are on the other side of an edge
   static constexpr int kMaxRadius = 7;  // MeanFilter clamps radius to [0, kMaxRadius]
 };
 
@@ -58,9 +58,9 @@ class MeanFilter {
 
   MeanFilterParams p_;
   int width_, height_;
-  int stride_;                          // of scratch_: the row length rounded up to 8, + 2 radius
-  std::vector<std::uint16_t> scratch_;  // (height + 2 radius) rows of stride_, zero around the image
-  std::vector<std::int16_t> row_sum_;   // per pixel of a row: sum of (d - c) over the kept neighbours
+  int stride_;                            // of scratch_: the row length rounded up to 8, + 2 radius
+  std::vector<std::uint16_t> scratch_;    // (height + 2 radius) rows of stride_, zero around the image
+  std::vector<std::int16_t> row_sum_;     // per pixel of a row: sum of (d - c) over the kept neighbours
   std::vector<std::uint16_t> row_count_;  // and their count
   // Exact division by a count n in [1, (2 radius + 1)^2] of a value x below 2^24:
   // floor(x / n) = (x * reciprocal_[n]) >> 32 with reciprocal_[n] = ceil(2^32 / n).

@@ -7,7 +7,10 @@
 namespace respgate {
 
 TemporalAverageFilter::TemporalAverageFilter(const TemporalAverageParams& params, int width, int height)
-    : p_(params), width_(width), height_(height), n_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
+    : p_(params),
+      width_(width),
+      height_(height),
+      n_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
   p_.frames = std::clamp(p_.frames, 1, TemporalAverageParams::kMaxFrames);
   ring_.resize(static_cast<std::size_t>(p_.frames) * n_);
   sum_.resize(n_);
@@ -42,7 +45,8 @@ bool TemporalAverageFilter::apply(Frame& frame) {
     const std::uint32_t d = depth[i];
     // |d - s / c| > reset  <=>  |d c - s| > reset c
     if (d != 0 && c != 0 && reset >= 0 &&
-        std::llabs(static_cast<std::int64_t>(d) * c - static_cast<std::int64_t>(s)) > reset * static_cast<std::int64_t>(c)) {
+        std::llabs(static_cast<std::int64_t>(d) * c - static_cast<std::int64_t>(s)) >
+            reset * static_cast<std::int64_t>(c)) {
       for (std::size_t k = 0; k < frames; ++k) ring[k * n + i] = 0;
       s = 0;
       c = 0;

@@ -5,7 +5,10 @@
 namespace respgate {
 
 TemporalVarianceFilter::TemporalVarianceFilter(const TemporalVarianceParams& params, int width, int height)
-    : p_(params), width_(width), height_(height), n_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
+    : p_(params),
+      width_(width),
+      height_(height),
+      n_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
   p_.frames = std::clamp(p_.frames, 2, TemporalVarianceParams::kMaxFrames);
   p_.min_samples = std::clamp(p_.min_samples, 2, p_.frames);
   ring_.resize(static_cast<std::size_t>(p_.frames) * n_);

@@ -26,8 +26,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/filters/noise_model.hpp"
 #include "core/camera/frame.hpp"
+#include "core/filters/noise_model.hpp"
 
 namespace respgate {
 
@@ -35,8 +35,8 @@ enum class VarianceThreshold { kRelative, kAbsolute };
 
 struct TemporalVarianceParams {
   bool enabled = true;
-  int frames = 8;                   // window: 0.4 s at 20 Hz
-  int min_samples = 3;              // fewer valid samples in the window: the pixel passes
+  int frames = 8;       // window: 0.4 s at 20 Hz
+  int min_samples = 3;  // fewer valid samples in the window: the pixel passes
   VarianceThreshold mode = VarianceThreshold::kRelative;
   // kRelative: variance / sigma(a)^2. 16 (std dev over 4 sigma) rather than a tighter 4: with
   // a camera noisier than its noise model, a tight threshold drops random valid pixels every

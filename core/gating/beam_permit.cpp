@@ -124,7 +124,7 @@ void BeamPermit::on_liveliness_unknown() {
 PermitOffReason BeamPermit::off_reason(std::int64_t now_ns) const {
   if (!have_current_)
     return last_untimely_ns_ != 0 && now_ns - last_untimely_ns_ < config_.deadline_ns ? last_untimely_reason_
-                                                                                       : PermitOffReason::kNoDecision;
+                                                                                      : PermitOffReason::kNoDecision;
   for (std::size_t i = 0; i < writer_count_; ++i) {
     const Writer& w = writers_[i];
     // A decision of another writer was refused lately, whether that writer is alive or not.

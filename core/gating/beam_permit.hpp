@@ -27,9 +27,9 @@
 //     (qualified_since_seq > barrier, see core/gating/qualification.hpp). The barrier is the
 //     decision_seq of the last decision accepted before a silence: when a decision of the
 //     adopted writer arrives once the previous one is deadline_ns old or more (a silence, or
-//     a delay during which decisions were refused), or after its liveliness was lost, the barrier becomes that previous decision's seq S, so the beam
-//     comes back only once the daemon's gate has seen a complete regular cycle after S. For a
-//     newly adopted writer the barrier is its first accepted decision_seq.
+//     a delay during which decisions were refused), or after its liveliness was lost, the barrier becomes that previous
+//     decision's seq S, so the beam comes back only once the daemon's gate has seen a complete regular cycle after S.
+//     For a newly adopted writer the barrier is its first accepted decision_seq.
 // Decisions of the adopted writer are accepted only with a decision_seq greater than the last
 // accepted one: duplicates and out-of-order samples never turn the permit on.
 // Pure computation, fixed-size (at most kMaxWriters writers are tracked; the one heard of
@@ -63,14 +63,14 @@ struct DecisionEvent {
 
 enum class PermitOffReason {
   kNone = 0,
-  kNoDecision,     // nothing accepted yet
-  kHeld,           // the newest decision holds the beam
-  kStale,          // the newest decision is older than the deadline
-  kWriterLost,     // liveliness lost
-  kConflict,       // two writers for one room
-  kRequalifying,   // after a silence or a new writer: the gate has not re-qualified since
-  kDelayed,        // decisions arrive made longer ago than the deadline (network delay, or clocks)
-  kClockAhead,     // decisions arrive from this host's future (the daemon's clock runs ahead)
+  kNoDecision,    // nothing accepted yet
+  kHeld,          // the newest decision holds the beam
+  kStale,         // the newest decision is older than the deadline
+  kWriterLost,    // liveliness lost
+  kConflict,      // two writers for one room
+  kRequalifying,  // after a silence or a new writer: the gate has not re-qualified since
+  kDelayed,       // decisions arrive made longer ago than the deadline (network delay, or clocks)
+  kClockAhead,    // decisions arrive from this host's future (the daemon's clock runs ahead)
 };
 
 const char* describe(PermitOffReason r);

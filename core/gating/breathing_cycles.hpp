@@ -24,9 +24,9 @@ struct CycleDetectorParams {
 struct BreathingCycle {
   std::int64_t inhale_end_ns = 0;  // end of inhale that completed the cycle
   double inhale_end_value = 0.0;
-  double exhale_end_value = 0.0;   // the end of exhale before it
-  double period_s = 0.0;           // from the previous end of inhale
-  double amplitude = 0.0;          // inhale end minus exhale end
+  double exhale_end_value = 0.0;  // the end of exhale before it
+  double period_s = 0.0;          // from the previous end of inhale
+  double amplitude = 0.0;         // inhale end minus exhale end
 };
 
 class CycleDetector {
@@ -69,8 +69,8 @@ class CycleDetector {
 
   CycleDetectorParams params_;
   bool started_ = false;
-  bool rising_ = true;         // looking for a maximum
-  double extreme_ = 0.0;       // running extremum of the current half cycle
+  bool rising_ = true;    // looking for a maximum
+  double extreme_ = 0.0;  // running extremum of the current half cycle
   std::int64_t extreme_ns_ = 0;
   double peak_value_ = 0.0, trough_value_ = 0.0;
   std::int64_t peak_ns_ = -1;

@@ -56,7 +56,8 @@ bool Gate::in_window(double relative, double amplitude) {
     h *= amplitude / 100.0;
   }
   // Entering needs the inner window, staying the outer one.
-  inside_ = inside_ ? (relative >= lower - h && relative <= upper + h) : (relative >= lower + h && relative <= upper - h);
+  inside_ =
+      inside_ ? (relative >= lower - h && relative <= upper + h) : (relative >= lower + h && relative <= upper - h);
   return inside_;
 }
 
@@ -87,8 +88,9 @@ GateOutput Gate::update(const GateInput& in) {
   const bool completed = cycles_.update(in.t_ns, in.signal);
   const Regularity regularity = periodicity_.update(cycles_, completed, in.t_ns, in.signal);
   predictor_.add(in.t_ns, in.signal);
-  state_ = regularity == Regularity::kRegular ? State::kTracking
-                                              : (regularity == Regularity::kIrregular ? State::kIrregular : State::kLearning);
+  state_ = regularity == Regularity::kRegular
+               ? State::kTracking
+               : (regularity == Regularity::kIrregular ? State::kIrregular : State::kLearning);
   // Re-qualified by a complete cycle after the stall that the filter judged regular.
   if (requalifying_ && completed && regularity == Regularity::kRegular) {
     requalifying_ = false;

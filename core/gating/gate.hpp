@@ -50,10 +50,10 @@ struct GateConfig {
   GatingQuantity quantity = GatingQuantity::kDisplacement;
   GateMode mode = GateMode::kAmplitude;
   WindowUnit window_unit = WindowUnit::kSignal;
-  double window_lower = -1.0;   // relative to the baseline
+  double window_lower = -1.0;  // relative to the baseline
   double window_upper = 2.5;
-  double hysteresis = 0.2;      // same unit as the window
-  double phase_lower = 0.35;    // phase window (0..1)
+  double hysteresis = 0.2;    // same unit as the window
+  double phase_lower = 0.35;  // phase window (0..1)
   double phase_upper = 0.65;
   double max_baseline_drift = 3.0;  // signal units
   double prediction_horizon_s = 0.0;
@@ -75,7 +75,7 @@ struct GateOutput {
   HoldMask hold_reasons = 0;
   double relative_signal = 0.0;  // (predicted) signal - baseline; NaN when unknown
   double baseline = 0.0;
-  double phase = 0.0;            // NaN when unknown
+  double phase = 0.0;  // NaN when unknown
   double rate_bpm = 0.0;
   double predicted = 0.0;        // the surrogate predicted prediction_horizon_s ahead
   bool qualified = false;        // see requalify() above

@@ -3,10 +3,10 @@
 namespace respgate {
 
 namespace {
-constexpr const char* kNames[] = {"not_armed",   "no_fresh_frame", "no_couch",     "no_patient",
-                                  "out_of_window", "learning",     "low_quality",  "camera_fault",
-                                  "frame_gap",   "watchdog",       "shutting_down", "couch_moved",   "irregular",    "baseline_drift", "processing_overrun", "recording_failed",
-                                  "duplicate_daemon", "requalifying"};
+constexpr const char* kNames[] = {
+    "not_armed",   "no_fresh_frame", "no_couch",           "no_patient",       "out_of_window",    "learning",
+    "low_quality", "camera_fault",   "frame_gap",          "watchdog",         "shutting_down",    "couch_moved",
+    "irregular",   "baseline_drift", "processing_overrun", "recording_failed", "duplicate_daemon", "requalifying"};
 }
 
 std::string describe_hold_reasons(HoldMask mask) {

@@ -53,7 +53,8 @@ Regularity PeriodicityFilter::update(const CycleDetector& cycles, bool completed
   if (std::isfinite(value)) history_[history_count_++ % kHistory] = Sample{t_ns, value};
   // Overdue end of inhale.
   if (have_reference && cycles.last_inhale_end_ns() >= 0 &&
-      static_cast<double>(t_ns - cycles.last_inhale_end_ns()) * 1e-9 > params_.max_period_factor * reference_period_s_) {
+      static_cast<double>(t_ns - cycles.last_inhale_end_ns()) * 1e-9 >
+          params_.max_period_factor * reference_period_s_) {
     irregular_ = true;
     regular_in_a_row_ = 0;
   }

@@ -4,8 +4,8 @@
 //
 // Prediction is a linear extrapolation from the newest sample with the least-squares slope of
 // the last slope_window_s. On recorded breathing traces (a Varian RPM trace and 27 external-marker
-// recordings) it beat predicting from the previous cycle (real cycles vary too much; see tests/eval/eval_prediction.cpp and the
-// README's figures). Allocation-free.
+// recordings) it beat predicting from the previous cycle (real cycles vary too much; see tests/eval/eval_prediction.cpp
+// and the README's figures). Allocation-free.
 #include <array>
 #include <cstdint>
 
@@ -13,7 +13,8 @@ namespace respgate {
 
 class SignalPredictor {
  public:
-  explicit SignalPredictor(double slope_window_s = 0.2) : slope_window_ns_(static_cast<std::int64_t>(slope_window_s * 1e9)) {}
+  explicit SignalPredictor(double slope_window_s = 0.2)
+      : slope_window_ns_(static_cast<std::int64_t>(slope_window_s * 1e9)) {}
   void add(std::int64_t t_ns, double value);
   // The value expected horizon_s after the newest sample; the newest value when horizon_s <= 0
   // or with fewer than three samples in the slope window.

@@ -13,7 +13,11 @@ struct Set {
 
 Set limits_for(GatingQuantity quantity, WindowUnit unit, const WindowLimits& l) {
   if (unit == WindowUnit::kPercentOfAmplitude)
-    return {l.min_percent, l.max_percent, l.max_width_percent, WindowLimit::kMinPercent, WindowLimit::kMaxPercent,
+    return {l.min_percent,
+            l.max_percent,
+            l.max_width_percent,
+            WindowLimit::kMinPercent,
+            WindowLimit::kMaxPercent,
             WindowLimit::kMaxWidthPercent};
   if (quantity == GatingQuantity::kVolume)
     return {l.min_ml, l.max_ml, l.max_width_ml, WindowLimit::kMinMl, WindowLimit::kMaxMl, WindowLimit::kMaxWidthMl};
@@ -77,8 +81,10 @@ std::string describe_window_limit(WindowLimit limit, const WindowLimits& limits)
   const bool width = limit == WindowLimit::kMaxWidthMm || limit == WindowLimit::kMaxWidthMl ||
                      limit == WindowLimit::kMaxWidthPercent || limit == WindowLimit::kPhaseMaxWidth;
   const bool lower = limit == WindowLimit::kMinMm || limit == WindowLimit::kMinMl || limit == WindowLimit::kMinPercent;
-  return std::string(width ? "wider than" : lower ? "below" : "above") + " the clinical limit " + window_limit_key(limit) +
-         " = " + value;
+  return std::string(width   ? "wider than"
+                     : lower ? "below"
+                             : "above") +
+         " the clinical limit " + window_limit_key(limit) + " = " + value;
 }
 
 }  // namespace respgate

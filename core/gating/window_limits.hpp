@@ -31,9 +31,15 @@ struct WindowLimits {
 // Which limit a window breaks (kNone: within every limit).
 enum class WindowLimit : unsigned char {
   kNone,
-  kMinMm, kMaxMm, kMaxWidthMm,
-  kMinMl, kMaxMl, kMaxWidthMl,
-  kMinPercent, kMaxPercent, kMaxWidthPercent,
+  kMinMm,
+  kMaxMm,
+  kMaxWidthMm,
+  kMinMl,
+  kMaxMl,
+  kMaxWidthMl,
+  kMinPercent,
+  kMaxPercent,
+  kMaxWidthPercent,
   kPhaseMaxWidth,
 };
 

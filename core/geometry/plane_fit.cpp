@@ -14,7 +14,7 @@ std::optional<PlaneFit> PlaneAccumulator::fit() const {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   if (eig.info() != Eigen::Success) return std::nullopt;
   const Eigen::Vector3d ev = eig.eigenvalues();  // ascending
-  if (!(ev(1) > 1e-9)) return std::nullopt;     // collinear or a single point
+  if (!(ev(1) > 1e-9)) return std::nullopt;      // collinear or a single point
   PlaneFit out;
   Eigen::Vector3d normal = eig.eigenvectors().col(0);
   const Eigen::Vector3d c = shift_ + mean;

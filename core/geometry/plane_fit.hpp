@@ -14,7 +14,9 @@ struct Plane {
   double offset = 0.0;
 
   [[nodiscard]] double signed_distance(const Eigen::Vector3d& p) const { return normal.dot(p) + offset; }
-  [[nodiscard]] double signed_distance(const Eigen::Vector3f& p) const { return signed_distance(Eigen::Vector3d(p.cast<double>())); }
+  [[nodiscard]] double signed_distance(const Eigen::Vector3f& p) const {
+    return signed_distance(Eigen::Vector3d(p.cast<double>()));
+  }
 };
 
 struct PlaneFit {

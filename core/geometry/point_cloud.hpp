@@ -13,9 +13,9 @@ namespace respgate {
 struct PointCloud {
   int width = 0;
   int height = 0;
-  std::vector<Eigen::Vector3f> points;   // undefined where valid == 0
+  std::vector<Eigen::Vector3f> points;  // undefined where valid == 0
   std::vector<std::uint8_t> valid;
-  std::vector<float> distance_mm;        // radial distance, 0 where invalid
+  std::vector<float> distance_mm;  // radial distance, 0 where invalid
 
   void resize(int w, int h);
   [[nodiscard]] std::size_t index(int u, int v) const {

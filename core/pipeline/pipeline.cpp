@@ -17,7 +17,8 @@ class StageClock {
   void lap(int stage) {
     if (!times_) return;
     const auto now = std::chrono::steady_clock::now();
-    times_->ns[static_cast<std::size_t>(stage)] = std::chrono::duration_cast<std::chrono::nanoseconds>(now - last_).count();
+    times_->ns[static_cast<std::size_t>(stage)] =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(now - last_).count();
     last_ = now;
   }
 
@@ -66,7 +67,8 @@ const Frame& Pipeline::calibrated(const Frame& frame) {
 std::vector<std::string> Pipeline::region_names() const {
   std::vector<std::string> names;
   if (geometry_)
-    for (int r = 0; r < geometry_->region_count; ++r) names.push_back(geometry_->regions[static_cast<std::size_t>(r)].name_str());
+    for (int r = 0; r < geometry_->region_count; ++r)
+      names.push_back(geometry_->regions[static_cast<std::size_t>(r)].name_str());
   return names;
 }
 
@@ -82,8 +84,8 @@ bool Pipeline::establish_geometry(const Frame& frame, HoldMask& reasons) {
     return false;
   }
   // The gating region by name against this session's regions.
-  const int gate_region = config_.gate_region_name.empty() ? config_.gate.region_index
-                                                          : g.region_index(config_.gate_region_name.c_str());
+  const int gate_region =
+      config_.gate_region_name.empty() ? config_.gate.region_index : g.region_index(config_.gate_region_name.c_str());
   if (gate_region < 0 || gate_region >= g.region_count) {
     reasons |= kHoldNoPatient;
     return false;
@@ -133,7 +135,7 @@ void Pipeline::process(const Frame& frame, bool armed, HoldMask upstream, FrameR
   StageClock clock(stage_times_);
   const Frame& corrected = calibrated(frame);
   if (config_.calibration) clock.lap(PipelineStageTimes::kCalibration);
-  filters_.apply(corrected, filtered_);        // sizes checked above
+  filters_.apply(corrected, filtered_);  // sizes checked above
   clock.lap(PipelineStageTimes::kFilters);
   cloud_.fill(filtered_, rays_, config_.min_amplitude);
   clock.lap(PipelineStageTimes::kPointCloud);
@@ -241,7 +243,8 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
   out.window_lower = config_.gate.window_lower;
   out.window_upper = config_.gate.window_upper;
   // Before the geometry, a region still known only by name is unresolved (-1).
-  out.gating_region_index = geometry_ || config_.gate_region_name.empty() ? (geometry_ ? gate_region_index_ : config_.gate.region_index) : -1;
+  out.gating_region_index =
+      geometry_ || config_.gate_region_name.empty() ? (geometry_ ? gate_region_index_ : config_.gate.region_index) : -1;
   out.gating_quantity = config_.gate.quantity;
   out.breathing_rate_bpm = g.rate_bpm;
   out.phase = g.phase;

@@ -11,16 +11,16 @@
 #include <string>
 #include <vector>
 
-#include "core/scene/body_geometry.hpp"
-#include "core/signals/breathing_analysis.hpp"
-#include "core/scene/couch_detection.hpp"
-#include "core/tof/distance_calibration.hpp"
-#include "core/filters/filter_chain.hpp"
 #include "core/camera/frame.hpp"
+#include "core/camera/ray_table.hpp"
+#include "core/filters/filter_chain.hpp"
 #include "core/gating/gate.hpp"
 #include "core/geometry/point_cloud.hpp"
-#include "core/camera/ray_table.hpp"
+#include "core/scene/body_geometry.hpp"
+#include "core/scene/couch_detection.hpp"
+#include "core/signals/breathing_analysis.hpp"
 #include "core/signals/region_signals.hpp"
+#include "core/tof/distance_calibration.hpp"
 
 namespace respgate {
 
@@ -40,7 +40,7 @@ struct PipelineConfig {
   bool auto_surrogate = false;
   double auto_surrogate_margin = 1.25;
   BreathingAnalysisParams analysis;
-  double couch_check_share = 0.5;    // share of couch pixels that must still lie on the couch
+  double couch_check_share = 0.5;  // share of couch pixels that must still lie on the couch
   // Optional distance calibration, applied to every frame before the point cloud
   // (null: none). Must match the camera size (the constructor throws std::invalid_argument).
   std::shared_ptr<const DistanceCalibration> calibration;
@@ -64,7 +64,7 @@ struct FrameResult {
   double baseline = 0.0;
   double window_lower = 0.0, window_upper = 0.0;
   double breathing_rate_bpm = 0.0;
-  double phase = 0.0;  // breathing phase 0..1, 0 = end of inhale; NaN while unknown
+  double phase = 0.0;                 // breathing phase 0..1, 0 = end of inhale; NaN while unknown
   BreathingAnalysisResult breathing;  // per-region energy, alpha, type
   std::array<float, kMaxTruthChannels> truth{};
   int truth_count = 0;
@@ -146,7 +146,7 @@ class Pipeline {
   bool was_armed_ = false;       // the previous decision's arming
   void choose_surrogate_automatically();
   BreathingAnalyzer analysis_;
-  int gate_region_index_ = 0;   // resolved from the name at session start
+  int gate_region_index_ = 0;  // resolved from the name at session start
   std::optional<SessionGeometry> geometry_;
   std::vector<std::uint32_t> couch_pixels_;  // for the per-frame plausibility check
   double couch_tolerance_mm_ = 0.0;
@@ -155,7 +155,7 @@ class Pipeline {
   bool have_seq_ = false;
   Frame calibrated_;  // sized at construction when a calibration is set
   FilterChain filters_;
-  Frame filtered_;       // the working copy, sized at construction
+  Frame filtered_;  // the working copy, sized at construction
   PipelineStageTimes* stage_times_ = nullptr;
 };
 

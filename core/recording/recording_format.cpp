@@ -61,8 +61,8 @@ bool get_string(const Json& object, const char* key, const char* path, bool requ
 }
 
 // A finite number (JSON integer or float); optionally > 0.
-bool get_double(const Json& object, const char* key, const char* path, bool required, bool positive,
-                double& out, std::string& error) {
+bool get_double(const Json& object, const char* key, const char* path, bool required, bool positive, double& out,
+                std::string& error) {
   const Json* value = find_key(object, key);
   if (value == nullptr) {
     if (required) error = std::string(path) + " is missing";
@@ -74,8 +74,8 @@ bool get_double(const Json& object, const char* key, const char* path, bool requ
   }
   const double v = value->get<double>();
   if (!std::isfinite(v) || (positive && !(v > 0.0))) {
-    error = std::string(path) + " must be a " + (positive ? "positive " : "") + "finite number (got " +
-            number_text(v) + ")";
+    error = std::string(path) + " must be a " + (positive ? "positive " : "") + "finite number (got " + number_text(v) +
+            ")";
     return false;
   }
   out = v;
@@ -83,8 +83,8 @@ bool get_double(const Json& object, const char* key, const char* path, bool requ
 }
 
 // An integer in [lo, hi].
-bool get_int(const Json& object, const char* key, const char* path, std::int64_t lo, std::int64_t hi,
-             std::int64_t& out, std::string& error) {
+bool get_int(const Json& object, const char* key, const char* path, std::int64_t lo, std::int64_t hi, std::int64_t& out,
+             std::string& error) {
   const Json* value = find_key(object, key);
   if (value == nullptr) {
     error = std::string(path) + " is missing";
@@ -94,8 +94,7 @@ bool get_int(const Json& object, const char* key, const char* path, std::int64_t
     error = std::string(path) + " must be an integer (got " + json_excerpt(*value) + ")";
     return false;
   }
-  const bool too_big =
-      value->is_number_unsigned() && value->get<std::uint64_t>() > static_cast<std::uint64_t>(hi);
+  const bool too_big = value->is_number_unsigned() && value->get<std::uint64_t>() > static_cast<std::uint64_t>(hi);
   const std::int64_t v = too_big ? hi : value->get<std::int64_t>();
   if (too_big || v < lo || v > hi) {
     error = std::string(path) + " = " + json_excerpt(*value) + " is out of range [" + std::to_string(lo) + ", " +
@@ -267,8 +266,7 @@ std::string header_to_json(const SessionHeader& header) {
   return root.dump(-1, ' ', false, OrderedJson::error_handler_t::replace);
 }
 
-std::optional<SessionHeader> header_from_json(const std::string& json, const ReaderLimits& limits,
-                                              std::string& error) {
+std::optional<SessionHeader> header_from_json(const std::string& json, const ReaderLimits& limits, std::string& error) {
   if (json.size() > limits.max_header_bytes) {
     error = "session header of " + std::to_string(json.size()) + " bytes is over the limit of " +
             std::to_string(limits.max_header_bytes);

@@ -34,7 +34,7 @@ enum class RecordType : std::uint16_t {
 // a limit is reported with its byte offset and the reader resynchronises; it never allocates
 // by an unchecked field.
 struct ReaderLimits {
-  std::uint32_t max_header_bytes = 1u << 20;       // session header JSON
+  std::uint32_t max_header_bytes = 1u << 20;        // session header JSON
   std::uint32_t max_json_payload_bytes = 1u << 20;  // EVENT and SIGNALS
   int max_width = 4096;                             // FRAME / RAW_PHASE dimensions
   int max_height = 4096;
@@ -55,8 +55,8 @@ struct SessionHeader {
   std::string created_utc;  // ISO 8601
   std::string room_id;
   SourceInfo source;
-  CameraIntrinsics camera;           // width, height, fx, fy, cx, cy, k1, k2, k3, p1, p2
-  float depth_unit_mm = 0.25f;       // camera.depth_unit_mm in the JSON
+  CameraIntrinsics camera;            // width, height, fx, fy, cx, cy, k1, k2, k3, p1, p2
+  float depth_unit_mm = 0.25f;        // camera.depth_unit_mm in the JSON
   std::string depth_kind = "radial";  // "radial" or "z"
   std::optional<double> modulation_hz;
   double frame_rate_hz = 20.0;

@@ -21,8 +21,8 @@ namespace {
 
 constexpr std::size_t kMinBuffer = 64 * 1024;
 constexpr std::uint8_t kSyncBytes[4] = {'G', 'R', 'E', 'C'};
-static_assert(kSyncWord == (std::uint32_t{'G'} | std::uint32_t{'R'} << 8 | std::uint32_t{'E'} << 16 |
-                            std::uint32_t{'C'} << 24));
+static_assert(kSyncWord ==
+              (std::uint32_t{'G'} | std::uint32_t{'R'} << 8 | std::uint32_t{'E'} << 16 | std::uint32_t{'C'} << 24));
 constexpr std::size_t kImageHeadBytes = 16;  // u64 seq, u32 width, u32 height
 constexpr std::size_t kTruthHeadBytes = 12;  // u64 seq, u32 n
 
@@ -30,9 +30,7 @@ std::uint16_t get_u16(const std::uint8_t* p) { return static_cast<std::uint16_t>
 std::uint32_t get_u32(const std::uint8_t* p) {
   return std::uint32_t{p[0]} | std::uint32_t{p[1]} << 8 | std::uint32_t{p[2]} << 16 | std::uint32_t{p[3]} << 24;
 }
-std::uint64_t get_u64(const std::uint8_t* p) {
-  return std::uint64_t{get_u32(p)} | std::uint64_t{get_u32(p + 4)} << 32;
-}
+std::uint64_t get_u64(const std::uint8_t* p) { return std::uint64_t{get_u32(p)} | std::uint64_t{get_u32(p + 4)} << 32; }
 void get_u16_array(const std::uint8_t* p, std::uint16_t* values, std::size_t count) {
   if constexpr (std::endian::native == std::endian::little) {
     if (count > 0) std::memcpy(values, p, count * 2);
@@ -69,7 +67,8 @@ std::uint64_t max_payload(std::uint16_t type, const ReaderLimits& limits) {
     case static_cast<std::uint16_t>(RecordType::kFrame):
     case static_cast<std::uint16_t>(RecordType::kRawPhase):
       return kImageHeadBytes + limit_of(limits.max_width) * limit_of(limits.max_height) * bytes_per_pixel(type);
-    case static_cast<std::uint16_t>(RecordType::kTruth): return kTruthHeadBytes + 4 * std::uint64_t{truth_limit(limits)};
+    case static_cast<std::uint16_t>(RecordType::kTruth):
+      return kTruthHeadBytes + 4 * std::uint64_t{truth_limit(limits)};
     case static_cast<std::uint16_t>(RecordType::kEvent):
     case static_cast<std::uint16_t>(RecordType::kSignals): return limits.max_json_payload_bytes;
     default: return limits.max_unknown_payload_bytes;
@@ -221,7 +220,10 @@ bool RecordingReader::open() {
       std::string magic;
       for (std::size_t i = 0; i < kMagic.size(); ++i) {
         const char c = static_cast<char>(p[i]);
-        magic += c == '\r' ? std::string("\\r") : c == '\n' ? std::string("\\n") : (c >= 32 && c < 127) ? std::string(1, c) : std::string("?");
+        magic += c == '\r'              ? std::string("\\r")
+                 : c == '\n'            ? std::string("\\n")
+                 : (c >= 32 && c < 127) ? std::string(1, c)
+                                        : std::string("?");
       }
       error_ = "unsupported format version: magic \"" + magic + "\" at offset 0 (this reader reads \"RGREC1\\r\\n\")";
     } else {
@@ -308,9 +310,9 @@ bool RecordingReader::next(RecordView& out) {
     at_boundary_ = false;
     const bool found = seek_sync(1);
     const std::uint64_t skipped = position() - offset;
-    report(offset, problem + (found ? "; resynchronised " + std::to_string(skipped) + " bytes later"
-                                    : "; no sync word in the " + std::to_string(skipped) +
-                                          " bytes to the end of the data"));
+    report(offset,
+           problem + (found ? "; resynchronised " + std::to_string(skipped) + " bytes later"
+                            : "; no sync word in the " + std::to_string(skipped) + " bytes to the end of the data"));
     if (!found) return false;
   }
 }
@@ -395,7 +397,8 @@ bool decode_truth(const RecordView& record, const ReaderLimits& limits, TruthVal
   const std::uint8_t* p = record.payload.data();
   out.seq = get_u64(p);
   out.count = get_u32(p + 8);
-  for (std::uint32_t i = 0; i < out.count; ++i) out.values[i] = std::bit_cast<float>(get_u32(p + kTruthHeadBytes + 4 * i));
+  for (std::uint32_t i = 0; i < out.count; ++i)
+    out.values[i] = std::bit_cast<float>(get_u32(p + kTruthHeadBytes + 4 * i));
   std::fill(out.values.begin() + out.count, out.values.end(), 0.0f);
   return true;
 }

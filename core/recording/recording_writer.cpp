@@ -62,7 +62,8 @@ std::uint32_t image_payload_len(const char* what, int width, int height, std::si
                                 std::to_string(height) + " is outside 1x1 .. " + std::to_string(limits.max_width) +
                                 "x" + std::to_string(limits.max_height));
   }
-  const std::uint64_t len = 16 + static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) * bytes_per_pixel;
+  const std::uint64_t len =
+      16 + static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) * bytes_per_pixel;
   return static_cast<std::uint32_t>(len);  // <= 16 + 4096 * 4096 * 8 < 2^32
 }
 

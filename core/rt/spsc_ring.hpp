@@ -57,9 +57,9 @@ class SpscRing {
   static constexpr std::size_t kMask = Capacity - 1;
 
   alignas(kCacheLine) std::atomic<std::size_t> head_{0};  // consumer writes
-  std::size_t tail_cache_ = 0;                             // consumer's copy of tail_
+  std::size_t tail_cache_ = 0;                            // consumer's copy of tail_
   alignas(kCacheLine) std::atomic<std::size_t> tail_{0};  // producer writes
-  std::size_t head_cache_ = 0;                             // producer's copy of head_
+  std::size_t head_cache_ = 0;                            // producer's copy of head_
   alignas(kCacheLine) std::array<T, Capacity> slots_{};
 };
 

@@ -115,8 +115,8 @@ std::string validate_layout(const RegionLayout& layout) {
   if (layout.kind == RegionLayoutKind::kGrid) {
     if (layout.grid_rows < 1 || layout.grid_cols < 1) return "a grid needs at least one row and one column";
     if (layout.grid_rows * layout.grid_cols > kMaxRegions)
-      return "a grid of " + std::to_string(layout.grid_rows) + " x " + std::to_string(layout.grid_cols) + " has more than " +
-             std::to_string(kMaxRegions) + " regions";
+      return "a grid of " + std::to_string(layout.grid_rows) + " x " + std::to_string(layout.grid_cols) +
+             " has more than " + std::to_string(kMaxRegions) + " regions";
   }
   if (layout.kind == RegionLayoutKind::kCustom) {
     if (layout.custom.empty()) return "a custom layout needs at least one region";
@@ -125,7 +125,8 @@ std::string validate_layout(const RegionLayout& layout) {
     for (std::size_t i = 0; i < layout.custom.size(); ++i) {
       const CustomRegion& c = layout.custom[i];
       if (c.name.empty() || c.name.size() >= kRegionNameCapacity)
-        return "region " + std::to_string(i) + ": the name must be 1 to " + std::to_string(kRegionNameCapacity - 1) + " characters";
+        return "region " + std::to_string(i) + ": the name must be 1 to " + std::to_string(kRegionNameCapacity - 1) +
+               " characters";
       for (std::size_t j = 0; j < i; ++j)
         if (layout.custom[j].name == c.name) return "region name \"" + c.name + "\" is used twice";
       if (!(c.along_min < c.along_max) || !(c.across_min < c.across_max))
@@ -182,9 +183,12 @@ int BodySegmenter::head_side_along(const Eigen::Vector2d& mean, const Eigen::Vec
   double beyond_hi = 0.0, beyond_lo = 0.0, inside = 0.0;
   for (std::size_t i = 0; i < patient_.size(); ++i) {
     const double a = along_[i], h = patient_[i].z();
-    if (a >= hi && a < hi + reach) beyond_hi += h;
-    else if (a < lo && a >= lo - reach) beyond_lo += h;
-    else if (a >= lo && a < hi) inside += h;
+    if (a >= hi && a < hi + reach)
+      beyond_hi += h;
+    else if (a < lo && a >= lo - reach)
+      beyond_lo += h;
+    else if (a >= lo && a < hi)
+      inside += h;
   }
   // Cross-sections per mm of length, relative to the torso's.
   const double torso_per_mm = inside / std::max(hi - lo, 1.0);

@@ -28,7 +28,7 @@ enum class HeadDirection { kAuto, kImageTop, kImageBottom, kImageLeft, kImageRig
 
 struct CouchFrame {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // rows: rho0, rho1, rho2 in camera coordinates
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();       // camera coordinates
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();        // camera coordinates
 
   [[nodiscard]] Eigen::Vector3d to_couch(const Eigen::Vector3d& p) const { return rotation * (p - origin); }
   [[nodiscard]] Eigen::Vector3f to_couch(const Eigen::Vector3f& p) const {
@@ -99,15 +99,15 @@ std::vector<std::string> layout_region_names(const RegionLayout& layout);
 std::string validate_layout(const RegionLayout& layout);
 
 struct SegmentationParams {
-  double min_height_mm = 30.0;    // points higher than this above the couch are the patient
-  double max_height_mm = 600.0;   // and lower than this (stray reflections, the gantry)
+  double min_height_mm = 30.0;   // points higher than this above the couch are the patient
+  double max_height_mm = 600.0;  // and lower than this (stray reflections, the gantry)
   std::size_t min_patient_points = 500;
   double torso_profile_share = 0.6;  // torso: cross-section at least this share of the widest
   double profile_bin_mm = 10.0;
   HeadDirection head = HeadDirection::kAuto;
   HeadDirection head_fallback = HeadDirection::kImageTop;  // when kAuto cannot tell
-  double head_probe_mm = 150.0;  // kAuto: how far beyond each torso end to look
-  double narrow_share = 0.5;     // kAuto: a continuation narrower than this share of the torso is the neck
+  double head_probe_mm = 150.0;                            // kAuto: how far beyond each torso end to look
+  double narrow_share = 0.5;  // kAuto: a continuation narrower than this share of the torso is the neck
   RegionLayout layout;
 };
 

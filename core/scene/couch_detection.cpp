@@ -66,12 +66,15 @@ void CouchDetector::compute_bins() {
   bins_per_axis_ = static_cast<int>(std::ceil(2.0 * params_.max_angle_deg / params_.bin_deg));
   histogram_.assign(static_cast<std::size_t>(bins_per_axis_) * static_cast<std::size_t>(bins_per_axis_), 0.0);
   bin_.assign(grid_.points.size(), -1);
-  const auto idx = [w](int u, int v) { return static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u); };
+  const auto idx = [w](int u, int v) {
+    return static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+  };
   const auto max_step = static_cast<float>(params_.max_depth_step_mm);
   for (int v = k; v < h - k; ++v) {
     for (int u = k; u < w - k; ++u) {
       const std::size_t c = idx(u, v), l = idx(u - k, v), r = idx(u + k, v), t = idx(u, v - k), b = idx(u, v + k);
-      if (!smoothed_valid_[c] || !smoothed_valid_[l] || !smoothed_valid_[r] || !smoothed_valid_[t] || !smoothed_valid_[b])
+      if (!smoothed_valid_[c] || !smoothed_valid_[l] || !smoothed_valid_[r] || !smoothed_valid_[t] ||
+          !smoothed_valid_[b])
         continue;
       const Eigen::Vector3f du = smoothed_[r] - smoothed_[l];
       const Eigen::Vector3f dv = smoothed_[b] - smoothed_[t];
@@ -179,8 +182,8 @@ std::string CouchDetector::describe_candidates() const {
   for (std::size_t k = 0; k < candidate_count_; ++k) {
     const Candidate& c = candidates_[k];
     std::snprintf(line, sizeof line,
-                  "plane %zu: %.1f mm away, rms %.1f mm, seed %zu px, %zu points on it, %.1f%% of points far above\n", k,
-                  c.fit.plane.offset, c.fit.rms_mm, c.component_pixels, c.fit.count, 100.0 * c.far_above_share);
+                  "plane %zu: %.1f mm away, rms %.1f mm, seed %zu px, %zu points on it, %.1f%% of points far above\n",
+                  k, c.fit.plane.offset, c.fit.rms_mm, c.component_pixels, c.fit.count, 100.0 * c.far_above_share);
     out += line;
   }
   return out;
@@ -201,7 +204,8 @@ CouchDetector::Component CouchDetector::fill_component(std::size_t seed, int lab
   while (qhead < qtail) {
     const std::size_t c = queue_[qhead++];
     weight += grid_amplitude_[c];
-    const int u = static_cast<int>(c % static_cast<std::size_t>(w)), v = static_cast<int>(c / static_cast<std::size_t>(w));
+    const int u = static_cast<int>(c % static_cast<std::size_t>(w)),
+              v = static_cast<int>(c / static_cast<std::size_t>(w));
     const int nu[4] = {u - 1, u + 1, u, u};
     const int nv[4] = {v, v, v - 1, v + 1};
     for (int j = 0; j < 4; ++j) {
@@ -300,7 +304,8 @@ std::optional<CouchDetection> CouchDetector::detect(const PointCloud& cloud, con
   for (std::size_t p = 0; p < peak_count; ++p) {
     Components best{};
     const std::size_t kept = heaviest_components(peaks[p], best);
-    for (std::size_t k = 0; k < kept && candidate_count_ < kMaxCandidates; ++k) add_candidate(cloud, best[k], min_support);
+    for (std::size_t k = 0; k < kept && candidate_count_ < kMaxCandidates; ++k)
+      add_candidate(cloud, best[k], min_support);
   }
 
   const Candidate* chosen = choose_couch();

@@ -41,11 +41,11 @@ struct CouchDetectionParams {
   // decimated grid on: small enough that a strip broken by noise still seeds, large enough
   // that a few pixels cannot.
   double min_seed_share = 0.004;
-  double inlier_mm = 10.0;        // refinement keeps points within max(2.5 rms, this) of the plane
-  int grid_width_px = 160;        // decimated grid width for steps 1-3
-  double far_above_mm = 500.0;    // "far above" a candidate plane starts here ...
+  double inlier_mm = 10.0;            // refinement keeps points within max(2.5 rms, this) of the plane
+  int grid_width_px = 160;            // decimated grid width for steps 1-3
+  double far_above_mm = 500.0;        // "far above" a candidate plane starts here ...
   double max_far_above_share = 0.03;  // ... and a plane with more valid points there is not the couch
-  double max_rms_mm = 20.0;       // a couch candidate must be this flat (RMS of its inliers)
+  double max_rms_mm = 20.0;           // a couch candidate must be this flat (RMS of its inliers)
 };
 
 struct CouchDetection {
@@ -79,7 +79,7 @@ class CouchDetector {
   // A connected component of one histogram peak's pixels (the decimated grid).
   struct Component {
     int label = -1;
-    double weight = 0.0;  // amplitude sum
+    double weight = 0.0;   // amplitude sum
     std::size_t size = 0;  // grid pixels
   };
   using Components = std::array<Component, kComponentsPerPeak>;
@@ -102,7 +102,7 @@ class CouchDetector {
 
   CouchDetectionParams params_;
   int stride_ = 1;
-  PointCloud grid_;                      // decimated cloud
+  PointCloud grid_;  // decimated cloud
   std::vector<std::uint16_t> grid_amplitude_;
   std::vector<Eigen::Vector3f> smoothed_;
   std::vector<std::uint8_t> smoothed_valid_;

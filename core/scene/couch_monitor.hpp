@@ -4,15 +4,15 @@
 // tolerances invalidates the regions (they are fixed in couch coordinates): the daemon holds
 // the beam (couch_moved) until it is back. Costs a couch detection (milliseconds), so the
 // daemon runs it on a thread of its own, never on the real-time path.
-#include "core/scene/couch_detection.hpp"
-#include "core/geometry/point_cloud.hpp"
 #include "core/camera/ray_table.hpp"
+#include "core/geometry/point_cloud.hpp"
+#include "core/scene/couch_detection.hpp"
 
 namespace respgate {
 
 struct CouchCheckParams {
-  double max_tilt_deg = 1.0;   // angle between the session's couch normal and today's
-  double max_shift_mm = 5.0;   // change of the camera's distance to the couch plane
+  double max_tilt_deg = 1.0;         // angle between the session's couch normal and today's
+  double max_shift_mm = 5.0;         // change of the camera's distance to the couch plane
   std::uint16_t min_amplitude = 40;  // the pipeline's (PipelineConfig::min_amplitude): the same points
 };
 
@@ -20,7 +20,7 @@ struct CouchCheck {
   bool found = false;  // a couch was detected at all
   double tilt_deg = 0.0;
   double shift_mm = 0.0;
-  bool moved = true;   // not found counts as moved: fail-safe
+  bool moved = true;               // not found counts as moved: fail-safe
   std::size_t support_points = 0;  // points on the plane found (0: none found)
   double rms_mm = 0.0;             // of those points about the plane
 };

@@ -40,8 +40,8 @@ enum class BreathingType : std::uint8_t { kUnknown, kChest, kAbdominal };
 const char* breathing_type_name(BreathingType t);  // "unknown", "chest", "abdominal"
 
 struct BreathingAnalysisParams {
-  double energy_window_s = 5.0;    // T
-  double lambda = 0.7;             // abdominal if alpha > lambda
+  double energy_window_s = 5.0;  // T
+  double lambda = 0.7;           // abdominal if alpha > lambda
   // The type is decided only from a window with this much more energy than noise energy (white
   // noise alone gives 1, noise through the signals' smoothing at its strongest about 2.4).
   double min_signal_to_noise = 10.0;
@@ -49,7 +49,7 @@ struct BreathingAnalysisParams {
 };
 
 struct BreathingAnalysisResult {
-  std::array<float, kMaxRegions> energy_mm2{};  // F_k over the window (0 while unknown)
+  std::array<float, kMaxRegions> energy_mm2{};            // F_k over the window (0 while unknown)
   float alpha = std::numeric_limits<float>::quiet_NaN();  // F_abdomen / F_all; NaN while unknown
   BreathingType type = BreathingType::kUnknown;
 };
@@ -68,8 +68,8 @@ class BreathingAnalyzer {
  private:
   BreathingAnalysisParams params_;
   std::size_t capacity_ = 0;
-  std::vector<std::int64_t> t_ns_;  // ring of sample times
-  std::vector<float> x_;            // ring of samples, kMaxRegions per entry
+  std::vector<std::int64_t> t_ns_;   // ring of sample times
+  std::vector<float> x_;             // ring of samples, kMaxRegions per entry
   std::size_t head_ = 0, size_ = 0;  // head_: oldest
   std::int64_t first_t_ns_ = 0;
   bool have_first_ = false;

@@ -18,8 +18,10 @@ void DisplacementField::resize(int width, int height) {
 void DisplacementField::clear(const PixelRect& rect) {
   if (rect.empty()) return;
   for (int v = rect.row_min; v <= rect.row_max; ++v) {
-    std::fill_n(w_.begin() + static_cast<std::ptrdiff_t>(index(rect.col_min, v)), rect.col_max - rect.col_min + 1, 0.0f);
-    std::fill_n(wd_.begin() + static_cast<std::ptrdiff_t>(index(rect.col_min, v)), rect.col_max - rect.col_min + 1, 0.0f);
+    std::fill_n(w_.begin() + static_cast<std::ptrdiff_t>(index(rect.col_min, v)), rect.col_max - rect.col_min + 1,
+                0.0f);
+    std::fill_n(wd_.begin() + static_cast<std::ptrdiff_t>(index(rect.col_min, v)), rect.col_max - rect.col_min + 1,
+                0.0f);
   }
 }
 
@@ -47,7 +49,7 @@ void DisplacementField::smooth_rows(const PixelRect& rect, int radius) {
     }
     // Two stretches without tests in the loop (the window's leading edge inside the row, its
     // trailing edge not yet; both inside), then the rest with them.
-    const int lead_end = c1 - radius;        // last u whose pixel u + radius is in the row
+    const int lead_end = c1 - radius;         // last u whose pixel u + radius is in the row
     const int trail_start = c0 + radius + 1;  // first u whose pixel u - radius - 1 is in the row
     int u = c0;
     for (; u <= std::min(lead_end, trail_start - 1); ++u) {

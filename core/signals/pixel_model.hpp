@@ -12,7 +12,7 @@ namespace respgate {
 
 inline constexpr float kMinNoiseVar_mm2 = 0.01f;         // weights stop growing below 0.1 mm of noise
 inline constexpr std::uint16_t kMinVarianceSamples = 4;  // before that a pixel's variances are not used
-inline constexpr std::uint16_t kMaxModelCount = 60000;    // the counts stop here
+inline constexpr std::uint16_t kMaxModelCount = 60000;   // the counts stop here
 
 struct PixelModel {
   float ray_x = 0, ray_y = 0, ray_z = 0;  // unit ray (camera coordinates), from the first valid sample
@@ -33,11 +33,11 @@ struct PixelModel {
 
 // The learning's constants of one frame.
 struct PixelLearning {
-  float beta_min = 1.0f / 32.0f;  // 1 / reference_frames: the running means' shortest memory
-  float k2 = 16.0f;               // outlier_sigmas^2
+  float beta_min = 1.0f / 32.0f;   // 1 / reference_frames: the running means' shortest memory
+  float k2 = 16.0f;                // outlier_sigmas^2
   float edge_limit2_mm2 = 900.0f;  // discontinuity_mm^2: the outlier limit while the residual's variance is unknown
-  int join_frames = 32;           // a pixel first seen later joins the estimate after this many updates
-  std::uint32_t frame = 0;        // frames since the reference
+  int join_frames = 32;            // a pixel first seen later joins the estimate after this many updates
+  std::uint32_t frame = 0;         // frames since the reference
 };
 
 // Inverse-variance weight of the pixel's displacement; 0 while its noise is unknown.

@@ -256,8 +256,10 @@ VolumeSums RegionSignalExtractor::accumulate_volumes(const PointCloud& cloud, co
   VolumeSums sums;
   // Only quads with a near pixel can reach into a region. The near pixels lie in the near
   // rectangle; one more row and column around it (scanned).
-  const int v_lo = std::max(scan_.row_min, near_rect.row_min - 1), v_hi = std::min(scan_.row_max - 1, near_rect.row_max);
-  const int c_lo = std::max(scan_.col_min, near_rect.col_min - 1), c_hi = std::min(scan_.col_max - 1, near_rect.col_max);
+  const int v_lo = std::max(scan_.row_min, near_rect.row_min - 1),
+            v_hi = std::min(scan_.row_max - 1, near_rect.row_max);
+  const int c_lo = std::max(scan_.col_min, near_rect.col_min - 1),
+            c_hi = std::min(scan_.col_max - 1, near_rect.col_max);
   const auto width = static_cast<std::size_t>(cloud.width);
   add_quads(mesh, k.layout, v_lo, v_hi, c_lo, c_hi, width, sums);
   return sums;
@@ -301,8 +303,10 @@ double RegionSignalExtractor::plane_distance_mm(const SessionGeometry& geometry,
   // the region's plane: at the first frame with points at their mean height, then moved along
   // the couch normal by the displacement.
   const RegionBox& box = geometry.regions[r];
-  const Eigen::Vector3d centre = geometry.frame.origin + geometry.frame.rotation.transpose() *
-      Eigen::Vector3d(0.5 * (box.rho0_min_mm + box.rho0_max_mm), 0.5 * (box.rho1_min_mm + box.rho1_max_mm), 0.0);
+  const Eigen::Vector3d centre =
+      geometry.frame.origin +
+      geometry.frame.rotation.transpose() *
+          Eigen::Vector3d(0.5 * (box.rho0_min_mm + box.rho0_max_mm), 0.5 * (box.rho1_min_mm + box.rho1_max_mm), 0.0);
   const Eigen::Vector3d ray = centre.normalized();
   const double up_share = -ray.dot(geometry.couch.normal);  // the camera looks down the ray
   if (!std::isfinite(reference_distance_mm_[r]) && sums.member_count[r] > 0 && up_share > 0.1) {
@@ -345,8 +349,10 @@ void RegionSignalExtractor::compute(const PointCloud& cloud, const SessionGeomet
 
   if (k.layout.count > 0) have_reference_ = true;
   if (!sums.near_rect.empty()) {
-    scan_ = PixelRect{std::max(0, sums.near_rect.row_min - kScanMargin), std::min(cloud.height - 1, sums.near_rect.row_max + kScanMargin),
-                      std::max(0, sums.near_rect.col_min - kScanMargin), std::min(cloud.width - 1, sums.near_rect.col_max + kScanMargin)};
+    scan_ = PixelRect{std::max(0, sums.near_rect.row_min - kScanMargin),
+                      std::min(cloud.height - 1, sums.near_rect.row_max + kScanMargin),
+                      std::max(0, sums.near_rect.col_min - kScanMargin),
+                      std::min(cloud.width - 1, sums.near_rect.col_max + kScanMargin)};
   } else {
     scan_ = PixelRect{};  // nothing near: the whole image next time
   }

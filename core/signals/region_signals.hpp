@@ -96,10 +96,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/geometry/point_cloud.hpp"
 #include "core/scene/body_geometry.hpp"
 #include "core/signals/displacement_field.hpp"
 #include "core/signals/pixel_model.hpp"
-#include "core/geometry/point_cloud.hpp"
 #include "core/signals/region_displacement.hpp"
 #include "core/signals/region_volume.hpp"
 #include "core/signals/signal_smoother.hpp"
@@ -111,15 +111,15 @@ struct RegionSignal {
   float volume_ml = 0.0f;        // NaN while unknown (the first 48 frames)
   std::uint32_t valid_points = 0;
   float fit_residual_mm = 0.0f;
-  float distance_mm = 0.0f;      // camera to region plane along the centre line of sight
-  float coverage = 0.0f;         // 0..1: share of the region's couch-plane area under valid triangles
+  float distance_mm = 0.0f;  // camera to region plane along the centre line of sight
+  float coverage = 0.0f;     // 0..1: share of the region's couch-plane area under valid triangles
 };
 
 struct SignalParams {
-  double min_height_mm = 10.0;        // surface points lower than this belong to the couch
-  double discontinuity_mm = 30.0;     // radial step between neighbours that marks an edge
-  int reference_frames = 32;          // per-pixel reference and noise: running means over about this many frames
-  double outlier_sigmas = 4.0;        // a point this many of its residual sigmas off is rejected
+  double min_height_mm = 10.0;     // surface points lower than this belong to the couch
+  double discontinuity_mm = 30.0;  // radial step between neighbours that marks an edge
+  int reference_frames = 32;       // per-pixel reference and noise: running means over about this many frames
+  double outlier_sigmas = 4.0;     // a point this many of its residual sigmas off is rejected
   // The displacement field under the volume: weighted mean over (2R+1)^2 pixels (R = this);
   // 0: the measured surface (holes and outliers still take their model point).
   int volume_smoothing_px = 4;
@@ -156,7 +156,7 @@ class RegionSignalExtractor {
  private:
   // The frame's constants: the couch frame, the regions, the thresholds.
   struct FrameConstants {
-    Eigen::Matrix3f rot;     // camera to couch coordinates: rot (p - origin)
+    Eigen::Matrix3f rot;  // camera to couch coordinates: rot (p - origin)
     Eigen::Vector3f origin;
     Eigen::Vector3f up_cam;  // the couch normal in camera coordinates
     RegionBoxes layout;
@@ -172,16 +172,17 @@ class RegionSignalExtractor {
     std::array<std::uint32_t, kMaxRegions> member_count{};
     // The points' displacements: all, and those within an edge step of the last displacement.
     std::array<DisplacementSums, kMaxRegions> all{}, near_last{};
-    std::array<double, kMaxRegions> s{};           // the regions' displacements, before smoothing
+    std::array<double, kMaxRegions> s{};            // the regions' displacements, before smoothing
     std::array<std::uint32_t, kMaxRegions> used{};  // the points they were made from
-    PixelRect near_rect;                             // holds the pixels near the regions
+    PixelRect near_rect;                            // holds the pixels near the regions
   };
 
   // The named parts of compute(), in their order.
   void prepare(const PointCloud& cloud, const Eigen::Matrix3f& rot);
   void scan_pixels(const PointCloud& cloud, const FrameConstants& k, bool full_scan, FrameSums& sums);
   // Inlined into the scan (called for most pixels of every frame).
-  [[gnu::always_inline]] inline void take_point(const PointCloud& cloud, const FrameConstants& k, std::size_t i, FrameSums& sums);
+  [[gnu::always_inline]] inline void take_point(const PointCloud& cloud, const FrameConstants& k, std::size_t i,
+                                                FrameSums& sums);
   void estimate_displacements(const PointCloud& cloud, const FrameConstants& k, bool first, FrameSums& sums);
   void update_pixel_models(const PointCloud& cloud, const FrameConstants& k, bool first, bool field,
                            const FrameSums& sums);
@@ -203,16 +204,16 @@ class RegionSignalExtractor {
   std::vector<std::uint8_t> status_;           // VertexStatus: which vertex
   DisplacementField field_;                    // under the volume
   int field_width_ = 0;
-  PixelList members_;                          // pixels in at least one region
-  PixelList near_;                             // pixels near the regions
+  PixelList members_;  // pixels in at least one region
+  PixelList near_;     // pixels near the regions
   // Per pixel, learned:
   std::vector<PixelModel> model_;
   Eigen::Matrix3f model_rotation_ = Eigen::Matrix3f::Zero();  // the couch frame of the models' up shares
   std::array<AdaptiveSmoother, kMaxRegions> smooth_displacement_{}, smooth_volume_{};
   std::array<double, kMaxRegions> reference_distance_mm_{};  // NaN until a plane fit gave it
   std::array<double, kMaxRegions> last_raw_mm_{};            // the last displacement, before smoothing
-  std::uint32_t frame_ = 0;  // frames since the reference
-  PixelRect scan_;           // the image rectangle scanned (empty: the whole image)
+  std::uint32_t frame_ = 0;                                  // frames since the reference
+  PixelRect scan_;                                           // the image rectangle scanned (empty: the whole image)
   bool have_reference_ = false;
 };
 

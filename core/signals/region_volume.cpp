@@ -8,7 +8,8 @@ namespace respgate {
 
 double triangle_volume_ml(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
   // Couch coordinates: x, y in the couch plane, z the height above it.
-  const double area_mm2 = 0.5 * std::abs(static_cast<double>((b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y())));
+  const double area_mm2 =
+      0.5 * std::abs(static_cast<double>((b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y())));
   const double mean_height_mm = (static_cast<double>(a.z()) + b.z() + c.z()) / 3.0;
   return area_mm2 * mean_height_mm * 1e-3;  // mm^3 -> ml
 }
@@ -68,7 +69,6 @@ ClippedTriangle clip_triangle_to_box(const Eigen::Vector3d& a, const Eigen::Vect
   return r;
 }
 
-
 RegionBoxes boxes_of(const SessionGeometry& geometry) {
   RegionBoxes layout;
   layout.count = static_cast<std::size_t>(geometry.region_count);
@@ -97,7 +97,8 @@ RegionBoxes boxes_of(const SessionGeometry& geometry) {
 namespace {
 
 Eigen::Vector3f camera_point(const MeshView& mesh, std::size_t i) {
-  return mesh.status[i] == kMeasured ? mesh.camera_points[i] : Eigen::Vector3f(mesh.models[i].ray() * mesh.vertex_mm[i]);
+  return mesh.status[i] == kMeasured ? mesh.camera_points[i]
+                                     : Eigen::Vector3f(mesh.models[i].ray() * mesh.vertex_mm[i]);
 }
 
 // Occluding edge: the background vertices (farther than an edge step from the nearest one)
@@ -158,20 +159,23 @@ void add_triangle(const MeshView& mesh, const RegionBoxes& layout, std::size_t i
       continue;
     }
     // Straddles a border of this region: exact clipping.
-    const ClippedTriangle piece = clip_triangle_to_box(a.cast<double>(), b.cast<double>(), c.cast<double>(), (*layout.exact)[r]);
+    const ClippedTriangle piece =
+        clip_triangle_to_box(a.cast<double>(), b.cast<double>(), c.cast<double>(), (*layout.exact)[r]);
     sums.volume_ml[r] += piece.volume_ml;
     if (measured) sums.covered_mm2[r] += piece.area_mm2;
   }
 }
 
 // Inline in add_quads: the per-quad call would cost as much as the common case itself.
-inline void add_quad_inline(const MeshView& mesh, const RegionBoxes& layout, std::size_t i00, std::size_t width, VolumeSums& sums) {
+inline void add_quad_inline(const MeshView& mesh, const RegionBoxes& layout, std::size_t i00, std::size_t width,
+                            VolumeSums& sums) {
   const std::size_t i10 = i00 + 1, i01 = i00 + width, i11 = i01 + 1;
   // The common case first, for both triangles at once: four vertices, no edge, the quad's
   // couch-plane bounds inside one region box (disjoint layouts). Same sums as add_triangle.
   const std::uint8_t* st = mesh.status;
   if (layout.disjoint && st[i00] != kNoVertex && st[i10] != kNoVertex && st[i01] != kNoVertex && st[i11] != kNoVertex) {
-    const float d00 = mesh.vertex_mm[i00], d10 = mesh.vertex_mm[i10], d01 = mesh.vertex_mm[i01], d11 = mesh.vertex_mm[i11];
+    const float d00 = mesh.vertex_mm[i00], d10 = mesh.vertex_mm[i10], d01 = mesh.vertex_mm[i01],
+                d11 = mesh.vertex_mm[i11];
     const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
     const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
     const Eigen::Vector3f& p00 = mesh.couch_points[i00];

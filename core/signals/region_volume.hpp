@@ -57,19 +57,19 @@ enum VertexStatus : std::uint8_t {
 
 // The surface of one frame, per pixel (image order).
 struct MeshView {
-  const Eigen::Vector3f* couch_points = nullptr;  // the vertex, couch coordinates
-  const float* vertex_mm = nullptr;               // its radial distance
-  const std::uint8_t* status = nullptr;           // VertexStatus
-  const std::uint8_t* measured = nullptr;         // 1: the pixel was measured this frame (coverage)
+  const Eigen::Vector3f* couch_points = nullptr;   // the vertex, couch coordinates
+  const float* vertex_mm = nullptr;                // its radial distance
+  const std::uint8_t* status = nullptr;            // VertexStatus
+  const std::uint8_t* measured = nullptr;          // 1: the pixel was measured this frame (coverage)
   const Eigen::Vector3f* camera_points = nullptr;  // the measured points (camera coordinates)
-  const PixelModel* models = nullptr;             // the model vertices' rays
-  Eigen::Matrix3f rotation;                       // camera to couch coordinates: rotation (p - origin)
+  const PixelModel* models = nullptr;              // the model vertices' rays
+  Eigen::Matrix3f rotation;                        // camera to couch coordinates: rotation (p - origin)
   Eigen::Vector3f origin;
   float edge_mm = 30.0f;  // a radial step between a triangle's vertices that marks an occluding edge
 };
 
 struct VolumeSums {
-  std::array<double, kMaxRegions> volume_ml{}, volume6_mm3{};  // clipped pieces; whole triangles, 6 x their volume
+  std::array<double, kMaxRegions> volume_ml{}, volume6_mm3{};     // clipped pieces; whole triangles, 6 x their volume
   std::array<double, kMaxRegions> covered_mm2{}, covered2_mm2{};  // clipped; whole, twice their area
   [[nodiscard]] double volume_ml_of(std::size_t r) const { return volume_ml[r] + volume6_mm3[r] / 6.0 * 1e-3; }
   [[nodiscard]] double covered_mm2_of(std::size_t r) const { return covered_mm2[r] + 0.5 * covered2_mm2[r]; }

@@ -14,8 +14,8 @@ class AdaptiveSmoother {
   [[nodiscard]] double gain() const { return gain_; }  // of the last update
 
  private:
-  double x_ = 0, s1_ = 0, s2_ = 0;   // output; the last two inputs
-  double d1_var_ = 0, d2_var_ = 0;   // of first and second differences of the input
+  double x_ = 0, s1_ = 0, s2_ = 0;  // output; the last two inputs
+  double d1_var_ = 0, d2_var_ = 0;  // of first and second differences of the input
   std::uint32_t n_ = 0, n2_ = 0, chain_ = 0;
   double gain_ = 1.0;
 };

@@ -27,8 +27,8 @@ void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
 }
 void put_f32(std::vector<std::uint8_t>& out, float f) { put_u32(out, std::bit_cast<std::uint32_t>(f)); }
 std::uint32_t get_u32(const std::uint8_t* p) {
-  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 | static_cast<std::uint32_t>(p[2]) << 16 |
-         static_cast<std::uint32_t>(p[3]) << 24;
+  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+         static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
 }
 
 std::array<std::uint32_t, 256> make_crc_table() {
@@ -104,7 +104,9 @@ void DistanceCalibration::prepare() {
   segments_.assign(static_cast<std::size_t>(blocks_x_ * blocks_y_) * static_cast<std::size_t>(layers_) * stride, 0.0);
   for (int b = 0; b < blocks_x_ * blocks_y_; ++b) {
     for (int l = 0; l < layers_; ++l) {
-      double* out = segments_.data() + (static_cast<std::size_t>(b) * static_cast<std::size_t>(layers_) + static_cast<std::size_t>(l)) * stride;
+      double* out =
+          segments_.data() +
+          (static_cast<std::size_t>(b) * static_cast<std::size_t>(layers_) + static_cast<std::size_t>(l)) * stride;
       const float* x = &table_[slot(b, l) + 1];
       const float* y = x + n;
       const double d = table_[slot(b, l)];
@@ -158,7 +160,8 @@ double DistanceCalibration::block_kappa_mm(int block, double amplitude, double d
 double DistanceCalibration::kappa_mm(int u, int v, double amplitude, double distance_mm) const {
   const int block = (v / block_size_) * blocks_x_ + u / block_size_;
   return block_kappa_mm(block, amplitude, distance_mm) +
-         static_cast<double>(pixel_offset_mm_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)]);
+         static_cast<double>(pixel_offset_mm_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) +
+                                              static_cast<std::size_t>(u)]);
 }
 
 // kochanek_bartels() of one layer from its segments, without branches (amplitudes vary from
@@ -181,7 +184,8 @@ inline double DistanceCalibration::prepared_layer_kappa(const double* layer, dou
 // Linear in distance between the layers around it, clamped to the first and last: also
 // without branches (w = 0 at and below the first layer, 1 at and above the last).
 template <int kLevels, int kLayers>
-inline double DistanceCalibration::prepared_block_kappa(const double* block, double amplitude, double distance_mm) const {
+inline double DistanceCalibration::prepared_block_kappa(const double* block, double amplitude,
+                                                        double distance_mm) const {
   const int layers = kLayers > 0 ? kLayers : layers_;
   if (layers == 1) return prepared_layer_kappa<kLevels>(block, amplitude);
   const std::size_t stride = kLevels > 0 ? static_cast<std::size_t>(4 + kLevels + 4 * (kLevels - 1)) : seg_stride();
@@ -192,15 +196,17 @@ inline double DistanceCalibration::prepared_block_kappa(const double* block, dou
   for (int l = 1; l + 1 < layers; ++l) j += d >= block[static_cast<std::size_t>(l) * stride] ? 1 : 0;
   const double* lo = block + j * stride;
   const double w = (d - lo[0]) * lo[1];
-  return (1.0 - w) * prepared_layer_kappa<kLevels>(lo, amplitude) + w * prepared_layer_kappa<kLevels>(lo + stride, amplitude);
+  return (1.0 - w) * prepared_layer_kappa<kLevels>(lo, amplitude) +
+         w * prepared_layer_kappa<kLevels>(lo + stride, amplitude);
 }
 
 double DistanceCalibration::prepared_kappa_mm(int u, int v, double amplitude, double distance_mm) const {
   if (!prepared_) return kappa_mm(u, v, amplitude, distance_mm);
   const auto block = static_cast<std::size_t>((v / block_size_) * blocks_x_ + u / block_size_);
-  return prepared_block_kappa<0, 0>(segments_.data() + block * static_cast<std::size_t>(layers_) * seg_stride(), amplitude,
-                                    distance_mm) +
-         static_cast<double>(pixel_offset_mm_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u)]);
+  return prepared_block_kappa<0, 0>(segments_.data() + block * static_cast<std::size_t>(layers_) * seg_stride(),
+                                    amplitude, distance_mm) +
+         static_cast<double>(pixel_offset_mm_[static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) +
+                                              static_cast<std::size_t>(u)]);
 }
 
 bool DistanceCalibration::apply(Frame& frame) const {
@@ -239,8 +245,8 @@ void DistanceCalibration::apply_prepared(Frame& frame) const {
         const std::uint16_t q = depth[i];
         if (q == 0) continue;
         const double d = static_cast<double>(q) * unit;
-        const double kappa =
-            prepared_block_kappa<kLevels, kLayers>(blocks, static_cast<double>(amplitude[i]), d) + static_cast<double>(offset[i]);
+        const double kappa = prepared_block_kappa<kLevels, kLayers>(blocks, static_cast<double>(amplitude[i]), d) +
+                             static_cast<double>(offset[i]);
         const double corrected = (power_of_two ? (d - kappa) * inv_unit : (d - kappa) / unit) + 0.5;
         depth[i] = corrected >= 1.0 && corrected < 65535.0 ? static_cast<std::uint16_t>(corrected) : std::uint16_t{0};
       }
@@ -257,7 +263,8 @@ void DistanceCalibration::apply_direct(Frame& frame) const {
       if (q == 0) continue;
       const double d = static_cast<double>(q) * unit;
       const double corrected = (d - kappa_mm(u, v, static_cast<double>(frame.amplitude[i]), d)) / unit + 0.5;
-      frame.depth[i] = corrected >= 1.0 && corrected < 65535.0 ? static_cast<std::uint16_t>(corrected) : std::uint16_t{0};
+      frame.depth[i] =
+          corrected >= 1.0 && corrected < 65535.0 ? static_cast<std::uint16_t>(corrected) : std::uint16_t{0};
     }
   }
 }
@@ -283,7 +290,8 @@ std::string DistanceCalibration::check() const {
     const std::string where = "block " + std::to_string(b);
     for (int l = 0; l < layers_; ++l) {
       const float d = layer_distance_mm(b, l);
-      if (!std::isfinite(d) || d <= 0.0f) return where + ": distance layer " + std::to_string(l) + " is not a positive number";
+      if (!std::isfinite(d) || d <= 0.0f)
+        return where + ": distance layer " + std::to_string(l) + " is not a positive number";
       if (l > 0 && !(d > layer_distance_mm(b, l - 1))) return where + ": distance layers are not strictly increasing";
       const float* a = knot_amplitude(b, l);
       const float* k = knot_kappa_mm(b, l);
@@ -299,7 +307,8 @@ std::string DistanceCalibration::check() const {
   return {};
 }
 
-std::optional<DistanceCalibration> DistanceCalibration::from_bytes(const std::vector<std::uint8_t>& bytes, std::string& error) {
+std::optional<DistanceCalibration> DistanceCalibration::from_bytes(const std::vector<std::uint8_t>& bytes,
+                                                                   std::string& error) {
   if (bytes.size() < kHeaderBytes + 4) {
     error = "too short for a distance calibration (" + std::to_string(bytes.size()) + " bytes)";
     return std::nullopt;
@@ -316,7 +325,8 @@ std::optional<DistanceCalibration> DistanceCalibration::from_bytes(const std::ve
   }
   const std::uint32_t w = get_u32(p + 12), h = get_u32(p + 16), bs = get_u32(p + 20), levels = get_u32(p + 24),
                       layers = get_u32(p + 28);
-  if (w < 1 || w > 4096 || h < 1 || h > 4096 || bs < 1 || bs > 256 || levels < 2 || levels > 16 || layers < 1 || layers > 8) {
+  if (w < 1 || w > 4096 || h < 1 || h > 4096 || bs < 1 || bs > 256 || levels < 2 || levels > 16 || layers < 1 ||
+      layers > 8) {
     error = "dimensions out of range (width " + std::to_string(w) + ", height " + std::to_string(h) + ", block " +
             std::to_string(bs) + ", levels " + std::to_string(levels) + ", layers " + std::to_string(layers) + ")";
     return std::nullopt;
@@ -357,7 +367,8 @@ void CalibrationBuilder::begin_board(double distance_mm, const std::vector<std::
   const std::size_t n = static_cast<std::size_t>(rays_.width()) * static_cast<std::size_t>(rays_.height());
   if (open_) throw std::invalid_argument("CalibrationBuilder: a board is already open");
   if (level_per_pixel.size() != n) throw std::invalid_argument("CalibrationBuilder: level map of the wrong size");
-  if (!(distance_mm > 100.0 && distance_mm < 20000.0)) throw std::invalid_argument("CalibrationBuilder: board distance out of range");
+  if (!(distance_mm > 100.0 && distance_mm < 20000.0))
+    throw std::invalid_argument("CalibrationBuilder: board distance out of range");
   for (const std::int8_t l : level_per_pixel)
     if (l < -1 || l >= params_.levels) throw std::invalid_argument("CalibrationBuilder: grey level out of range");
   Board b;
@@ -454,8 +465,8 @@ bool CalibrationBuilder::fill_block_layer(DistanceCalibration& cal, int bx, int 
     const Acc& a = acc[static_cast<std::size_t>(k)];
     if (a.count < params_.min_pixels_per_knot) {
       error = "block (" + std::to_string(bx) + ", " + std::to_string(by) + ") at " +
-              std::to_string(static_cast<int>(std::lround(layer_d[static_cast<std::size_t>(layer)]))) + " mm: grey level " +
-              std::to_string(k) + " has " + std::to_string(a.count) + " usable pixels (need " +
+              std::to_string(static_cast<int>(std::lround(layer_d[static_cast<std::size_t>(layer)]))) +
+              " mm: grey level " + std::to_string(k) + " has " + std::to_string(a.count) + " usable pixels (need " +
               std::to_string(params_.min_pixels_per_knot) + ")";
       return false;
     }

@@ -67,7 +67,8 @@ namespace respgate {
 struct KochanekBartels {
   double tension = 0.0, continuity = 0.0, bias = 0.0;
 };
-[[nodiscard]] double kochanek_bartels(const float* x, const float* y, int n, double at, const KochanekBartels& tcb = {});
+[[nodiscard]] double kochanek_bartels(const float* x, const float* y, int n, double at,
+                                      const KochanekBartels& tcb = {});
 
 // CRC-32 (IEEE, reflected polynomial 0xEDB88320, initial and final xor 0xFFFFFFFF).
 [[nodiscard]] std::uint32_t crc32(const std::uint8_t* data, std::size_t size, std::uint32_t crc = 0);
@@ -100,7 +101,9 @@ class DistanceCalibration {
     return &table_[slot(block, layer) + 1 + static_cast<std::size_t>(levels_)];
   }
   [[nodiscard]] const float* knot_amplitude(int block, int layer) const { return &table_[slot(block, layer) + 1]; }
-  [[nodiscard]] const float* knot_kappa_mm(int block, int layer) const { return &table_[slot(block, layer) + 1 + static_cast<std::size_t>(levels_)]; }
+  [[nodiscard]] const float* knot_kappa_mm(int block, int layer) const {
+    return &table_[slot(block, layer) + 1 + static_cast<std::size_t>(levels_)];
+  }
   [[nodiscard]] float layer_distance_mm(int block, int layer) const { return table_[slot(block, layer)]; }
   [[nodiscard]] std::vector<float>& pixel_offset_mm() { return pixel_offset_mm_; }
   [[nodiscard]] const std::vector<float>& pixel_offset_mm() const { return pixel_offset_mm_; }
@@ -126,7 +129,8 @@ class DistanceCalibration {
 
   // Serialisation (format above). from_bytes/load return nullopt and set error on failure.
   [[nodiscard]] std::vector<std::uint8_t> to_bytes() const;
-  [[nodiscard]] static std::optional<DistanceCalibration> from_bytes(const std::vector<std::uint8_t>& bytes, std::string& error);
+  [[nodiscard]] static std::optional<DistanceCalibration> from_bytes(const std::vector<std::uint8_t>& bytes,
+                                                                     std::string& error);
   [[nodiscard]] bool save(const std::string& path, std::string& error) const;
   [[nodiscard]] static std::optional<DistanceCalibration> load(const std::string& path, std::string& error);
 
@@ -136,14 +140,17 @@ class DistanceCalibration {
  private:
   [[nodiscard]] std::size_t stride() const { return 1 + 2 * static_cast<std::size_t>(levels_); }
   [[nodiscard]] std::size_t slot(int block, int layer) const {
-    return (static_cast<std::size_t>(block) * static_cast<std::size_t>(layers_) + static_cast<std::size_t>(layer)) * stride();
+    return (static_cast<std::size_t>(block) * static_cast<std::size_t>(layers_) + static_cast<std::size_t>(layer)) *
+           stride();
   }
   // The precomputed form of one block's layer l, at segments_[(block * layers + l) * seg_stride()]:
   //   [0] distance_mm, [1] 1 / (distance of layer l + 1 - distance_mm) (0 for the last layer),
   //   [2] kappa below the first knot, [3] kappa above the last knot, [4 .. 4 + levels) knot
   //   amplitudes, then per segment k = 0 .. levels - 2: c0, c1, c2, c3 with
   //   kappa(a) = c0 + t (c1 + t (c2 + t c3)), t = a - a_k.
-  [[nodiscard]] std::size_t seg_stride() const { return 4 + static_cast<std::size_t>(levels_) + 4 * static_cast<std::size_t>(levels_ - 1); }
+  [[nodiscard]] std::size_t seg_stride() const {
+    return 4 + static_cast<std::size_t>(levels_) + 4 * static_cast<std::size_t>(levels_ - 1);
+  }
   // kLevels, kLayers > 0: known at compile time (the loops unrolled), else levels_, layers_.
   template <int kLevels>
   [[nodiscard]] double prepared_layer_kappa(const double* layer, double amplitude) const;

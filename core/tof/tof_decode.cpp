@@ -27,7 +27,8 @@ TofPixel decode_pixel(double c0, double c1, double c2, double c3, double modulat
 TofSamples encode_pixel(double distance_mm, double amplitude, double offset, double modulation_hz) {
   const double phi = kTwoPi * distance_mm / unambiguous_range_mm(modulation_hz);
   TofSamples s{};
-  for (int k = 0; k < 4; ++k) s.c[k] = offset + amplitude * std::cos(phi + static_cast<double>(k) * 0.5 * std::numbers::pi);
+  for (int k = 0; k < 4; ++k)
+    s.c[k] = offset + amplitude * std::cos(phi + static_cast<double>(k) * 0.5 * std::numbers::pi);
   return s;
 }
 

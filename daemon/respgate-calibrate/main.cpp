@@ -15,8 +15,8 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
-#include "drivers/calibration/calibration_file.hpp"
 #include "daemon/common/cli_checks.hpp"
+#include "drivers/calibration/calibration_file.hpp"
 
 #include "drivers/sim/sim_calibration.hpp"
 
@@ -37,26 +37,41 @@ int main(int argc, char** argv) {
   bool quiet = false;
   app.add_flag("--simulate", simulate, "Capture the boards from the simulated phantom (the only source for now)");
   app.add_option("-o,--out", out_path, "Calibration file to write")->required();
-  app.add_option("--frames", p.frames_per_board, "Frames averaged per board position")->check(respgate::cli::Finite)->check(CLI::Range(1, 10000));
+  app.add_option("--frames", p.frames_per_board, "Frames averaged per board position")
+      ->check(respgate::cli::Finite)
+      ->check(CLI::Range(1, 10000));
   app.add_option("--distances-mm", p.distances_mm, "Board distances along the optical axis, mm")
       ->check(respgate::cli::Finite)
       ->check(CLI::Range(300.0, 5000.0))
       ->capture_default_str();
-  app.add_option("--block", p.build.block_size, "Pixel block size of the LUT")->check(respgate::cli::Finite)->check(CLI::Range(1, 256))->capture_default_str();
+  app.add_option("--block", p.build.block_size, "Pixel block size of the LUT")
+      ->check(respgate::cli::Finite)
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   app.add_option("--intensity-bias-mm", p.camera.intensity_bias_mm,
                  "Simulated intensity bias scale (sim.intensity_bias_mm of the daemon must match)")
       ->check(respgate::cli::Finite)
       ->check(CLI::Range(0.0, 200.0))
       ->capture_default_str();
-  app.add_option("--width", p.camera.width, "Simulated camera width (sim.width)")->check(respgate::cli::Finite)->check(CLI::Range(32, 1024))->capture_default_str();
-  app.add_option("--height", p.camera.height, "Simulated camera height (sim.height)")->check(respgate::cli::Finite)->check(CLI::Range(32, 1024))->capture_default_str();
-  app.add_option("--noise-mm", p.camera.noise_mm_at_ref, "Simulated depth noise (sim.noise_mm)")->check(respgate::cli::Finite)->check(CLI::Range(0.0, 50.0))->capture_default_str();
+  app.add_option("--width", p.camera.width, "Simulated camera width (sim.width)")
+      ->check(respgate::cli::Finite)
+      ->check(CLI::Range(32, 1024))
+      ->capture_default_str();
+  app.add_option("--height", p.camera.height, "Simulated camera height (sim.height)")
+      ->check(respgate::cli::Finite)
+      ->check(CLI::Range(32, 1024))
+      ->capture_default_str();
+  app.add_option("--noise-mm", p.camera.noise_mm_at_ref, "Simulated depth noise (sim.noise_mm)")
+      ->check(respgate::cli::Finite)
+      ->check(CLI::Range(0.0, 50.0))
+      ->capture_default_str();
   app.add_option("--seed", p.camera.seed, "Simulation seed")->check(respgate::cli::Finite)->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No progress and no report");
   CLI11_PARSE(app, argc, argv);
 
   if (!simulate) {
-    std::cerr << "respgate-calibrate: only --simulate is available; board captures from recorded session files cannot be read yet\n";
+    std::cerr << "respgate-calibrate: only --simulate is available; board captures from recorded session files cannot "
+                 "be read yet\n";
     return 64;  // EX_USAGE
   }
   std::string error;
@@ -79,14 +94,17 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (!quiet) {
-    std::printf("wrote %s: %dx%d pixels, %dx%d blocks of %d, %d grey levels x %d distances\n", out_path.c_str(), cal->width(),
-                cal->height(), cal->blocks_x(), cal->blocks_y(), cal->block_size(), cal->levels(), cal->layers());
+    std::printf("wrote %s: %dx%d pixels, %dx%d blocks of %d, %d grey levels x %d distances\n", out_path.c_str(),
+                cal->width(), cal->height(), cal->blocks_x(), cal->blocks_y(), cal->block_size(), cal->levels(),
+                cal->layers());
     for (const double d : {1100.0, 1300.0}) {
       const BoardErrorStats a = measure_board(p.camera, d, 0.5, 60, nullptr);
       const BoardErrorStats b = measure_board(p.camera, d, 0.5, 60, &*cal);
-      std::printf("check board at %.0f mm: mean |bias| %.2f -> %.2f mm, mean signed %.2f -> %.2f mm, plane RMS %.2f -> %.2f mm\n", d,
-                  a.mean_abs_bias_mm, b.mean_abs_bias_mm, a.mean_signed_error_mm, b.mean_signed_error_mm, a.plane_rms_mm,
-                  b.plane_rms_mm);
+      std::printf(
+          "check board at %.0f mm: mean |bias| %.2f -> %.2f mm, mean signed %.2f -> %.2f mm, plane RMS %.2f -> %.2f "
+          "mm\n",
+          d, a.mean_abs_bias_mm, b.mean_abs_bias_mm, a.mean_signed_error_mm, b.mean_signed_error_mm, a.plane_rms_mm,
+          b.plane_rms_mm);
     }
   }
   return 0;

@@ -17,8 +17,8 @@
 #include <cstdio>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <systemd/sd-daemon.h>
+#include <CLI/CLI.hpp>
 
 #include "core/gating/beam_permit.hpp"
 #include "daemon/common/cli_checks.hpp"
@@ -48,9 +48,10 @@ void report_clock_synchronisation(double tolerance_ms) {
   timex tx{};
   const int state = adjtimex(&tx);
   if (state == -1 || state == TIME_ERROR || (tx.status & STA_UNSYNC) != 0)
-    std::printf("respgate-linac: this host's clock is NOT synchronised (adjtimex): decision ages are only as good as "
-                "the clocks; decisions from more than %.0f ms in the future are refused, older ones hold\n",
-                tolerance_ms);
+    std::printf(
+        "respgate-linac: this host's clock is NOT synchronised (adjtimex): decision ages are only as good as "
+        "the clocks; decisions from more than %.0f ms in the future are refused, older ones hold\n",
+        tolerance_ms);
   else
     std::printf("respgate-linac: this host's clock is synchronised, estimated error %.3f ms (adjtimex)\n",
                 static_cast<double>(tx.esterror) * 1e-3);
@@ -93,7 +94,8 @@ class Watchdog {
 void say_why_waiting(const respgate::BeamPermit& permit, std::uint64_t writer_before, std::uint64_t barrier_before) {
   if (permit.adopted_writer() != writer_before)
     std::printf("respgate-linac: writer %llx adopted at decision %llu; the beam waits for its gate's qualification\n",
-                static_cast<unsigned long long>(permit.adopted_writer()), static_cast<unsigned long long>(permit.barrier_seq()));
+                static_cast<unsigned long long>(permit.adopted_writer()),
+                static_cast<unsigned long long>(permit.barrier_seq()));
   else if (permit.barrier_seq() != barrier_before)
     std::printf("respgate-linac: silence after decision %llu; the beam waits for the gate to re-qualify\n",
                 static_cast<unsigned long long>(permit.barrier_seq()));
@@ -160,14 +162,15 @@ int main(int argc, char** argv) {
     output.set(false, start, "reason=\"start\"");
     bool last_permit = false;
     while (!g_stop && (duration_s <= 0 || static_cast<double>(monotonic_ns() - start) * 1e-9 < duration_s)) {
-      decisions.take_each(std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
-        if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
-        const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
-        const std::int64_t age_at_receipt_ns = clock_ns(CLOCK_REALTIME) - d.decision_utc_ns;
-        permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable, d.hold_reasons,
-                            monotonic_ns(), age_at_receipt_ns});
-        say_why_waiting(permit, writer_before, barrier_before);
-      });
+      decisions.take_each(
+          std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
+            if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
+            const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
+            const std::int64_t age_at_receipt_ns = clock_ns(CLOCK_REALTIME) - d.decision_utc_ns;
+            permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable,
+                                d.hold_reasons, monotonic_ns(), age_at_receipt_ns});
+            say_why_waiting(permit, writer_before, barrier_before);
+          });
       if (liveliness.drain([&](const LivelinessEvent& e) { permit.on_writer_alive(e.writer, e.alive); }))
         permit.on_liveliness_unknown();
       const std::int64_t now = monotonic_ns();
@@ -185,10 +188,11 @@ int main(int argc, char** argv) {
     }
     output.set(false, monotonic_ns(), "reason=\"stopping\"");
     sd_notify(0, "STOPPING=1");
-    std::printf("respgate-linac: %llu decisions accepted, %llu refused (duplicate, out of order, conflicting, or "
-                "%llu of them delayed or from the future)\n",
-                static_cast<unsigned long long>(permit.accepted()), static_cast<unsigned long long>(permit.rejected()),
-                static_cast<unsigned long long>(permit.untimely()));
+    std::printf(
+        "respgate-linac: %llu decisions accepted, %llu refused (duplicate, out of order, conflicting, or "
+        "%llu of them delayed or from the future)\n",
+        static_cast<unsigned long long>(permit.accepted()), static_cast<unsigned long long>(permit.rejected()),
+        static_cast<unsigned long long>(permit.untimely()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "respgate-linac: %s\n", e.what());
     return 2;

@@ -76,7 +76,9 @@ int send_command(const char* kind, const CommandOptions& options, const GlobalOp
     disarm_writer.emplace(participant, ipc::qos::disarm_writer().get());
   else
     writer.emplace(participant, ipc::qos::command_writer().get());
-  const auto matched = [&] { return disarm ? disarm_writer->matched_subscriptions() : writer->matched_subscriptions(); };
+  const auto matched = [&] {
+    return disarm ? disarm_writer->matched_subscriptions() : writer->matched_subscriptions();
+  };
   ipc::Reader<respgate_v1_CommandAck> acks(participant, ipc::qos::command_ack_reader().get());
 
   respgate_v1_Command c{};
@@ -89,8 +91,8 @@ int send_command(const char* kind, const CommandOptions& options, const GlobalOp
   ipc::copy_bounded(c.region, options.region);
   ipc::copy_bounded(c.quantity, options.quantity);
 
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(options.timeout_s));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                               std::chrono::duration<double>(options.timeout_s));
   const auto no_answer = [&] {
     std::fprintf(stderr, "no respgated answered for room %s within %g s\n", globals.room.c_str(), options.timeout_s);
     return kExitNoAnswer;
@@ -123,16 +125,18 @@ int send_command(const char* kind, const CommandOptions& options, const GlobalOp
     return kExitRefused;
   }
   std::printf("accepted\n");
-  std::printf("  armed %s, %s gating, window [%g, %g], phase window [%g, %g], surrogate %s.%s\n", ack->armed ? "yes" : "no",
-              std::string(ipc::bounded_view(ack->mode)).c_str(), ack->window_lower, ack->window_upper, ack->phase_lower,
-              ack->phase_upper, std::string(ipc::bounded_view(ack->gating_region)).c_str(),
+  std::printf("  armed %s, %s gating, window [%g, %g], phase window [%g, %g], surrogate %s.%s\n",
+              ack->armed ? "yes" : "no", std::string(ipc::bounded_view(ack->mode)).c_str(), ack->window_lower,
+              ack->window_upper, ack->phase_lower, ack->phase_upper,
+              std::string(ipc::bounded_view(ack->gating_region)).c_str(),
               std::string(ipc::bounded_view(ack->gating_quantity)).c_str());
   return kExitAccepted;
 }
 
 // One subcommand: its name, help, wire kind; add_arguments adds its positional arguments.
 template <class AddArguments>
-Command add_command(CLI::App& parent, const char* name, const char* help, const char* kind, AddArguments add_arguments) {
+Command add_command(CLI::App& parent, const char* name, const char* help, const char* kind,
+                    AddArguments add_arguments) {
   auto options = std::make_shared<CommandOptions>();
   CLI::App* app = parent.add_subcommand(name, help);
   app->add_option("--issuer", options->issuer, "issuer name (default: respgatectl@<hostname>:<pid>)");
@@ -154,27 +158,32 @@ void window_arguments(CLI::App& app, CommandOptions& o) {
 }  // namespace
 
 Command add_arm_command(CLI::App& parent) {
-  return add_command(parent, "arm", "arm the gate (the beam may be enabled by the gate's decisions)", "arm", no_arguments);
+  return add_command(parent, "arm", "arm the gate (the beam may be enabled by the gate's decisions)", "arm",
+                     no_arguments);
 }
 
 Command add_disarm_command(CLI::App& parent) {
-  return add_command(parent, "disarm", "disarm the gate: HOLD (not_armed) from the next decision", "disarm", no_arguments);
+  return add_command(parent, "disarm", "disarm the gate: HOLD (not_armed) from the next decision", "disarm",
+                     no_arguments);
 }
 
 Command add_set_window_command(CLI::App& parent) {
-  return add_command(parent, "set-window",
-                     "amplitude gating with this window, relative to the baseline (only while disarmed, within the clinical limits)",
-                     "set_amplitude_window", window_arguments);
+  return add_command(
+      parent, "set-window",
+      "amplitude gating with this window, relative to the baseline (only while disarmed, within the clinical limits)",
+      "set_amplitude_window", window_arguments);
 }
 
 Command add_set_phase_window_command(CLI::App& parent) {
-  return add_command(parent, "set-phase-window",
-                     "phase gating with this window, 0..1 (0 = end of inhale; only while disarmed, within the clinical limits)",
-                     "set_phase_window", window_arguments);
+  return add_command(
+      parent, "set-phase-window",
+      "phase gating with this window, 0..1 (0 = end of inhale; only while disarmed, within the clinical limits)",
+      "set_phase_window", window_arguments);
 }
 
 Command add_set_surrogate_command(CLI::App& parent) {
-  return add_command(parent, "set-surrogate", "gate on this region's signal; the gate learns anew when armed again (only while disarmed)",
+  return add_command(parent, "set-surrogate",
+                     "gate on this region's signal; the gate learns anew when armed again (only while disarmed)",
                      "set_surrogate", [](CLI::App& app, CommandOptions& o) {
                        app.add_option("REGION", o.region, "region name (e.g. thorax, abdomen)")->required();
                        app.add_option("--quantity", o.quantity, "displacement_mm or volume_ml")->capture_default_str();
@@ -182,8 +191,10 @@ Command add_set_surrogate_command(CLI::App& parent) {
 }
 
 Command add_reset_baseline_command(CLI::App& parent) {
-  return add_command(parent, "reset-baseline", "the next end-exhale baseline becomes the reference (only while disarmed; the gate learns anew when armed again)",
-                     "reset_baseline", no_arguments);
+  return add_command(
+      parent, "reset-baseline",
+      "the next end-exhale baseline becomes the reference (only while disarmed; the gate learns anew when armed again)",
+      "reset_baseline", no_arguments);
 }
 
 }  // namespace respgate::ctl

@@ -15,14 +15,10 @@ using AddCommand = respgate::ctl::Command (*)(CLI::App&);
 
 // Order here is the order of `respgatectl --help`.
 constexpr AddCommand kCommands[] = {
-    respgate::ctl::add_monitor_command,
-    respgate::ctl::add_status_command,
+    respgate::ctl::add_monitor_command, respgate::ctl::add_status_command,
     // The operator commands (DDS Command, answered by a CommandAck).
-    respgate::ctl::add_arm_command,
-    respgate::ctl::add_disarm_command,
-    respgate::ctl::add_set_window_command,
-    respgate::ctl::add_set_phase_window_command,
-    respgate::ctl::add_set_surrogate_command,
+    respgate::ctl::add_arm_command, respgate::ctl::add_disarm_command, respgate::ctl::add_set_window_command,
+    respgate::ctl::add_set_phase_window_command, respgate::ctl::add_set_surrogate_command,
     respgate::ctl::add_reset_baseline_command,
     respgate::ctl::add_replay_command,  // offline, no DDS
 };
@@ -32,8 +28,7 @@ constexpr AddCommand kCommands[] = {
 int main(int argc, char** argv) {
   CLI::App app{"respgatectl: monitor, query and command respgated, the respiratory gating daemon"};
   respgate::ctl::GlobalOptions globals;
-  app.add_option("--room", globals.room, "treatment room (DDS key room_id)")
-      ->capture_default_str();
+  app.add_option("--room", globals.room, "treatment room (DDS key room_id)")->capture_default_str();
   app.add_option("--domain", globals.domain,
                  "DDS domain id (default: $RESPGATE_DDS_DOMAIN, else Cyclone's default domain)")
       ->check(respgate::cli::Finite)

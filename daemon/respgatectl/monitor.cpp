@@ -99,8 +99,7 @@ int64_t wall_clock_now_ns() {
 
 // Age of the newest decision: since we received it, or since it was made, whichever is older.
 int64_t decision_age_ns(const MonitorState& st, int64_t now_ns) {
-  return std::max(now_ns - st.decision_received_ns,
-                  wall_clock_now_ns() - st.decision->decision_utc_ns);
+  return std::max(now_ns - st.decision_received_ns, wall_clock_now_ns() - st.decision->decision_utc_ns);
 }
 
 void on_decision(MonitorState& st, const respgate_v1_GatingDecision& d) {
@@ -120,12 +119,11 @@ void on_decision(MonitorState& st, const respgate_v1_GatingDecision& d) {
 }
 
 void on_sample(MonitorState& st, const respgate_v1_RespiratorySample& s) {
-  LatestSample latest{s.frame_seq, s.breathing_rate_bpm, {}, s.alpha,
-                      std::string(ipc::bounded_view(s.breathing_type))};
+  LatestSample latest{s.frame_seq, s.breathing_rate_bpm, {}, s.alpha, std::string(ipc::bounded_view(s.breathing_type))};
   for (uint32_t i = 0; i < s.regions._length; ++i) {
     const respgate_v1_RegionSignal& r = s.regions._buffer[i];
-    latest.regions.push_back({std::string(ipc::bounded_view(r.name)), r.displacement_mm,
-                              r.volume_ml, r.valid_points, r.fit_residual_mm});
+    latest.regions.push_back(
+        {std::string(ipc::bounded_view(r.name)), r.displacement_mm, r.volume_ml, r.valid_points, r.fit_residual_mm});
   }
   st.sample = std::move(latest);
 }
@@ -136,8 +134,7 @@ void update_rate(MonitorState& st) {
   if (!st.decision) return;
   const std::pair<uint64_t, int64_t> now{st.decision->decision_seq, st.decision->decision_ns};
   if (st.rate_anchor && now.second > st.rate_anchor->second && now.first > st.rate_anchor->first) {
-    st.decision_rate_hz = static_cast<double>(now.first - st.rate_anchor->first) *
-                          static_cast<double>(kNsPerS) /
+    st.decision_rate_hz = static_cast<double>(now.first - st.rate_anchor->first) * static_cast<double>(kNsPerS) /
                           static_cast<double>(now.second - st.rate_anchor->second);
   }
   st.rate_anchor = now;
@@ -163,8 +160,7 @@ GateView gate_view(const MonitorState& st, int64_t age_ns) {
   }
   if (d.beam_enable && d.hold_reasons == 0) return {true, "BEAM ON"};
   if (d.beam_enable) {
-    return {false, "HOLD (inconsistent decision: beam_enable with " +
-                       describe_hold_reasons(d.hold_reasons) + ")"};
+    return {false, "HOLD (inconsistent decision: beam_enable with " + describe_hold_reasons(d.hold_reasons) + ")"};
   }
   return {false, "HOLD: " + describe_hold_reasons(d.hold_reasons)};
 }
@@ -176,8 +172,8 @@ const char* window_position(const respgate_v1_GatingDecision& d) {
 }
 
 std::string no_daemon_line(const MonitorState& st, const GlobalOptions& g, int64_t waited_ns) {
-  std::string line = strf("no daemon seen for room %s (waiting %.1f s)", g.room.c_str(),
-                          static_cast<double>(waited_ns) / 1e9);
+  std::string line =
+      strf("no daemon seen for room %s (waiting %.1f s)", g.room.c_str(), static_cast<double>(waited_ns) / 1e9);
   if (!st.other_rooms.empty()) {
     line += "; rooms seen:";
     for (const auto& room : st.other_rooms) line += " " + room;
@@ -192,64 +188,55 @@ std::string rate_text(const MonitorState& st) {
 
 std::string latency_text(const MonitorState& st) {
   if (st.interval_decisions == 0) return "latency -";
-  return strf("latency %.1f ms (max %.1f)",
-              st.interval_latency_sum_ms / static_cast<double>(st.interval_decisions),
+  return strf("latency %.1f ms (max %.1f)", st.interval_latency_sum_ms / static_cast<double>(st.interval_decisions),
               st.interval_latency_max_ms);
 }
 
 std::string status_text(const respgate_v1_DaemonStatus& s) {
   return strf("frames dropped %llu, samples dropped %llu, processing p50 %.1f ms max %.1f ms",
-              static_cast<unsigned long long>(s.frames_dropped),
-              static_cast<unsigned long long>(s.samples_dropped),
-              static_cast<double>(s.processing_p50_us) / 1e3,
-              static_cast<double>(s.processing_max_us) / 1e3);
+              static_cast<unsigned long long>(s.frames_dropped), static_cast<unsigned long long>(s.samples_dropped),
+              static_cast<double>(s.processing_p50_us) / 1e3, static_cast<double>(s.processing_max_us) / 1e3);
 }
 
 // ---- terminal view: several lines, redrawn in place ----
 
-std::vector<std::string> terminal_lines(const MonitorState& st, const GlobalOptions& g,
-                                        int64_t now_ns, int64_t started_ns) {
+std::vector<std::string> terminal_lines(const MonitorState& st, const GlobalOptions& g, int64_t now_ns,
+                                        int64_t started_ns) {
   std::vector<std::string> lines;
-  lines.push_back(strf("respgatectl monitor: room %s   %s   (Ctrl-C to quit)", g.room.c_str(),
-                       wall_clock_now().c_str()));
+  lines.push_back(
+      strf("respgatectl monitor: room %s   %s   (Ctrl-C to quit)", g.room.c_str(), wall_clock_now().c_str()));
   if (!st.decision) {
     lines.push_back(no_daemon_line(st, g, now_ns - started_ns));
     return lines;
   }
   const respgate_v1_GatingDecision& d = *st.decision;
   const GateView gate = gate_view(st, decision_age_ns(st, now_ns));
-  lines.push_back(strf("gate        %s%s\x1b[0m", gate.beam_on ? "\x1b[1;32m" : "\x1b[1;31m",
-                       gate.text.c_str()));
+  lines.push_back(strf("gate        %s%s\x1b[0m", gate.beam_on ? "\x1b[1;32m" : "\x1b[1;31m", gate.text.c_str()));
   lines.push_back(strf("gating      %s %s %+.2f, window [%+.2f, %+.2f]: %s",
                        std::string(ipc::bounded_view(d.gating_region)).c_str(),
-                       std::string(ipc::bounded_view(d.gating_quantity)).c_str(),
-                       static_cast<double>(d.gating_signal), static_cast<double>(d.window_lower),
-                       static_cast<double>(d.window_upper), window_position(d)));
-  lines.push_back(strf("decisions   %s, %s, seq %llu, frame %llu", rate_text(st).c_str(),
-                       latency_text(st).c_str(), static_cast<unsigned long long>(d.decision_seq),
-                       static_cast<unsigned long long>(d.frame_seq)));
-  lines.push_back(strf("writers     %d alive, %d not alive (decision topic, all rooms)",
-                       st.liveliness.alive_count, st.liveliness.not_alive_count));
+                       std::string(ipc::bounded_view(d.gating_quantity)).c_str(), static_cast<double>(d.gating_signal),
+                       static_cast<double>(d.window_lower), static_cast<double>(d.window_upper), window_position(d)));
+  lines.push_back(strf("decisions   %s, %s, seq %llu, frame %llu", rate_text(st).c_str(), latency_text(st).c_str(),
+                       static_cast<unsigned long long>(d.decision_seq), static_cast<unsigned long long>(d.frame_seq)));
+  lines.push_back(strf("writers     %d alive, %d not alive (decision topic, all rooms)", st.liveliness.alive_count,
+                       st.liveliness.not_alive_count));
   if (st.sample) {
     lines.push_back(strf("breathing   %.1f /min (frame %llu), type %s (alpha %.2f)",
                          static_cast<double>(st.sample->breathing_rate_bpm),
-                         static_cast<unsigned long long>(st.sample->frame_seq),
-                         st.sample->breathing_type.c_str(), static_cast<double>(st.sample->alpha)));
-    lines.push_back(strf("  %-20s %16s %10s %8s %12s", "region", "displacement_mm", "volume_ml",
-                         "points", "residual_mm"));
+                         static_cast<unsigned long long>(st.sample->frame_seq), st.sample->breathing_type.c_str(),
+                         static_cast<double>(st.sample->alpha)));
+    lines.push_back(
+        strf("  %-20s %16s %10s %8s %12s", "region", "displacement_mm", "volume_ml", "points", "residual_mm"));
     for (const RegionRow& r : st.sample->regions) {
-      lines.push_back(strf("  %-20s %+16.2f %10.1f %8u %12.2f", r.name.c_str(),
-                           static_cast<double>(r.displacement_mm),
-                           static_cast<double>(r.volume_ml), r.valid_points,
-                           static_cast<double>(r.fit_residual_mm)));
+      lines.push_back(strf("  %-20s %+16.2f %10.1f %8u %12.2f", r.name.c_str(), static_cast<double>(r.displacement_mm),
+                           static_cast<double>(r.volume_ml), r.valid_points, static_cast<double>(r.fit_residual_mm)));
     }
   } else {
     lines.push_back("breathing   (no respiratory samples)");
   }
   if (st.status) {
     const respgate_v1_DaemonStatus& s = *st.status;
-    lines.push_back(strf("daemon      %s, %s, %.1f Hz, %s",
-                         std::string(ipc::bounded_view(s.state)).c_str(),
+    lines.push_back(strf("daemon      %s, %s, %.1f Hz, %s", std::string(ipc::bounded_view(s.state)).c_str(),
                          s.armed ? "armed" : "not armed", s.frame_rate_hz,
                          std::string(ipc::bounded_view(s.source)).c_str()));
     lines.push_back("            " + status_text(s));
@@ -272,17 +259,15 @@ void draw_terminal(const std::vector<std::string>& lines, std::size_t& previous_
 
 // ---- plain view: one line per interval ----
 
-std::string plain_line(const MonitorState& st, const GlobalOptions& g, int64_t now_ns,
-                       int64_t started_ns) {
+std::string plain_line(const MonitorState& st, const GlobalOptions& g, int64_t now_ns, int64_t started_ns) {
   std::string line = wall_clock_now() + " ";
   if (!st.decision) return line + no_daemon_line(st, g, now_ns - started_ns);
   const respgate_v1_GatingDecision& d = *st.decision;
   const GateView gate = gate_view(st, decision_age_ns(st, now_ns));
-  line += strf("room %s %s | %s/%s %+.2f window [%+.2f,%+.2f] | %s %s", g.room.c_str(),
-               gate.text.c_str(), std::string(ipc::bounded_view(d.gating_region)).c_str(),
-               std::string(ipc::bounded_view(d.gating_quantity)).c_str(),
-               static_cast<double>(d.gating_signal), static_cast<double>(d.window_lower),
-               static_cast<double>(d.window_upper), rate_text(st).c_str(),
+  line += strf("room %s %s | %s/%s %+.2f window [%+.2f,%+.2f] | %s %s", g.room.c_str(), gate.text.c_str(),
+               std::string(ipc::bounded_view(d.gating_region)).c_str(),
+               std::string(ipc::bounded_view(d.gating_quantity)).c_str(), static_cast<double>(d.gating_signal),
+               static_cast<double>(d.window_lower), static_cast<double>(d.window_upper), rate_text(st).c_str(),
                latency_text(st).c_str());
   if (st.sample) {
     line += strf(" | %.1f /min", static_cast<double>(st.sample->breathing_rate_bpm));
@@ -298,10 +283,8 @@ std::string plain_line(const MonitorState& st, const GlobalOptions& g, int64_t n
 int run_monitor(const MonitorOptions& options, const GlobalOptions& g) {
   install_stop_handlers();
   ipc::Participant participant = open_participant(g);
-  ipc::Reader<respgate_v1_GatingDecision> decisions(participant,
-                                                    ipc::qos::decision_monitor_reader().get());
-  ipc::Reader<respgate_v1_RespiratorySample> samples(participant,
-                                                     ipc::qos::sample_reader().get());
+  ipc::Reader<respgate_v1_GatingDecision> decisions(participant, ipc::qos::decision_monitor_reader().get());
+  ipc::Reader<respgate_v1_RespiratorySample> samples(participant, ipc::qos::sample_reader().get());
   ipc::Reader<respgate_v1_DaemonStatus> statuses(participant, ipc::qos::status_reader().get());
 
   MonitorState st;
@@ -314,9 +297,8 @@ int run_monitor(const MonitorOptions& options, const GlobalOptions& g) {
   const bool terminal = isatty(STDOUT_FILENO) == 1;
   const int64_t interval_ns = options.interval_ms * kNsPerMs;
   const int64_t started_ns = monotonic_now_ns();
-  const int64_t end_ns = options.duration_s > 0.0
-                             ? started_ns + static_cast<int64_t>(options.duration_s * 1e9)
-                             : INT64_MAX;
+  const int64_t end_ns =
+      options.duration_s > 0.0 ? started_ns + static_cast<int64_t>(options.duration_s * 1e9) : INT64_MAX;
   int64_t next_draw_ns = started_ns + interval_ns;
   std::size_t previous_lines = 0;
 
@@ -338,8 +320,7 @@ int run_monitor(const MonitorOptions& options, const GlobalOptions& g) {
     int64_t now_ns = monotonic_now_ns();
     if (stop_requested() || now_ns >= end_ns) break;
     const int64_t wait_ns =
-        std::clamp<int64_t>(std::min(next_draw_ns, end_ns) - now_ns, 0,
-                            std::chrono::nanoseconds(kMaxWait).count());
+        std::clamp<int64_t>(std::min(next_draw_ns, end_ns) - now_ns, 0, std::chrono::nanoseconds(kMaxWait).count());
     decisions.take_each(std::chrono::nanoseconds(wait_ns),
                         [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
                           if (ours(ipc::bounded_view(d.room_id))) on_decision(st, d);

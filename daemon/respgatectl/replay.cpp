@@ -76,7 +76,7 @@ int run_replay(const ReplayCommandOptions& o) {
     const ReadStatus status = source.read(frame, std::chrono::seconds(1));
     if (status == ReadStatus::kEnd) break;
     if (status != ReadStatus::kFrame) continue;  // cannot happen without pacing
-    if (source.loops_completed() == 0)  // the file's commands belong to its own frames: the first pass
+    if (source.loops_completed() == 0)           // the file's commands belong to its own frames: the first pass
       commands_applied += apply_recorded_commands(recorded.commands, next_command, frame.seq, pipeline, armed);
     if (o.disarmed) armed = false;
     pipeline.process(frame, armed.load(), 0, result);

@@ -38,14 +38,13 @@ void print_status(const respgate_v1_DaemonStatus& s) {
               s.wire_version == respgate_v1_WIRE_VERSION ? "" : "  (this respgatectl speaks 1)");
   std::printf("  status time (UTC)    %s\n", format_utc(s.status_utc_ns).c_str());
   // Monotonic times compare only on the daemon's host; elsewhere this age is meaningless.
-  std::printf("  status time (mono)   %.3f s  (%.1f s ago if on this host)\n",
-              static_cast<double>(s.status_ns) * 1e-9, age_s);
+  std::printf("  status time (mono)   %.3f s  (%.1f s ago if on this host)\n", static_cast<double>(s.status_ns) * 1e-9,
+              age_s);
   std::printf("  frame rate           %.2f Hz\n", s.frame_rate_hz);
   std::printf("  frames received      %llu\n", static_cast<unsigned long long>(s.frames_received));
   std::printf("  frames dropped       %llu\n", static_cast<unsigned long long>(s.frames_dropped));
   std::printf("  source reopens       %llu\n", static_cast<unsigned long long>(s.source_reopens));
-  std::printf("  decisions published  %llu\n",
-              static_cast<unsigned long long>(s.decisions_published));
+  std::printf("  decisions published  %llu\n", static_cast<unsigned long long>(s.decisions_published));
   std::printf("  samples dropped      %llu\n", static_cast<unsigned long long>(s.samples_dropped));
   std::printf("  processing p50       %.0f us\n", static_cast<double>(s.processing_p50_us));
   std::printf("  processing max       %.0f us\n", static_cast<double>(s.processing_max_us));
@@ -64,8 +63,8 @@ int run_status(const StatusOptions& options, const GlobalOptions& globals) {
   ipc::Participant participant = open_participant(globals);
   ipc::Reader<respgate_v1_DaemonStatus> reader(participant, ipc::qos::status_reader().get());
 
-  const auto timeout = std::chrono::duration_cast<std::chrono::nanoseconds>(
-      std::chrono::duration<double>(options.timeout_s));
+  const auto timeout =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(options.timeout_s));
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::optional<respgate_v1_DaemonStatus> newest;
   for (;;) {
@@ -78,8 +77,7 @@ int run_status(const StatusOptions& options, const GlobalOptions& globals) {
     if (newest) break;  // keep-last 1 transient-local: the first one is the newest
   }
   if (!newest) {
-    std::fprintf(stderr, "no respgated answered for room %s within %g s\n", globals.room.c_str(),
-                 options.timeout_s);
+    std::fprintf(stderr, "no respgated answered for room %s within %g s\n", globals.room.c_str(), options.timeout_s);
     return 1;
   }
   print_status(*newest);

@@ -36,15 +36,12 @@ std::string format_utc(int64_t utc_ns) {
   const std::time_t secs = static_cast<std::time_t>(utc_ns / 1'000'000'000);
   const int64_t ms = (utc_ns % 1'000'000'000) / 1'000'000;
   std::tm tm{};
-  if (utc_ns < 0 || gmtime_r(&secs, &tm) == nullptr) return strf("(invalid: %lld ns)",
-                                                                 static_cast<long long>(utc_ns));
+  if (utc_ns < 0 || gmtime_r(&secs, &tm) == nullptr) return strf("(invalid: %lld ns)", static_cast<long long>(utc_ns));
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%S", &tm);
   return strf("%s.%03lldZ", date, static_cast<long long>(ms));
 }
 
-std::string format_hold_reasons(uint32_t mask) {
-  return strf("0x%x (%s)", mask, describe_hold_reasons(mask).c_str());
-}
+std::string format_hold_reasons(uint32_t mask) { return strf("0x%x (%s)", mask, describe_hold_reasons(mask).c_str()); }
 
 }  // namespace respgate::ctl

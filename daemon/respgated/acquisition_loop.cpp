@@ -70,7 +70,8 @@ class SourceRecovery {
 
 }  // namespace
 
-void run_acquisition(std::stop_token stop, FrameSource& source, DaemonFramePool& pool, SharedState& state, const AcquisitionOptions& options) {
+void run_acquisition(std::stop_token stop, FrameSource& source, DaemonFramePool& pool, SharedState& state,
+                     const AcquisitionOptions& options) {
   name_this_thread("rg-acquire");
   if (options.realtime) state.realtime_acquisition = make_this_thread_realtime(options.rt_priority);
 
@@ -122,9 +123,7 @@ void run_acquisition(std::stop_token stop, FrameSource& source, DaemonFramePool&
         recovery.no_frame(monotonic_ns(), true);
         sleep_for_ns(options.read_timeout_ns / 10);  // a failing source must not spin
         break;
-      case ReadStatus::kEnd:
-        state.source_ended.store(true, std::memory_order_relaxed);
-        return;
+      case ReadStatus::kEnd: state.source_ended.store(true, std::memory_order_relaxed); return;
     }
   }
 }

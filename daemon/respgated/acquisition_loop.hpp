@@ -33,6 +33,7 @@ struct AcquisitionOptions {
   std::int64_t reopen_backoff_max_ns = 2'000'000'000;
 };
 
-void run_acquisition(std::stop_token stop, FrameSource& source, DaemonFramePool& pool, SharedState& state, const AcquisitionOptions& options);
+void run_acquisition(std::stop_token stop, FrameSource& source, DaemonFramePool& pool, SharedState& state,
+                     const AcquisitionOptions& options);
 
 }  // namespace respgate

@@ -16,8 +16,9 @@ int parse_command_line(int argc, char** argv, CommandLine& cl) {
   app.add_flag("--print-config", cl.print_config, "Print every configuration key with its default and exit");
   app.add_flag("--check-config", cl.check_only, "Validate the configuration and exit");
   app.add_flag("--arm-at-start", cl.arm_at_start, "Start armed (simulated or replayed source only: demos and tests)");
-  app.add_flag("--require-security", cl.require_security,
-               "Refuse to start without DDS Security (exit 77) unless security.development_setup = true (the systemd unit)");
+  app.add_flag(
+      "--require-security", cl.require_security,
+      "Refuse to start without DDS Security (exit 77) unless security.development_setup = true (the systemd unit)");
   app.add_option("--replay", cl.replay_file, "Run a recorded session file instead of the configured source");
   app.add_flag("--replay-fast", cl.replay_fast, "With --replay: as fast as processing goes, not at the recorded pace");
   app.add_flag("--replay-couch-check", cl.replay_couch_check,
@@ -48,7 +49,8 @@ ConfigResult load_daemon_config(const CommandLine& cl) {
     if (cl.replay_loops >= 0) c.replay_loops = cl.replay_loops;
     if (cl.replay_couch_check) c.replay_couch_check = true;
   } else if (cl.replay_fast || cl.replay_loops >= 0 || cl.replay_couch_check) {
-    loaded.errors.push_back({"source.replay_file", "--replay-fast, --replay-loops and --replay-couch-check need --replay FILE"});
+    loaded.errors.push_back(
+        {"source.replay_file", "--replay-fast, --replay-loops and --replay-couch-check need --replay FILE"});
     return loaded;
   }
   if (!cl.record_dir.empty()) c.recording.directory = cl.record_dir;
@@ -59,7 +61,8 @@ ConfigResult load_daemon_config(const CommandLine& cl) {
   }
   if (cl.arm_at_start) {
     if (!is_test_source(c.source_kind)) {
-      loaded.errors.push_back({"gate.arm_at_start", "--arm-at-start is allowed only with the simulated or replayed source"});
+      loaded.errors.push_back(
+          {"gate.arm_at_start", "--arm-at-start is allowed only with the simulated or replayed source"});
       return loaded;
     }
     c.arm_at_start = true;

@@ -5,8 +5,8 @@
 #include <cstring>
 #include <deque>
 #include <map>
-#include <set>
 #include <memory>
+#include <set>
 #include <unordered_map>
 #include <vector>
 
@@ -34,8 +34,8 @@ constexpr std::size_t kMaxQueuedAcks = 4096;  // beyond: the oldest is written a
 constexpr std::size_t kMaxKnownWriters = 4096;
 // Rate-limited commands are logged as one summary this often, never one by one.
 constexpr std::int64_t kRateLimitReport_ns = 5'000'000'000;
-constexpr std::size_t kDisarmLogLines = 20;  // per report period; the rest are counted
-constexpr std::size_t kCommandBatch = 16;  // commands taken between two looks at the disarms
+constexpr std::size_t kDisarmLogLines = 20;         // per report period; the rest are counted
+constexpr std::size_t kCommandBatch = 16;           // commands taken between two looks at the disarms
 constexpr std::size_t kCommandBatchesPerPoll = 64;  // then the acks and outcomes are served
 constexpr std::size_t kMaxReportedIssuers = 64;
 
@@ -69,7 +69,8 @@ void copy_text(char (&dst)[N], std::string_view src) {
 
 class CommandServer {
  public:
-  CommandServer(ipc::Participant& participant, CommandChannel& channel, SharedState& state, const CommandLoopOptions& options)
+  CommandServer(ipc::Participant& participant, CommandChannel& channel, SharedState& state,
+                const CommandLoopOptions& options)
       : channel_(channel),
         state_(state),
         options_(options),
@@ -115,9 +116,12 @@ class CommandServer {
       state_.commands_rate_limited.fetch_add(1, std::memory_order_relaxed);
       ++limited_total_;
       auto it = limited_.find(issuer);
-      if (it != limited_.end()) ++it->second;
-      else if (limited_.size() < kMaxReportedIssuers) limited_.emplace(std::move(issuer), 1);
-      else ++limited_others_;
+      if (it != limited_.end())
+        ++it->second;
+      else if (limited_.size() < kMaxReportedIssuers)
+        limited_.emplace(std::move(issuer), 1);
+      else
+        ++limited_others_;
       return;  // dropped unanswered: the issuer sends faster than any operator does
     }
     Pending p{std::move(issuer), c.command_id, describe_command(c), info.publication_handle, {}, false};
@@ -131,7 +135,7 @@ class CommandServer {
     std::size_t& outstanding = p.urgent ? urgent_pending_ : normal_pending_;
     const std::size_t depth = p.urgent ? kUrgentQueueDepth : kCommandQueueDepth;
     if (outstanding >= depth) answer_outcomes();  // processing may have taken some meanwhile
-    if (outstanding >= depth) {  // keeps the outcome ring from ever filling
+    if (outstanding >= depth) {                   // keeps the outcome ring from ever filling
       refuse(p, "busy: too many commands waiting to be applied", &c);
       return;
     }
@@ -139,7 +143,7 @@ class CommandServer {
     v.command.queued_ns = now;
     const bool queued = p.urgent ? channel_.urgent.try_push(v.command) : channel_.commands.try_push(v.command);
     if (queued) state_.processing_wakeup.notify();  // applied before processing's next decision
-    if (!queued) {  // cannot happen: outstanding counts what the ring holds
+    if (!queued) {                                  // cannot happen: outstanding counts what the ring holds
       refuse(p, "busy: command queue full", &c);
       return;
     }
@@ -163,12 +167,17 @@ class CommandServer {
     ipc::copy_bounded(c.issuer, ipc::bounded_view(d.issuer));
     c.command_id = d.command_id;
     ipc::copy_bounded(c.kind, "disarm");
-    Pending p{std::string(ipc::bounded_view(c.issuer)), c.command_id, "disarm (Disarm topic)", info.publication_handle, {},
+    Pending p{std::string(ipc::bounded_view(c.issuer)),
+              c.command_id,
+              "disarm (Disarm topic)",
+              info.publication_handle,
+              {},
               true};
     p.from_disarm_topic = true;
     if (++disarms_this_period_ <= kDisarmLogLines) {
-      spdlog::info("command {} from {}: {}{}", p.command_id, p.issuer, p.description,
-                   ipc::bounded_view(d.room_id) == options_.context.room_id ? "" : " (names another room: disarms this one)");
+      spdlog::info(
+          "command {} from {}: {}{}", p.command_id, p.issuer, p.description,
+          ipc::bounded_view(d.room_id) == options_.context.room_id ? "" : " (names another room: disarms this one)");
     }
     if (urgent_pending_ >= kUrgentQueueDepth) answer_outcomes();
     if (urgent_pending_ >= kUrgentQueueDepth) {  // a disarm is waiting already: this one is answered with it
@@ -205,10 +214,11 @@ class CommandServer {
     last_state_ = o.state;
     if (o.refusal == ApplyRefusal::kNone) {
       state_.commands_accepted.fetch_add(1, std::memory_order_relaxed);
-      spdlog::info("command {} from {}: accepted ({}): armed {}, {} gating, window [{}, {}], phase [{}, {}], surrogate {}.{}",
-                   p.command_id, p.issuer, p.description, o.state.armed ? "yes" : "no", gate_mode_name(o.state.mode),
-                   o.state.window_lower, o.state.window_upper, o.state.phase_lower, o.state.phase_upper,
-                   region_name(o.state.region_index), gating_quantity_name(o.state.quantity));
+      spdlog::info(
+          "command {} from {}: accepted ({}): armed {}, {} gating, window [{}, {}], phase [{}, {}], surrogate {}.{}",
+          p.command_id, p.issuer, p.description, o.state.armed ? "yes" : "no", gate_mode_name(o.state.mode),
+          o.state.window_lower, o.state.window_upper, o.state.phase_lower, o.state.phase_upper,
+          region_name(o.state.region_index), gating_quantity_name(o.state.quantity));
       publish(p, true, "");
     } else {
       // Processing records its refusals itself; only the ack and the log here.
@@ -245,7 +255,7 @@ class CommandServer {
   std::string region_name(int index) const {
     const auto& names = options_.context.region_names;
     return index >= 0 && static_cast<std::size_t>(index) < names.size() ? names[static_cast<std::size_t>(index)]
-                                                                       : "region" + std::to_string(index);
+                                                                        : "region" + std::to_string(index);
   }
 
   void publish(const Pending& p, bool accepted, const std::string& reason) {
@@ -264,7 +274,8 @@ class CommandServer {
     a.phase_upper = last_state_.phase_upper;
     ipc::copy_bounded(a.gating_region, region_name(last_state_.region_index));
     ipc::copy_bounded(a.gating_quantity, gating_quantity_name(last_state_.quantity));
-    q.have_participant = participant_of(p.from_disarm_topic ? disarms_.get() : reader_.get(), p.publication, q.participant);
+    q.have_participant =
+        participant_of(p.from_disarm_topic ? disarms_.get() : reader_.get(), p.publication, q.participant);
     q.deadline_ns = monotonic_ns() + kAckReaderWait_ns;
     if (acks_waiting_.size() >= kMaxQueuedAcks) {
       write_ack(acks_waiting_.front().ack);
@@ -297,8 +308,8 @@ class CommandServer {
       // do not accumulate writer instances (a reader keeps the sample it has received).
       static_cast<void>(dds_unregister_instance(acks_.get(), &a));
     } catch (const ipc::DdsError& e) {
-      spdlog::error("publishing the ack of command {} from {}: {}", a.command_id, std::string(ipc::bounded_view(a.issuer)),
-                    e.what());
+      spdlog::error("publishing the ack of command {} from {}: {}", a.command_id,
+                    std::string(ipc::bounded_view(a.issuer)), e.what());
     }
   }
 
@@ -330,7 +341,8 @@ class CommandServer {
     if (n < 0) return;
     ack_readers_.clear();
     for (dds_return_t i = 0; i < n && static_cast<std::size_t>(i) < handles.size(); ++i) {
-      dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(acks_.get(), handles[static_cast<std::size_t>(i)]);
+      dds_builtintopic_endpoint_t* ep =
+          dds_get_matched_subscription_data(acks_.get(), handles[static_cast<std::size_t>(i)]);
       if (!ep) continue;
       ack_readers_.insert(ep->participant_key);
       dds_builtintopic_free_endpoint(ep);
@@ -347,8 +359,10 @@ class CommandServer {
       std::string who;
       for (const auto& [issuer, n] : limited_) who += (who.empty() ? "" : ", ") + issuer + ": " + std::to_string(n);
       if (limited_others_ > 0) who += ", others: " + std::to_string(limited_others_);
-      spdlog::warn("rate limit ({} commands per second and issuer, bursts of {}): {} commands dropped in the last {} s ({})",
-                   options_.context.rate_per_s, options_.context.burst, limited_total_, kRateLimitReport_ns / 1'000'000'000, who);
+      spdlog::warn(
+          "rate limit ({} commands per second and issuer, bursts of {}): {} commands dropped in the last {} s ({})",
+          options_.context.rate_per_s, options_.context.burst, limited_total_, kRateLimitReport_ns / 1'000'000'000,
+          who);
       limited_.clear();
       limited_total_ = limited_others_ = 0;
     }

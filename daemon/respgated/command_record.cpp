@@ -64,8 +64,10 @@ std::string command_record_json(const CommandRecord& r, const std::vector<std::s
   }
   // The frame before which processing applied it; null: refused before processing, or no
   // frame came after it.
-  if (r.by_processing && r.has_before_seq) j["before_seq"] = r.before_seq;
-  else j["before_seq"] = nullptr;
+  if (r.by_processing && r.has_before_seq)
+    j["before_seq"] = r.before_seq;
+  else
+    j["before_seq"] = nullptr;
   j["applied_ns"] = r.t_ns;
   if (r.replayed) j["replayed"] = true;
   nlohmann::ordered_json s;

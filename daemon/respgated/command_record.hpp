@@ -18,7 +18,7 @@ struct CommandRecord {
   std::uint64_t command_id = 0;
   char kind[32] = {};  // the wire kind as received
   double lower = 0.0, upper = 0.0;
-  char region[32] = {};    // set_surrogate: as received
+  char region[32] = {};  // set_surrogate: as received
   char quantity[16] = {};
   bool accepted = false;
   // Refused by processing: why (the text is made from these by the recorder); refused by the
@@ -31,7 +31,7 @@ struct CommandRecord {
   // The frame before which processing applied it (by_processing; none when no frame followed).
   bool has_before_seq = false;
   std::uint64_t before_seq = 0;
-  std::int64_t t_ns = 0;  // monotonic: when it was applied or refused
+  std::int64_t t_ns = 0;    // monotonic: when it was applied or refused
   GateStateSnapshot state;  // the gate after it
   bool replayed = false;    // re-applied from a recorded session (respgated --replay)
 };
@@ -46,6 +46,6 @@ CommandRecord processing_record(const GateCommand& command, const CommandOutcome
 // "lower":..,"upper":..,"region":..,"quantity":..,"accepted":..,"reason":..,"before_seq":..,
 // "state":{...}}.
 std::string command_record_json(const CommandRecord& r, const std::vector<std::string>& region_names,
-                                 const WindowLimits& limits);
+                                const WindowLimits& limits);
 
 }  // namespace respgate

@@ -41,9 +41,11 @@ std::string quoted(std::string_view s) {
 
 // An amplitude window: finite, lower < upper, within range, wider than twice the hysteresis.
 std::string check_amplitude_window(double lower, double upper, const CommandContext& context) {
-  if (!std::isfinite(lower) || !std::isfinite(upper)) return "window edges must be finite numbers (got NaN or infinity)";
+  if (!std::isfinite(lower) || !std::isfinite(upper))
+    return "window edges must be finite numbers (got NaN or infinity)";
   if (std::abs(lower) > kMaxWindowMagnitude || std::abs(upper) > kMaxWindowMagnitude)
-    return "window edges must lie within +-" + show(kMaxWindowMagnitude) + ", got [" + show(lower) + ", " + show(upper) + "]";
+    return "window edges must lie within +-" + show(kMaxWindowMagnitude) + ", got [" + show(lower) + ", " +
+           show(upper) + "]";
   if (!(lower < upper)) return "window lower (" + show(lower) + ") must be below upper (" + show(upper) + ")";
   // The gate enters through the window shrunk by the hysteresis at both edges.
   if (context.window_unit == WindowUnit::kSignal && upper - lower <= 2.0 * context.hysteresis)
@@ -53,7 +55,8 @@ std::string check_amplitude_window(double lower, double upper, const CommandCont
 }
 
 std::string check_phase_window(double lower, double upper) {
-  if (!std::isfinite(lower) || !std::isfinite(upper)) return "phase window edges must be finite numbers (got NaN or infinity)";
+  if (!std::isfinite(lower) || !std::isfinite(upper))
+    return "phase window edges must be finite numbers (got NaN or infinity)";
   if (lower < 0.0 || lower > 1.0 || upper < 0.0 || upper > 1.0)
     return "phase window edges must lie in 0..1, got [" + show(lower) + ", " + show(upper) + "]";
   if (lower == upper) return "phase window is empty (lower == upper == " + show(lower) + ")";
@@ -79,9 +82,12 @@ bool command_kind_from_name(std::string_view name, CommandKind& kind) {
 
 const char* gate_mode_name(GateMode mode) { return mode == GateMode::kPhase ? "phase" : "amplitude"; }
 
-const char* gating_quantity_name(GatingQuantity q) { return q == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm"; }
+const char* gating_quantity_name(GatingQuantity q) {
+  return q == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
+}
 
-std::string command_refusal_reason(const GateCommand& command, const CommandOutcome& outcome, const WindowLimits& limits) {
+std::string command_refusal_reason(const GateCommand& command, const CommandOutcome& outcome,
+                                   const WindowLimits& limits) {
   switch (outcome.refusal) {
     case ApplyRefusal::kNone: return "";
     case ApplyRefusal::kArmed: return "the gate is armed: disarm first";
@@ -96,8 +102,8 @@ std::string command_refusal_reason(const GateCommand& command, const CommandOutc
     case CommandKind::kSetPhaseWindow:
       return "phase window [" + show(command.lower) + ", " + show(command.upper) + "]: " + limit;
     case CommandKind::kSetSurrogate:
-      return "the window [" + show(outcome.state.window_lower) + ", " + show(outcome.state.window_upper) + "] is " + limit +
-             " for " + gating_quantity_name(command.quantity) + ": set a window within it first";
+      return "the window [" + show(outcome.state.window_lower) + ", " + show(outcome.state.window_upper) + "] is " +
+             limit + " for " + gating_quantity_name(command.quantity) + ": set a window within it first";
     default: return limit;
   }
 }
@@ -160,10 +166,14 @@ struct Utf8Lead {
   std::uint32_t least;  // the smallest code point of this length (shorter is an overlong form)
 };
 bool utf8_lead(unsigned char c, Utf8Lead& lead) {
-  if ((c & 0xE0) == 0xC0) lead = {1, c & 0x1Fu, 0x80};
-  else if ((c & 0xF0) == 0xE0) lead = {2, c & 0x0Fu, 0x800};
-  else if ((c & 0xF8) == 0xF0) lead = {3, c & 0x07u, 0x10000};
-  else return false;
+  if ((c & 0xE0) == 0xC0)
+    lead = {1, c & 0x1Fu, 0x80};
+  else if ((c & 0xF0) == 0xE0)
+    lead = {2, c & 0x0Fu, 0x800};
+  else if ((c & 0xF8) == 0xF0)
+    lead = {3, c & 0x07u, 0x10000};
+  else
+    return false;
   return true;
 }
 bool is_utf8(std::string_view text) {
@@ -212,14 +222,9 @@ Validation validate_command(const respgate_v1_Command& c, const CommandContext& 
   switch (v.command.kind) {
     case CommandKind::kArm:
     case CommandKind::kDisarm:
-    case CommandKind::kResetBaseline:
-      break;
-    case CommandKind::kSetAmplitudeWindow:
-      v.reason = check_amplitude_window(c.lower, c.upper, context);
-      break;
-    case CommandKind::kSetPhaseWindow:
-      v.reason = check_phase_window(c.lower, c.upper);
-      break;
+    case CommandKind::kResetBaseline: break;
+    case CommandKind::kSetAmplitudeWindow: v.reason = check_amplitude_window(c.lower, c.upper, context); break;
+    case CommandKind::kSetPhaseWindow: v.reason = check_phase_window(c.lower, c.upper); break;
     case CommandKind::kSetSurrogate: {
       const std::string_view region = ipc::bounded_view(c.region), quantity = ipc::bounded_view(c.quantity);
       int index = -1;

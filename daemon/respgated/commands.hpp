@@ -20,15 +20,22 @@
 #include <vector>
 
 #include "core/gating/gate.hpp"
-#include "core/rt/spsc_ring.hpp"
 #include "core/gating/window_limits.hpp"
+#include "core/rt/spsc_ring.hpp"
 #include "respgate.h"
 
 namespace respgate {
 
 class Pipeline;
 
-enum class CommandKind : std::uint8_t { kArm, kDisarm, kSetAmplitudeWindow, kSetPhaseWindow, kSetSurrogate, kResetBaseline };
+enum class CommandKind : std::uint8_t {
+  kArm,
+  kDisarm,
+  kSetAmplitudeWindow,
+  kSetPhaseWindow,
+  kSetSurrogate,
+  kResetBaseline
+};
 
 // The wire name ("arm", "set_amplitude_window", ...).
 const char* command_kind_name(CommandKind kind);
@@ -74,7 +81,8 @@ struct CommandOutcome {
 // The readable reason of a refusal by processing, for the ack and the session record:
 // "the gate is armed: disarm first", "window [-1000, 1000]: below the clinical limit
 // limits.window_min_mm = -5", ... At most 127 characters (CommandAck.reason).
-std::string command_refusal_reason(const GateCommand& command, const CommandOutcome& outcome, const WindowLimits& limits);
+std::string command_refusal_reason(const GateCommand& command, const CommandOutcome& outcome,
+                                   const WindowLimits& limits);
 
 // Deep enough that processing, which empties both between frames, never has to refuse a
 // command for want of room while the command thread takes a burst (rate-limited per issuer).

@@ -43,7 +43,6 @@ std::string show(double v) {
   return s.str();
 }
 
-
 KeySpec real(const std::string& key, const std::string& default_toml, const std::string& doc, double lo, double hi,
              std::function<void(DaemonConfig&, double)> set) {
   return {key, default_toml, doc + " [" + show(lo) + " .. " + show(hi) + "]",
@@ -64,7 +63,8 @@ KeySpec integer(const std::string& key, const std::string& default_toml, const s
             if (!n.is_integer()) return "expected an integer, got " + type_name(n);
             const std::int64_t v = n.as_integer()->get();
             if (v < lo || v > hi)
-              return "value " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+              return "value " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                     "]";
             set(c, v);
             return {};
           }};
@@ -111,7 +111,8 @@ KeySpec text(const std::string& key, const std::string& default_value, const std
 }
 
 // A file or directory path: any non-empty text without control characters, or "" (unset).
-KeySpec path_key(const std::string& key, const std::string& doc, std::function<void(DaemonConfig&, const std::string&)> set) {
+KeySpec path_key(const std::string& key, const std::string& doc,
+                 std::function<void(DaemonConfig&, const std::string&)> set) {
   return {key, "\"\"", doc, [=](const toml::node& n, DaemonConfig& c) -> std::string {
             if (!n.is_string()) return "expected a string, got " + type_name(n);
             const std::string v = n.as_string()->get();
@@ -139,9 +140,10 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, const std::string& v) { c.room_id = v; }));
     s.push_back(choice("daemon.log_level", "info", "Log level", {"trace", "debug", "info", "warn", "error"},
                        [](DaemonConfig& c, const std::string& v) { c.log_level = v; }));
-    s.push_back(boolean("daemon.realtime", "true",
-                        "Run acquisition and processing under SCHED_FIFO with memory locked; when refused, run without and report it",
-                        [](DaemonConfig& c, bool v) { c.realtime = v; }));
+    s.push_back(boolean(
+        "daemon.realtime", "true",
+        "Run acquisition and processing under SCHED_FIFO with memory locked; when refused, run without and report it",
+        [](DaemonConfig& c, bool v) { c.realtime = v; }));
     s.push_back(integer("daemon.rt_priority", "70", "SCHED_FIFO priority of the real-time threads", 1, 80,
                         [](DaemonConfig& c, std::int64_t v) { c.rt_priority = static_cast<int>(v); }));
     s.push_back(real("daemon.frame_timeout_periods", "1.5",
@@ -149,32 +151,38 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, double v) { c.frame_timeout_periods = v; }));
     s.push_back(integer("daemon.status_period_ms", "1000", "Period of DaemonStatus samples", 100, 10000,
                         [](DaemonConfig& c, std::int64_t v) { c.status_period_ms = static_cast<int>(v); }));
-    s.push_back(real("daemon.couch_check_period_s", "5.0",
-                     "The couch is detected again this often, off the real-time path; moved or tilted holds (couch_moved)",
-                     0.5, 600.0, [](DaemonConfig& c, double v) { c.couch_check_period_s = v; }));
-    s.push_back(integer("daemon.source_lost_after_ms", "500",
-                        "No frame for this long (at least 3 frame periods): the camera is lost, holds (camera_fault) and "
-                        "is reopened, after 0.1, 0.2, 0.4 ... s, at most every 2 s",
-                        100, 60'000, [](DaemonConfig& c, std::int64_t v) { c.source_lost_after_ms = static_cast<int>(v); }));
-    s.push_back({"daemon.source_lost_restart_s", "300.0",
-                 "The camera lost this long: the systemd watchdog is no longer fed, so that systemd restarts the daemon "
-                 "(last resort; reopening goes on meanwhile); 0: never [0, or 10 .. 86400]",
-                 [](const toml::node& n, DaemonConfig& c) -> std::string {
-                   if (!n.is_number()) return "expected a number, got " + type_name(n);
-                   const double v = n.is_integer() ? static_cast<double>(n.as_integer()->get()) : n.as_floating_point()->get();
-                   if (!std::isfinite(v)) return "expected a finite number, got " + show(v);
-                   if (v != 0.0 && (v < 10.0 || v > 86400.0)) return "value " + show(v) + " is neither 0 nor inside [10, 86400]";
-                   c.source_lost_restart_s = v;
-                   return {};
-                 }});
-    s.push_back(integer("daemon.duplicate_check_ms", "2000",
-                        "At start, look this long over DDS for another respgated serving the room (it must cover discovery "
-                        "and the DDS Security handshake); one found: exit code 69, nothing started",
-                        200, 30'000, [](DaemonConfig& c, std::int64_t v) { c.duplicate_check_ms = static_cast<int>(v); }));
-    s.push_back(integer("daemon.couch_check_misses", "3",
-                        "Re-checks in a row that find no couch hold (couch_moved); one miss is no evidence that the couch "
-                        "moved, a couch found elsewhere holds at once",
-                        1, 20, [](DaemonConfig& c, std::int64_t v) { c.couch_check_misses = static_cast<int>(v); }));
+    s.push_back(
+        real("daemon.couch_check_period_s", "5.0",
+             "The couch is detected again this often, off the real-time path; moved or tilted holds (couch_moved)", 0.5,
+             600.0, [](DaemonConfig& c, double v) { c.couch_check_period_s = v; }));
+    s.push_back(
+        integer("daemon.source_lost_after_ms", "500",
+                "No frame for this long (at least 3 frame periods): the camera is lost, holds (camera_fault) and "
+                "is reopened, after 0.1, 0.2, 0.4 ... s, at most every 2 s",
+                100, 60'000, [](DaemonConfig& c, std::int64_t v) { c.source_lost_after_ms = static_cast<int>(v); }));
+    s.push_back(
+        {"daemon.source_lost_restart_s", "300.0",
+         "The camera lost this long: the systemd watchdog is no longer fed, so that systemd restarts the daemon "
+         "(last resort; reopening goes on meanwhile); 0: never [0, or 10 .. 86400]",
+         [](const toml::node& n, DaemonConfig& c) -> std::string {
+           if (!n.is_number()) return "expected a number, got " + type_name(n);
+           const double v = n.is_integer() ? static_cast<double>(n.as_integer()->get()) : n.as_floating_point()->get();
+           if (!std::isfinite(v)) return "expected a finite number, got " + show(v);
+           if (v != 0.0 && (v < 10.0 || v > 86400.0))
+             return "value " + show(v) + " is neither 0 nor inside [10, 86400]";
+           c.source_lost_restart_s = v;
+           return {};
+         }});
+    s.push_back(
+        integer("daemon.duplicate_check_ms", "2000",
+                "At start, look this long over DDS for another respgated serving the room (it must cover discovery "
+                "and the DDS Security handshake); one found: exit code 69, nothing started",
+                200, 30'000, [](DaemonConfig& c, std::int64_t v) { c.duplicate_check_ms = static_cast<int>(v); }));
+    s.push_back(
+        integer("daemon.couch_check_misses", "3",
+                "Re-checks in a row that find no couch hold (couch_moved); one miss is no evidence that the couch "
+                "moved, a couch found elsewhere holds at once",
+                1, 20, [](DaemonConfig& c, std::int64_t v) { c.couch_check_misses = static_cast<int>(v); }));
     s.push_back(boolean("daemon.replay_couch_check", "false",
                         "Run the live couch re-check on a replay too (QA of the re-check; its verdicts then depend on "
                         "thread timing, so decisions may differ from the offline replay's)",
@@ -196,10 +204,11 @@ const std::vector<KeySpec>& key_specs() {
                         "How many times the file is played, each pass continuing the last one's time (0: for ever)", 0,
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.replay_loops = static_cast<int>(v); }));
     // [recording]
-    s.push_back(path_key("recording.directory",
-                         "Directory of the session files (one per run); empty: $STATE_DIRECTORY/sessions under systemd, "
-                         "otherwise nothing is recorded",
-                         [](DaemonConfig& c, const std::string& v) { c.recording.directory = v; }));
+    s.push_back(
+        path_key("recording.directory",
+                 "Directory of the session files (one per run); empty: $STATE_DIRECTORY/sessions under systemd, "
+                 "otherwise nothing is recorded",
+                 [](DaemonConfig& c, const std::string& v) { c.recording.directory = v; }));
     s.push_back(boolean("recording.frames", "false",
                         "Record the depth frames too (about 160 kB each at 200x200), not only signals and decisions",
                         [](DaemonConfig& c, bool v) { c.recording.frames = v; }));
@@ -226,71 +235,81 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, double v) { c.sim.thorax_amplitude_mm = v; }));
     s.push_back(real("sim.abdomen_amplitude_mm", "8.0", "Peak-to-peak rise of the abdomen", 0.0, 40.0,
                      [](DaemonConfig& c, double v) { c.sim.abdomen_amplitude_mm = v; }));
-    s.push_back(real("sim.cycle_variation", "0.05", "Relative cycle-to-cycle variation of period and amplitude", 0.0, 0.3,
-                     [](DaemonConfig& c, double v) { c.sim.cycle_variation = v; }));
-    s.push_back(real("sim.noise_mm", "6.0", "Depth noise sigma on the couch under the camera (falls with amplitude)", 0.0,
-                     50.0, [](DaemonConfig& c, double v) { c.sim.noise_mm_at_ref = v; }));
+    s.push_back(real("sim.cycle_variation", "0.05", "Relative cycle-to-cycle variation of period and amplitude", 0.0,
+                     0.3, [](DaemonConfig& c, double v) { c.sim.cycle_variation = v; }));
+    s.push_back(real("sim.noise_mm", "6.0", "Depth noise sigma on the couch under the camera (falls with amplitude)",
+                     0.0, 50.0, [](DaemonConfig& c, double v) { c.sim.noise_mm_at_ref = v; }));
     s.push_back(integer("sim.seed", "1", "Random seed: same seed, same frames", 0, 1'000'000'000,
                         [](DaemonConfig& c, std::int64_t v) { c.sim.seed = static_cast<std::uint64_t>(v); }));
-    s.push_back(real("sim.stop_after_s", "-1.0", "Fault test: stop delivering frames after this session time (negative: never)",
-                     -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.stop_after_s = v; }));
-    s.push_back(real("sim.garbage_after_s", "-1.0", "Fault test: deliver garbage frames after this session time (negative: never)",
-                     -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.garbage_after_s = v; }));
-    s.push_back(real("sim.hang_after_s", "-1.0",
-                     "Fault test: the camera driver blocks once, past every timeout, after this session time (negative: never)",
-                     -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.hang_after_s = v; }));
+    s.push_back(real("sim.stop_after_s", "-1.0",
+                     "Fault test: stop delivering frames after this session time (negative: never)", -1.0, 1e7,
+                     [](DaemonConfig& c, double v) { c.sim.stop_after_s = v; }));
+    s.push_back(real("sim.garbage_after_s", "-1.0",
+                     "Fault test: deliver garbage frames after this session time (negative: never)", -1.0, 1e7,
+                     [](DaemonConfig& c, double v) { c.sim.garbage_after_s = v; }));
+    s.push_back(
+        real("sim.hang_after_s", "-1.0",
+             "Fault test: the camera driver blocks once, past every timeout, after this session time (negative: never)",
+             -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.hang_after_s = v; }));
     s.push_back(real("sim.hang_duration_s", "2.0", "Fault test: how long that block lasts", 0.0, 60.0,
                      [](DaemonConfig& c, double v) { c.sim.hang_duration_s = v; }));
-    s.push_back(path_key("sim.unplug_file",
-                         "Test and commissioning aid: while this file exists the simulated camera is unplugged (reads fail, "
-                         "reopening fails); once it is removed a reopen succeeds. Empty: never",
-                         [](DaemonConfig& c, const std::string& v) { c.sim.unplug_file = v; }));
-    s.push_back(real("sim.cough_at_s", "-1.0", "Event: the patient coughs at this session time (negative: never)", -1.0, 1e7,
-                     [](DaemonConfig& c, double v) { c.sim.cough_at_s = v; }));
+    s.push_back(
+        path_key("sim.unplug_file",
+                 "Test and commissioning aid: while this file exists the simulated camera is unplugged (reads fail, "
+                 "reopening fails); once it is removed a reopen succeeds. Empty: never",
+                 [](DaemonConfig& c, const std::string& v) { c.sim.unplug_file = v; }));
+    s.push_back(real("sim.cough_at_s", "-1.0", "Event: the patient coughs at this session time (negative: never)", -1.0,
+                     1e7, [](DaemonConfig& c, double v) { c.sim.cough_at_s = v; }));
     s.push_back(real("sim.cough_mm", "12.0", "Event: how far the surface jumps in the cough", 0.0, 50.0,
                      [](DaemonConfig& c, double v) { c.sim.cough_mm = v; }));
     s.push_back(real("sim.switch_breathing_after_s", "-1.0",
                      "Event: thorax and abdomen amplitudes swap at this session time (negative: never)", -1.0, 1e7,
                      [](DaemonConfig& c, double v) { c.sim.switch_breathing_after_s = v; }));
-    s.push_back(real("sim.couch_shift_after_s", "-1.0", "Event: the couch goes down at this session time (negative: never)",
-                     -1.0, 1e7, [](DaemonConfig& c, double v) { c.sim.couch_shift_after_s = v; }));
+    s.push_back(real("sim.couch_shift_after_s", "-1.0",
+                     "Event: the couch goes down at this session time (negative: never)", -1.0, 1e7,
+                     [](DaemonConfig& c, double v) { c.sim.couch_shift_after_s = v; }));
     s.push_back(real("sim.couch_shift_mm", "10.0", "Event: how far the couch goes down", -100.0, 100.0,
                      [](DaemonConfig& c, double v) { c.sim.couch_shift_mm = v; }));
     // [sim] ToF raw samples and distance error
     s.push_back(boolean("sim.raw_phase", "false",
                         "Render the four raw correlation samples per pixel and decode them with core's ToF decode",
                         [](DaemonConfig& c, bool v) { c.sim.raw_phase = v; }));
-    s.push_back(real("sim.modulation_hz", "20000000.0", "Modulation frequency of the raw samples (range c / 2f: 7.49 m at 20 MHz)",
-                     1e6, 200e6, [](DaemonConfig& c, double v) { c.sim.modulation_hz = v; }));
-    s.push_back(real("sim.intensity_bias_mm", "0.0",
-                     "Scale of the simulated intensity-related distance error (0: none; respgate-calibrate --simulate uses 30)",
-                     0.0, 200.0, [](DaemonConfig& c, double v) { c.sim.intensity_bias_mm = v; }));
+    s.push_back(real("sim.modulation_hz", "20000000.0",
+                     "Modulation frequency of the raw samples (range c / 2f: 7.49 m at 20 MHz)", 1e6, 200e6,
+                     [](DaemonConfig& c, double v) { c.sim.modulation_hz = v; }));
+    s.push_back(
+        real("sim.intensity_bias_mm", "0.0",
+             "Scale of the simulated intensity-related distance error (0: none; respgate-calibrate --simulate uses 30)",
+             0.0, 200.0, [](DaemonConfig& c, double v) { c.sim.intensity_bias_mm = v; }));
     // [pipeline]
-    s.push_back(integer("pipeline.min_amplitude", "40", "Pixels with a lower amplitude are invalid", 0, 65535,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.min_amplitude = static_cast<std::uint16_t>(v); }));
+    s.push_back(
+        integer("pipeline.min_amplitude", "40", "Pixels with a lower amplitude are invalid", 0, 65535,
+                [](DaemonConfig& c, std::int64_t v) { c.pipeline.min_amplitude = static_cast<std::uint16_t>(v); }));
     s.push_back(choice("pipeline.head_direction", "auto",
-                       "Where the patient's head lies in the image; auto: found from the body's shape (neck narrower than the thighs), "
+                       "Where the patient's head lies in the image; auto: found from the body's shape (neck narrower "
+                       "than the thighs), "
                        "image_top when the shape cannot tell",
                        {"auto", "image_top", "image_bottom", "image_left", "image_right"},
                        [](DaemonConfig& c, const std::string& v) { c.pipeline.segmentation.head = parse_head(v); }));
-    s.push_back(real("pipeline.patient_min_height_mm", "30.0", "Points this far above the couch belong to the patient", 5.0,
-                     200.0, [](DaemonConfig& c, double v) { c.pipeline.segmentation.min_height_mm = v; }));
+    s.push_back(real("pipeline.patient_min_height_mm", "30.0", "Points this far above the couch belong to the patient",
+                     5.0, 200.0, [](DaemonConfig& c, double v) { c.pipeline.segmentation.min_height_mm = v; }));
     // The distance calibration file, loaded and validated here.
-    s.push_back({"pipeline.calibration_file", "\"\"",
-                 "Distance calibration file written by respgate-calibrate (empty: no calibration); a file that cannot be "
-                 "loaded, or is for another image size, refuses the configuration",
-                 [](const toml::node& n, DaemonConfig& c) -> std::string {
-                   if (!n.is_string()) return "expected a string, got " + type_name(n);
-                   const std::string path = n.as_string()->get();
-                   c.calibration_file = path;
-                   c.pipeline.calibration.reset();
-                   if (path.empty()) return {};
-                   std::string why;
-                   auto cal = load_distance_calibration(path, why);
-                   if (!cal) return "cannot use calibration file \"" + path + "\": " + why;
-                   c.pipeline.calibration = std::make_shared<const DistanceCalibration>(std::move(*cal));
-                   return {};
-                 }});
+    s.push_back(
+        {"pipeline.calibration_file", "\"\"",
+         "Distance calibration file written by respgate-calibrate (empty: no calibration); a file that cannot be "
+         "loaded, or is for another image size, refuses the configuration",
+         [](const toml::node& n, DaemonConfig& c) -> std::string {
+           if (!n.is_string()) return "expected a string, got " + type_name(n);
+           const std::string path = n.as_string()->get();
+           c.calibration_file = path;
+           c.pipeline.calibration.reset();
+           if (path.empty()) return {};
+           std::string why;
+           auto cal = load_distance_calibration(path, why);
+           if (!cal) return "cannot use calibration file \"" + path + "\": " + why;
+           c.pipeline.calibration = std::make_shared<const DistanceCalibration>(std::move(*cal));
+           return {};
+         }});
     // [regions] (the custom regions, [[regions.custom]], are read by read_custom_regions)
     s.push_back(choice("regions.layout", "halves",
                        "How the torso is divided: two halves (thorax, abdomen), a grid of grid_rows x grid_cols "
@@ -300,76 +319,98 @@ const std::vector<KeySpec>& key_specs() {
                                                                : v == "custom" ? RegionLayoutKind::kCustom
                                                                                : RegionLayoutKind::kHalves;
                        }));
-    s.push_back(integer("regions.grid_rows", "2", "Grid layout: rows along the body (rows x cols at most 16)", 1, kMaxRegions,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_rows = static_cast<int>(v); }));
-    s.push_back(integer("regions.grid_cols", "1", "Grid layout: columns across the body (rows x cols at most 16)", 1,
-                        kMaxRegions,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_cols = static_cast<int>(v); }));
+    s.push_back(integer(
+        "regions.grid_rows", "2", "Grid layout: rows along the body (rows x cols at most 16)", 1, kMaxRegions,
+        [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_rows = static_cast<int>(v); }));
+    s.push_back(integer(
+        "regions.grid_cols", "1", "Grid layout: columns across the body (rows x cols at most 16)", 1, kMaxRegions,
+        [](DaemonConfig& c, std::int64_t v) { c.pipeline.segmentation.layout.grid_cols = static_cast<int>(v); }));
     // [analysis]
     s.push_back(real("analysis.energy_window_s", "5.0",
                      "Breathing type: the regions' energies are summed over this long; the type is unknown before", 2.0,
                      120.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.energy_window_s = v; }));
-    s.push_back(real("analysis.lambda", "0.7", "Breathing type: abdominal when the abdominal share of the energy exceeds this",
-                     0.0, 1.0, [](DaemonConfig& c, double v) { c.pipeline.analysis.lambda = v; }));
+    s.push_back(real("analysis.lambda", "0.7",
+                     "Breathing type: abdominal when the abdominal share of the energy exceeds this", 0.0, 1.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.analysis.lambda = v; }));
     // [filters] Depth filters before the point cloud; defaults and why: core/filters/filter_chain.hpp.
     s.push_back(boolean("filters.mask_enabled", "true", "Invalid-pixel mask: dark, saturated and out-of-range pixels",
                         [](DaemonConfig& c, bool v) { c.pipeline.filters.mask.enabled = v; }));
     s.push_back(integer("filters.mask_min_amplitude", "40", "Mask: pixels with a lower amplitude are invalid", 0, 65535,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.mask.min_amplitude = static_cast<std::uint16_t>(v); }));
+                        [](DaemonConfig& c, std::int64_t v) {
+                          c.pipeline.filters.mask.min_amplitude = static_cast<std::uint16_t>(v);
+                        }));
     s.push_back(integer("filters.mask_saturation_amplitude", "65535",
-                        "Mask: pixels with this amplitude or more are saturated, invalid", 1, 65535, [](DaemonConfig& c, std::int64_t v) {
+                        "Mask: pixels with this amplitude or more are saturated, invalid", 1, 65535,
+                        [](DaemonConfig& c, std::int64_t v) {
                           c.pipeline.filters.mask.saturation_amplitude = static_cast<std::uint16_t>(v);
                         }));
-    s.push_back(real("filters.mask_min_depth_mm", "100.0", "Mask: nearer pixels are invalid (radial distance)", 0.0, 16000.0,
-                     [](DaemonConfig& c, double v) { c.pipeline.filters.mask.min_depth_mm = v; }));
-    s.push_back(real("filters.mask_max_depth_mm", "7500.0", "Mask: farther pixels are invalid (radial distance)", 1.0, 16384.0,
-                     [](DaemonConfig& c, double v) { c.pipeline.filters.mask.max_depth_mm = v; }));
-    s.push_back(boolean("filters.variance_enabled", "true",
-                        "Temporal-variance filter: pixels whose depth varies too much over the last frames (flying pixels) are invalid",
-                        [](DaemonConfig& c, bool v) { c.pipeline.filters.temporal_variance.enabled = v; }));
-    s.push_back(integer("filters.variance_frames", "8", "Temporal variance: window, frames", 2, 64,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_variance.frames = static_cast<int>(v); }));
-    s.push_back(integer("filters.variance_min_samples", "3",
-                        "Temporal variance: a pixel with fewer valid samples in the window passes (at most variance_frames)", 2, 64,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_variance.min_samples = static_cast<int>(v); }));
-    s.push_back(choice("filters.variance_mode", "relative",
-                       "Temporal variance: threshold relative to the expected noise at the pixel's amplitude, or absolute",
-                       {"relative", "absolute"}, [](DaemonConfig& c, const std::string& v) {
-                         c.pipeline.filters.temporal_variance.mode =
-                             v == "absolute" ? VarianceThreshold::kAbsolute : VarianceThreshold::kRelative;
-                       }));
-    s.push_back(real("filters.variance_relative_threshold", "16.0",
-                     "Temporal variance, relative: invalid when the variance exceeds this many times sigma(amplitude)^2", 1.0,
-                     1000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.relative_threshold = v; }));
-    s.push_back(real("filters.variance_absolute_mm2", "400.0", "Temporal variance, absolute: invalid above this variance, mm^2",
-                     0.01, 1e6, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.absolute_threshold_mm2 = v; }));
-    s.push_back(real("filters.noise_sigma_mm", "6.0",
-                     "Noise model: depth noise sigma at noise_ref_amplitude (sigma falls as 1/amplitude); measure it per camera",
-                     0.01, 100.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.noise.sigma_mm_at_ref = v; }));
-    s.push_back(real("filters.noise_ref_amplitude", "3000.0", "Noise model: the amplitude where noise_sigma_mm was measured", 1.0,
-                     65535.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.noise.ref_amplitude = v; }));
-    s.push_back(boolean("filters.mean_enabled", "true", "Edge-preserving mean of the depth over a (2 radius + 1)^2 window",
+    s.push_back(real("filters.mask_min_depth_mm", "100.0", "Mask: nearer pixels are invalid (radial distance)", 0.0,
+                     16000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.mask.min_depth_mm = v; }));
+    s.push_back(real("filters.mask_max_depth_mm", "7500.0", "Mask: farther pixels are invalid (radial distance)", 1.0,
+                     16384.0, [](DaemonConfig& c, double v) { c.pipeline.filters.mask.max_depth_mm = v; }));
+    s.push_back(boolean(
+        "filters.variance_enabled", "true",
+        "Temporal-variance filter: pixels whose depth varies too much over the last frames (flying pixels) are invalid",
+        [](DaemonConfig& c, bool v) { c.pipeline.filters.temporal_variance.enabled = v; }));
+    s.push_back(integer(
+        "filters.variance_frames", "8", "Temporal variance: window, frames", 2, 64,
+        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_variance.frames = static_cast<int>(v); }));
+    s.push_back(
+        integer("filters.variance_min_samples", "3",
+                "Temporal variance: a pixel with fewer valid samples in the window passes (at most variance_frames)", 2,
+                64, [](DaemonConfig& c, std::int64_t v) {
+                  c.pipeline.filters.temporal_variance.min_samples = static_cast<int>(v);
+                }));
+    s.push_back(
+        choice("filters.variance_mode", "relative",
+               "Temporal variance: threshold relative to the expected noise at the pixel's amplitude, or absolute",
+               {"relative", "absolute"}, [](DaemonConfig& c, const std::string& v) {
+                 c.pipeline.filters.temporal_variance.mode =
+                     v == "absolute" ? VarianceThreshold::kAbsolute : VarianceThreshold::kRelative;
+               }));
+    s.push_back(
+        real("filters.variance_relative_threshold", "16.0",
+             "Temporal variance, relative: invalid when the variance exceeds this many times sigma(amplitude)^2", 1.0,
+             1000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.relative_threshold = v; }));
+    s.push_back(real(
+        "filters.variance_absolute_mm2", "400.0", "Temporal variance, absolute: invalid above this variance, mm^2",
+        0.01, 1e6, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.absolute_threshold_mm2 = v; }));
+    s.push_back(real(
+        "filters.noise_sigma_mm", "6.0",
+        "Noise model: depth noise sigma at noise_ref_amplitude (sigma falls as 1/amplitude); measure it per camera",
+        0.01, 100.0,
+        [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.noise.sigma_mm_at_ref = v; }));
+    s.push_back(real("filters.noise_ref_amplitude", "3000.0",
+                     "Noise model: the amplitude where noise_sigma_mm was measured", 1.0, 65535.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_variance.noise.ref_amplitude = v; }));
+    s.push_back(boolean("filters.mean_enabled", "true",
+                        "Edge-preserving mean of the depth over a (2 radius + 1)^2 window",
                         [](DaemonConfig& c, bool v) { c.pipeline.filters.mean.enabled = v; }));
     s.push_back(integer("filters.mean_radius", "2", "Mean: window radius, pixels (2: 5x5)", 1, 7,
                         [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.mean.radius = static_cast<int>(v); }));
-    s.push_back(real("filters.mean_edge_mm", "30.0", "Mean: neighbours differing by more are across an edge and left out", 0.0,
-                     1000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.mean.edge_mm = v; }));
+    s.push_back(real("filters.mean_edge_mm", "30.0",
+                     "Mean: neighbours differing by more are across an edge and left out", 0.0, 1000.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.filters.mean.edge_mm = v; }));
     s.push_back(boolean("filters.bilateral_enabled", "false", "Bilateral filter of the depth",
                         [](DaemonConfig& c, bool v) { c.pipeline.filters.bilateral.enabled = v; }));
-    s.push_back(integer("filters.bilateral_radius", "2", "Bilateral: window radius, pixels (2: 5x5)", 1, 7,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.bilateral.radius = static_cast<int>(v); }));
+    s.push_back(
+        integer("filters.bilateral_radius", "2", "Bilateral: window radius, pixels (2: 5x5)", 1, 7,
+                [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.bilateral.radius = static_cast<int>(v); }));
     s.push_back(real("filters.bilateral_sigma_spatial_px", "1.5", "Bilateral: spatial sigma, pixels", 0.1, 10.0,
                      [](DaemonConfig& c, double v) { c.pipeline.filters.bilateral.sigma_spatial_px = v; }));
     s.push_back(real("filters.bilateral_sigma_range_mm", "12.0", "Bilateral: range sigma, mm", 0.1, 1000.0,
                      [](DaemonConfig& c, double v) { c.pipeline.filters.bilateral.sigma_range_mm = v; }));
-    s.push_back(boolean("filters.average_enabled", "false",
-                        "Temporal average of the depth over the last frames (delays the signals by (frames - 1) / 2 frames)",
-                        [](DaemonConfig& c, bool v) { c.pipeline.filters.temporal_average.enabled = v; }));
-    s.push_back(integer("filters.average_frames", "4", "Temporal average: window, frames", 1, 64,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_average.frames = static_cast<int>(v); }));
-    s.push_back(real("filters.average_reset_mm", "50.0",
-                     "Temporal average: a pixel further than this from its average restarts from its current depth (0: never)",
-                     0.0, 10000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_average.reset_mm = v; }));
+    s.push_back(
+        boolean("filters.average_enabled", "false",
+                "Temporal average of the depth over the last frames (delays the signals by (frames - 1) / 2 frames)",
+                [](DaemonConfig& c, bool v) { c.pipeline.filters.temporal_average.enabled = v; }));
+    s.push_back(integer(
+        "filters.average_frames", "4", "Temporal average: window, frames", 1, 64,
+        [](DaemonConfig& c, std::int64_t v) { c.pipeline.filters.temporal_average.frames = static_cast<int>(v); }));
+    s.push_back(
+        real("filters.average_reset_mm", "50.0",
+             "Temporal average: a pixel further than this from its average restarts from its current depth (0: never)",
+             0.0, 10000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.temporal_average.reset_mm = v; }));
     // [gate]
     s.push_back(text("gate.region", "abdomen",
                      "Region whose signal gates the beam: one of the layout's region names (halves: \"thorax\", "
@@ -378,50 +419,63 @@ const std::vector<KeySpec>& key_specs() {
                      kRegionNameCapacity - 1, [](DaemonConfig& c, const std::string& v) { c.gate_region = v; }));
     s.push_back(choice("gate.quantity", "displacement_mm", "Signal of that region", {"displacement_mm", "volume_ml"},
                        [](DaemonConfig& c, const std::string& v) {
-                         c.pipeline.gate.quantity = v == "volume_ml" ? GatingQuantity::kVolume : GatingQuantity::kDisplacement;
+                         c.pipeline.gate.quantity =
+                             v == "volume_ml" ? GatingQuantity::kVolume : GatingQuantity::kDisplacement;
                        }));
-    s.push_back(real("gate.window_lower", "-1.0", "Lower edge of the beam window, relative to the end-exhale baseline (mm or ml)",
-                     -1000.0, 1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.window_lower = v; }));
-    s.push_back(real("gate.window_upper", "2.5", "Upper edge of the beam window, relative to the end-exhale baseline (mm or ml)",
-                     -1000.0, 1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.window_upper = v; }));
-    s.push_back(choice("gate.mode", "amplitude", "Amplitude (displacement) gating or phase gating", {"amplitude", "phase"},
-                       [](DaemonConfig& c, const std::string& v) {
+    s.push_back(real("gate.window_lower", "-1.0",
+                     "Lower edge of the beam window, relative to the end-exhale baseline (mm or ml)", -1000.0, 1000.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.window_lower = v; }));
+    s.push_back(real("gate.window_upper", "2.5",
+                     "Upper edge of the beam window, relative to the end-exhale baseline (mm or ml)", -1000.0, 1000.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.window_upper = v; }));
+    s.push_back(choice("gate.mode", "amplitude", "Amplitude (displacement) gating or phase gating",
+                       {"amplitude", "phase"}, [](DaemonConfig& c, const std::string& v) {
                          c.pipeline.gate.mode = v == "phase" ? GateMode::kPhase : GateMode::kAmplitude;
                        }));
     s.push_back(choice("gate.window_unit", "signal",
                        "Unit of the amplitude window: the signal's own (mm or ml) or percent of the recent amplitude",
                        {"signal", "percent"}, [](DaemonConfig& c, const std::string& v) {
-                         c.pipeline.gate.window_unit = v == "percent" ? WindowUnit::kPercentOfAmplitude : WindowUnit::kSignal;
+                         c.pipeline.gate.window_unit =
+                             v == "percent" ? WindowUnit::kPercentOfAmplitude : WindowUnit::kSignal;
                        }));
-    s.push_back(real("gate.hysteresis", "0.2",
-                     "At the window edges: entering needs the window shrunk by this, leaving it widened by this (window unit)",
-                     0.0, 100.0, [](DaemonConfig& c, double v) { c.pipeline.gate.hysteresis = v; }));
+    s.push_back(
+        real("gate.hysteresis", "0.2",
+             "At the window edges: entering needs the window shrunk by this, leaving it widened by this (window unit)",
+             0.0, 100.0, [](DaemonConfig& c, double v) { c.pipeline.gate.hysteresis = v; }));
     s.push_back(real("gate.phase_lower", "0.35", "Phase window, lower edge (0 = end of inhale, as in 4-D CT)", 0.0, 1.0,
                      [](DaemonConfig& c, double v) { c.pipeline.gate.phase_lower = v; }));
-    s.push_back(real("gate.phase_upper", "0.65", "Phase window, upper edge (lower > upper: a window across end of inhale)", 0.0,
-                     1.0, [](DaemonConfig& c, double v) { c.pipeline.gate.phase_upper = v; }));
-    s.push_back(real("gate.max_baseline_drift", "3.0",
-                     "The end-exhale baseline may move this far from where tracking started (signal units; more: baseline_drift)",
-                     0.1, 1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.max_baseline_drift = v; }));
+    s.push_back(real("gate.phase_upper", "0.65",
+                     "Phase window, upper edge (lower > upper: a window across end of inhale)", 0.0, 1.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.phase_upper = v; }));
+    s.push_back(real(
+        "gate.max_baseline_drift", "3.0",
+        "The end-exhale baseline may move this far from where tracking started (signal units; more: baseline_drift)",
+        0.1, 1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.max_baseline_drift = v; }));
     s.push_back(real("gate.prediction_horizon_ms", "0.0",
-                     "Decide on the surrogate predicted this far ahead: the LINAC's beam-on delay (0: no prediction)", 0.0, 500.0,
-                     [](DaemonConfig& c, double v) { c.pipeline.gate.prediction_horizon_s = v * 1e-3; }));
+                     "Decide on the surrogate predicted this far ahead: the LINAC's beam-on delay (0: no prediction)",
+                     0.0, 500.0, [](DaemonConfig& c, double v) { c.pipeline.gate.prediction_horizon_s = v * 1e-3; }));
     s.push_back(real("gate.min_cycle_amplitude", "1.0", "Smaller swings are not breaths (signal units)", 0.01, 1000.0,
                      [](DaemonConfig& c, double v) { c.pipeline.gate.cycles.min_amplitude = v; }));
     s.push_back(integer("gate.required_regular_cycles", "3",
-                        "Regular cycles needed before the beam may be on, at the start and after irregular breathing", 1, 20,
-                        [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.periodicity.required_regular_cycles = static_cast<int>(v); }));
-    s.push_back(real("gate.max_period_deviation", "0.3", "A cycle whose period departs more from the recent median is irregular (share)",
-                     0.05, 2.0, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.max_period_deviation = v; }));
+                        "Regular cycles needed before the beam may be on, at the start and after irregular breathing",
+                        1, 20, [](DaemonConfig& c, std::int64_t v) {
+                          c.pipeline.gate.periodicity.required_regular_cycles = static_cast<int>(v);
+                        }));
+    s.push_back(real("gate.max_period_deviation", "0.3",
+                     "A cycle whose period departs more from the recent median is irregular (share)", 0.05, 2.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.max_period_deviation = v; }));
     s.push_back(real("gate.max_amplitude_deviation", "0.3",
                      "A cycle whose amplitude departs more from the recent median is irregular (share)", 0.05, 2.0,
                      [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.max_amplitude_deviation = v; }));
-    s.push_back(real("gate.outlier_share", "0.5",
-                     "A sample this share of the amplitude off the cycle's expected course is irregular at once (a cough)", 0.1, 5.0,
-                     [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.outlier_share = v; }));
-    s.push_back(integer("gate.min_region_points", "200", "Fewer valid points in the gating region hold (low_quality)", 3,
-                        1'000'000, [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));
-    s.push_back(boolean("gate.arm_at_start", "false", "Start armed; allowed only with source.kind = \"sim\" (demos and tests)",
+    s.push_back(
+        real("gate.outlier_share", "0.5",
+             "A sample this share of the amplitude off the cycle's expected course is irregular at once (a cough)", 0.1,
+             5.0, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.outlier_share = v; }));
+    s.push_back(integer(
+        "gate.min_region_points", "200", "Fewer valid points in the gating region hold (low_quality)", 3, 1'000'000,
+        [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));
+    s.push_back(boolean("gate.arm_at_start", "false",
+                        "Start armed; allowed only with source.kind = \"sim\" (demos and tests)",
                         [](DaemonConfig& c, bool v) { c.arm_at_start = v; }));
     // [limits] Clinical limits on the windows (core/gating/window_limits.hpp says why these defaults).
     s.push_back(real("limits.window_min_mm", "-5.0",
@@ -434,13 +488,13 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, double v) { c.limits.max_width_mm = v; }));
     s.push_back(real("limits.window_min_ml", "-300.0", "Lowest lower edge of a volume window (ml below the baseline)",
                      -10000.0, 0.0, [](DaemonConfig& c, double v) { c.limits.min_ml = v; }));
-    s.push_back(real("limits.window_max_ml", "600.0", "Highest upper edge of a volume window (ml above the baseline)", 0.0,
-                     10000.0, [](DaemonConfig& c, double v) { c.limits.max_ml = v; }));
+    s.push_back(real("limits.window_max_ml", "600.0", "Highest upper edge of a volume window (ml above the baseline)",
+                     0.0, 10000.0, [](DaemonConfig& c, double v) { c.limits.max_ml = v; }));
     s.push_back(real("limits.window_max_width_ml", "400.0", "Widest volume window, ml", 1.0, 10000.0,
                      [](DaemonConfig& c, double v) { c.limits.max_width_ml = v; }));
     s.push_back(real("limits.window_min_percent", "-20.0",
-                     "Lowest lower edge of a window in percent of the amplitude (gate.window_unit = \"percent\")", -100.0, 0.0,
-                     [](DaemonConfig& c, double v) { c.limits.min_percent = v; }));
+                     "Lowest lower edge of a window in percent of the amplitude (gate.window_unit = \"percent\")",
+                     -100.0, 0.0, [](DaemonConfig& c, double v) { c.limits.min_percent = v; }));
     s.push_back(real("limits.window_max_percent", "100.0", "Highest upper edge of a window in percent of the amplitude",
                      0.0, 200.0, [](DaemonConfig& c, double v) { c.limits.max_percent = v; }));
     s.push_back(real("limits.window_max_width_percent", "50.0", "Widest window in percent of the amplitude", 1.0, 200.0,
@@ -448,9 +502,10 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(real("limits.phase_max_width", "0.5", "Widest phase window, share of the cycle", 0.05, 1.0,
                      [](DaemonConfig& c, double v) { c.limits.phase_max_width = v; }));
     // [commands]
-    s.push_back(real("commands.rate_per_s", "10.0",
-                     "Commands one issuer may send per second on average; beyond, they are dropped unanswered and counted",
-                     0.1, 1000.0, [](DaemonConfig& c, double v) { c.command_rate_per_s = v; }));
+    s.push_back(
+        real("commands.rate_per_s", "10.0",
+             "Commands one issuer may send per second on average; beyond, they are dropped unanswered and counted", 0.1,
+             1000.0, [](DaemonConfig& c, double v) { c.command_rate_per_s = v; }));
     s.push_back(integer("commands.burst", "20", "Commands one issuer may send at once before its rate limit applies", 1,
                         1000, [](DaemonConfig& c, std::int64_t v) { c.command_burst = static_cast<int>(v); }));
     // [security]
@@ -523,7 +578,8 @@ void read_custom_regions(const toml::node& node, DaemonConfig& config, std::vect
         int b = 0;
         while (b < 4 && sub != bound_keys[b]) ++b;
         if (b == 4) {
-          errors.push_back({full, "unknown key (a custom region has name, unit, along_min, along_max, across_min, across_max)"});
+          errors.push_back(
+              {full, "unknown key (a custom region has name, unit, along_min, along_max, across_min, across_max)"});
           ok = false;
           continue;
         }
@@ -548,7 +604,8 @@ void read_custom_regions(const toml::node& node, DaemonConfig& config, std::vect
     }
     for (int b = 0; b < 4 && ok; ++b)
       if (!have[b]) {
-        errors.push_back({item + "." + bound_keys[b], "missing: a custom region needs along_min, along_max, across_min and across_max"});
+        errors.push_back({item + "." + bound_keys[b],
+                          "missing: a custom region needs along_min, along_max, across_min and across_max"});
         ok = false;
       }
     if (!ok) continue;
@@ -557,7 +614,8 @@ void read_custom_regions(const toml::node& node, DaemonConfig& config, std::vect
     for (int b = 0; b < 4 && ok; ++b)
       if (*bounds[b] < lo || *bounds[b] > hi) {
         errors.push_back({item + "." + bound_keys[b], "value " + show(*bounds[b]) + " is outside [" + show(lo) + ", " +
-                                                          show(hi) + "]" + (fraction ? " (unit = \"fraction\")" : " (mm)")});
+                                                          show(hi) + "]" +
+                                                          (fraction ? " (unit = \"fraction\")" : " (mm)")});
         ok = false;
       }
     for (int b = 0; b < 4 && ok; b += 2)
@@ -596,15 +654,18 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
   if (c.pipeline.gate.phase_lower == c.pipeline.gate.phase_upper)
     errors.push_back({"gate.phase_upper", "must differ from gate.phase_lower (an empty phase window)"});
   if (!(c.pipeline.gate.window_lower < c.pipeline.gate.window_upper))
-    errors.push_back({"gate.window_upper", "must be greater than gate.window_lower (" + show(c.pipeline.gate.window_lower) +
-                                               "), got " + show(c.pipeline.gate.window_upper)});
+    errors.push_back({"gate.window_upper", "must be greater than gate.window_lower (" +
+                                               show(c.pipeline.gate.window_lower) + "), got " +
+                                               show(c.pipeline.gate.window_upper)});
   // The windows within the clinical limits, for the configured surrogate and unit.
   if (c.pipeline.gate.window_lower < c.pipeline.gate.window_upper) {
-    const WindowLimit l = check_amplitude_window_limits(c.pipeline.gate.window_lower, c.pipeline.gate.window_upper,
-                                                        c.pipeline.gate.quantity, c.pipeline.gate.window_unit, c.limits);
+    const WindowLimit l =
+        check_amplitude_window_limits(c.pipeline.gate.window_lower, c.pipeline.gate.window_upper,
+                                      c.pipeline.gate.quantity, c.pipeline.gate.window_unit, c.limits);
     if (l != WindowLimit::kNone)
-      errors.push_back({l == WindowLimit::kMinMm || l == WindowLimit::kMinMl || l == WindowLimit::kMinPercent ? "gate.window_lower"
-                                                                                                        : "gate.window_upper",
+      errors.push_back({l == WindowLimit::kMinMm || l == WindowLimit::kMinMl || l == WindowLimit::kMinPercent
+                            ? "gate.window_lower"
+                            : "gate.window_upper",
                         "window [" + show(c.pipeline.gate.window_lower) + ", " + show(c.pipeline.gate.window_upper) +
                             "] is " + describe_window_limit(l, c.limits)});
   }
@@ -612,10 +673,13 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
     const WindowLimit l = check_phase_window_limits(c.pipeline.gate.phase_lower, c.pipeline.gate.phase_upper, c.limits);
     if (l != WindowLimit::kNone)
       errors.push_back({"gate.phase_upper", "phase window [" + show(c.pipeline.gate.phase_lower) + ", " +
-                                                show(c.pipeline.gate.phase_upper) + "] is " + describe_window_limit(l, c.limits)});
+                                                show(c.pipeline.gate.phase_upper) + "] is " +
+                                                describe_window_limit(l, c.limits)});
   }
   if (c.arm_at_start && !is_test_source(c.source_kind))
-    errors.push_back({"gate.arm_at_start", "allowed only with the simulated or replayed source; a clinical source is armed by the operator"});
+    errors.push_back(
+        {"gate.arm_at_start",
+         "allowed only with the simulated or replayed source; a clinical source is armed by the operator"});
   // A replay needs its file, and only a replay has one.
   if (c.source_kind == SourceKind::kReplay && c.replay_file.empty())
     errors.push_back({"source.replay_file", "source.kind = \"replay\" needs the session file to play"});
@@ -658,7 +722,8 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
         c.pipeline.gate.region_index = std::max(0, std::min(1, static_cast<int>(names.size()) - 1));
         c.pipeline.gate_region_name.clear();
       } else if (index < 0) {
-        errors.push_back({"gate.region", "\"" + c.gate_region + "\" is not one of " + list + ", or \"auto\" (the regions of regions.layout)"});
+        errors.push_back({"gate.region", "\"" + c.gate_region + "\" is not one of " + list +
+                                             ", or \"auto\" (the regions of regions.layout)"});
       } else {
         c.pipeline.gate.region_index = index;
         c.pipeline.gate_region_name = c.gate_region;
@@ -671,10 +736,11 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
   // The calibration must be for the camera's image size.
   if (c.pipeline.calibration && c.source_kind == SourceKind::kSim &&
       (c.pipeline.calibration->width() != c.sim.width || c.pipeline.calibration->height() != c.sim.height))
-    errors.push_back({"pipeline.calibration_file",
-                      "calibration file \"" + c.calibration_file + "\" is for " + std::to_string(c.pipeline.calibration->width()) +
-                          "x" + std::to_string(c.pipeline.calibration->height()) + " pixels, the camera has " +
-                          std::to_string(c.sim.width) + "x" + std::to_string(c.sim.height)});
+    errors.push_back({"pipeline.calibration_file", "calibration file \"" + c.calibration_file + "\" is for " +
+                                                       std::to_string(c.pipeline.calibration->width()) + "x" +
+                                                       std::to_string(c.pipeline.calibration->height()) +
+                                                       " pixels, the camera has " + std::to_string(c.sim.width) + "x" +
+                                                       std::to_string(c.sim.height)});
 }
 
 }  // namespace
@@ -733,27 +799,26 @@ std::string default_config_toml() {
     out += "# " + s.doc + "\n" + s.key.substr(dot + 1) + " = " + s.default_toml + "\n";
   }
   // The custom regions: an array of tables, none by default.
-  out += "\n# With regions.layout = \"custom\": one table per region, in the session's order. Boxes in body\n"
-         "# coordinates relative to the torso. unit = \"fraction\" (default): along 0 (head end of the torso)\n"
-         "# .. 1 (feet end), across 0 (the rho1_min side) .. 1 (the rho1_max side); unit = \"mm\": along in mm\n"
-         "# from the torso's head end towards the feet, across in mm from the torso's midline along rho1\n"
-         "# (rho1 = up x head direction: the patient's right when supine, head first).\n"
-         "# [[regions.custom]]\n"
-         "# name = \"sternum\"\n"
-         "# unit = \"fraction\"\n"
-         "# along_min = 0.0\n"
-         "# along_max = 0.4\n"
-         "# across_min = 0.3\n"
-         "# across_max = 0.7\n";
+  out +=
+      "\n# With regions.layout = \"custom\": one table per region, in the session's order. Boxes in body\n"
+      "# coordinates relative to the torso. unit = \"fraction\" (default): along 0 (head end of the torso)\n"
+      "# .. 1 (feet end), across 0 (the rho1_min side) .. 1 (the rho1_max side); unit = \"mm\": along in mm\n"
+      "# from the torso's head end towards the feet, across in mm from the torso's midline along rho1\n"
+      "# (rho1 = up x head direction: the patient's right when supine, head first).\n"
+      "# [[regions.custom]]\n"
+      "# name = \"sternum\"\n"
+      "# unit = \"fraction\"\n"
+      "# along_min = 0.0\n"
+      "# along_max = 0.4\n"
+      "# across_min = 0.3\n"
+      "# across_max = 0.7\n";
   return out;
 }
 
 const char* source_kind_name(SourceKind kind) {
   switch (kind) {
-    case SourceKind::kSim:
-      return "sim";
-    case SourceKind::kReplay:
-      return "replay";
+    case SourceKind::kSim: return "sim";
+    case SourceKind::kReplay: return "replay";
   }
   return "unknown";
 }

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "core/pipeline/pipeline.hpp"
 #include "core/gating/window_limits.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 namespace respgate {
@@ -21,8 +21,8 @@ constexpr bool is_test_source(SourceKind kind) { return kind == SourceKind::kSim
 
 // Where and what respgated records (daemon/respgated/recorder_loop.hpp).
 struct RecordingConfig {
-  std::string directory;  // "" : $STATE_DIRECTORY/sessions under systemd, otherwise no recording
-  bool frames = false;    // also the depth frames (about 160 kB each at 200x200), not only signals
+  std::string directory;        // "" : $STATE_DIRECTORY/sessions under systemd, otherwise no recording
+  bool frames = false;          // also the depth frames (about 160 kB each at 200x200), not only signals
   bool audit_required = false;  // hold the beam (recording_failed) when decisions cannot be recorded
   int audit_max_lag_ms = 1000;  // a decision not written within this long counts as not recorded
 };
@@ -30,16 +30,16 @@ struct RecordingConfig {
 struct DaemonConfig {
   std::string room_id = "room1";
   std::string log_level = "info";
-  bool realtime = true;       // try SCHED_FIFO + mlockall; run without when refused
-  int rt_priority = 70;       // of the acquisition and processing threads (1..80)
+  bool realtime = true;  // try SCHED_FIFO + mlockall; run without when refused
+  int rt_priority = 70;  // of the acquisition and processing threads (1..80)
   double frame_timeout_periods = 1.5;
   int status_period_ms = 1000;
-  double couch_check_period_s = 5.0;  // the couch re-check, off the real-time path
-  int source_lost_after_ms = 500;      // no frame for this long: the source is lost and reopened
+  double couch_check_period_s = 5.0;     // the couch re-check, off the real-time path
+  int source_lost_after_ms = 500;        // no frame for this long: the source is lost and reopened
   double source_lost_restart_s = 300.0;  // lost this long: the systemd watchdog is not fed (0: never)
-  int duplicate_check_ms = 2000;       // at start: how long to look for another daemon of the room
-  int couch_check_misses = 3;         // re-checks in a row that find no couch hold (couch_moved)
-  bool replay_couch_check = false;    // run the live re-check on a replay too (QA; timing-dependent)
+  int duplicate_check_ms = 2000;         // at start: how long to look for another daemon of the room
+  int couch_check_misses = 3;            // re-checks in a row that find no couch hold (couch_moved)
+  bool replay_couch_check = false;       // run the live re-check on a replay too (QA; timing-dependent)
   SourceKind source_kind = SourceKind::kSim;
   PhantomConfig sim;
   PipelineConfig pipeline;

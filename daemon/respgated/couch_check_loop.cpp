@@ -36,7 +36,8 @@ void log_verdict(const CouchCheck& c, std::uint64_t seq, const CouchRecheckRule&
 
 }  // namespace
 
-void run_couch_check(std::stop_token stop, CouchMonitor& monitor, SnapshotPool& snapshots, SharedState& state, int misses_to_hold) {
+void run_couch_check(std::stop_token stop, CouchMonitor& monitor, SnapshotPool& snapshots, SharedState& state,
+                     int misses_to_hold) {
   name_this_thread("rg-couch");
   CouchRecheckRule rule(misses_to_hold);
   std::uint64_t checks = 0, not_found = 0, holds = 0;
@@ -62,7 +63,8 @@ void run_couch_check(std::stop_token stop, CouchMonitor& monitor, SnapshotPool& 
     }
     snapshots.release(slot);
   }
-  spdlog::info("couch re-check: {} re-checks, {} found no couch, {} times held (couch_moved)", checks, not_found, holds);
+  spdlog::info("couch re-check: {} re-checks, {} found no couch, {} times held (couch_moved)", checks, not_found,
+               holds);
 }
 
 }  // namespace respgate

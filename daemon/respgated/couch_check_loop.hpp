@@ -12,6 +12,7 @@
 
 namespace respgate {
 
-void run_couch_check(std::stop_token stop, CouchMonitor& monitor, SnapshotPool& snapshots, SharedState& state, int misses_to_hold);
+void run_couch_check(std::stop_token stop, CouchMonitor& monitor, SnapshotPool& snapshots, SharedState& state,
+                     int misses_to_hold);
 
 }  // namespace respgate

@@ -26,7 +26,8 @@ std::string utc_text(const char* format) {
   return text;
 }
 
-recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSource& source, const std::string& version) {
+recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSource& source,
+                                        const std::string& version) {
   recording::SessionHeader h;
   h.created_utc = utc_text("%Y-%m-%dT%H:%M:%SZ");
   h.room_id = cfg.room_id;
@@ -54,8 +55,7 @@ ConfiguredSource make_source(const DaemonConfig& cfg) {
       ReplaySource* typed = source.get();
       return {std::move(source), typed};
     }
-    case SourceKind::kSim:
-      break;
+    case SourceKind::kSim: break;
   }
   return {std::make_unique<SimPhantom>(cfg.sim), nullptr};
 }
@@ -161,7 +161,8 @@ void GatingDaemon::build_options() {
   // Twice the frame timeout: on a live source a decision normally reaches the publisher within
   // milliseconds of its frame; later than this, the daemon was suspended with decisions queued.
   if (!replay_)
-    pub.stale_after_ns = 2 * static_cast<std::int64_t>(cfg_.frame_timeout_periods * static_cast<double>(frame_period_ns_));
+    pub.stale_after_ns =
+        2 * static_cast<std::int64_t>(cfg_.frame_timeout_periods * static_cast<double>(frame_period_ns_));
   pub.status_period_ns = static_cast<std::int64_t>(cfg_.status_period_ms) * 1'000'000;
   pub.record = recording_on_ ? record_ring_.get() : nullptr;
   pub.recording_file = recording_path_;
@@ -259,20 +260,21 @@ void GatingDaemon::stop() {
 
 void GatingDaemon::log_totals() const {
   const SharedState& s = state_;
-  spdlog::info("stopped: {} frames received, {} dropped, {} processed, {} decisions published ({} without a frame), "
-               "{} results dropped, {} frames decided late (processing_overrun)",
-               s.frames_received.load(), s.frames_dropped.load(), s.frames_processed.load(),
-               s.decisions_published.load(), s.missing_frame_decisions.load(), s.results_dropped.load(),
-               s.overruns.load());
-  spdlog::info("commands: {} received, {} accepted, {} refused, {} dropped by the rate limit; {} for other rooms ignored",
-               s.commands_received.load(), s.commands_accepted.load(), s.commands_refused.load(),
-               s.commands_rate_limited.load(), s.commands_other_room.load());
+  spdlog::info(
+      "stopped: {} frames received, {} dropped, {} processed, {} decisions published ({} without a frame), "
+      "{} results dropped, {} frames decided late (processing_overrun)",
+      s.frames_received.load(), s.frames_dropped.load(), s.frames_processed.load(), s.decisions_published.load(),
+      s.missing_frame_decisions.load(), s.results_dropped.load(), s.overruns.load());
+  spdlog::info(
+      "commands: {} received, {} accepted, {} refused, {} dropped by the rate limit; {} for other rooms ignored",
+      s.commands_received.load(), s.commands_accepted.load(), s.commands_refused.load(), s.commands_rate_limited.load(),
+      s.commands_other_room.load());
   if (recording_on_)
-    spdlog::info("recording: {} decisions and {} frames recorded to {}; {} decisions and {} frames not recorded, "
-                 "{} bytes",
-                 s.decisions_recorded.load(), s.frames_recorded.load(),
-                 recording_path_.empty() ? "(no file)" : recording_path_, s.decisions_not_recorded.load(),
-                 s.frames_not_recorded.load(), s.recording_bytes.load());
+    spdlog::info(
+        "recording: {} decisions and {} frames recorded to {}; {} decisions and {} frames not recorded, "
+        "{} bytes",
+        s.decisions_recorded.load(), s.frames_recorded.load(), recording_path_.empty() ? "(no file)" : recording_path_,
+        s.decisions_not_recorded.load(), s.frames_not_recorded.load(), s.recording_bytes.load());
   if (const ReplaySource* replay = source_.replay) {
     for (const auto& issue : replay->issues())
       spdlog::warn("replay: {} at byte {}: {}", cfg_.replay_file, issue.offset, issue.message);

@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "core/scene/couch_monitor.hpp"
 #include "core/pipeline/pipeline.hpp"
+#include "core/scene/couch_monitor.hpp"
 #include "daemon/respgated/acquisition_loop.hpp"
 #include "daemon/respgated/command_loop.hpp"
 #include "daemon/respgated/config.hpp"

@@ -102,14 +102,16 @@ DuplicateWatch::DuplicateWatch(const ipc::Participant& participant, std::string 
       reader_(participant, qos_.get()) {}
 
 bool DuplicateWatch::poll(std::int64_t now_ns) {
-  reader_.take_each(std::chrono::nanoseconds(0), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
-    if (ipc::bounded_view(d.room_id) != room_id_) return;
-    const bool new_episode = last_seen_ns_ == 0 || now_ns - last_seen_ns_ > release_after_ns_;
-    ++foreign_;
-    last_seen_ns_ = now_ns;
-    // Who it is, for the log: looked up once per episode (the lookup allocates).
-    if (new_episode || other_.empty()) other_ = writer_participant(reader_.get(), info.publication_handle);
-  });
+  reader_.take_each(std::chrono::nanoseconds(0),
+                    [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
+                      if (ipc::bounded_view(d.room_id) != room_id_) return;
+                      const bool new_episode = last_seen_ns_ == 0 || now_ns - last_seen_ns_ > release_after_ns_;
+                      ++foreign_;
+                      last_seen_ns_ = now_ns;
+                      // Who it is, for the log: looked up once per episode (the lookup allocates).
+                      if (new_episode || other_.empty())
+                        other_ = writer_participant(reader_.get(), info.publication_handle);
+                    });
   return last_seen_ns_ != 0 && now_ns - last_seen_ns_ <= release_after_ns_;
 }
 

@@ -14,8 +14,8 @@
 #include <string>
 
 #include "ipc/participant.hpp"
-#include "ipc/reader.hpp"
 #include "ipc/qos.hpp"
+#include "ipc/reader.hpp"
 #include "respgate.h"
 
 namespace respgate {

@@ -60,9 +60,10 @@ sigset_t block_stop_signals() {
 // The room is served already: by a process on this host holding the room's lock file, or by
 // a daemon seen over DDS. The message says what to do.
 int refuse_served_room(const std::string& room, const std::string& by) {
-  spdlog::critical("room {} is served already by {}; not starting (exit code {}). Stop the other respgated first, or "
-                   "give this one the room it is meant for (daemon.room_id).",
-                   room, by, kExitRoomServed);
+  spdlog::critical(
+      "room {} is served already by {}; not starting (exit code {}). Stop the other respgated first, or "
+      "give this one the room it is meant for (daemon.room_id).",
+      room, by, kExitRoomServed);
   spdlog::shutdown();
   return kExitRoomServed;
 }
@@ -79,7 +80,8 @@ std::unique_ptr<RoomLock> lock_room(const std::string& room_id, bool skip, std::
     return nullptr;
   }
   if (!lock->held())
-    spdlog::warn("room lock file {}: {}; only the DDS check guards against a second daemon", lock->path(), lock->error());
+    spdlog::warn("room lock file {}: {}; only the DDS check guards against a second daemon", lock->path(),
+                 lock->error());
   return lock;
 }
 
@@ -87,13 +89,16 @@ std::unique_ptr<RoomLock> lock_room(const std::string& room_id, bool skip, std::
 bool judge_participant(const ipc::Participant& participant, const ipc::SecurityState& security, bool require,
                        const DaemonConfig& cfg) {
   const ipc::SecurityVerdict verdict = ipc::judge_security(security, require, cfg.security_development_setup);
-  const std::string line = ipc::security_message(verdict, security, participant.partition(), "security.development_setup = true");
+  const std::string line =
+      ipc::security_message(verdict, security, participant.partition(), "security.development_setup = true");
   if (verdict == ipc::SecurityVerdict::kRefused) {
     spdlog::critical("{}", line);
     return false;
   }
-  if (verdict == ipc::SecurityVerdict::kSecured) spdlog::info("{}", line);
-  else spdlog::warn("{}", line);
+  if (verdict == ipc::SecurityVerdict::kSecured)
+    spdlog::info("{}", line);
+  else
+    spdlog::warn("{}", line);
   return true;
 }
 
@@ -105,13 +110,15 @@ std::string describe(const ServingDaemon& other) {
 int run(const CommandLine& cl, DaemonConfig cfg) {
   // A fast replay keeps a core busy by design: never under SCHED_FIFO, where it would starve
   // everything else on that core.
-  const bool fast_replay_unscheduled = cfg.source_kind == SourceKind::kReplay && !cfg.replay_realtime_pacing && cfg.realtime;
+  const bool fast_replay_unscheduled =
+      cfg.source_kind == SourceKind::kReplay && !cfg.replay_realtime_pacing && cfg.realtime;
   if (fast_replay_unscheduled) cfg.realtime = false;
   setup_logging(cfg.log_level);
   if (fast_replay_unscheduled) spdlog::info("fast replay: real-time scheduling not requested");
   const sigset_t signals = block_stop_signals();
   if (cfg.realtime) {
-    if (const std::string err = lock_memory(); !err.empty()) spdlog::warn("mlockall refused ({}); memory is not locked", err);
+    if (const std::string err = lock_memory(); !err.empty())
+      spdlog::warn("mlockall refused ({}); memory is not locked", err);
   }
   std::string served_by;
   const std::unique_ptr<RoomLock> room_lock = lock_room(cfg.room_id, cl.skip_duplicate_check, served_by);
@@ -135,13 +142,14 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
   GatingDaemon daemon(cfg, participant, {RESPGATE_VERSION, security.secured});
 
   if (!serving.valid())
-    spdlog::warn("--skip-duplicate-check: not looking for another respgated of room {} at start (tests only)", cfg.room_id);
+    spdlog::warn("--skip-duplicate-check: not looking for another respgated of room {} at start (tests only)",
+                 cfg.room_id);
   else if (const ServingDaemon other = serving.get(); other.found)
     return refuse_served_room(cfg.room_id, describe(other));
 
   daemon.start();
-  const StopCause cause = serve(daemon, signals,
-                                {cl.duration_s, cfg.realtime, static_cast<std::int64_t>(cfg.source_lost_restart_s * 1e9)});
+  const StopCause cause =
+      serve(daemon, signals, {cl.duration_s, cfg.realtime, static_cast<std::int64_t>(cfg.source_lost_restart_s * 1e9)});
   sd_notify(0, "STOPPING=1");
   daemon.stop();
   daemon.log_totals();

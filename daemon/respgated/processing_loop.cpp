@@ -15,13 +15,14 @@ constexpr std::int64_t kStopDrain_ns = 1'000'000'000;  // far above a publisher'
 
 }  // namespace
 
-void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
-                    SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
+void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results,
+                    TimingRing& timings, SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
                     const ProcessingOptions& options) {
   name_this_thread("rg-process");
   if (options.realtime) state.realtime_processing = make_this_thread_realtime(options.rt_priority);
 
-  const auto timeout_ns = static_cast<std::int64_t>(options.frame_timeout_periods * static_cast<double>(options.frame_period_ns));
+  const auto timeout_ns =
+      static_cast<std::int64_t>(options.frame_timeout_periods * static_cast<double>(options.frame_period_ns));
   std::int64_t last_decision_ns = monotonic_ns();
   std::int64_t last_frame_ns = last_decision_ns;
   // Re-qualification after a stall (live sources only); core/gating/stall_detector.hpp says why the
@@ -106,7 +107,8 @@ void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& p
   std::size_t next_recorded = 0;
   const auto apply_recorded = [&](std::uint64_t seq, std::int64_t now_ns) {
     const auto* recorded = options.recorded_commands;
-    for (; recorded && next_recorded < recorded->size() && (*recorded)[next_recorded].before_seq <= seq; ++next_recorded) {
+    for (; recorded && next_recorded < recorded->size() && (*recorded)[next_recorded].before_seq <= seq;
+         ++next_recorded) {
       const GateCommand& command = (*recorded)[next_recorded].command;
       CommandOutcome outcome;
       if (!change_gate(pipeline, state.armed, command)) outcome.refusal = ApplyRefusal::kInvalidForSession;

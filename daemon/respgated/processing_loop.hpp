@@ -28,7 +28,8 @@ struct ProcessingOptions {
   // the file's); a full result ring is waited for (the publisher wakes the wait), never
   // dropped, so the replay publishes every decision. Not for a live camera.
   bool replay = false;
-  // Frame copies for the recorder (null: frames are not recorded), and whether decisions that cannot be recorded hold the beam (recording_failed).
+  // Frame copies for the recorder (null: frames are not recorded), and whether decisions that cannot be recorded hold
+  // the beam (recording_failed).
   RecordFramePool* record_frames = nullptr;
   bool audit_required = false;
   // Operator commands: the clinical window limits; where the record of every command applied
@@ -40,8 +41,8 @@ struct ProcessingOptions {
   const std::vector<ScheduledCommand>* recorded_commands = nullptr;
 };
 
-void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results, TimingRing& timings,
-                    SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
+void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& pool, ResultRing& results,
+                    TimingRing& timings, SnapshotPool& snapshots, CommandChannel& commands, SharedState& state,
                     const ProcessingOptions& options);
 
 }  // namespace respgate

@@ -48,7 +48,8 @@ class Publisher {
   }
 
   void publish(const FrameResult& result, std::int64_t now_ns) {
-    const bool stale = options_.stale_after_ns > 0 && result.has_frame && now_ns - result.capture_ns > options_.stale_after_ns;
+    const bool stale =
+        options_.stale_after_ns > 0 && result.has_frame && now_ns - result.capture_ns > options_.stale_after_ns;
     if (!stale) return publish_as_decided(result, now_ns);
     stale_ = result;  // fixed-size copy: nothing allocated
     stale_.beam_enable = false;
@@ -164,8 +165,8 @@ class Publisher {
     const bool routine = !first_ && ((d.hold_reasons ^ last_logged_reasons_) & ~HoldMask{kHoldOutOfWindow}) == 0;
     first_ = false;
     last_logged_reasons_ = d.hold_reasons;
-    spdlog::log(routine ? spdlog::level::debug : spdlog::level::info, "decision {} (frame {}): {} [{}]", d.decision_seq, d.frame_seq, d.beam_enable ? "BEAM ON" : "HOLD",
-                 describe_hold_reasons(d.hold_reasons));
+    spdlog::log(routine ? spdlog::level::debug : spdlog::level::info, "decision {} (frame {}): {} [{}]", d.decision_seq,
+                d.frame_seq, d.beam_enable ? "BEAM ON" : "HOLD", describe_hold_reasons(d.hold_reasons));
   }
 
   SharedState& state_;
@@ -199,8 +200,8 @@ void set_external_hold(SharedState& state, HoldMask bits, bool on) {
     state.external_holds.fetch_and(~bits, std::memory_order_relaxed);
 }
 
-void run_publisher(std::stop_token stop, ipc::Participant& participant, ResultRing& results, TimingRing& timings, SharedState& state,
-                   PublisherHealth& health, const PublisherOptions& options) {
+void run_publisher(std::stop_token stop, ipc::Participant& participant, ResultRing& results, TimingRing& timings,
+                   SharedState& state, PublisherHealth& health, const PublisherOptions& options) {
   name_this_thread("rg-publish");
   Publisher pub(participant, state, options);
   std::unique_ptr<DuplicateWatch> duplicates;

@@ -44,7 +44,7 @@ struct PublisherOptions {
 };
 
 struct PublisherHealth {
-  std::atomic<bool> first_decision{false}; // at least one decision published (READY)
+  std::atomic<bool> first_decision{false};  // at least one decision published (READY)
 };
 
 void run_publisher(std::stop_token stop, ipc::Participant& participant, ResultRing& results, TimingRing& timings,

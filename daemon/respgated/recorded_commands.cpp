@@ -38,7 +38,8 @@ bool parse_command(const nlohmann::json& j, const std::vector<std::string>& regi
       why = "region \"" + region + "\" is not one of this configuration's regions";
       return false;
     }
-    c.quantity = j.value("quantity", std::string()) == "volume_ml" ? GatingQuantity::kVolume : GatingQuantity::kDisplacement;
+    c.quantity =
+        j.value("quantity", std::string()) == "volume_ml" ? GatingQuantity::kVolume : GatingQuantity::kDisplacement;
   }
   const std::string issuer = j.value("issuer", std::string());
   for (std::size_t i = 0; i + 1 < kIssuerCapacity && i < issuer.size(); ++i) c.issuer[i] = issuer[i];
@@ -65,7 +66,8 @@ RecordedCommands read_recorded_commands(const std::string& path, const std::vect
     } else if (kind == "command") {
       ScheduledCommand s;
       std::string why;
-      if (parse_command(j, region_names, s, why)) out.commands.push_back(s);
+      if (parse_command(j, region_names, s, why))
+        out.commands.push_back(s);
       else if (!why.empty())
         out.problems.push_back("command " + std::to_string(j.value("command_id", std::uint64_t{0})) + " at byte " +
                                std::to_string(record.offset) + " not re-applied: " + why);

@@ -21,7 +21,7 @@ struct ScheduledCommand {
 };
 
 struct RecordedCommands {
-  std::optional<bool> armed_at_start;     // from session_start; none in older files
+  std::optional<bool> armed_at_start;      // from session_start; none in older files
   std::vector<ScheduledCommand> commands;  // in the order they were applied
   std::vector<std::string> problems;       // command events that cannot be re-applied, and why
 };

@@ -9,8 +9,8 @@
 #include <deque>
 #include <filesystem>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "core/recording/recording_writer.hpp"
 #include "daemon/respgated/clock.hpp"
@@ -134,14 +134,17 @@ class Recorder {
     while (compose_batch(now, final_flush)) {
       std::string error;
       if (sink_->write(buffer_.data(), buffer_.size(), error)) {
-        if (failed_) spdlog::warn("recording: writing to the session file again ({} decisions waited in memory)", decisions_.size());
+        if (failed_)
+          spdlog::warn("recording: writing to the session file again ({} decisions waited in memory)",
+                       decisions_.size());
         failed_ = false;
         header_written_ = true;
         state_.recording_bytes.fetch_add(buffer_.size(), std::memory_order_relaxed);
         state_.decisions_recorded.fetch_add(batch_decisions_, std::memory_order_relaxed);
         state_.frames_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);
         decisions_.erase(decisions_.begin(), decisions_.begin() + static_cast<std::ptrdiff_t>(batch_decisions_));
-        seq_commands_.erase(seq_commands_.begin(), seq_commands_.begin() + static_cast<std::ptrdiff_t>(batch_seq_commands_));
+        seq_commands_.erase(seq_commands_.begin(),
+                            seq_commands_.begin() + static_cast<std::ptrdiff_t>(batch_seq_commands_));
         other_commands_.erase(other_commands_.begin(),
                               other_commands_.begin() + static_cast<std::ptrdiff_t>(batch_other_commands_));
       } else {
@@ -166,10 +169,12 @@ class Recorder {
     const bool lost_recently = last_loss_ns_ != 0 && now - last_loss_ns_ <= options_.audit_max_lag_ns;
     const bool healthy = sink_ && !failed_ && !lagging && !lost_recently;
     if (!healthy && state_.recording_healthy.load() && sink_)
-      spdlog::warn("recording: decisions are not reaching the session file ({})",
-                   failed_ ? "write failed" : lagging ? "the disk is too slow" : "decisions were lost");
+      spdlog::warn("recording: decisions are not reaching the session file ({})", failed_   ? "write failed"
+                                                                                  : lagging ? "the disk is too slow"
+                                                                                            : "decisions were lost");
     state_.recording_healthy.store(healthy);
-    state_.recording.store(static_cast<int>(sink_ && !failed_ ? SharedState::Recording::kOk : SharedState::Recording::kFailed));
+    state_.recording.store(
+        static_cast<int>(sink_ && !failed_ ? SharedState::Recording::kOk : SharedState::Recording::kFailed));
     const std::uint64_t lost_frames = state_.frames_not_recorded.load(std::memory_order_relaxed);
     if (lost_frames != reported_lost_frames_ && now - last_frame_warning_ns_ > 10'000'000'000) {
       spdlog::warn("recording: {} frames could not be recorded so far (disk too slow or failing)", lost_frames);
@@ -244,7 +249,8 @@ class Recorder {
       start["region_names"] = options_.region_names;
       start["frames_recorded"] = options_.frames;
       start["armed"] = options_.armed_at_start;  // replays start as the session did
-      recording::append_event(buffer_, monotonic_ns(), start.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
+      recording::append_event(buffer_, monotonic_ns(),
+                              start.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
     }
     constexpr std::size_t kBatchBytes = 1u << 20;
     std::size_t next_decision = 0;
@@ -266,7 +272,8 @@ class Recorder {
       if (!have_decision) break;
       const FrameResult& r = decisions_[next_decision].result;
       // The commands before it: applied before this frame, or refused before it arrived.
-      while (batch_seq_commands_ < seq_commands_.size() && seq_commands_[batch_seq_commands_].record.before_seq <= r.seq)
+      while (batch_seq_commands_ < seq_commands_.size() &&
+             seq_commands_[batch_seq_commands_].record.before_seq <= r.seq)
         append_command(seq_commands_[batch_seq_commands_++].record, r.capture_ns);
       while (batch_other_commands_ < other_commands_.size() &&
              other_commands_[batch_other_commands_].arrival_ns <= decisions_[next_decision].arrival_ns)
@@ -339,7 +346,8 @@ void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePo
     if (recorder.idle() || now > give_up_ns) break;
     sleep_for_ns(50'000'000);
   }
-  if (!recorder.idle()) spdlog::error("recording: {} decisions could not be written before stopping", recorder.waiting());
+  if (!recorder.idle())
+    spdlog::error("recording: {} decisions could not be written before stopping", recorder.waiting());
   recorder.finish(monotonic_ns());
   if (sink) {
     std::string error;

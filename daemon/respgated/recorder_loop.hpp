@@ -1,10 +1,10 @@
 #pragma once
 // The recorder loop: writes the session file (core/recording/) off the real-time path.
-// Every published decision arrives on a ring from the publisher and is moved at once into memory of the recorder's own, so a slow or full disk never fills the ring and
-// never slows the gate: decisions wait in memory (up to max_pending_decisions, about an hour)
-// until the disk takes them. Frames (when recorded) arrive as copies in a small pool; when
-// the disk is slow the pool runs full and processing counts the frames it could not hand
-// over (frames_not_recorded), it never waits.
+// Every published decision arrives on a ring from the publisher and is moved at once into memory of the recorder's own,
+// so a slow or full disk never fills the ring and never slows the gate: decisions wait in memory (up to
+// max_pending_decisions, about an hour) until the disk takes them. Frames (when recorded) arrive as copies in a small
+// pool; when the disk is slow the pool runs full and processing counts the frames it could not hand over
+// (frames_not_recorded), it never waits.
 //
 // A write that fails (disk full, I/O error) is reported once and retried every second; the
 // file stays readable up to its last whole record (the reader resynchronises after a partial
@@ -57,8 +57,9 @@ struct RecorderOptions {
 };
 
 // Runs until stop is requested (after the publisher has stopped: its last decisions are
-// recorded too; the publisher and processing wake it for each decision and frame copy), then writes what is left (a bounded time) and a session_end EVENT, and returns.
-// sink null: the file could not be opened; every decision counts as not recorded.
+// recorded too; the publisher and processing wake it for each decision and frame copy), then writes what is left (a
+// bounded time) and a session_end EVENT, and returns. sink null: the file could not be opened; every decision counts as
+// not recorded.
 void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePool* frames, SharedState& state,
                   const RecorderOptions& options, std::stop_token stop);
 

@@ -72,7 +72,8 @@ class ServiceWatch {
     const bool given_up = options_.lost_restart_ns > 0 && s.source_lost.load() &&
                           now_ns - s.last_frame_ns.load() > options_.lost_restart_ns;
     if (given_up && !lost_restart_reported_)
-      spdlog::critical("camera: no frame for {} s (daemon.source_lost_restart_s){}", options_.lost_restart_ns / 1'000'000'000,
+      spdlog::critical("camera: no frame for {} s (daemon.source_lost_restart_s){}",
+                       options_.lost_restart_ns / 1'000'000'000,
                        watchdog_ ? "; the systemd watchdog is no longer fed: systemd restarts respgated (last resort)"
                                  : "; not under a systemd watchdog: reopening goes on");
     lost_restart_reported_ = given_up;
@@ -82,7 +83,8 @@ class ServiceWatch {
   void feed_watchdog(std::int64_t now_ns) {
     const LateMask late = daemon_.supervisor().late(now_ns);
     report_publisher(late);
-    const bool decisions_fresh = now_ns - daemon_.state().last_decision_published_ns.load() < 3 * daemon_.frame_period_ns();
+    const bool decisions_fresh =
+        now_ns - daemon_.state().last_decision_published_ns.load() < 3 * daemon_.frame_period_ns();
     const bool given_up = camera_given_up(now_ns);
     if (watchdog_ && late == 0 && decisions_fresh && !given_up && now_ns - last_ping_ns_ >= ping_interval_ns_) {
       sd_notify(0, "WATCHDOG=1");

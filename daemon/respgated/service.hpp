@@ -14,8 +14,8 @@
 namespace respgate {
 
 struct ServiceOptions {
-  double duration_s = 0.0;  // 0: until a signal
-  bool realtime = false;    // SCHED_FIFO was asked for (daemon.realtime)
+  double duration_s = 0.0;           // 0: until a signal
+  bool realtime = false;             // SCHED_FIFO was asked for (daemon.realtime)
   std::int64_t lost_restart_ns = 0;  // 0: never give the camera up
 };
 

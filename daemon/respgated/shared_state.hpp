@@ -6,10 +6,10 @@
 #include <atomic>
 #include <cstdint>
 
-#include "core/rt/frame_pool.hpp"
 #include "core/gating/hold_reasons.hpp"
-#include "core/pipeline/pipeline.hpp"
 #include "core/geometry/plane_fit.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/rt/frame_pool.hpp"
 #include "core/rt/spsc_ring.hpp"
 #include "daemon/respgated/wakeup.hpp"
 
@@ -61,13 +61,13 @@ struct SharedState {
   std::atomic<std::uint64_t> source_reopen_failures{0};
 
   std::atomic<std::uint64_t> frames_received{0};
-  std::atomic<std::uint64_t> frames_dropped{0};     // no free slot: processing fell behind
+  std::atomic<std::uint64_t> frames_dropped{0};  // no free slot: processing fell behind
   std::atomic<std::uint64_t> source_timeouts{0};
   std::atomic<std::uint64_t> source_faults{0};
   std::atomic<std::uint64_t> frames_processed{0};
   std::atomic<std::uint64_t> overruns{0};  // frames decided late (processing_overrun)
   std::atomic<std::uint64_t> missing_frame_decisions{0};
-  std::atomic<std::uint64_t> results_dropped{0};    // result ring full: publisher fell behind
+  std::atomic<std::uint64_t> results_dropped{0};  // result ring full: publisher fell behind
   std::atomic<std::uint64_t> timings_dropped{0};
   std::atomic<std::uint64_t> decisions_published{0};
   std::atomic<std::uint64_t> publish_errors{0};
@@ -76,10 +76,10 @@ struct SharedState {
 
   // Operator commands (command thread). armed above is written by the processing thread (an
   // arm/disarm command, between frames) once the threads run.
-  std::atomic<std::uint64_t> commands_received{0};    // of this room
+  std::atomic<std::uint64_t> commands_received{0};  // of this room
   std::atomic<std::uint64_t> commands_accepted{0};
   std::atomic<std::uint64_t> commands_refused{0};
-  std::atomic<std::uint64_t> commands_other_room{0};  // ignored silently
+  std::atomic<std::uint64_t> commands_other_room{0};    // ignored silently
   std::atomic<std::uint64_t> commands_rate_limited{0};  // dropped: beyond the issuer's rate limit
   std::atomic<std::uint64_t> command_records_lost{0};   // commands the recorder's ring had no room for
 

@@ -30,7 +30,8 @@ std::string signals_record_json(const FrameResult& r, const std::vector<std::str
   }
   j["regions"] = std::move(regions);
   const int g = r.gating_region_index;
-  j["gating_region"] = g >= 0 && static_cast<std::size_t>(g) < region_names.size() ? region_names[static_cast<std::size_t>(g)] : "";
+  j["gating_region"] =
+      g >= 0 && static_cast<std::size_t>(g) < region_names.size() ? region_names[static_cast<std::size_t>(g)] : "";
   j["gating_quantity"] = r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
   j["gating_signal"] = r.gating_signal;
   j["baseline"] = r.baseline;

@@ -26,7 +26,9 @@ LateMask ThreadSupervisor::late(std::int64_t now_ns, LateMask except) const {
   return mask;
 }
 
-std::int64_t ThreadSupervisor::timeout_ns(WatchedThread t) const { return entries_[static_cast<std::size_t>(t)].timeout_ns; }
+std::int64_t ThreadSupervisor::timeout_ns(WatchedThread t) const {
+  return entries_[static_cast<std::size_t>(t)].timeout_ns;
+}
 bool ThreadSupervisor::watched(WatchedThread t) const { return entries_[static_cast<std::size_t>(t)].beat != nullptr; }
 
 const char* ThreadSupervisor::name(WatchedThread t) {

@@ -29,7 +29,8 @@ void Wakeup::wait_for(std::uint32_t seen, std::int64_t timeout_ns) {
   waiters_.fetch_add(1, std::memory_order_seq_cst);
   if (epoch_.load(std::memory_order_seq_cst) == seen) {
     // Relative timeout on CLOCK_MONOTONIC; EAGAIN (the epoch moved) and EINTR just return.
-    const timespec timeout{static_cast<time_t>(timeout_ns / 1'000'000'000), static_cast<long>(timeout_ns % 1'000'000'000)};
+    const timespec timeout{static_cast<time_t>(timeout_ns / 1'000'000'000),
+                           static_cast<long>(timeout_ns % 1'000'000'000)};
     syscall(SYS_futex, futex_word(epoch_), FUTEX_WAIT_PRIVATE, seen, &timeout, nullptr, 0);
   }
   waiters_.fetch_sub(1, std::memory_order_seq_cst);

@@ -79,7 +79,8 @@ std::string ReplaySource::describe() const {
                   std::to_string(header_.camera.height) + ", recorded from " + header_.source.kind;
   if (!header_.room_id.empty()) d += " in " + header_.room_id;
   d += options_.realtime_pacing ? ", real-time pacing" : ", as fast as possible";
-  if (options_.loops != 1) d += options_.loops == 0 ? ", looped for ever" : ", " + std::to_string(options_.loops) + " passes";
+  if (options_.loops != 1)
+    d += options_.loops == 0 ? ", looped for ever" : ", " + std::to_string(options_.loops) + " passes";
   return d + ")";
 }
 
@@ -130,7 +131,8 @@ bool ReplaySource::decode_next(Frame& dst) {
     }
     const std::int64_t t_ns = record.t_ns;
     if (pass_has_frames_ && (t_ns <= pass_last_t_ns_ || incoming_.seq <= pass_last_seq_)) {
-      note(record.offset, "frame seq " + std::to_string(incoming_.seq) + " skipped: its time or sequence number goes back");
+      note(record.offset,
+           "frame seq " + std::to_string(incoming_.seq) + " skipped: its time or sequence number goes back");
       continue;
     }
     if (!pass_has_frames_) {

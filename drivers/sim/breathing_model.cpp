@@ -23,9 +23,7 @@ BreathingCycles::BreathingCycles(double rate_bpm, double variation, std::uint64_
 
 double BreathingCycles::max_rise(double variation) { return 1.0 + kClipSigma * variation; }
 
-double BreathingCycles::draw_clipped_normal() {
-  return std::clamp(normal_pair(rng_).first, -kClipSigma, kClipSigma);
-}
+double BreathingCycles::draw_clipped_normal() { return std::clamp(normal_pair(rng_).first, -kClipSigma, kClipSigma); }
 
 void BreathingCycles::begin_next_cycle() {
   cycle_start_s_ += cycle_period_s_;

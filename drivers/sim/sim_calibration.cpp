@@ -3,8 +3,8 @@
 #include <chrono>
 #include <cmath>
 
-#include "core/geometry/plane_fit.hpp"
 #include "core/camera/ray_table.hpp"
+#include "core/geometry/plane_fit.hpp"
 
 namespace respgate {
 

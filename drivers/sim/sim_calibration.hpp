@@ -17,7 +17,7 @@ struct SimCalibrationParams {
   // set per capture, realtime_pacing is turned off.
   PhantomConfig camera;
   std::vector<double> distances_mm{1000.0, 1200.0, 1400.0};  // board distances (optical axis)
-  int shifts = 8;            // board positions per distance: stripe shifts 0, 1, .. shifts-1
+  int shifts = 8;             // board positions per distance: stripe shifts 0, 1, .. shifts-1
   int frames_per_board = 40;  // averaged per board position
   CalibrationBuildParams build;
 };

@@ -43,9 +43,9 @@ constexpr double kRootTolerance_mm = 1e-3;
 constexpr std::int64_t kResyncAfter_ns = 1'000'000'000;  // behind by more: restart the schedule
 
 // Raw samples and the intensity bias (the model is in the header).
-constexpr double kAmbientOffset = 400.0;           // correlation offset B = this + A
-constexpr double kBiasAmplitudeScale = 1500.0;     // the bias falls as exp(-A / this)
-constexpr double kBiasWiggleRange_mm = 7494.8;     // c / (2 * 20 MHz): the wiggle has period range / 4
+constexpr double kAmbientOffset = 400.0;                       // correlation offset B = this + A
+constexpr double kBiasAmplitudeScale = 1500.0;                 // the bias falls as exp(-A / this)
+constexpr double kBiasWiggleRange_mm = 7494.8;                 // c / (2 * 20 MHz): the wiggle has period range / 4
 constexpr std::uint64_t kPatternSeed = 0x7f4a7c15a5a5a5a5ULL;  // the camera's fixed pattern
 
 enum class Surface { kBody, kCouch, kFloor };
@@ -125,7 +125,8 @@ void validate(const PhantomConfig& c) {
 // The highest the surface can rise: breathing (either amplitude once the breathing type may
 // switch) plus a cough. The renderer brackets every moving pixel between exhale and this.
 double max_rise_mm(const PhantomConfig& c, double amplitude_mm) {
-  const double a = c.switch_breathing_after_s >= 0.0 ? std::max(c.thorax_amplitude_mm, c.abdomen_amplitude_mm) : amplitude_mm;
+  const double a =
+      c.switch_breathing_after_s >= 0.0 ? std::max(c.thorax_amplitude_mm, c.abdomen_amplitude_mm) : amplitude_mm;
   return a * sim::BreathingCycles::max_rise(c.cycle_variation) + (c.cough_at_s >= 0.0 ? c.cough_mm : 0.0);
 }
 
@@ -240,7 +241,8 @@ struct SimPhantom::Impl {
   [[nodiscard]] float bias_mm(std::size_t i, float amp, float t_mm) const {
     const double s = cfg.intensity_bias_mm;
     return static_cast<float>(s * (0.1 + 0.9 * std::exp(-static_cast<double>(amp) / kBiasAmplitudeScale)) +
-                              0.1 * s * std::sin(8.0 * std::numbers::pi * static_cast<double>(t_mm) / kBiasWiggleRange_mm)) +
+                              0.1 * s *
+                                  std::sin(8.0 * std::numbers::pi * static_cast<double>(t_mm) / kBiasWiggleRange_mm)) +
            bias_pattern_mm[i];
   }
   [[nodiscard]] std::uint32_t flying_partner(int u, int v) const;
@@ -295,11 +297,11 @@ struct SimPhantom::Impl {
   }
 
   // Board scene, raw samples, intensity bias.
-  bool board = false;                   // scene "board"
+  bool board = false;                    // scene "board"
   std::vector<std::int8_t> board_level;  // per pixel, board scene only
   bool bias_on = false;
-  std::vector<float> bias_pattern_mm;   // fixed per-pixel part of the intensity bias
-  RawPhaseFrame raw;                    // sized only with raw_phase
+  std::vector<float> bias_pattern_mm;  // fixed per-pixel part of the intensity bias
+  RawPhaseFrame raw;                   // sized only with raw_phase
   TofDecodeParams decode_params;
   double sample_sigma = 0.0;  // noise of one correlation sample
 };
@@ -593,7 +595,8 @@ void SimPhantom::Impl::build_board_scene(const RayTable& rays) {
     const int level = static_cast<int>(stripe - 8.0 * std::floor(stripe / 8.0));
     board_level[i] = static_cast<std::int8_t>(level);
     const double d_m = t / 1000.0;
-    clean[i] = pixel_state(t, kAmplitudeScale * Scene::board_albedo[static_cast<std::size_t>(level)] * r.z() / (d_m * d_m));
+    clean[i] =
+        pixel_state(t, kAmplitudeScale * Scene::board_albedo[static_cast<std::size_t>(level)] * r.z() / (d_m * d_m));
   }
 }
 

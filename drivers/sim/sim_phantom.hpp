@@ -83,8 +83,8 @@ struct PhantomConfig {
   int width = 200, height = 200;
   double hfov_deg = 40.0;
   double k1 = -0.05, k2 = 0.01, p1 = 0.0005, p2 = -0.0003;  // mild lens distortion (OpenCV model)
-  double camera_height_mm = 1300.0;  // camera centre above the couch top
-  double camera_tilt_deg = 2.0;      // mount tilt about the camera x axis (+: axis towards the head)
+  double camera_height_mm = 1300.0;                         // camera centre above the couch top
+  double camera_tilt_deg = 2.0;  // mount tilt about the camera x axis (+: axis towards the head)
   double frame_rate_hz = 20.0;
   float depth_unit_mm = 0.25f;
   bool realtime_pacing = true;  // false: read() returns immediately (tests, fast replay)
@@ -95,9 +95,9 @@ struct PhantomConfig {
   double abdomen_lag_s = 0.2;         // abdomen lags the chest by this much (negative: leads)
   double cycle_variation = 0.05;      // relative random variation of period/amplitude per cycle
   // noise
-  double noise_mm_at_ref = 6.0;      // depth noise sigma at the couch amplitude under the camera
-  double flying_pixel_share = 0.3;   // share of depth-edge pixels that become "flying" (mixed depth)
-  double dropout_share = 0.002;      // random invalid pixels
+  double noise_mm_at_ref = 6.0;     // depth noise sigma at the couch amplitude under the camera
+  double flying_pixel_share = 0.3;  // share of depth-edge pixels that become "flying" (mixed depth)
+  double dropout_share = 0.002;     // random invalid pixels
   std::uint64_t seed = 1;
   // faults (seconds of session time since the first frame; negative = never)
   double stop_after_s = -1.0;     // read() stops delivering frames: kTimeout after the timeout
@@ -109,17 +109,17 @@ struct PhantomConfig {
   // the file can take the simulated camera away: a fault-test and commissioning tool only.
   std::string unplug_file;
   // events in the patient's breathing and the room (session time; negative = never)
-  double cough_at_s = -1.0;        // a cough: both halves jump up by cough_mm and back
+  double cough_at_s = -1.0;  // a cough: both halves jump up by cough_mm and back
   double cough_mm = 12.0;
   double cough_duration_s = 0.5;
   double switch_breathing_after_s = -1.0;  // chest and abdominal amplitudes swap (breathing type changes)
   double couch_shift_after_s = -1.0;       // the couch, with the patient, goes down by couch_shift_mm
   double couch_shift_mm = 10.0;            //   (depth path only; every depth grows by shift / cos of the ray)
   // ToF raw samples and distance errors (see "Raw samples, intensity bias, board" above)
-  bool raw_phase = false;          // render c0..c3 and decode them with core/tof/tof_decode
-  double modulation_hz = 20e6;     // with raw_phase: unambiguous range c / (2 f) = 7.49 m at 20 MHz
-  double intensity_bias_mm = 0.0;  // scale of the systematic intensity-related distance error; 0 = none
-  std::string scene = "patient";   // "patient" (couch, floor, breathing torso) or "board"
+  bool raw_phase = false;                // render c0..c3 and decode them with core/tof/tof_decode
+  double modulation_hz = 20e6;           // with raw_phase: unambiguous range c / (2 f) = 7.49 m at 20 MHz
+  double intensity_bias_mm = 0.0;        // scale of the systematic intensity-related distance error; 0 = none
+  std::string scene = "patient";         // "patient" (couch, floor, breathing torso) or "board"
   double board_distance_mm = 1200.0;     // board plane, perpendicular to the optical axis, at z = this
   double board_stripe_width_mm = 100.0;  // width of one grey-level stripe (camera x)
   double board_shift_stripes = 0.0;      // the stripe pattern moved by this many stripe widths along +x
@@ -131,7 +131,7 @@ struct PhantomScene {
   static constexpr double couch_half_width_mm = 265.0;
   static constexpr double couch_head_end_x_mm = 900.0;
   static constexpr double couch_foot_end_x_mm = -1600.0;
-  static constexpr double torso_top_x_mm = 330.0;     // shoulders
+  static constexpr double torso_top_x_mm = 330.0;      // shoulders
   static constexpr double torso_bottom_x_mm = -270.0;  // pelvis
   static constexpr double torso_mid_x_mm = 30.0;       // thorax / abdomen border
   static constexpr double torso_half_width_mm = 180.0;

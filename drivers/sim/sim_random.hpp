@@ -16,9 +16,7 @@ namespace respgate::sim {
 }
 
 // Uniform in [0, 1) from the top 53 bits.
-[[nodiscard]] inline double uniform01(std::uint64_t bits) {
-  return static_cast<double>(bits >> 11) * 0x1p-53;
-}
+[[nodiscard]] inline double uniform01(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1p-53; }
 
 struct NormalPair {
   double first;

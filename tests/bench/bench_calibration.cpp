@@ -28,9 +28,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "calibration failed: %s\n", error.c_str());
     return 1;
   }
-  std::printf("calibration: %dx%d, block %d, %d levels x %d distances, %d frames per board (24 boards), bias %.1f mm, %.1f s\n",
-              cal->width(), cal->height(), cal->block_size(), cal->levels(), cal->layers(), p.frames_per_board,
-              p.camera.intensity_bias_mm, build_s);
+  std::printf(
+      "calibration: %dx%d, block %d, %d levels x %d distances, %d frames per board (24 boards), bias %.1f mm, %.1f s\n",
+      cal->width(), cal->height(), cal->block_size(), cal->levels(), cal->layers(), p.frames_per_board,
+      p.camera.intensity_bias_mm, build_s);
   std::printf("%8s %6s | %28s | %28s | %28s | %28s\n", "board mm", "shift", "mean signed error mm (w/o, w)",
               "mean |bias| mm (w/o, w, x)", "plane RMS mean img (w/o, w, x)", "plane RMS 1 frame (w/o, w)");
   for (const double d : {1100.0, 1300.0, 1000.0, 1400.0, 1250.0}) {
@@ -39,8 +40,8 @@ int main(int argc, char** argv) {
     const BoardErrorStats b = measure_board(p.camera, d, shift, eval_frames, &*cal);
     std::printf("%8.0f %6.1f | %13.2f %14.2f | %8.2f %8.2f %9.1fx | %8.2f %8.2f %9.1fx | %13.2f %14.2f\n", d, shift,
                 a.mean_signed_error_mm, b.mean_signed_error_mm, a.mean_abs_bias_mm, b.mean_abs_bias_mm,
-                a.mean_abs_bias_mm / b.mean_abs_bias_mm, a.plane_rms_mm, b.plane_rms_mm, a.plane_rms_mm / b.plane_rms_mm,
-                a.frame_plane_rms_mm, b.frame_plane_rms_mm);
+                a.mean_abs_bias_mm / b.mean_abs_bias_mm, a.plane_rms_mm, b.plane_rms_mm,
+                a.plane_rms_mm / b.plane_rms_mm, a.frame_plane_rms_mm, b.frame_plane_rms_mm);
   }
   // Cost of apply() per frame (the pipeline's calibration stage).
   {

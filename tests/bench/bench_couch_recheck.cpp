@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "core/scene/couch_monitor.hpp"
 #include "core/pipeline/pipeline.hpp"
+#include "core/scene/couch_monitor.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 using namespace respgate;

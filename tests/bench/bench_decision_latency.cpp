@@ -60,9 +60,12 @@ void print_histogram(const char* what, const std::vector<std::int64_t>& v) {
               v.empty() ? 0.0 : static_cast<double>(*std::max_element(v.begin(), v.end())) * 1e-6);
   for (std::size_t b = 0; b < kBins; ++b) {
     char range[32];
-    if (b == 0) std::snprintf(range, sizeof range, "< %g ms", kEdges_ms[0]);
-    else if (b == kBins - 1) std::snprintf(range, sizeof range, ">= %g ms", kEdges_ms[b - 1]);
-    else std::snprintf(range, sizeof range, "%g - %g ms", kEdges_ms[b - 1], kEdges_ms[b]);
+    if (b == 0)
+      std::snprintf(range, sizeof range, "< %g ms", kEdges_ms[0]);
+    else if (b == kBins - 1)
+      std::snprintf(range, sizeof range, ">= %g ms", kEdges_ms[b - 1]);
+    else
+      std::snprintf(range, sizeof range, "%g - %g ms", kEdges_ms[b - 1], kEdges_ms[b]);
     const std::size_t bar = v.empty() ? 0 : (counts[b] * 50 + v.size() - 1) / v.size();
     std::printf("    %-14s %7zu %s\n", range, counts[b], std::string(bar, '#').c_str());
   }
@@ -84,29 +87,33 @@ Run measure(double rate_hz, int frames, int width, int height, int domain) {
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, ipc::qos::decision_reader(period).get());
   ipc::Reader<respgate_v1_DaemonStatus> statuses(participant, ipc::qos::status_reader().get());
   const std::string log_path = test::temp_path("latency.log");
-  test::ChildProcess daemon({test::respgated_path(), "--config", config_path, "--arm-at-start", "--skip-duplicate-check"},
-                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, log_path);
+  test::ChildProcess daemon(
+      {test::respgated_path(), "--config", config_path, "--arm-at-start", "--skip-duplicate-check"},
+      {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, log_path);
   Run run;
   if (!daemon.started()) return run;
-  const std::int64_t give_up_ns = test::now_ns() + static_cast<std::int64_t>((frames + 200) * 3e9 / rate_hz) + 30'000'000'000;
+  const std::int64_t give_up_ns =
+      test::now_ns() + static_cast<std::int64_t>((frames + 200) * 3e9 / rate_hz) + 30'000'000'000;
   int seen = 0;
   std::uint64_t last_frame_seq = 0;  // a decision without a new frame repeats its frame_seq
   while (static_cast<int>(run.received_ns.size()) < frames && test::now_ns() < give_up_ns && daemon.poll_exit() < 0) {
-    decisions.take_each(std::chrono::milliseconds(100), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
-      const std::int64_t now = test::now_ns();
-      if (!info.valid_data || d.frame_seq == last_frame_seq) return;
-      last_frame_seq = d.frame_seq;
-      if (++seen <= kWarmupFrames) return;
-      run.written_ns.push_back(d.decision_ns - d.capture_ns);
-      run.received_ns.push_back(now - d.capture_ns);
-    });
+    decisions.take_each(std::chrono::milliseconds(100),
+                        [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
+                          const std::int64_t now = test::now_ns();
+                          if (!info.valid_data || d.frame_seq == last_frame_seq) return;
+                          last_frame_seq = d.frame_seq;
+                          if (++seen <= kWarmupFrames) return;
+                          run.written_ns.push_back(d.decision_ns - d.capture_ns);
+                          run.received_ns.push_back(now - d.capture_ns);
+                        });
   }
-  statuses.take_each(std::chrono::milliseconds(1500), [&](const respgate_v1_DaemonStatus& s, const dds_sample_info_t& info) {
-    if (!info.valid_data || s.processing_max_us <= 0.0f) return;
-    run.daemon_p99_us = s.capture_to_publish_p99_us;
-    run.processing_p50_us = s.processing_p50_us;
-    run.processing_max_us = s.processing_max_us;
-  });
+  statuses.take_each(std::chrono::milliseconds(1500),
+                     [&](const respgate_v1_DaemonStatus& s, const dds_sample_info_t& info) {
+                       if (!info.valid_data || s.processing_max_us <= 0.0f) return;
+                       run.daemon_p99_us = s.capture_to_publish_p99_us;
+                       run.processing_p50_us = s.processing_p50_us;
+                       run.processing_max_us = s.processing_max_us;
+                     });
   daemon.signal(SIGTERM);
   daemon.wait_exit(std::chrono::seconds(10));
   return run;
@@ -130,17 +137,18 @@ int main(int argc, char** argv) {
   if (std::getenv("CYCLONEDDS_URI") == nullptr)
     std::fprintf(stderr, "CYCLONEDDS_URI is not set: DDS may leave loopback (see README, Latency)\n");
   const int domain = 150 + static_cast<int>(getpid() % 50);
-  std::printf("respgated decision latency, %dx%d, %d frames per rate (after %d warm-up frames)\n", width, height, frames,
-              kWarmupFrames);
+  std::printf("respgated decision latency, %dx%d, %d frames per rate (after %d warm-up frames)\n", width, height,
+              frames, kWarmupFrames);
   for (const double rate : rates) {
     const Run run = measure(rate, frames, width, height, domain);
     std::printf("%.0f Hz:\n", rate);
     print_histogram("capture -> written ", run.written_ns);
     print_histogram("capture -> received", run.received_ns);
-    std::printf("  daemon's last DaemonStatus: capture_to_publish_p99_us (last minute) %.0f us; processing p50 %.0f us, "
-                "max %.0f us (its last second)\n",
-                static_cast<double>(run.daemon_p99_us), static_cast<double>(run.processing_p50_us),
-                static_cast<double>(run.processing_max_us));
+    std::printf(
+        "  daemon's last DaemonStatus: capture_to_publish_p99_us (last minute) %.0f us; processing p50 %.0f us, "
+        "max %.0f us (its last second)\n",
+        static_cast<double>(run.daemon_p99_us), static_cast<double>(run.processing_p50_us),
+        static_cast<double>(run.processing_max_us));
     std::fflush(stdout);  // one rate takes minutes: its figures as soon as they are known
   }
   return 0;

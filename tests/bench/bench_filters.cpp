@@ -28,8 +28,6 @@ using namespace respgate;
 
 namespace {
 
-
-
 // The part of the measured signal that the truth does not explain (mm): the RMS residual
 // of the best linear fit measured ~ truth, std(measured) * sqrt(1 - r^2).
 double unexplained_mm(const std::vector<double>& measured, const std::vector<double>& truth) {
@@ -57,7 +55,8 @@ void timings(int frames) {
       {"mean_5x5", [](FilterConfig& c) { c.mean.enabled = true; }},
       {"bilateral_5x5", [](FilterConfig& c) { c.bilateral.enabled = true; }},
       {"default_chain", [](FilterConfig& c) { c = FilterConfig{}; }},
-      {"all_five", [](FilterConfig& c) {
+      {"all_five",
+       [](FilterConfig& c) {
          c = FilterConfig{};
          c.temporal_average.enabled = c.mean.enabled = c.bilateral.enabled = true;
        }},
@@ -154,22 +153,27 @@ void flying(int frames) {
             const auto step = [&](int du, int dv) {
               const int x = u + du, y = v + dv;
               if (x < 0 || y < 0 || x >= w || y >= h) return;
-              if (std::abs(static_cast<double>(ref.depth[ref.index(x, y)]) - ref.depth[i]) * unit > 40.0) is_edge = true;
+              if (std::abs(static_cast<double>(ref.depth[ref.index(x, y)]) - ref.depth[i]) * unit > 40.0)
+                is_edge = true;
             };
             step(1, 0), step(-1, 0), step(0, 1), step(0, -1);
-            if (is_edge) ++edge, edge_rm += rm;
-            else ++surf, surf_rm += rm;
+            if (is_edge)
+              ++edge, edge_rm += rm;
+            else
+              ++surf, surf_rm += rm;
           }
       }
       const auto pct = [](long a, long b) { return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0; };
-      std::printf("%6d %9.1f %12.1f %14.1f %14.3f %16.1f\n", n, thr, pct(fly_rm, fly), pct(big_rm, big), pct(surf_rm, surf),
-                  pct(edge_rm, edge));
+      std::printf("%6d %9.1f %12.1f %14.1f %14.3f %16.1f\n", n, thr, pct(fly_rm, fly), pct(big_rm, big),
+                  pct(surf_rm, surf), pct(edge_rm, edge));
     }
 }
 
 void signals(int frames) {
-  std::printf("\n3. pipeline displacement vs phantom truth (200x200, %d frames = %.0f s; r = correlation, noise = RMS of the part the truth does not explain, mm)\n",
-              frames, frames / 20.0);
+  std::printf(
+      "\n3. pipeline displacement vs phantom truth (200x200, %d frames = %.0f s; r = correlation, noise = RMS of the "
+      "part the truth does not explain, mm)\n",
+      frames, frames / 20.0);
   const std::vector<Named> configs = {
       {"no filters", [](FilterConfig& c) { c = FilterConfig::none(); }},
       {"mask only", [](FilterConfig& c) { c = FilterConfig::none(), c.mask.enabled = true; }},
@@ -221,8 +225,9 @@ void signals(int frames) {
         continue;
       }
       std::printf("%-26s %9.4f %9.3f %9.4f %9.3f %10.0f %9.0f\n", cfg.name, test::pearson(truth[0], measured[0]),
-                  unexplained_mm(measured[0], truth[0]), test::pearson(truth[1], measured[1]), unexplained_mm(measured[1], truth[1]),
-                  test::percentile(us, 0.5), points / static_cast<double>(truth[1].size()));
+                  unexplained_mm(measured[0], truth[0]), test::pearson(truth[1], measured[1]),
+                  unexplained_mm(measured[1], truth[1]), test::percentile(us, 0.5),
+                  points / static_cast<double>(truth[1].size()));
     }
   }
 }

@@ -16,8 +16,7 @@
 
 using namespace respgate;
 
-namespace {
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 400;
@@ -53,10 +52,12 @@ int main(int argc, char** argv) {
         measured[2 + r].push_back(result.regions[static_cast<std::size_t>(r)].volume_ml);
       }
     }
-    const double med = test::percentile(times_us, 0.5), p99 = test::percentile(times_us, 0.99), mx = test::percentile(times_us, 1.0);
-    std::printf("%4dx%-4d %8zu %10.1f %10.1f %10.1f %11.2f%% %8.3f %8.3f %8.3f %8.3f\n", s[0], s[1], times_us.size(), med,
-                p99, mx, 100.0 * med / 50'000.0, test::pearson(truth[0], measured[0]), test::pearson(truth[1], measured[1]),
-                test::pearson(truth[2], measured[2]), test::pearson(truth[3], measured[3]));
+    const double med = test::percentile(times_us, 0.5), p99 = test::percentile(times_us, 0.99),
+                 mx = test::percentile(times_us, 1.0);
+    std::printf("%4dx%-4d %8zu %10.1f %10.1f %10.1f %11.2f%% %8.3f %8.3f %8.3f %8.3f\n", s[0], s[1], times_us.size(),
+                med, p99, mx, 100.0 * med / 50'000.0, test::pearson(truth[0], measured[0]),
+                test::pearson(truth[1], measured[1]), test::pearson(truth[2], measured[2]),
+                test::pearson(truth[3], measured[3]));
   }
   return 0;
 }

@@ -199,8 +199,10 @@ int main(int argc, char** argv) {
       ++g_size_count;
     }
   }
-  std::printf("bench_stages: %d steady-state frames per size (stage times from half of them, whole process() from the other half)\n",
-              frames);
+  std::printf(
+      "bench_stages: %d steady-state frames per size (stage times from half of them, whole process() from the other "
+      "half)\n",
+      frames);
   bool all_ok = true;
   long allocations = 0;
 
@@ -213,7 +215,8 @@ int main(int argc, char** argv) {
     all_ok = all_ok && plain[s].ok;
     allocations += plain[s].allocations;
   }
-  print_table("1. default configuration (PipelineConfig{}: mask, temporal variance, 5x5 mean; no calibration)", plain, false);
+  print_table("1. default configuration (PipelineConfig{}: mask, temporal variance, 5x5 mean; no calibration)", plain,
+              false);
 
   if (with_calibration) {
     Figures calibrated[kMaxSizes];
@@ -237,8 +240,10 @@ int main(int argc, char** argv) {
       all_ok = all_ok && calibrated[s].ok;
       allocations += calibrated[s].allocations;
     }
-    print_table("2. with the distance calibration (8 levels x 3 distances, 10x10 blocks; raw-phase phantom with intensity bias)",
-                calibrated, true);
+    print_table(
+        "2. with the distance calibration (8 levels x 3 distances, 10x10 blocks; raw-phase phantom with intensity "
+        "bias)",
+        calibrated, true);
   }
 #ifndef RESPGATE_TEST_SANITIZED
   std::printf("\nallocation check: %s (%ld allocations in the steady-state process() calls)\n",

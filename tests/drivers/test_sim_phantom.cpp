@@ -76,7 +76,6 @@ double rms_plane_residual_mm(const std::vector<Eigen::Vector3d>& pts) {
   return std::sqrt(eig.eigenvalues()(0) / static_cast<double>(pts.size()));  // smallest
 }
 
-
 }  // namespace
 
 TEST_CASE("phantom reports its camera and channels", "[sim]") {
@@ -206,8 +205,8 @@ TEST_CASE("truth channels follow the configured breathing", "[sim][truth]") {
   // Volumes move with the displacements, by a plausible tidal volume.
   CHECK(test::pearson(thorax, v_thorax) > 0.9999);
   CHECK(test::pearson(abdomen, v_abdomen) > 0.9999);
-  const double tidal_thorax_ml = *std::max_element(v_thorax.begin(), v_thorax.end()) -
-                                 *std::min_element(v_thorax.begin(), v_thorax.end());
+  const double tidal_thorax_ml =
+      *std::max_element(v_thorax.begin(), v_thorax.end()) - *std::min_element(v_thorax.begin(), v_thorax.end());
   CHECK(tidal_thorax_ml > 50.0);
   CHECK(tidal_thorax_ml < 500.0);
   CHECK(v_thorax.front() > 10'000.0);  // ~19 l of torso above the couch
@@ -307,8 +306,10 @@ TEST_CASE("the rendered thorax crest rises by the truth displacement", "[sim][ge
   CHECK(test::pearson(belly_z, truth_abdomen) > 0.99);
   // Relative to exhale the surface point rises by the displacement (the pixel sees almost
   // the crest point itself; quantisation 0.25 mm along the ray).
-  const auto i_min = static_cast<std::size_t>(std::min_element(truth_thorax.begin(), truth_thorax.end()) - truth_thorax.begin());
-  const auto i_max = static_cast<std::size_t>(std::max_element(truth_thorax.begin(), truth_thorax.end()) - truth_thorax.begin());
+  const auto i_min =
+      static_cast<std::size_t>(std::min_element(truth_thorax.begin(), truth_thorax.end()) - truth_thorax.begin());
+  const auto i_max =
+      static_cast<std::size_t>(std::max_element(truth_thorax.begin(), truth_thorax.end()) - truth_thorax.begin());
   CHECK(crest_z[i_max] - crest_z[i_min] == Approx(truth_thorax[i_max] - truth_thorax[i_min]).margin(0.35));
 }
 
@@ -456,8 +457,10 @@ TEST_CASE("garbage fault: random frames, truth still valid", "[sim][fault]") {
     read_ok(src, fg);
     read_ok(twin, ft);
     CHECK(fg.truth == ft.truth);
-    if (k <= 2) CHECK(fg.depth == ft.depth);
-    else CHECK(differing() > 0.9);
+    if (k <= 2)
+      CHECK(fg.depth == ft.depth);
+    else
+      CHECK(differing() > 0.9);
   }
 
   SECTION("injected at run time and cleared again") {

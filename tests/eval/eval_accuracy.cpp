@@ -104,8 +104,8 @@ Stats run_session(PhantomConfig pc, double seconds) {
     if (result.region_count < 2) continue;
     for (std::size_t r = 0; r < 2; ++r) {
       const RegionSignal& s = result.regions[r];
-      series[r][0].add(frame.truth[r], s.displacement_mm);   // thorax/abdomen displacement
-      series[r][1].add(frame.truth[2 + r], s.volume_ml);     // thorax/abdomen volume
+      series[r][0].add(frame.truth[r], s.displacement_mm);  // thorax/abdomen displacement
+      series[r][1].add(frame.truth[2 + r], s.volume_ml);    // thorax/abdomen volume
       if (std::isfinite(s.displacement_mm)) {
         lag_truth[r].push_back(frame.truth[r]);
         lag_measured[r].push_back(s.displacement_mm);
@@ -160,10 +160,14 @@ int main(int argc, char** argv) {
   double seconds = 60.0, noise_mm = 10.0;
   std::string only;  // run only the sessions whose name contains this
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc) seconds = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--noise-mm") && i + 1 < argc) noise_mm = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
-    else if (!std::strcmp(argv[i], "--no-smoothing")) g_config.signals.smoothing_max_lag_frames = 0.0;
+    if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc)
+      seconds = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--noise-mm") && i + 1 < argc)
+      noise_mm = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
+      only = argv[++i];
+    else if (!std::strcmp(argv[i], "--no-smoothing"))
+      g_config.signals.smoothing_max_lag_frames = 0.0;
     else {
       std::fprintf(stderr, "usage: respgate-eval [--seconds S] [--noise-mm N] [--only TEXT] [--no-smoothing]\n");
       return 2;
@@ -171,14 +175,16 @@ int main(int argc, char** argv) {
   }
   PhantomConfig base;
   base.noise_mm_at_ref = noise_mm;
-  std::printf("respgate-eval: %.0f s sessions at 20 Hz, 200x200, depth noise %.1f mm on the couch under the camera; "
-              "signal smoothing: at most %.1f frames of lag\n\n",
-              seconds, noise_mm, g_config.signals.smoothing_max_lag_frames);
+  std::printf(
+      "respgate-eval: %.0f s sessions at 20 Hz, 200x200, depth noise %.1f mm on the couch under the camera; "
+      "signal smoothing: at most %.1f frames of lag\n\n",
+      seconds, noise_mm, g_config.signals.smoothing_max_lag_frames);
   std::printf("| session | published | thorax distance | thorax volume | abdomen distance | abdomen volume |\n");
   std::printf("|---|---|---|---|---|---|\n");
   int unknown_displacement = 0, unknown_volume = 0, sessions = 0;
   const auto row = [&](const char* name, const char* published, const Stats& s) {
-    std::printf("| %s | %s | %.3f | %.3f | %.3f | %.3f |\n", name, published, s.r[0][0], s.r[0][1], s.r[1][0], s.r[1][1]);
+    std::printf("| %s | %s | %.3f | %.3f | %.3f | %.3f |\n", name, published, s.r[0][0], s.r[0][1], s.r[1][0],
+                s.r[1][1]);
     std::fflush(stdout);
     unknown_displacement = std::max(unknown_displacement, std::max(s.unknown[0][0], s.unknown[1][0]));
     unknown_volume = std::max(unknown_volume, std::max(s.unknown[0][1], s.unknown[1][1]));
@@ -204,9 +210,10 @@ int main(int argc, char** argv) {
     row(name, "> 0.8", run_session(pc, std::max(seconds, 4.0 * 60.0 / bpm)));
   }
   if (sessions > 0)
-    std::printf("\nUnknown samples left out (the first frames of a session): at most %d of the displacement, %d of the "
-                "volume, per region and session\n",
-                unknown_displacement, unknown_volume);
+    std::printf(
+        "\nUnknown samples left out (the first frames of a session): at most %d of the displacement, %d of the "
+        "volume, per region and session\n",
+        unknown_displacement, unknown_volume);
 
   if (wanted(only, "lag")) {
     // How far the displacement lags the truth: the delay of the best cross-correlation. The
@@ -233,10 +240,11 @@ int main(int argc, char** argv) {
     const double session_s = std::max(2.0 * seconds, 80.0);
     pc.switch_breathing_after_s = session_s / 2.0;
     const TypeStats ts = run_type_session(pc, session_s, 20.0, BreathingType::kChest, BreathingType::kAbdominal);
-    std::printf("\nBreathing type, %.0f s session switching from chest (10 mm vs 3 mm) to abdominal at %.0f s, after a 20 s "
-                "warm-up: %.1f%% of %d frames correct (%d unknown); energy window T = %.0f s\n",
-                session_s, pc.switch_breathing_after_s, 100.0 * ts.correct / std::max(ts.judged, 1), ts.judged, ts.unknown,
-                g_config.analysis.energy_window_s);
+    std::printf(
+        "\nBreathing type, %.0f s session switching from chest (10 mm vs 3 mm) to abdominal at %.0f s, after a 20 s "
+        "warm-up: %.1f%% of %d frames correct (%d unknown); energy window T = %.0f s\n",
+        session_s, pc.switch_breathing_after_s, 100.0 * ts.correct / std::max(ts.judged, 1), ts.judged, ts.unknown,
+        g_config.analysis.energy_window_s);
     // Steady chest or abdominal breathing at the ends of the rate range (long pauses at 3/min).
     std::printf("Steady breathing, %.0f s after a 20 s warm-up, share of frames correct:\n", seconds);
     std::printf("| rate | chest (10 vs 3 mm) | abdominal (3 vs 10 mm) |\n|---|---|---|\n");

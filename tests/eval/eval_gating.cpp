@@ -52,8 +52,8 @@ void run(const char* name, const PipelineConfig& config, double seconds) {
   mean /= static_cast<double>(on_rise.size());
   for (double x : on_rise) sq += (x - mean) * (x - mean);
   std::printf("| %s | %.1f%% | %.2f .. %.2f mm (sd %.2f) | %.2f .. %.2f mm |\n", name,
-              100.0 * static_cast<double>(on_rise.size()) / frames, *omin, *omax, std::sqrt(sq / static_cast<double>(on_rise.size())),
-              *amin, *amax);
+              100.0 * static_cast<double>(on_rise.size()) / frames, *omin, *omax,
+              std::sqrt(sq / static_cast<double>(on_rise.size())), *amin, *amax);
 }
 
 }  // namespace
@@ -62,8 +62,10 @@ int main(int argc, char** argv) {
   double seconds = 120.0;
   for (int i = 1; i < argc; ++i)
     if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc) seconds = std::atof(argv[++i]);
-  std::printf("respgate-eval-gating: %.0f s regular session, 15/min, abdomen 10 mm, 20 Hz, gate on the abdomen's displacement\n\n",
-              seconds);
+  std::printf(
+      "respgate-eval-gating: %.0f s regular session, 15/min, abdomen 10 mm, 20 Hz, gate on the abdomen's "
+      "displacement\n\n",
+      seconds);
   std::printf("| gating | duty cycle | true abdominal rise while beam on | full range |\n|---|---|---|---|\n");
   PipelineConfig amplitude;  // default window: -1 .. +2.5 mm of the surrogate above end exhale
   run("amplitude, window -1 .. +2.5 mm", amplitude, seconds);

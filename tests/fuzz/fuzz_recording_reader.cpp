@@ -34,7 +34,8 @@ void check(bool ok, const char* what) {
 // Delivers the bytes in chunks of 1..16 bytes (a pseudo-random sequence seeded by the input size).
 class TrickleSource final : public ByteSource {
  public:
-  TrickleSource(const std::uint8_t* data, std::size_t size) : data_(data), size_(size), state_(size * 2654435761u + 1) {}
+  TrickleSource(const std::uint8_t* data, std::size_t size)
+      : data_(data), size_(size), state_(size * 2654435761u + 1) {}
   std::size_t read(std::uint8_t* dst, std::size_t want) override {
     state_ = state_ * 6364136223846793005ull + 1442695040888963407ull;
     const std::size_t chunk = 1 + (state_ >> 60);

@@ -2,10 +2,10 @@
 // Starts respgated (or any binary) as a child process for integration tests: own DDS domain,
 // the project's loopback Cyclone configuration, stderr captured in a file.
 #include <chrono>
-#include <cstdint>
-#include <ctime>
 #include <csignal>
+#include <cstdint>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -53,7 +53,8 @@ inline std::string read_file(const std::string& path) {
 
 class ChildProcess {
  public:
-  ChildProcess(const std::vector<std::string>& argv, const std::vector<std::string>& extra_env, const std::string& log_path)
+  ChildProcess(const std::vector<std::string>& argv, const std::vector<std::string>& extra_env,
+               const std::string& log_path)
       : log_path_(log_path) {
     std::vector<std::string> env;
     for (char** e = environ; *e; ++e) env.emplace_back(*e);

@@ -24,7 +24,8 @@ inline int run(const std::string& command) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-inline bool make_sim_session(const std::string& path, double seconds, int width, int height, const std::string& extra = "") {
+inline bool make_sim_session(const std::string& path, double seconds, int width, int height,
+                             const std::string& extra = "") {
   return run(sim_session_path() + " --out " + path + " --seconds " + std::to_string(seconds) + " --width " +
              std::to_string(width) + " --height " + std::to_string(height) + " " + extra + " 2>/dev/null") == 0;
 }

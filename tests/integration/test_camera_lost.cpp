@@ -31,7 +31,7 @@ using test::now_ns;
 
 constexpr std::int64_t kPeriodNs = 50'000'000;
 constexpr std::int64_t kFrameTimeoutNs = 75'000'000;  // daemon.frame_timeout_periods = 1.5
-constexpr double kRestartS = 10.0;                      // daemon.source_lost_restart_s
+constexpr double kRestartS = 10.0;                    // daemon.source_lost_restart_s
 constexpr double kUnpluggedS = kRestartS + 3.0;
 
 struct Seen {
@@ -63,10 +63,10 @@ TEST_CASE("respgated: a lost camera holds, is reported and reopened; the beam co
   const auto sqos = ipc::qos::status_reader();
   ipc::Reader<respgate_v1_DaemonStatus> status(participant, sqos.get());
 
-  test::ChildProcess daemon({test::respgated_path(), "--config", config, "--arm-at-start"},
-                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain), "NOTIFY_SOCKET=" + notify.path(),
-                             "WATCHDOG_USEC=400000"},
-                            test::temp_path("camera-lost.log"));
+  test::ChildProcess daemon(
+      {test::respgated_path(), "--config", config, "--arm-at-start"},
+      {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain), "NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=400000"},
+      test::temp_path("camera-lost.log"));
   REQUIRE(daemon.started());
 
   std::vector<Seen> seen;
@@ -74,9 +74,10 @@ TEST_CASE("respgated: a lost camera holds, is reported and reopened; the beam co
   std::vector<std::pair<std::int64_t, respgate_v1_DaemonStatus>> statuses;
   const auto pump = [&](std::int64_t until_ns, const std::function<bool()>& done) {
     while (now_ns() < until_ns && !(done && done())) {
-      decisions.take_each(std::chrono::milliseconds(10), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-        seen.push_back({d, now_ns()});
-      });
+      decisions.take_each(std::chrono::milliseconds(10),
+                          [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                            seen.push_back({d, now_ns()});
+                          });
       status.take_each(std::chrono::nanoseconds(0), [&](const respgate_v1_DaemonStatus& s, const dds_sample_info_t&) {
         statuses.emplace_back(now_ns(), s);
       });
@@ -133,10 +134,11 @@ TEST_CASE("respgated: a lost camera holds, is reported and reopened; the beam co
   }
   REQUIRE(first_hold_ns != 0);
   const double hold_after_ms = static_cast<double>(first_hold_ns - last_framed_ns) * 1e-6;
-  std::printf("camera unplugged: the first HOLD without a frame came %.1f ms after the last decision on a frame "
-              "(%.1f ms after that frame's capture; frame timeout %.0f ms)\n",
-              hold_after_ms, static_cast<double>(first_hold_ns - last_capture_ns) * 1e-6,
-              static_cast<double>(kFrameTimeoutNs) * 1e-6);
+  std::printf(
+      "camera unplugged: the first HOLD without a frame came %.1f ms after the last decision on a frame "
+      "(%.1f ms after that frame's capture; frame timeout %.0f ms)\n",
+      hold_after_ms, static_cast<double>(first_hold_ns - last_capture_ns) * 1e-6,
+      static_cast<double>(kFrameTimeoutNs) * 1e-6);
   // The frame timeout, plus a frame period of slack for the processing thread's wake-up on a
   // loaded host.
   CHECK(hold_after_ms <= static_cast<double>(kFrameTimeoutNs + kPeriodNs) * 1e-6);

@@ -99,7 +99,8 @@ void flood(int domain, int index, std::atomic<int>& ready, std::atomic<bool>& go
   ipc::Participant participant(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
   ipc::Writer<respgate_v1_Command> writer(participant, ipc::qos::command_writer().get());
   const std::int64_t match_end = now_ns() + 20'000'000'000;
-  while (writer.matched_subscriptions() == 0 && now_ns() < match_end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  while (writer.matched_subscriptions() == 0 && now_ns() < match_end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ready.fetch_add(1);
   while (!go.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   const std::string issuer = "flood-" + std::to_string(index);
@@ -119,7 +120,8 @@ void flood(int domain, int index, std::atomic<int>& ready, std::atomic<bool>& go
   }
 }
 
-int run_ctl(const std::vector<std::string>& args, int domain, const std::string& log, std::string& output, double& seconds) {
+int run_ctl(const std::vector<std::string>& args, int domain, const std::string& log, std::string& output,
+            double& seconds) {
   std::vector<std::string> argv{test::respgatectl_path(), "--room", "flood"};
   argv.insert(argv.end(), args.begin(), args.end());
   const std::int64_t t0 = now_ns();
@@ -136,8 +138,8 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   const int domain = 200 + static_cast<int>((getpid() + 15) % 30);
   const std::string config_path = test::temp_path("flood.toml");
   test::write_file(config_path, kConfig);
-  test::ChildProcess daemon({test::respgated_path(), "--config", config_path}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
-                            test::temp_path("flood.log"));
+  test::ChildProcess daemon({test::respgated_path(), "--config", config_path},
+                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("flood.log"));
   REQUIRE(daemon.started());
 
   ipc::Participant participant(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
@@ -147,11 +149,12 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
     const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
     ipc::Reader<respgate_v1_GatingDecision> reader(participant, qos.get());
     while (collecting.load())
-      reader.take_each(std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-        if (ipc::bounded_view(d.room_id) != "flood") return;
-        std::lock_guard<std::mutex> lock(decisions.mutex);
-        decisions.all.push_back(d);
-      });
+      reader.take_each(std::chrono::milliseconds(5),
+                       [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                         if (ipc::bounded_view(d.room_id) != "flood") return;
+                         std::lock_guard<std::mutex> lock(decisions.mutex);
+                         decisions.all.push_back(d);
+                       });
   });
   struct Joiner {
     std::atomic<bool>& flag;
@@ -162,7 +165,8 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
     }
   } join_collector{collecting, collector};
 
-  REQUIRE(decisions.first_after(0, [](const auto&) { return true; }, 20'000'000'000));
+  REQUIRE(decisions.first_after(
+      0, [](const auto&) { return true; }, 20'000'000'000));
   std::this_thread::sleep_for(std::chrono::seconds(2));  // the daemon settled
   const double rss_before = rss_mb(daemon.pid());
 
@@ -170,7 +174,8 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   ipc::Writer<respgate_v1_Command> operator_commands(participant, ipc::qos::command_writer().get());
   ipc::Reader<respgate_v1_CommandAck> operator_acks(participant, ipc::qos::command_ack_reader().get());
   const std::int64_t match_end = now_ns() + 10'000'000'000;
-  while ((operator_commands.matched_subscriptions() == 0 || operator_acks.matched_publications() == 0) && now_ns() < match_end)
+  while ((operator_commands.matched_subscriptions() == 0 || operator_acks.matched_publications() == 0) &&
+         now_ns() < match_end)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   REQUIRE(operator_commands.matched_subscriptions() > 0);
 
@@ -178,7 +183,8 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   std::atomic<bool> go{false};
   std::atomic<std::uint64_t> written{0};
   std::vector<std::thread> flooders;
-  for (int i = 0; i < kFlooders; ++i) flooders.emplace_back(flood, domain, i, std::ref(ready), std::ref(go), std::ref(written));
+  for (int i = 0; i < kFlooders; ++i)
+    flooders.emplace_back(flood, domain, i, std::ref(ready), std::ref(go), std::ref(written));
   const std::int64_t ready_end = now_ns() + 30'000'000'000;
   while (ready.load() < kFlooders && now_ns() < ready_end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   REQUIRE(ready.load() == kFlooders);
@@ -197,19 +203,22 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   CHECK(arm_rc == 0);
   CHECK(out.find("accepted\n") != std::string::npos);
   sample_rss();
-  REQUIRE(decisions.first_after(now_ns() - 1'000'000'000, [](const auto& d) { return !not_armed(d); }, 5'000'000'000));
+  REQUIRE(decisions.first_after(
+      now_ns() - 1'000'000'000, [](const auto& d) { return !not_armed(d); }, 5'000'000'000));
 
   // A real respgatectl disarm, in the flood: answered, and the gate holds.
   double disarm_s = 0.0;
   const std::int64_t t_disarm = now_ns();
-  const int disarm_rc = run_ctl({"disarm", "--timeout", "10"}, domain, test::temp_path("flood-disarm.log"), out, disarm_s);
+  const int disarm_rc =
+      run_ctl({"disarm", "--timeout", "10"}, domain, test::temp_path("flood-disarm.log"), out, disarm_s);
   INFO("respgatectl disarm: " << out);
   CHECK(disarm_rc == 0);
   CHECK(out.find("accepted\n") != std::string::npos);
   const auto ctl_held = decisions.first_after(t_disarm, not_armed, 5'000'000'000);
   REQUIRE(ctl_held);
   const std::int64_t t_after = now_ns();
-  CHECK_FALSE(decisions.first_after(t_after, [](const auto& d) { return !not_armed(d); }, 500'000'000));
+  CHECK_FALSE(decisions.first_after(
+      t_after, [](const auto& d) { return !not_armed(d); }, 500'000'000));
   const bool ctl_in_flood = now_ns() - flood_start < kFloodSpanNs;
   sample_rss();
 
@@ -222,9 +231,10 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
     std::optional<respgate_v1_CommandAck> ack;
     const std::int64_t end = now_ns() + 5'000'000'000;
     while (!ack && now_ns() < end)
-      operator_acks.take_each(std::chrono::milliseconds(10), [&](const respgate_v1_CommandAck& a, const dds_sample_info_t&) {
-        if (ipc::bounded_view(a.issuer) == "operator" && a.command_id == c.command_id) ack = a;
-      });
+      operator_acks.take_each(std::chrono::milliseconds(10),
+                              [&](const respgate_v1_CommandAck& a, const dds_sample_info_t&) {
+                                if (ipc::bounded_view(a.issuer) == "operator" && a.command_id == c.command_id) ack = a;
+                              });
     return ack;
   };
   int in_flood = 0;
@@ -232,7 +242,8 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
     const auto arm = send("arm");
     REQUIRE(arm);
     CHECK(arm->accepted);
-    REQUIRE(decisions.first_after(now_ns() - 200'000'000, [](const auto& d) { return !not_armed(d); }, 5'000'000'000));
+    REQUIRE(decisions.first_after(
+        now_ns() - 200'000'000, [](const auto& d) { return !not_armed(d); }, 5'000'000'000));
     const std::int64_t t_write = now_ns();
     const auto ack = send("disarm");
     REQUIRE(ack);
@@ -243,7 +254,8 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
     latencies_ms.push_back(static_cast<double>(held->decision_ns - t_write) * 1e-6);
     // Every decision made after the ack holds.
     const std::int64_t t_ack = now_ns();
-    CHECK_FALSE(decisions.first_after(t_ack, [](const auto& d) { return !not_armed(d); }, 300'000'000));
+    CHECK_FALSE(decisions.first_after(
+        t_ack, [](const auto& d) { return !not_armed(d); }, 300'000'000));
     sample_rss();
     if (t_write - flood_start < kFloodSpanNs) ++in_flood;
   }
@@ -259,21 +271,25 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
     ipc::Reader<respgate_v1_DaemonStatus> status(participant, ipc::qos::status_reader().get());
     const std::int64_t end = now_ns() + 5'000'000'000;
     while (now_ns() < end && rate_limited == 0)
-      status.take_each(std::chrono::milliseconds(100), [&](const respgate_v1_DaemonStatus& s, const dds_sample_info_t&) {
-        rate_limited = std::max<std::uint64_t>(rate_limited, s.commands_rate_limited);
-      });
+      status.take_each(std::chrono::milliseconds(100),
+                       [&](const respgate_v1_DaemonStatus& s, const dds_sample_info_t&) {
+                         rate_limited = std::max<std::uint64_t>(rate_limited, s.commands_rate_limited);
+                       });
   }
 
   std::sort(latencies_ms.begin(), latencies_ms.end());
   std::printf("flood: %llu commands from %d issuers in %.1f s (respgatectl disarm %s the flood)\n",
               static_cast<unsigned long long>(written.load()), kFlooders, flood_s, ctl_in_flood ? "during" : "after");
-  std::printf("flood: respgatectl arm answered in %.2f s, respgatectl disarm in %.2f s (process start, discovery, answer)\n",
-              arm_s, disarm_s);
-  std::printf("flood: disarm latency, command write -> first decision holding not_armed: min %.1f ms, median %.1f ms, "
-              "max %.1f ms (%zu disarms, %d of them during the flood)\n",
-              latencies_ms.front(), latencies_ms[latencies_ms.size() / 2], latencies_ms.back(), latencies_ms.size(), in_flood);
-  std::printf("flood: daemon RSS %.1f MB before, %.1f MB at most, %.1f MB after; %llu commands dropped by the rate limit\n",
-              rss_before, rss_max, rss_after, static_cast<unsigned long long>(rate_limited));
+  std::printf(
+      "flood: respgatectl arm answered in %.2f s, respgatectl disarm in %.2f s (process start, discovery, answer)\n",
+      arm_s, disarm_s);
+  std::printf(
+      "flood: disarm latency, command write -> first decision holding not_armed: min %.1f ms, median %.1f ms, "
+      "max %.1f ms (%zu disarms, %d of them during the flood)\n",
+      latencies_ms.front(), latencies_ms[latencies_ms.size() / 2], latencies_ms.back(), latencies_ms.size(), in_flood);
+  std::printf(
+      "flood: daemon RSS %.1f MB before, %.1f MB at most, %.1f MB after; %llu commands dropped by the rate limit\n",
+      rss_before, rss_max, rss_after, static_cast<unsigned long long>(rate_limited));
 
   CHECK(written.load() == static_cast<std::uint64_t>(kFlooders * kPerFlooder));
   // 40 issuers at 33/s against 10/s each (fewer reach the limit when the daemon's reader has
@@ -285,7 +301,8 @@ TEST_CASE("a flood of 20,000 commands: the operator's arm and disarm get through
   CHECK(daemon.wait_exit(std::chrono::seconds(15)) == 0);
   const std::string log = daemon.log();
   std::size_t flood_lines = 0;
-  for (std::size_t at = log.find("from flood-"); at != std::string::npos; at = log.find("from flood-", at + 1)) ++flood_lines;
+  for (std::size_t at = log.find("from flood-"); at != std::string::npos; at = log.find("from flood-", at + 1))
+    ++flood_lines;
   INFO("daemon log lines about flood commands: " << flood_lines);
   CHECK(log.find("rate limit (") != std::string::npos);  // the summary
   // Two lines (received, answered) per command taken, none per command dropped.
@@ -296,8 +313,8 @@ TEST_CASE("more command issuers than the reader holds: a disarm on its own topic
   const int domain = 200 + static_cast<int>((getpid() + 17) % 30);
   const std::string config_path = test::temp_path("flood-issuers.toml");
   test::write_file(config_path, kConfig);
-  test::ChildProcess daemon({test::respgated_path(), "--config", config_path}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
-                            test::temp_path("flood-issuers.log"));
+  test::ChildProcess daemon({test::respgated_path(), "--config", config_path},
+                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("flood-issuers.log"));
   REQUIRE(daemon.started());
   ipc::Participant participant(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
   const auto decision_qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
@@ -316,9 +333,11 @@ TEST_CASE("more command issuers than the reader holds: a disarm on its own topic
     const std::int64_t end = now_ns() + timeout_ns;
     std::int64_t found = -1;
     while (found < 0 && now_ns() < end)
-      decisions.take_each(std::chrono::milliseconds(2), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-        if (found < 0 && d.decision_ns >= t_ns && not_armed(d) == want_not_armed) found = d.decision_ns;
-      });
+      decisions.take_each(std::chrono::milliseconds(2),
+                          [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                            if (found < 0 && d.decision_ns >= t_ns && not_armed(d) == want_not_armed)
+                              found = d.decision_ns;
+                          });
     return found;
   };
   commands.write(make_command("operator", 1, "arm", 0.0, 0.0));
@@ -332,7 +351,8 @@ TEST_CASE("more command issuers than the reader holds: a disarm on its own topic
   std::thread flooder([&] {
     ipc::Participant p(ipc::Partition::room("flood"), static_cast<dds_domainid_t>(domain));
     ipc::Writer<respgate_v1_Command> w(p, ipc::qos::command_writer().get());
-    while (w.matched_subscriptions() == 0 && flooding.load()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    while (w.matched_subscriptions() == 0 && flooding.load())
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     for (int round = 1; flooding.load(); ++round)
       for (int i = 0; i < kIssuers && flooding.load(); ++i) {
         const std::string issuer = "many-" + std::to_string(i);
@@ -352,7 +372,8 @@ TEST_CASE("more command issuers than the reader holds: a disarm on its own topic
     }
   } stop_flooder{flooding, flooder};
   const std::int64_t flood_end = now_ns() + 30'000'000'000;
-  while (issuers_written.load() < kIssuers && now_ns() < flood_end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  while (issuers_written.load() < kIssuers && now_ns() < flood_end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   INFO("issuers written: " << issuers_written.load());
   REQUIRE(issuers_written.load() == kIssuers);
 
@@ -371,9 +392,10 @@ TEST_CASE("more command issuers than the reader holds: a disarm on its own topic
       acked = acked || (ipc::bounded_view(a.issuer) == "operator" && a.command_id == 2 && a.accepted && !a.armed);
     });
   CHECK(acked);
-  std::printf("flood of %d issuers: disarm on its topic, write -> first decision holding not_armed: %.1f ms; "
-              "daemon RSS %.1f MB before the flood, %.1f MB after\n",
-              kIssuers, static_cast<double>(held_ns - t_write) * 1e-6, rss_before, rss_mb(daemon.pid()));
+  std::printf(
+      "flood of %d issuers: disarm on its topic, write -> first decision holding not_armed: %.1f ms; "
+      "daemon RSS %.1f MB before the flood, %.1f MB after\n",
+      kIssuers, static_cast<double>(held_ns - t_write) * 1e-6, rss_before, rss_mb(daemon.pid()));
   flooding = false;
   flooder.join();
   daemon.signal(SIGTERM);

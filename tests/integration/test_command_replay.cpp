@@ -53,8 +53,8 @@ struct Operator {
   std::uint64_t id = 0;
   explicit Operator(int domain) : participant(ipc::Partition::room("creplay"), static_cast<dds_domainid_t>(domain)) {}
 
-  std::optional<respgate_v1_CommandAck> send(const char* kind, double lower = 0, double upper = 0, const char* region = "",
-                                             const char* quantity = "") {
+  std::optional<respgate_v1_CommandAck> send(const char* kind, double lower = 0, double upper = 0,
+                                             const char* region = "", const char* quantity = "") {
     respgate_v1_Command c{};
     ipc::copy_bounded(c.room_id, "creplay");
     ipc::copy_bounded(c.issuer, "replay-test");
@@ -84,7 +84,8 @@ void compare(const test::SessionContents& recorded, const test::Csv& csv, const 
   const int signal = csv.column("gating_signal");
   REQUIRE(seq_col >= 0);
   std::map<std::uint64_t, std::size_t> rows;
-  for (std::size_t i = 0; i < csv.rows.size(); ++i) rows[std::stoull(csv.rows[i][static_cast<std::size_t>(seq_col)])] = i;
+  for (std::size_t i = 0; i < csv.rows.size(); ++i)
+    rows[std::stoull(csv.rows[i][static_cast<std::size_t>(seq_col)])] = i;
   std::size_t compared = 0, overruns = 0;
   std::uint64_t stalled_at = 0;
   for (const auto& s : recorded.signals) {
@@ -109,10 +110,11 @@ void compare(const test::SessionContents& recorded, const test::Csv& csv, const 
     CHECK(((std::isnan(g) && std::isnan(g_ref)) || g == g_ref));
     ++compared;
   }
-  std::printf("command replay (%s): %zu recorded decisions compared, %zu with processing_overrun\n", what, compared, overruns);
+  std::printf("command replay (%s): %zu recorded decisions compared, %zu with processing_overrun\n", what, compared,
+              overruns);
   if (stalled_at != 0) {
-    std::printf("command replay (%s): the live daemon stalled at frame %llu (re-qualifying): compared up to there\n", what,
-                static_cast<unsigned long long>(stalled_at));
+    std::printf("command replay (%s): the live daemon stalled at frame %llu (re-qualifying): compared up to there\n",
+                what, static_cast<unsigned long long>(stalled_at));
     CHECK(compared > 0);
   } else {
     CHECK(compared > 300);
@@ -176,13 +178,14 @@ TEST_CASE("a session whose window and surrogate were changed by command replays 
   CHECK(with_seq == 8);  // every one applied (or refused) by processing, before a frame
   bool refused_recorded = false;
   for (const auto& e : recorded.events)
-    refused_recorded = refused_recorded || e.json.find("\"reason\":\"the gate is armed: disarm first\"") != std::string::npos;
+    refused_recorded =
+        refused_recorded || e.json.find("\"reason\":\"the gate is armed: disarm first\"") != std::string::npos;
   CHECK(refused_recorded);
 
   // Offline.
   const std::string csv_path = test::temp_path("creplay.csv");
-  REQUIRE(test::run(test::respgatectl_path() + " replay " + files[0] + " --config " + config_path + " --csv " + csv_path +
-                    " 2>" + csv_path + ".log") == 0);
+  REQUIRE(test::run(test::respgatectl_path() + " replay " + files[0] + " --config " + config_path + " --csv " +
+                    csv_path + " 2>" + csv_path + ".log") == 0);
   INFO(test::read_file(csv_path + ".log"));
   const test::Csv csv = test::read_csv(csv_path);
   compare(recorded, csv, "respgatectl replay");

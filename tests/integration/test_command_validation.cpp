@@ -8,8 +8,8 @@
 
 #include "core/gating/gate.hpp"
 #include "core/gating/hold_reasons.hpp"
-#include "core/pipeline/pipeline.hpp"
 #include "core/gating/window_limits.hpp"
+#include "core/pipeline/pipeline.hpp"
 #include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/commands.hpp"
 #include "ipc/topics.hpp"
@@ -27,8 +27,8 @@ CommandContext context() {
   return c;
 }
 
-respgate_v1_Command command(const char* kind, std::uint64_t id, double lower = 0.0, double upper = 0.0, const char* region = "",
-                            const char* quantity = "") {
+respgate_v1_Command command(const char* kind, std::uint64_t id, double lower = 0.0, double upper = 0.0,
+                            const char* region = "", const char* quantity = "") {
   respgate_v1_Command c{};
   ipc::copy_bounded(c.room_id, "r1");
   ipc::copy_bounded(c.issuer, "tester");
@@ -97,7 +97,8 @@ TEST_CASE("invalid commands are refused with a readable reason") {
   refused(command("set_phase_window", ++id, 0.2, 1.5), "0..1");
   refused(command("set_phase_window", ++id, 0.4, 0.4), "empty");
   refused(command("set_phase_window", ++id, kNaN, 0.4), "finite");
-  refused(command("set_surrogate", ++id, 0, 0, "belly", "displacement_mm"), "unknown region \"belly\" (regions: thorax, abdomen)");
+  refused(command("set_surrogate", ++id, 0, 0, "belly", "displacement_mm"),
+          "unknown region \"belly\" (regions: thorax, abdomen)");
   refused(command("set_surrogate", ++id, 0, 0, "thorax", "pressure"), "unknown quantity \"pressure\"");
   refused(command("set_surrogate", ++id, 0, 0, "thorax", ""), "unknown quantity");
   auto anonymous = command("arm", ++id);
@@ -147,8 +148,9 @@ TEST_CASE("the command id history is bounded") {
   CommandIdHistory h;
   for (std::uint64_t i = 0; i < CommandIdHistory::kMaxIds + 10; ++i) REQUIRE(h.insert("a", i));
   CHECK_FALSE(h.insert("a", CommandIdHistory::kMaxIds + 5));  // recent ones are remembered
-  CHECK(h.insert("a", 0));                                      // the oldest were forgotten
-  for (std::size_t i = 0; i < CommandIdHistory::kMaxIssuers + 5; ++i) REQUIRE(h.insert("issuer" + std::to_string(i), 1));
+  CHECK(h.insert("a", 0));                                    // the oldest were forgotten
+  for (std::size_t i = 0; i < CommandIdHistory::kMaxIssuers + 5; ++i)
+    REQUIRE(h.insert("issuer" + std::to_string(i), 1));
   CHECK_FALSE(h.insert("issuer" + std::to_string(CommandIdHistory::kMaxIssuers + 4), 1));
 }
 
@@ -193,7 +195,8 @@ TEST_CASE("clinical window limits: each limit is found and named") {
   CHECK(mm(-1000.0, 1000.0) == WindowLimit::kMinMm);
   CHECK(mm(-1.0, 12.0) == WindowLimit::kMaxMm);
   CHECK(mm(-4.0, 4.0) == WindowLimit::kMaxWidthMm);
-  CHECK(check_amplitude_window_limits(-100.0, 250.0, GatingQuantity::kVolume, WindowUnit::kSignal, l) == WindowLimit::kNone);
+  CHECK(check_amplitude_window_limits(-100.0, 250.0, GatingQuantity::kVolume, WindowUnit::kSignal, l) ==
+        WindowLimit::kNone);
   CHECK(check_amplitude_window_limits(-100.0, 400.0, GatingQuantity::kVolume, WindowUnit::kSignal, l) ==
         WindowLimit::kMaxWidthMl);
   CHECK(check_amplitude_window_limits(0.0, 30.0, GatingQuantity::kVolume, WindowUnit::kPercentOfAmplitude, l) ==
@@ -202,9 +205,10 @@ TEST_CASE("clinical window limits: each limit is found and named") {
         WindowLimit::kMinPercent);
   CHECK(check_phase_window_limits(0.35, 0.65, l) == WindowLimit::kNone);
   CHECK(check_phase_window_limits(0.1, 0.9, l) == WindowLimit::kPhaseMaxWidth);
-  CHECK(check_phase_window_limits(0.9, 0.2, l) == WindowLimit::kNone);   // across end of inhale: 0.3 wide
+  CHECK(check_phase_window_limits(0.9, 0.2, l) == WindowLimit::kNone);           // across end of inhale: 0.3 wide
   CHECK(check_phase_window_limits(0.6, 0.2, l) == WindowLimit::kPhaseMaxWidth);  // 0.6 wide
-  CHECK(describe_window_limit(WindowLimit::kMaxWidthMm, l) == "wider than the clinical limit limits.window_max_width_mm = 6");
+  CHECK(describe_window_limit(WindowLimit::kMaxWidthMm, l) ==
+        "wider than the clinical limit limits.window_max_width_mm = 6");
   CHECK(describe_window_limit(WindowLimit::kMinMm, l) == "below the clinical limit limits.window_min_mm = -5");
 }
 
@@ -234,8 +238,8 @@ TEST_CASE("parameters change only while disarmed, within the clinical limits, an
   REQUIRE(g.apply(CommandKind::kArm).refusal == ApplyRefusal::kNone);
   CHECK(g.armed);
   // Armed: every parameter command is refused, whatever the beam does, and nothing changes.
-  for (const CommandKind kind : {CommandKind::kSetAmplitudeWindow, CommandKind::kSetPhaseWindow, CommandKind::kSetSurrogate,
-                                 CommandKind::kResetBaseline}) {
+  for (const CommandKind kind : {CommandKind::kSetAmplitudeWindow, CommandKind::kSetPhaseWindow,
+                                 CommandKind::kSetSurrogate, CommandKind::kResetBaseline}) {
     const CommandOutcome o = g.apply(kind, 0.3, 0.6);
     CHECK(o.refusal == ApplyRefusal::kArmed);
     GateCommand c;

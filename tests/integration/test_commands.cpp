@@ -130,8 +130,8 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
   const std::string config_path = test::temp_path("commands.toml");
   test::write_file(config_path, kConfig);
   Harness h(domain);
-  test::ChildProcess daemon({test::respgated_path(), "--config", config_path}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
-                            test::temp_path("commands.log"));
+  test::ChildProcess daemon({test::respgated_path(), "--config", config_path},
+                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("commands.log"));
   REQUIRE(daemon.started());
 
   // Not armed: decisions hold with not_armed (collect a second's worth after the first one).
@@ -187,7 +187,8 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     };
     for (const auto& c : cases) {
       const auto ack = h.send(c.command);
-      INFO("command " << ipc::bounded_view(c.command.kind) << " [" << c.command.lower << ", " << c.command.upper << "]");
+      INFO("command " << ipc::bounded_view(c.command.kind) << " [" << c.command.lower << ", " << c.command.upper
+                      << "]");
       REQUIRE(ack);
       CHECK_FALSE(ack->accepted);
       INFO("reason: " << ipc::bounded_view(ack->reason));
@@ -260,7 +261,8 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     const auto outside = h.send(h.make("set_amplitude_window", -1000.0, 1000.0));
     REQUIRE(outside);
     CHECK_FALSE(outside->accepted);
-    CHECK(ipc::bounded_view(outside->reason) == "window [-1000, 1000]: below the clinical limit limits.window_min_mm = -30");
+    CHECK(ipc::bounded_view(outside->reason) ==
+          "window [-1000, 1000]: below the clinical limit limits.window_min_mm = -30");
     CHECK(outside->window_lower == kLower);
     const auto ack = h.send(h.make("set_amplitude_window", -5.0, 8.0));
     REQUIRE(ack);
@@ -283,10 +285,12 @@ TEST_CASE("operator commands over DDS are validated, applied between frames and 
     const auto surrogate = h.send(h.make("set_surrogate", 0, 0, "thorax", "volume_ml"));
     REQUIRE(surrogate);
     CHECK(surrogate->accepted);
-    CHECK(h.wait_for([](const auto& d) { return ipc::bounded_view(d.gating_region) == "thorax" &&
-                                                ipc::bounded_view(d.gating_quantity) == "volume_ml" &&
-                                                (d.hold_reasons & kHoldLearning); },
-                     1'000'000'000));
+    CHECK(h.wait_for(
+        [](const auto& d) {
+          return ipc::bounded_view(d.gating_region) == "thorax" &&
+                 ipc::bounded_view(d.gating_quantity) == "volume_ml" && (d.hold_reasons & kHoldLearning);
+        },
+        1'000'000'000));
   }
 
   daemon.signal(SIGTERM);

@@ -22,8 +22,8 @@ TEST_CASE("respgated holds with couch_moved when the couch goes down mid-session
   ipc::Participant participant(ipc::Partition::room("couch"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
-  test::ChildProcess daemon({test::respgated_path(), "--config", config}, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)},
-                            test::temp_path("couch.log"));
+  test::ChildProcess daemon({test::respgated_path(), "--config", config},
+                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("couch.log"));
   REQUIRE(daemon.started());
 
   std::uint64_t first_moved_seq = 0, moved_before_shift = 0, enabled_after_moved = 0, frames = 0;
@@ -31,14 +31,15 @@ TEST_CASE("respgated holds with couch_moved when the couch goes down mid-session
   timespec start{};
   clock_gettime(CLOCK_MONOTONIC, &start);
   for (;;) {
-    decisions.take_each(std::chrono::milliseconds(50), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-      if (d.hold_reasons & kHoldNoFreshFrame) return;
-      ++frames;
-      const bool moved = (d.hold_reasons & kHoldCouchMoved) != 0;
-      if (moved && d.frame_seq < shift_seq) ++moved_before_shift;
-      if (moved && !first_moved_seq) first_moved_seq = d.frame_seq;
-      if (first_moved_seq && d.beam_enable) ++enabled_after_moved;
-    });
+    decisions.take_each(std::chrono::milliseconds(50),
+                        [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                          if (d.hold_reasons & kHoldNoFreshFrame) return;
+                          ++frames;
+                          const bool moved = (d.hold_reasons & kHoldCouchMoved) != 0;
+                          if (moved && d.frame_seq < shift_seq) ++moved_before_shift;
+                          if (moved && !first_moved_seq) first_moved_seq = d.frame_seq;
+                          if (first_moved_seq && d.beam_enable) ++enabled_after_moved;
+                        });
     timespec now{};
     clock_gettime(CLOCK_MONOTONIC, &now);
     if (now.tv_sec - start.tv_sec > 16) break;

@@ -28,9 +28,9 @@ double minutes_for(double default_minutes) {
 }
 
 struct Outcome {
-  std::uint64_t decisions = 0;      // with a frame, after the couch was first found
-  std::uint64_t couch_holds = 0;    // of those, held by couch_moved or no_couch
-  std::uint64_t moved_holds = 0;    // couch_moved alone
+  std::uint64_t decisions = 0;    // with a frame, after the couch was first found
+  std::uint64_t couch_holds = 0;  // of those, held by couch_moved or no_couch
+  std::uint64_t moved_holds = 0;  // couch_moved alone
   std::uint64_t rechecks = 0, not_found = 0, times_held = 0;
   double wall_s = 0.0;
 };
@@ -47,10 +47,10 @@ Outcome replay_with_recheck(const std::string& name, int size, bool breathing, d
   const auto loops = static_cast<int>(std::ceil(minutes * 60.0 / kPassS));
   const int domain = 100 + static_cast<int>((getpid() + 41) % 100);
   const std::int64_t start = test::now_ns();
-  test::ChildProcess daemon({test::respgated_path(), "--config", config, "--replay", session, "--replay-fast",
-                             "--replay-loops", std::to_string(loops), "--replay-couch-check", "--arm-at-start",
-                             "--record-dir", record_dir},
-                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path(name + ".log"));
+  test::ChildProcess daemon(
+      {test::respgated_path(), "--config", config, "--replay", session, "--replay-fast", "--replay-loops",
+       std::to_string(loops), "--replay-couch-check", "--arm-at-start", "--record-dir", record_dir},
+      {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path(name + ".log"));
   REQUIRE(daemon.started());
   const int exit_code = daemon.wait_exit(std::chrono::seconds(900));  // it stops at the end of the file
   out.wall_s = static_cast<double>(test::now_ns() - start) * 1e-9;
@@ -88,11 +88,12 @@ void check_case(const std::string& name, int size, bool breathing, double defaul
   const double minutes = minutes_for(default_minutes);
   const Outcome o = replay_with_recheck(name, size, breathing, minutes);
   const double session_min = static_cast<double>(o.decisions) / kFrameRateHz / 60.0;
-  std::printf("couch-replay: %s phantom %dx%d, %.1f min of session time in %.1f s: %llu re-checks, %llu found no "
-              "couch, %llu decisions held by the couch (couch_moved or no_couch) of %llu\n",
-              breathing ? "breathing" : "static", size, size, session_min, o.wall_s,
-              static_cast<unsigned long long>(o.rechecks), static_cast<unsigned long long>(o.not_found),
-              static_cast<unsigned long long>(o.couch_holds), static_cast<unsigned long long>(o.decisions));
+  std::printf(
+      "couch-replay: %s phantom %dx%d, %.1f min of session time in %.1f s: %llu re-checks, %llu found no "
+      "couch, %llu decisions held by the couch (couch_moved or no_couch) of %llu\n",
+      breathing ? "breathing" : "static", size, size, session_min, o.wall_s,
+      static_cast<unsigned long long>(o.rechecks), static_cast<unsigned long long>(o.not_found),
+      static_cast<unsigned long long>(o.couch_holds), static_cast<unsigned long long>(o.decisions));
   INFO(name << ": " << o.rechecks << " re-checks, " << o.not_found << " without a couch, " << o.times_held
             << " times held; " << o.couch_holds << " couch holds in " << o.decisions << " decisions");
   CHECK(session_min >= 0.99 * minutes);

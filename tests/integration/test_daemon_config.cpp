@@ -54,7 +54,9 @@ TEST_CASE("config: errors name the key and say what is wrong") {
   CHECK(first_error("[gate]\nwindow_upper = nan\n").rfind("gate.window_upper: expected a finite number", 0) == 0);
   CHECK(first_error("[sim]\nrate_bpm = 90.0\n") == "sim.rate_bpm: value 90 is outside [3, 30]");
   CHECK(first_error("[gate]\nregion = \"pelvis\"\n").rfind("gate.region: \"pelvis\" is not one of", 0) == 0);
-  CHECK(first_error("[gate]\nwindow_lower = 3.0\nwindow_upper = 1.0\n").rfind("gate.window_upper: must be greater", 0) == 0);
+  CHECK(
+      first_error("[gate]\nwindow_lower = 3.0\nwindow_upper = 1.0\n").rfind("gate.window_upper: must be greater", 0) ==
+      0);
   CHECK(first_error("[daemon]\nrt_priority = 1.5\n") == "daemon.rt_priority: expected an integer, got a number");
   CHECK(first_error("[daemon]\nroom_id = \"room 1\"\n").rfind("daemon.room_id:", 0) == 0);
   CHECK(first_error("[source]\nkind = \"usb\"\n").rfind("source.kind:", 0) == 0);
@@ -123,8 +125,11 @@ TEST_CASE("config: windows outside the clinical limits are refused, naming the l
   CHECK(first_error("[gate]\nquantity = \"volume_ml\"\nwindow_lower = -100.0\nwindow_upper = 400.0\n") ==
         "gate.window_upper: window [-100, 400] is wider than the clinical limit limits.window_max_width_ml = 400");
   // A site that needs wider windows says so in its configuration.
-  CHECK(first_error("[gate]\nwindow_lower = -1.0\nwindow_upper = 8.0\n[limits]\nwindow_max_width_mm = 10.0\n") == "accepted");
-  CHECK(first_error("[limits]\nwindow_max_width_mm = 0.0\n").rfind("limits.window_max_width_mm: value 0 is outside", 0) == 0);
+  CHECK(first_error("[gate]\nwindow_lower = -1.0\nwindow_upper = 8.0\n[limits]\nwindow_max_width_mm = 10.0\n") ==
+        "accepted");
+  CHECK(
+      first_error("[limits]\nwindow_max_width_mm = 0.0\n").rfind("limits.window_max_width_mm: value 0 is outside", 0) ==
+      0);
   CHECK(first_error("[limits]\nwindow_min_mm = nan\n").rfind("limits.window_min_mm: expected a finite number", 0) == 0);
   const ConfigResult d = parse_config("", "t");
   CHECK(d.config.limits.max_width_mm == 6.0);

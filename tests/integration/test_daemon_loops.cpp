@@ -54,12 +54,15 @@ TEST_CASE("a loop thread stops by its token, and an exception marks the daemon f
   std::atomic<bool> failed{false};
   std::atomic<int> turns{0};
   {
-    LoopThread loop("test", [&](std::stop_token stop) {
-      while (!stop.stop_requested()) {
-        ++turns;
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      }
-    }, failed);
+    LoopThread loop(
+        "test",
+        [&](std::stop_token stop) {
+          while (!stop.stop_requested()) {
+            ++turns;
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          }
+        },
+        failed);
     loop.start();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     loop.stop();
@@ -67,7 +70,8 @@ TEST_CASE("a loop thread stops by its token, and an exception marks the daemon f
   CHECK(turns.load() > 0);
   CHECK_FALSE(failed.load());
   {
-    LoopThread thrower("thrower", [](std::stop_token) { throw std::runtime_error("no DDS"); }, failed);
+    LoopThread thrower(
+        "thrower", [](std::stop_token) { throw std::runtime_error("no DDS"); }, failed);
     thrower.start();
   }  // the destructor joins
   CHECK(failed.load());
@@ -79,7 +83,7 @@ TEST_CASE("the latency window's p99 covers its window only") {
   for (int i = 1; i <= 100; ++i) window.add(1'000'000'000, i * 1000);
   CHECK(window.p99_ns(1'000'000'000) == 99'000);
   window.add(2'000'000'000, 5'000'000);
-  CHECK(window.p99_ns(2'000'000'000) == 100'000);  // 101 entries: the 100th smallest
+  CHECK(window.p99_ns(2'000'000'000) == 100'000);     // 101 entries: the 100th smallest
   CHECK(window.p99_ns(61'500'000'000) == 5'000'000);  // only the newest is within the minute
 }
 

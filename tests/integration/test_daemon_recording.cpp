@@ -42,17 +42,17 @@ int run_daemon(const std::string& name, const std::vector<std::string>& launcher
   test::write_file(config_path, config_text);
   std::filesystem::remove_all(record_dir);
   std::vector<std::string> argv = launcher;
-  for (const std::string& a : {test::respgated_path(), std::string("--config"), config_path, std::string("--arm-at-start"),
-                               std::string("--record-dir"), record_dir, std::string("--duration"), std::to_string(duration_s)})
+  for (const std::string& a :
+       {test::respgated_path(), std::string("--config"), config_path, std::string("--arm-at-start"),
+        std::string("--record-dir"), record_dir, std::string("--duration"), std::to_string(duration_s)})
     argv.push_back(a);
   test::ChildProcess daemon(argv, {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path(name + ".log"));
   REQUIRE(daemon.started());
   const std::int64_t start = test::now_ns();
   int exit_code = -2;
   while (test::now_ns() - start < static_cast<std::int64_t>((duration_s + 20) * 1e9)) {
-    decisions.take_each(std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-      log.all.push_back(d);
-    });
+    decisions.take_each(std::chrono::milliseconds(20),
+                        [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) { log.all.push_back(d); });
     int status = 0;
     if (waitpid(daemon.pid(), &status, WNOHANG) == daemon.pid()) {
       exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
@@ -93,8 +93,7 @@ TEST_CASE("respgated records every decision, the frames and their truth, and the
   CHECK(end.counter("frames_received") >= end.counter("frames_processed"));
   CHECK(end.counter("frames_received") <= end.counter("frames_processed") + 2);
   CHECK(end.counter("frames_recorded") == s.frames);
-  CHECK(end.counter("frames_recorded") + end.counter("frames_not_recorded") ==
-        end.counter("frames_processed"));
+  CHECK(end.counter("frames_recorded") + end.counter("frames_not_recorded") == end.counter("frames_processed"));
   CHECK(s.frames > 60);
   CHECK(s.truths == s.frames);
   // The last decision recorded is the shutdown hold.
@@ -113,15 +112,15 @@ TEST_CASE("a disk that fills up mid-session holds the beam in audit mode, and on
       DecisionLog decisions;
       std::string log;
       // 1 MB: six frames, about a third of a second of recording with frames.
-      const int exit_code =
-          run_daemon(name, {"/usr/bin/prlimit", "--fsize=1000000", "--"}, config(true, audit), dir, 5.0, decisions, log);
+      const int exit_code = run_daemon(name, {"/usr/bin/prlimit", "--fsize=1000000", "--"}, config(true, audit), dir,
+                                       5.0, decisions, log);
       INFO(log);
       REQUIRE(exit_code == 0);  // EFBIG is an error the recorder survives; SIGXFSZ is ignored
       CHECK(log.find("recording: write failed") != std::string::npos);
       REQUIRE(decisions.all.size() > 20);
       std::size_t held_for_recording = 0, later = 0;
       for (const auto& d : decisions.all) {
-        if (d.frame_seq < 40) continue;  // the first two seconds: the disk may not have filled yet
+        if (d.frame_seq < 40) continue;                    // the first two seconds: the disk may not have filled yet
         if (d.hold_reasons & kHoldShuttingDown) continue;  // the publisher's own last word
         ++later;
         if (d.hold_reasons & kHoldRecordingFailed) {
@@ -129,7 +128,8 @@ TEST_CASE("a disk that fills up mid-session holds the beam in audit mode, and on
           CHECK_FALSE(d.beam_enable);
         }
       }
-      INFO(held_for_recording << " of " << later << " decisions after the first two seconds held with recording_failed");
+      INFO(held_for_recording << " of " << later
+                              << " decisions after the first two seconds held with recording_failed");
       if (audit) {
         // Nearly all: between failures, a short signals-only write can still fit in what is
         // left of the limit, and while it does, decisions are being recorded.

@@ -46,9 +46,10 @@ std::vector<std::string> env_for(int domain, const std::string& runtime_dir = {}
 void collect(ipc::Reader<respgate_v1_GatingDecision>& reader, const std::string& room, std::vector<Seen>& out,
              std::int64_t until_ns, const std::function<bool()>& done = nullptr) {
   while (now_ns() < until_ns && !(done && done())) {
-    reader.take_each(std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
-      if (ipc::bounded_view(d.room_id) == room) out.push_back({d, info.publication_handle, now_ns()});
-    });
+    reader.take_each(std::chrono::milliseconds(20),
+                     [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
+                       if (ipc::bounded_view(d.room_id) == room) out.push_back({d, info.publication_handle, now_ns()});
+                     });
   }
 }
 

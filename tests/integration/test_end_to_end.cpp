@@ -28,7 +28,6 @@ namespace {
 
 using test::now_ns;
 
-
 struct Received {
   respgate_v1_GatingDecision decision;
   std::int64_t received_ns;
@@ -77,12 +76,14 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
   const std::int64_t start = now_ns();
   std::int64_t stale_seen_ns = 0;
   while (now_ns() - start < 60'000'000'000) {
-    decisions.take_each(std::chrono::milliseconds(100), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-      if (ipc::bounded_view(d.room_id) != "e2e") return;
-      got.push_back({d, now_ns()});
-      // The phantom's stop (a late frame on a loaded machine also holds, earlier: not that one).
-      if ((d.hold_reasons & kHoldNoFreshFrame) && stale_seen_ns == 0 && d.frame_seq >= kLastFrameSeq) stale_seen_ns = now_ns();
-    });
+    decisions.take_each(
+        std::chrono::milliseconds(100), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+          if (ipc::bounded_view(d.room_id) != "e2e") return;
+          got.push_back({d, now_ns()});
+          // The phantom's stop (a late frame on a loaded machine also holds, earlier: not that one).
+          if ((d.hold_reasons & kHoldNoFreshFrame) && stale_seen_ns == 0 && d.frame_seq >= kLastFrameSeq)
+            stale_seen_ns = now_ns();
+        });
     if (stale_seen_ns && now_ns() - stale_seen_ns > 1'000'000'000) break;
   }
   daemon.signal(SIGTERM);
@@ -90,9 +91,10 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
   bool shutdown_hold = false;
   const std::int64_t stop_start = now_ns();
   while (!shutdown_hold && now_ns() - stop_start < 5'000'000'000) {
-    decisions.take_each(std::chrono::milliseconds(100), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-      if ((d.hold_reasons & kHoldShuttingDown) && !d.beam_enable) shutdown_hold = true;
-    });
+    decisions.take_each(std::chrono::milliseconds(100),
+                        [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                          if ((d.hold_reasons & kHoldShuttingDown) && !d.beam_enable) shutdown_hold = true;
+                        });
   }
   const int exit_code = daemon.wait_exit(std::chrono::seconds(10));
   INFO("daemon log:\n" << daemon.log());
@@ -185,19 +187,20 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
     const double on_mean = on_truth_sum / std::max(on, 1);
     const double out_mean = out_truth_sum / std::max(held_out_of_window, 1);
     const double window_top_in_truth_mm = kWindowUpper / gain;
-    INFO(on << " frames beam on (true abdomen rise mean " << on_mean << " mm, max " << on_truth_max << " mm; window top "
-            << window_top_in_truth_mm << " mm of true rise), " << held_out_of_window << " held out of window (true rise mean "
-            << out_mean << " mm)");
+    INFO(on << " frames beam on (true abdomen rise mean " << on_mean << " mm, max " << on_truth_max
+            << " mm; window top " << window_top_in_truth_mm << " mm of true rise), " << held_out_of_window
+            << " held out of window (true rise mean " << out_mean << " mm)");
     CHECK(on > 50);
     CHECK(held_out_of_window > 50);
     // Beam on near exhale, off near inhale, as the truth says; never on well above the window
     // (1.5 mm of true rise allow for noise and the baseline estimate).
     CHECK(on_mean < out_mean - 3.0);
     CHECK(on_truth_max < window_top_in_truth_mm + 1.5);
-    std::printf("e2e: duty cycle %.1f%% of %zu frames; surrogate gain %.3f, correlation %.4f with the truth; true rise "
-                "while beam on: mean %.2f mm, max %.2f mm (window top %.2f mm)\n",
-                100.0 * on / static_cast<double>(framed.size()), framed.size(), gain, correlation, on_mean, on_truth_max,
-                window_top_in_truth_mm);
+    std::printf(
+        "e2e: duty cycle %.1f%% of %zu frames; surrogate gain %.3f, correlation %.4f with the truth; true rise "
+        "while beam on: mean %.2f mm, max %.2f mm (window top %.2f mm)\n",
+        100.0 * on / static_cast<double>(framed.size()), framed.size(), gain, correlation, on_mean, on_truth_max,
+        window_top_in_truth_mm);
   }
 
   {  // HOLD within two frame periods after the phantom stops
@@ -220,5 +223,6 @@ TEST_CASE("respgated gates the simulated phantom end to end over loopback DDS") 
   }
 
   std::printf("e2e: capture-to-subscriber latency over %zu decisions: median %.2f ms, p99 %.2f ms, max %.2f ms\n",
-              latency_ms.size(), test::percentile(latency_ms, 0.5), test::percentile(latency_ms, 0.99), test::percentile(latency_ms, 1.0));
+              latency_ms.size(), test::percentile(latency_ms, 0.5), test::percentile(latency_ms, 0.99),
+              test::percentile(latency_ms, 1.0));
 }

@@ -20,12 +20,14 @@ TEST_CASE("respgate-linac: permit on with the gate, off within the deadline afte
   const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
   const std::string config = test::temp_path("linac.toml");
   // A window wide enough that the beam stays on once the baseline is learnt.
-  test::write_file(config, "[daemon]\nroom_id = \"linac\"\n[limits]\nwindow_max_mm = 50.0\nwindow_max_width_mm = 60.0\n[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
-                           "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
-                           "max_period_deviation = 1.0\narm_at_start = true\n");
-  test::ChildProcess linac({test::binary_dir() + "/daemon/respgate-linac/respgate-linac", "--room", "linac", "--deadline-ms",
-                            "150"},
-                           {env}, test::temp_path("linac.log"));
+  test::write_file(config,
+                   "[daemon]\nroom_id = \"linac\"\n[limits]\nwindow_max_mm = 50.0\nwindow_max_width_mm = "
+                   "60.0\n[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
+                   "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
+                   "max_period_deviation = 1.0\narm_at_start = true\n");
+  test::ChildProcess linac(
+      {test::binary_dir() + "/daemon/respgate-linac/respgate-linac", "--room", "linac", "--deadline-ms", "150"}, {env},
+      test::temp_path("linac.log"));
   test::ChildProcess daemon({test::respgated_path(), "--config", config}, {env}, test::temp_path("linac-daemon.log"));
   REQUIRE(linac.started());
   REQUIRE(daemon.started());
@@ -63,6 +65,6 @@ TEST_CASE("respgate-linac: permit on with the gate, off within the deadline afte
   INFO("permit OFF " << off_after_ms << " ms after SIGKILL: " << off->line);
   CHECK(off_after_ms <= kDeadlineMs + 20.0);  // the deadline plus the client's 5 ms poll and scheduling
   CHECK_FALSE(on_after_kill);
-  std::printf("linac: permit OFF %.1f ms after SIGKILL of respgated (deadline %.0f ms): %s\n", off_after_ms, kDeadlineMs,
-              off->line.c_str());
+  std::printf("linac: permit OFF %.1f ms after SIGKILL of respgated (deadline %.0f ms): %s\n", off_after_ms,
+              kDeadlineMs, off->line.c_str());
 }

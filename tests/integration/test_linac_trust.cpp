@@ -91,11 +91,12 @@ std::string daemon_config(const std::string& room) {
   // A window wide enough that the beam stays on once the gate tracks; one regular cycle
   // qualifies.
   // (beyond the clinical limits: the test widens them).
-  test::write_file(path, "[daemon]\nroom_id = \"" + room + "\"\n[sim]\nrate_bpm = 15.0\n"
-                         "[limits]\nwindow_max_mm = 50.0\nwindow_max_width_mm = 60.0\n"
-                         "[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
-                         "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
-                         "max_period_deviation = 1.0\narm_at_start = true\n");
+  test::write_file(path, "[daemon]\nroom_id = \"" + room +
+                             "\"\n[sim]\nrate_bpm = 15.0\n"
+                             "[limits]\nwindow_max_mm = 50.0\nwindow_max_width_mm = 60.0\n"
+                             "[gate]\nwindow_lower = -5.0\nwindow_upper = 50.0\n"
+                             "required_regular_cycles = 1\noutlier_share = 3.0\nmax_amplitude_deviation = 1.0\n"
+                             "max_period_deviation = 1.0\narm_at_start = true\n");
   return path;
 }
 
@@ -133,12 +134,15 @@ int domain_for(int salt) { return 100 + static_cast<int>((getpid() + salt) % 100
 
 }  // namespace
 
-TEST_CASE("respgate-linac: a frozen daemon beside another room's writer drops the permit; it returns after re-qualification") {
+TEST_CASE(
+    "respgate-linac: a frozen daemon beside another room's writer drops the permit; it returns after "
+    "re-qualification") {
   const int domain = domain_for(67);
   const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
   FakeWriter other_room(domain, "trust-other");
   other_room.start();
-  test::ChildProcess linac({linac_path(), "--room", "trust", "--deadline-ms", "300"}, {env}, test::temp_path("trust-linac.log"));
+  test::ChildProcess linac({linac_path(), "--room", "trust", "--deadline-ms", "300"}, {env},
+                           test::temp_path("trust-linac.log"));
   test::ChildProcess daemon({test::respgated_path(), "--config", daemon_config("trust")}, {env},
                             test::temp_path("trust-daemon.log"));
   REQUIRE(linac.started());
@@ -176,9 +180,10 @@ TEST_CASE("respgate-linac: a frozen daemon beside another room's writer drops th
   // Not on a gate state that has not seen the patient: a complete cycle after the stall first.
   CHECK(on_after_cont_s >= kBreathingPeriodS);
   CHECK(daemon.log().find("requalifying") != std::string::npos);
-  std::printf("linac: permit OFF %.1f ms after SIGSTOP of respgated (liveliness; deadline %.0f ms, another room's "
-              "writer on the domain); ON again %.2f s after SIGCONT (breathing period %.0f s)\n",
-              off_after_ms, kLongestDeadlineMs, on_after_cont_s, kBreathingPeriodS);
+  std::printf(
+      "linac: permit OFF %.1f ms after SIGSTOP of respgated (liveliness; deadline %.0f ms, another room's "
+      "writer on the domain); ON again %.2f s after SIGCONT (breathing period %.0f s)\n",
+      off_after_ms, kLongestDeadlineMs, on_after_cont_s, kBreathingPeriodS);
 }
 
 TEST_CASE("respgate-linac: a second writer for the room holds (conflict) and never masks a frozen daemon") {

@@ -36,7 +36,8 @@ const std::string& session_file() {
 }
 
 int replay_to_csv(const std::string& session, const std::string& csv, const std::string& extra = "") {
-  return test::run(test::respgatectl_path() + " replay " + session + " --csv " + csv + " " + extra + " 2>" + csv + ".log");
+  return test::run(test::respgatectl_path() + " replay " + session + " --csv " + csv + " " + extra + " 2>" + csv +
+                   ".log");
 }
 
 }  // namespace
@@ -77,7 +78,8 @@ TEST_CASE("respgatectl replay writes one row per frame and is deterministic") {
   // Disarmed, nothing is ever enabled.
   const std::string c = test::temp_path("replay-c.csv");
   REQUIRE(replay_to_csv(session_file(), c, "--disarmed") == 0);
-  for (const auto& row : test::read_csv(c).rows) CHECK((std::stoul(row[static_cast<std::size_t>(hold)]) & kHoldNotArmed) != 0);
+  for (const auto& row : test::read_csv(c).rows)
+    CHECK((std::stoul(row[static_cast<std::size_t>(hold)]) & kHoldNotArmed) != 0);
 }
 
 TEST_CASE("respgated replaying a session publishes and records exactly the offline replay's decisions") {
@@ -94,16 +96,18 @@ TEST_CASE("respgated replaying a session publishes and records exactly the offli
 
   const std::string record_dir = test::temp_path("replay-rec");
   std::filesystem::remove_all(record_dir);
-  test::ChildProcess daemon({test::respgated_path(), "--replay", session_file(), "--arm-at-start", "--record-dir", record_dir},
-                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("replay-daemon.log"));
+  test::ChildProcess daemon(
+      {test::respgated_path(), "--replay", session_file(), "--arm-at-start", "--record-dir", record_dir},
+      {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("replay-daemon.log"));
   REQUIRE(daemon.started());
   std::map<std::uint64_t, respgate_v1_GatingDecision> framed;  // by frame_seq, decisions on frames
   const std::int64_t start = test::now_ns();
   int exit_code = -2;
   while (test::now_ns() - start < 60'000'000'000) {
-    decisions.take_each(std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-      if ((d.hold_reasons & kHoldShuttingDown) == 0) framed[d.frame_seq] = d;
-    });
+    decisions.take_each(std::chrono::milliseconds(20),
+                        [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                          if ((d.hold_reasons & kHoldShuttingDown) == 0) framed[d.frame_seq] = d;
+                        });
     int status = 0;
     if (waitpid(daemon.pid(), &status, WNOHANG) == daemon.pid()) {
       exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -161,7 +165,8 @@ TEST_CASE("a session file cut off mid-record replays up to its last whole record
   const std::string cut = test::temp_path("replay-cut.rgrec");
   {
     std::ofstream out(cut, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(per_frame * 100 + per_frame / 2));
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(per_frame * 100 + per_frame / 2));
   }
   const std::string csv_path = test::temp_path("replay-cut.csv");
   REQUIRE(replay_to_csv(cut, csv_path) == 0);

@@ -63,7 +63,8 @@ std::vector<std::uint64_t> numbers_after(const std::string& log, const std::stri
 
 }  // namespace
 
-TEST_CASE("a session looped through respgated for a long time: flat memory, no leaks, no loss, the reference's decisions") {
+TEST_CASE(
+    "a session looped through respgated for a long time: flat memory, no leaks, no loss, the reference's decisions") {
   const std::string session = test::temp_path("soak.rgrec");
   REQUIRE(test::make_sim_session(session, kPassS, kWidth, kHeight));
   const std::string record_dir = test::temp_path("soak-rec");
@@ -123,11 +124,11 @@ TEST_CASE("a session looped through respgated for a long time: flat memory, no l
   CHECK(results_dropped == 0);
   CHECK(late == 0);
   CHECK(received >= processed);
-  CHECK(received - processed <= 8);  // at most the frame pool's slots, in flight when it stopped
+  CHECK(received - processed <= 8);                   // at most the frame pool's slots, in flight when it stopped
   CHECK(published == processed + without_frame + 1);  // + the shutdown hold
   const auto recorded = numbers_after(log, "recording:");
   REQUIRE(recorded.size() >= 5);
-  CHECK(recorded[0] == published);  // decisions recorded
+  CHECK(recorded[0] == published);            // decisions recorded
   CHECK(recorded[recorded.size() - 3] == 0);  // decisions not recorded
 
   // The decisions, against the offline reference of as many passes.
@@ -152,8 +153,7 @@ TEST_CASE("a session looped through respgated for a long time: flat memory, no l
     REQUIRE(seq <= reference.rows.size());
     const auto& row = reference.rows[seq - 1];
     const double g = sig.gating_signal, g_ref = std::stod(row[gating]);
-    const bool same = sig.beam_enable == (row[beam] == "1") &&
-                      sig.hold_reasons == std::stoul(row[hold]) &&
+    const bool same = sig.beam_enable == (row[beam] == "1") && sig.hold_reasons == std::stoul(row[hold]) &&
                       ((std::isnan(g) && std::isnan(g_ref)) || g == g_ref);
     if (!same && mismatched++ < 5)
       FAIL_CHECK("frame " << seq << " differs from the reference: beam " << sig.beam_enable << " / " << row[beam]
@@ -167,10 +167,11 @@ TEST_CASE("a session looped through respgated for a long time: flat memory, no l
   CHECK(beam_on > 0);  // the gate opens in every pass once it has learnt the cycles again
 
   const double session_min = static_cast<double>(processed) / 20.0 / 60.0;
-  std::printf("soak: %.0f s wall, %llu frames (%.1f min of session time, %llu passes of %.0f s, %dx%d), "
-              "%.0f frames/s; RSS %ld kiB at start, %ld after warm-up, %ld at the end (max %ld); %d fds; "
-              "%llu decisions equal to the reference\n",
-              wall_s, static_cast<unsigned long long>(processed), session_min, static_cast<unsigned long long>(passes), kPassS,
-              kWidth, kHeight, static_cast<double>(processed) / wall_s, rss_start, rss_warm, rss_end, rss_max,
-              samples.back().fds, static_cast<unsigned long long>(compared));
+  std::printf(
+      "soak: %.0f s wall, %llu frames (%.1f min of session time, %llu passes of %.0f s, %dx%d), "
+      "%.0f frames/s; RSS %ld kiB at start, %ld after warm-up, %ld at the end (max %ld); %d fds; "
+      "%llu decisions equal to the reference\n",
+      wall_s, static_cast<unsigned long long>(processed), session_min, static_cast<unsigned long long>(passes), kPassS,
+      kWidth, kHeight, static_cast<double>(processed) / wall_s, rss_start, rss_warm, rss_end, rss_max,
+      samples.back().fds, static_cast<unsigned long long>(compared));
 }

@@ -29,9 +29,9 @@ using namespace respgate;
 
 namespace {
 
-using test::now_ns;
 using test::Notification;
 using test::NotifySocket;
+using test::now_ns;
 
 // The thread of process pid named name (its comm), or -1.
 pid_t find_thread(pid_t pid, const std::string& name) {
@@ -96,8 +96,8 @@ TEST_CASE("respgated: READY, watchdog pings only while healthy, HOLD when a real
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
 
   test::ChildProcess daemon({test::respgated_path(), "--config", config, "--arm-at-start"},
-                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain), "NOTIFY_SOCKET=" + test::temp_path("notify.sock"),
-                             "WATCHDOG_USEC=400000"},
+                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain),
+                             "NOTIFY_SOCKET=" + test::temp_path("notify.sock"), "WATCHDOG_USEC=400000"},
                             test::temp_path("watchdog.log"));
   REQUIRE(daemon.started());
 
@@ -106,16 +106,18 @@ TEST_CASE("respgated: READY, watchdog pings only while healthy, HOLD when a real
   std::uint64_t last_frame_before_hang = 0;
   const std::int64_t start = now_ns();
   while (now_ns() - start < static_cast<std::int64_t>((kHangAfterS + kHangS + 5.0) * 1e9)) {
-    decisions.take_each(std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-      if (d.hold_reasons & kHoldWatchdog) {
-        CHECK_FALSE(d.beam_enable);
-        if (!first_watchdog_hold_ns) first_watchdog_hold_ns = now_ns();
-        last_watchdog_hold_ns = now_ns();
-      } else if (!(d.hold_reasons & kHoldNoFreshFrame)) {
-        if (!first_watchdog_hold_ns) last_frame_before_hang = d.frame_seq;
-        if (first_watchdog_hold_ns && !frames_back_ns && d.frame_seq > last_frame_before_hang) frames_back_ns = now_ns();
-      }
-    });
+    decisions.take_each(std::chrono::milliseconds(20),
+                        [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                          if (d.hold_reasons & kHoldWatchdog) {
+                            CHECK_FALSE(d.beam_enable);
+                            if (!first_watchdog_hold_ns) first_watchdog_hold_ns = now_ns();
+                            last_watchdog_hold_ns = now_ns();
+                          } else if (!(d.hold_reasons & kHoldNoFreshFrame)) {
+                            if (!first_watchdog_hold_ns) last_frame_before_hang = d.frame_seq;
+                            if (first_watchdog_hold_ns && !frames_back_ns && d.frame_seq > last_frame_before_hang)
+                              frames_back_ns = now_ns();
+                          }
+                        });
     notify.drain(notes);
   }
   daemon.signal(SIGTERM);
@@ -141,9 +143,12 @@ TEST_CASE("respgated: READY, watchdog pings only while healthy, HOLD when a real
   const std::int64_t hang_start = first_watchdog_hold_ns;
   int before = 0, during = 0, after = 0;
   for (const std::int64_t p : pings) {
-    if (p < hang_start - 600'000'000) ++before;
-    else if (p > hang_start + 100'000'000 && p < last_watchdog_hold_ns) ++during;
-    else if (p > last_watchdog_hold_ns + 200'000'000) ++after;
+    if (p < hang_start - 600'000'000)
+      ++before;
+    else if (p > hang_start + 100'000'000 && p < last_watchdog_hold_ns)
+      ++during;
+    else if (p > last_watchdog_hold_ns + 200'000'000)
+      ++after;
   }
   INFO(pings.size() << " pings: " << before << " before the hang, " << during << " during, " << after << " after");
   CHECK(before >= 5);
@@ -158,39 +163,44 @@ TEST_CASE("respgated: READY, watchdog pings only while healthy, HOLD when a real
 TEST_CASE("respgated: the watchdog is fed only while every thread beats; a stuck thread holds and stops the pings") {
   const int domain = 100 + static_cast<int>((getpid() + 53) % 100);
   const std::string config = test::temp_path("watchdog-threads.toml");
-  test::write_file(config, "[daemon]\nroom_id = \"wdt\"\n[recording]\ndirectory = \"" + test::temp_path("wdt-sessions") + "\"\n");
+  test::write_file(
+      config, "[daemon]\nroom_id = \"wdt\"\n[recording]\ndirectory = \"" + test::temp_path("wdt-sessions") + "\"\n");
   NotifySocket notify(test::temp_path("notify-threads.sock"));
   REQUIRE(notify.ok());
 
   ipc::Participant participant(ipc::Partition::room("wdt"), static_cast<dds_domainid_t>(domain));
   const auto qos = ipc::qos::decision_reader(std::chrono::milliseconds(50));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
-  test::ChildProcess daemon({test::respgated_path(), "--config", config, "--arm-at-start"},
-                            {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain), "NOTIFY_SOCKET=" + notify.path(),
-                             "WATCHDOG_USEC=400000"},
-                            test::temp_path("watchdog-threads.log"));
+  test::ChildProcess daemon(
+      {test::respgated_path(), "--config", config, "--arm-at-start"},
+      {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain), "NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=400000"},
+      test::temp_path("watchdog-threads.log"));
   REQUIRE(daemon.started());
 
   std::vector<Notification> notes;
   std::vector<std::pair<std::int64_t, HoldMask>> holds;  // (received, hold_reasons) per decision
   const auto pump = [&](std::int64_t until_ns) {
     while (now_ns() < until_ns) {
-      decisions.take_each(std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-        holds.emplace_back(now_ns(), d.hold_reasons);
-      });
+      decisions.take_each(std::chrono::milliseconds(20),
+                          [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
+                            holds.emplace_back(now_ns(), d.hold_reasons);
+                          });
       notify.drain(notes);
     }
   };
   pump(now_ns() + 4'000'000'000);  // started, pinging
 
   struct Stall {
-    const char* thread;    // its name (comm)
-    double timeout_s;      // its heartbeat timeout (supervision.hpp, at 20 Hz)
-    bool holds;            // the beam is held while it is stuck (the publisher cannot publish)
+    const char* thread;  // its name (comm)
+    double timeout_s;    // its heartbeat timeout (supervision.hpp, at 20 Hz)
+    bool holds;          // the beam is held while it is stuck (the publisher cannot publish)
     std::int64_t stop_ns = 0, resume_ns = 0;
   };
-  std::vector<Stall> stalls = {{"rg-command", 3.0, true},  {"rg-couch", 5.0, true},    {"rg-record", 10.0, true},
-                               {"rg-publish", 1.0, false}, {"rg-process", 0.5, true}};
+  std::vector<Stall> stalls = {{"rg-command", 3.0, true},
+                               {"rg-couch", 5.0, true},
+                               {"rg-record", 10.0, true},
+                               {"rg-publish", 1.0, false},
+                               {"rg-process", 0.5, true}};
   std::string ptrace_error;
   for (Stall& st : stalls) {
     const pid_t tid = find_thread(daemon.pid(), st.thread);
@@ -226,7 +236,8 @@ TEST_CASE("respgated: the watchdog is fed only while every thread beats; a stuck
     const int after = test::pings_between(pings, st.resume_ns + 500'000'000, st.resume_ns + 2'500'000'000);
     bool watchdog_hold = false;
     for (const auto& [at, reasons] : holds)
-      if (at > st.stop_ns + timeout_ns && at < st.resume_ns + 300'000'000 && (reasons & kHoldWatchdog)) watchdog_hold = true;
+      if (at > st.stop_ns + timeout_ns && at < st.resume_ns + 300'000'000 && (reasons & kHoldWatchdog))
+        watchdog_hold = true;
     INFO(st.thread << " stuck for " << (st.resume_ns - st.stop_ns) / 1'000'000 << " ms: pings " << before << " before, "
                    << during << " while stuck past its timeout, " << after << " after; watchdog hold "
                    << (watchdog_hold ? "seen" : "not seen"));

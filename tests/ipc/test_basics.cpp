@@ -32,10 +32,8 @@ TEST_CASE("bounded_view stops at the NUL or at the bound", "[ipc]") {
 }
 
 TEST_CASE("topic traits carry the IDL's topic names", "[ipc]") {
-  CHECK(std::string(TopicTraits<respgate_v1_RespiratorySample>::name()) ==
-        "respgate_v1_RespiratorySample");
-  CHECK(std::string(TopicTraits<respgate_v1_GatingDecision>::name()) ==
-        "respgate_v1_GatingDecision");
+  CHECK(std::string(TopicTraits<respgate_v1_RespiratorySample>::name()) == "respgate_v1_RespiratorySample");
+  CHECK(std::string(TopicTraits<respgate_v1_GatingDecision>::name()) == "respgate_v1_GatingDecision");
   CHECK(std::string(TopicTraits<respgate_v1_DaemonStatus>::name()) == "respgate_v1_DaemonStatus");
   CHECK(TopicTraits<respgate_v1_GatingDecision>::descriptor() == &respgate_v1_GatingDecision_desc);
 }

@@ -27,16 +27,14 @@ using DecisionReader = Reader<respgate_v1_GatingDecision>;
 
 std::vector<uint64_t> take_decision_seqs(DecisionReader& reader, std::chrono::nanoseconds wait) {
   std::vector<uint64_t> seqs;
-  reader.take_each(wait, [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) {
-    seqs.push_back(d.decision_seq);
-  });
+  reader.take_each(
+      wait, [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t&) { seqs.push_back(d.decision_seq); });
   return seqs;
 }
 
 }  // namespace
 
-TEST_CASE("a late-joining reader receives the last decision and the last status",
-          "[ipc][dds][qos]") {
+TEST_CASE("a late-joining reader receives the last decision and the last status", "[ipc][dds][qos]") {
   use_isolated_loopback();
   Participant pub(Partition::room("room1"), kDomainLateJoiner);
   DecisionWriter writer(pub, qos::decision_writer(kFramePeriod).get());
@@ -74,8 +72,7 @@ TEST_CASE("a late-joining reader receives the last decision and the last status"
   CHECK(status_times == std::vector<int64_t>{3});
 }
 
-TEST_CASE("liveliness_changed reports not-alive when the decision writer goes silent",
-          "[ipc][dds][qos]") {
+TEST_CASE("liveliness_changed reports not-alive when the decision writer goes silent", "[ipc][dds][qos]") {
   use_isolated_loopback();
   Participant pub(Partition::room("room1"), kDomainLivelinessLost);
   Participant sub(Partition::room("room1"), kDomainLivelinessLost);
@@ -152,8 +149,7 @@ TEST_CASE("a cleanly deleted decision writer is gone, not lost", "[ipc][dds][qos
   CHECK(st.not_alive_count == 0);
 }
 
-TEST_CASE("the monitor's decision reader matches any frame rate and sees the writer's lease",
-          "[ipc][dds][qos]") {
+TEST_CASE("the monitor's decision reader matches any frame rate and sees the writer's lease", "[ipc][dds][qos]") {
   use_isolated_loopback();
   Participant sub(Partition::all_rooms(), kDomainMonitorReader);
   DecisionReader monitor(sub, qos::decision_monitor_reader().get());

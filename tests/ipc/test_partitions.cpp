@@ -37,8 +37,7 @@ TEST_CASE("room ids become partitions respgate.ROOM; all rooms is the wildcard",
   CHECK_THROWS_AS(Partition::room(std::string(64, 'r')), std::invalid_argument);
 }
 
-TEST_CASE("a room's reader sees only its room; an all-rooms participant has no writer",
-          "[ipc][dds]") {
+TEST_CASE("a room's reader sees only its room; an all-rooms participant has no writer", "[ipc][dds]") {
   use_isolated_loopback();
   Participant room1(Partition::room("room1"), kDomainRoomIsolation);
   Participant room2(Partition::room("room2"), kDomainRoomIsolation);

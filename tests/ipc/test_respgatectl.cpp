@@ -23,8 +23,7 @@ using namespace std::chrono_literals;
 namespace {
 
 std::string ctl(dds_domainid_t domain, const std::string& args) {
-  return std::string(RESPGATECTL_PATH) + " --domain " + std::to_string(domain) + " " + args +
-         " 2>&1";
+  return std::string(RESPGATECTL_PATH) + " --domain " + std::to_string(domain) + " " + args + " 2>&1";
 }
 
 int64_t clock_ns(clockid_t clock) {
@@ -57,11 +56,9 @@ TEST_CASE("respgatectl status prints the room's newest status", "[ctl][dds]") {
   CHECK(ok.output.find("frames dropped       3") != std::string::npos);
   CHECK(ok.output.find("capture->publish p99 1234 us") != std::string::npos);
 
-  const CommandResult none =
-      run_command(ctl(kDomainCtlStatus, "--room room8 status --timeout 0.5"));
+  const CommandResult none = run_command(ctl(kDomainCtlStatus, "--room room8 status --timeout 0.5"));
   CHECK(none.exit_code == 1);
-  CHECK(none.output.find("no respgated answered for room room8 within 0.5 s") !=
-        std::string::npos);
+  CHECK(none.output.find("no respgated answered for room room8 within 0.5 s") != std::string::npos);
 }
 
 TEST_CASE("respgatectl monitor shows live decisions and exits 0, or 1 without", "[ctl][dds]") {

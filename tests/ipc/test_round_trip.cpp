@@ -25,8 +25,7 @@ constexpr auto kFramePeriod = 50ms;
 
 // Takes from reader until want samples arrived or timeout passed; returns copies.
 template <class T>
-std::vector<T> take_copies(Reader<T>& reader, std::size_t want,
-                           std::chrono::milliseconds timeout = 5s) {
+std::vector<T> take_copies(Reader<T>& reader, std::size_t want, std::chrono::milliseconds timeout = 5s) {
   std::vector<T> got;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (got.size() < want && std::chrono::steady_clock::now() < deadline) {
@@ -83,8 +82,7 @@ TEST_CASE("RespiratorySample round trip with a caller-owned region buffer", "[ip
     reader.take_each(100ms, [&](const respgate_v1_RespiratorySample& s, const dds_sample_info_t&) {
       got.push_back({s.frame_seq, s.capture_ns, s.capture_utc_ns, s.breathing_rate_bpm,
                      std::string(bounded_view(s.room_id)),
-                     std::vector<respgate_v1_RegionSignal>(s.regions._buffer,
-                                                           s.regions._buffer + s.regions._length)});
+                     std::vector<respgate_v1_RegionSignal>(s.regions._buffer, s.regions._buffer + s.regions._length)});
     });
   }
   REQUIRE(got.size() == 2);
@@ -206,14 +204,12 @@ TEST_CASE("a reader sees two rooms as two instances", "[ipc][dds]") {
   std::set<dds_instance_handle_t> instances;
   const bool both = eventually(
       [&] {
-        reader.take_each(50ms, [&](const respgate_v1_GatingDecision& d,
-                                   const dds_sample_info_t& info) {
+        reader.take_each(50ms, [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
           newest_seq_by_room[std::string(bounded_view(d.room_id))] = d.decision_seq;
           instances.insert(info.instance_handle);
         });
         const auto room1 = newest_seq_by_room.find("room1");
-        return newest_seq_by_room.size() == 2 && room1 != newest_seq_by_room.end() &&
-               room1->second == 3;
+        return newest_seq_by_room.size() == 2 && room1 != newest_seq_by_room.end() && room1->second == 3;
       },
       5s);
   REQUIRE(both);

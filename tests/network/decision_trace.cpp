@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
   double duration_s = 0.0;
   app.add_option("--room", room, "treatment room")->capture_default_str();
   app.add_option("--out", out_path, "trace file (appended)")->required();
-  app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGTERM)")->check(CLI::NonNegativeNumber);
+  app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -63,16 +64,17 @@ int main(int argc, char** argv) {
     ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
     const long long start = monotonic_ns();
     while (!g_stop && (duration_s <= 0 || static_cast<double>(monotonic_ns() - start) * 1e-9 < duration_s)) {
-      decisions.take_each(std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
-        if (ipc::bounded_view(d.room_id) != room) return;
-        std::fprintf(out, "%lld %llu %llu %llu %lld %lld %d %u %llu %.4f %.4f %.4f\n", monotonic_ns(),
-                     static_cast<unsigned long long>(info.publication_handle),
-                     static_cast<unsigned long long>(d.decision_seq), static_cast<unsigned long long>(d.frame_seq),
-                     static_cast<long long>(d.capture_ns), static_cast<long long>(d.decision_ns), d.beam_enable ? 1 : 0,
-                     static_cast<unsigned>(d.hold_reasons), static_cast<unsigned long long>(d.qualified_since_seq),
-                     static_cast<double>(d.gating_signal), static_cast<double>(d.window_lower),
-                     static_cast<double>(d.window_upper));
-      });
+      decisions.take_each(
+          std::chrono::milliseconds(20), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
+            if (ipc::bounded_view(d.room_id) != room) return;
+            std::fprintf(out, "%lld %llu %llu %llu %lld %lld %d %u %llu %.4f %.4f %.4f\n", monotonic_ns(),
+                         static_cast<unsigned long long>(info.publication_handle),
+                         static_cast<unsigned long long>(d.decision_seq), static_cast<unsigned long long>(d.frame_seq),
+                         static_cast<long long>(d.capture_ns), static_cast<long long>(d.decision_ns),
+                         d.beam_enable ? 1 : 0, static_cast<unsigned>(d.hold_reasons),
+                         static_cast<unsigned long long>(d.qualified_since_seq), static_cast<double>(d.gating_signal),
+                         static_cast<double>(d.window_lower), static_cast<double>(d.window_upper));
+          });
       std::fflush(out);
     }
   } catch (const std::exception& e) {

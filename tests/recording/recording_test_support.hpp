@@ -169,7 +169,8 @@ inline ReadResult read_from(ByteSource& source, const ReaderLimits& limits = {})
 }
 
 // chunk 0: a MemoryByteSource.
-inline ReadResult read_all(std::span<const std::uint8_t> bytes, std::size_t chunk = 0, const ReaderLimits& limits = {}) {
+inline ReadResult read_all(std::span<const std::uint8_t> bytes, std::size_t chunk = 0,
+                           const ReaderLimits& limits = {}) {
   if (chunk == 0) {
     MemoryByteSource source(bytes);
     return read_from(source, limits);

@@ -17,7 +17,9 @@ using namespace respgate::recording::test;
 
 namespace {
 
-std::uint32_t le32(const std::uint8_t* p) { return p[0] | p[1] << 8 | p[2] << 16 | static_cast<std::uint32_t>(p[3]) << 24; }
+std::uint32_t le32(const std::uint8_t* p) {
+  return p[0] | p[1] << 8 | p[2] << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
 
 }  // namespace
 
@@ -56,15 +58,15 @@ TEST_CASE("recording: the writer's bytes are the spec's") {
     const float values[2] = {1.0f, -2.5f};
     append_truth(r, 0x0102030405060708ull, -2, values, 2);
     const std::vector<std::uint8_t> expected_head = {
-        'G', 'R', 'E', 'C',                      // sync word 0x43455247, little-endian
-        2, 0,                                    // type TRUTH
-        0, 0,                                    // flags
-        20, 0, 0, 0,                             // payload_len = 8 + 4 + 2 * 4
+        'G',  'R',  'E',  'C',                           // sync word 0x43455247, little-endian
+        2,    0,                                         // type TRUTH
+        0,    0,                                         // flags
+        20,   0,    0,    0,                             // payload_len = 8 + 4 + 2 * 4
         0xfe, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff,  // t_ns = -2
-        8, 7, 6, 5, 4, 3, 2, 1,                  // seq
-        2, 0, 0, 0,                              // n
-        0x00, 0x00, 0x80, 0x3f,                  // 1.0f
-        0x00, 0x00, 0x20, 0xc0,                  // -2.5f
+        8,    7,    6,    5,    4,    3,    2,    1,     // seq
+        2,    0,    0,    0,                             // n
+        0x00, 0x00, 0x80, 0x3f,                          // 1.0f
+        0x00, 0x00, 0x20, 0xc0,                          // -2.5f
     };
     REQUIRE(r.size() == expected_head.size() + 4);
     CHECK(std::equal(expected_head.begin(), expected_head.end(), r.begin()));
@@ -171,7 +173,8 @@ TEST_CASE("recording: round trip of every record type, t_ns and seq preserved") 
       REQUIRE(decode_truth(r, reader.limits(), truth, error));
       CHECK(truth.seq == seq);
       REQUIRE(truth.count == 3);
-      for (std::size_t i = 0; i < 3; ++i) CHECK(std::bit_cast<std::uint32_t>(truth.values[i]) == std::bit_cast<std::uint32_t>(expected.truth[i]));
+      for (std::size_t i = 0; i < 3; ++i)
+        CHECK(std::bit_cast<std::uint32_t>(truth.values[i]) == std::bit_cast<std::uint32_t>(expected.truth[i]));
       CHECK(truth.values[3] == 0.0f);
       if (seq == 8) break;
 

@@ -5,13 +5,13 @@
 // for everything that needs nlohmann/json.hpp: it is slow to compile.)
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
 #include <bit>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "tests/recording/recording_test_support.hpp"
 
@@ -87,7 +87,8 @@ TEST_CASE("recording: header JSON round trip, bit for bit") {
     INFO(key);
     CHECK(j.at("camera").contains(key));
   }
-  for (const char* key : {"format_version", "created_utc", "room_id", "source", "camera", "frame_rate_hz", "truth_channels"}) {
+  for (const char* key :
+       {"format_version", "created_utc", "room_id", "source", "camera", "frame_rate_hz", "truth_channels"}) {
     INFO(key);
     CHECK(j.contains(key));
   }
@@ -413,7 +414,8 @@ TEST_CASE("recording python: the independent implementation reads a file written
   CHECK(records[4].at("width") == 2);
   CHECK(records[4].at("height") == 3);
   const RawPhaseFrame raw = pattern_raw(41, 12, 2, 3);
-  for (std::size_t k = 0; k < 4; ++k) CHECK(records[4].at("samples").at(k).get<std::vector<std::uint16_t>>() == raw.samples[k]);
+  for (std::size_t k = 0; k < 4; ++k)
+    CHECK(records[4].at("samples").at(k).get<std::vector<std::uint16_t>>() == raw.samples[k]);
   CHECK(records[5].at("type") == 300);
   CHECK(records[5].at("payload_hex") == "deadbeef");
   check_frame(records[6], f2);

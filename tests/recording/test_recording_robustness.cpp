@@ -125,7 +125,8 @@ TEST_CASE("recording robustness: every single-bit flip") {
       CHECK(result.records == expected);
       REQUIRE_FALSE(result.issues.empty());
       CHECK(result.issues[0].offset == file.records[hit].offset);
-      if (count_sync(bytes, file.header_size) <= file.records.size()) CHECK(result.issues.size() == 1);  // no new sync word made
+      if (count_sync(bytes, file.header_size) <= file.records.size())
+        CHECK(result.issues.size() == 1);  // no new sync word made
     }
   }
   CHECK(flips == 8 * file.bytes.size());
@@ -233,8 +234,10 @@ TEST_CASE("recording robustness: absurd lengths, wrong fields, bad CRCs") {
       {"RAW_PHASE payload_len of a FRAME", raw_record(5, 0, 16 + 24, 0, frame_payload(3, 2, 24)), "does not match"},
       {"TRUTH n = 2^32 - 1", raw_record(2, 0, 12, 0, truth_head), "TRUTH n"},
       {"TRUTH payload_len not 12 + 4n", raw_record(2, 0, 20, 0, truth3), "does not match"},
-      {"EVENT over the JSON limit", raw_record(3, 0, limits.max_json_payload_bytes + 1, 0, Bytes(30, '{')), "over the limit"},
-      {"unknown type over its limit", raw_record(9, 0, limits.max_unknown_payload_bytes + 1, 0, Bytes(30, 0)), "over the limit"},
+      {"EVENT over the JSON limit", raw_record(3, 0, limits.max_json_payload_bytes + 1, 0, Bytes(30, '{')),
+       "over the limit"},
+      {"unknown type over its limit", raw_record(9, 0, limits.max_unknown_payload_bytes + 1, 0, Bytes(30, 0)),
+       "over the limit"},
       {"flags not 0", raw_record(3, 1, 15, 0, Bytes(15, ' ')), "flags 0x0001"},
       {"bad CRC", raw_record(4, 0, 2, 0, Bytes{'{', '}'}, false), "CRC mismatch"},
       // A FRAME as big as the limits allow, whose bytes never come: the reader must not
@@ -381,7 +384,10 @@ TEST_CASE("recording robustness: random corruption, the same however the bytes a
         case 0: bytes[at] = static_cast<std::uint8_t>(rng()); break;
         case 1: bytes[at] ^= static_cast<std::uint8_t>(1u << (rng() % 8)); break;
         case 2: bytes.insert(bytes.begin() + static_cast<std::ptrdiff_t>(at), static_cast<std::uint8_t>(rng())); break;
-        case 3: bytes.erase(bytes.begin() + static_cast<std::ptrdiff_t>(at), bytes.begin() + static_cast<std::ptrdiff_t>(std::min(bytes.size(), at + rng() % 40))); break;
+        case 3:
+          bytes.erase(bytes.begin() + static_cast<std::ptrdiff_t>(at),
+                      bytes.begin() + static_cast<std::ptrdiff_t>(std::min(bytes.size(), at + rng() % 40)));
+          break;
         default: bytes.resize(std::max<std::size_t>(at, base.size() / 2)); break;
       }
       if (bytes.empty()) bytes.push_back(0);
@@ -402,7 +408,8 @@ TEST_CASE("recording robustness: random corruption, the same however the bytes a
     for (const ReadRecord& r : a.records) {  // each one is really there, in order, with its CRC
       REQUIRE(r.offset >= last_end);
       REQUIRE(r.offset + kRecordHeaderBytes + r.payload.size() + kRecordCrcBytes <= bytes.size());
-      CHECK(std::equal(r.payload.begin(), r.payload.end(), bytes.begin() + static_cast<std::ptrdiff_t>(r.offset + kRecordHeaderBytes)));
+      CHECK(std::equal(r.payload.begin(), r.payload.end(),
+                       bytes.begin() + static_cast<std::ptrdiff_t>(r.offset + kRecordHeaderBytes)));
       last_end = r.offset + kRecordHeaderBytes + r.payload.size() + kRecordCrcBytes;
     }
   }

@@ -39,7 +39,9 @@ struct Options {
 };
 
 template <class T>
-void fill(T& s, const std::string& key_room) { ipc::copy_bounded(s.room_id, key_room); }
+void fill(T& s, const std::string& key_room) {
+  ipc::copy_bounded(s.room_id, key_room);
+}
 
 respgate_v1_Command command_sample(const std::string& key_room) {
   respgate_v1_Command c{};
@@ -112,7 +114,8 @@ int run(const Options& o, const ipc::Participant& p) {
   }
   if (o.topic == "decision") {
     if (writer)
-      return run_writer<respgate_v1_GatingDecision>(p, ipc::qos::decision_writer(kFramePeriod).get(), o, decision_sample);
+      return run_writer<respgate_v1_GatingDecision>(p, ipc::qos::decision_writer(kFramePeriod).get(), o,
+                                                    decision_sample);
     return run_reader<respgate_v1_GatingDecision>(p, ipc::qos::decision_monitor_reader().get(), o);
   }
   if (writer) return run_writer<respgate_v1_DaemonStatus>(p, ipc::qos::status_writer().get(), o, status_sample);

@@ -66,9 +66,9 @@ bool wait_for_log(ChildProcess& p, const std::string& text, std::chrono::seconds
 // respgated of room1 under --require-security, secured as daemon-room1, once per test run.
 ChildProcess& secured_daemon() {
   static std::unique_ptr<ChildProcess> daemon = [] {
-    auto d = std::make_unique<ChildProcess>(
-        std::vector<std::string>{respgated_path(), "--require-security"},
-        site().env(site().security_xml("daemon-room1")), temp_path("daemon-room1.log"));
+    auto d =
+        std::make_unique<ChildProcess>(std::vector<std::string>{respgated_path(), "--require-security"},
+                                       site().env(site().security_xml("daemon-room1")), temp_path("daemon-room1.log"));
     return d;
   }();
   REQUIRE(daemon->started());
@@ -89,12 +89,12 @@ TEST_CASE("secured room1 end to end: daemon, LINAC, console and monitor", "[secu
             {linac_path(), "--room", "room1", "--require-security", "--duration", "3"}, "linac-room1");
   Run linac_reader = probe(site().security_xml("linac-room1"), "linac-reader",
                            {"reader", "decision", "--room", "room1", "--wait-ms", kWaitMs});
-  Run monitor = probe(site().security_xml("monitor"), "monitor",
-                      {"reader", "status", "--all-rooms", "--wait-ms", "4000"});
+  Run monitor =
+      probe(site().security_xml("monitor"), "monitor", {"reader", "status", "--all-rooms", "--wait-ms", "4000"});
   Run room2_status = probe(site().security_xml("daemon-room2"), "daemon-room2-status",
                            {"writer", "status", "--room", "room2", "--wait-ms", "4000"});
-  Run disarm(site().security_xml("console-room1"),
-             {respgatectl_path(), "--room", "room1", "disarm", "--timeout", "15"}, "console-disarm");
+  Run disarm(site().security_xml("console-room1"), {respgatectl_path(), "--room", "room1", "disarm", "--timeout", "15"},
+             "console-disarm");
   Run status(site().security_xml("console-room1"), {respgatectl_path(), "--room", "room1", "status", "--timeout", "15"},
              "console-status");
 
@@ -190,8 +190,8 @@ TEST_CASE("a certificate of another CA never completes the handshake", "[securit
 
 TEST_CASE("an expired certificate is refused", "[security][dds]") {
   secured_daemon();
-  Run command = probe(site().expired_xml(), "expired-command",
-                      {"writer", "command", "--room", "room1", "--wait-ms", kWaitMs});
+  Run command =
+      probe(site().expired_xml(), "expired-command", {"writer", "command", "--room", "room1", "--wait-ms", kWaitMs});
   const Result r = command.finish();
   // Cyclone checks its own certificate when the participant is created.
   CHECK(r.exit_code == kNoParticipant);

@@ -7,9 +7,9 @@
 
 #include <Eigen/Geometry>
 
-#include "core/scene/body_geometry.hpp"
 #include "core/camera/frame.hpp"
 #include "core/camera/ray_table.hpp"
+#include "core/scene/body_geometry.hpp"
 
 namespace respgate::test {
 
@@ -20,8 +20,8 @@ struct Box {
 struct SyntheticScene {
   CameraIntrinsics intrinsics = CameraIntrinsics::with_fov(200, 200, 40.0);
   double camera_height_mm = 1200.0;
-  double tilt_deg = 0.0;        // about the camera x axis
-  double roll_deg = 0.0;        // about the camera y axis
+  double tilt_deg = 0.0;  // about the camera x axis
+  double roll_deg = 0.0;  // about the camera y axis
   double noise_mm = 0.0;
   bool has_box = false;
   Box box{};

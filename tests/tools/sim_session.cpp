@@ -25,8 +25,10 @@ int main(int argc, char** argv) {
   const respgate::PhantomConfig defaults;
   double thorax_mm = defaults.thorax_amplitude_mm, abdomen_mm = defaults.abdomen_amplitude_mm;
   app.add_option("--out", out_path, "Session file to write")->required();
-  app.add_option("--thorax-mm", thorax_mm, "Breathing amplitude of the thorax (0: still)")->check(CLI::Range(0.0, 40.0));
-  app.add_option("--abdomen-mm", abdomen_mm, "Breathing amplitude of the abdomen (0: still)")->check(CLI::Range(0.0, 40.0));
+  app.add_option("--thorax-mm", thorax_mm, "Breathing amplitude of the thorax (0: still)")
+      ->check(CLI::Range(0.0, 40.0));
+  app.add_option("--abdomen-mm", abdomen_mm, "Breathing amplitude of the abdomen (0: still)")
+      ->check(CLI::Range(0.0, 40.0));
   app.add_option("--seconds", seconds, "Session length")->check(CLI::Range(0.1, 86400.0));
   app.add_option("--width", width, "Camera width, pixels")->check(CLI::Range(32, 1024));
   app.add_option("--height", height, "Camera height, pixels")->check(CLI::Range(32, 1024));

@@ -98,7 +98,14 @@ TEST_CASE("filters: the input frame is not modified, and a wrong size is refused
   CHECK(std::all_of(out.depth.begin(), out.depth.end(), [](std::uint16_t d) { return d == 0; }));
   Frame wrong = constant_frame(21, 20, 1000.0);
   CHECK_FALSE(chain.apply(wrong, out));
-  CHECK_THROWS_AS(FilterChain([] { FilterConfig b; b.mask.min_depth_mm = 9000.0; return b; }(), 20, 20), std::invalid_argument);
+  CHECK_THROWS_AS(FilterChain(
+                      [] {
+                        FilterConfig b;
+                        b.mask.min_depth_mm = 9000.0;
+                        return b;
+                      }(),
+                      20, 20),
+                  std::invalid_argument);
   CHECK(FilterConfig{}.check().empty());
 }
 
@@ -109,12 +116,12 @@ TEST_CASE("filters: the invalid-pixel mask removes dark, saturated and out-of-ra
   p.min_depth_mm = 500.0;
   p.max_depth_mm = 2000.0;
   Frame f = constant_frame(6, 1, 1000.0, 1000);
-  f.amplitude[0] = 49;             // too dark
-  f.amplitude[1] = 4000;           // saturated
-  f.depth[2] = lsb(499.75);        // too near
-  f.depth[3] = lsb(2000.25);       // too far
-  f.depth[4] = lsb(2000.0);        // at the limit: kept
-  f.amplitude[5] = 50;             // at the limit: kept
+  f.amplitude[0] = 49;        // too dark
+  f.amplitude[1] = 4000;      // saturated
+  f.depth[2] = lsb(499.75);   // too near
+  f.depth[3] = lsb(2000.25);  // too far
+  f.depth[4] = lsb(2000.0);   // at the limit: kept
+  f.amplitude[5] = 50;        // at the limit: kept
   CHECK(InvalidMaskFilter(p).apply(f) == 4);
   CHECK(f.depth == std::vector<std::uint16_t>{0, 0, 0, 0, lsb(2000.0), lsb(1000.0)});
 }
@@ -420,19 +427,22 @@ TEST_CASE("filters: the temporal-variance filter removes most flying pixels of t
           if (std::abs(mm(ref.depth[ref.index(x, y)]) - mm(ref.depth[i])) > 40.0) edge = true;
         };
         step(1, 0), step(-1, 0), step(0, 1), step(0, -1);
-        if (edge) ++edge_calm, edge_calm_lost += removed;
-        else ++surface, surface_lost += removed;
+        if (edge)
+          ++edge_calm, edge_calm_lost += removed;
+        else
+          ++surface, surface_lost += removed;
       }
   }
   const double removed_share = static_cast<double>(flying_removed) / static_cast<double>(flying);
   const double big_removed_share = static_cast<double>(flying_big_removed) / static_cast<double>(flying_big);
   const double surface_lost_share = static_cast<double>(surface_lost) / static_cast<double>(surface);
   const double edge_lost_share = static_cast<double>(edge_calm_lost) / static_cast<double>(edge_calm);
-  std::printf("temporal variance on the phantom (52 frames, 200x200): flying pixels removed %.1f%% (%ld of %ld), "
-              "those off by > 3 sigma %.1f%% (%ld of %ld); surface pixels lost %.3f%% (%ld of %ld); edge pixels not "
-              "flying in that frame lost %.1f%% (%ld of %ld)\n",
-              100.0 * removed_share, flying_removed, flying, 100.0 * big_removed_share, flying_big_removed, flying_big,
-              100.0 * surface_lost_share, surface_lost, surface, 100.0 * edge_lost_share, edge_calm_lost, edge_calm);
+  std::printf(
+      "temporal variance on the phantom (52 frames, 200x200): flying pixels removed %.1f%% (%ld of %ld), "
+      "those off by > 3 sigma %.1f%% (%ld of %ld); surface pixels lost %.3f%% (%ld of %ld); edge pixels not "
+      "flying in that frame lost %.1f%% (%ld of %ld)\n",
+      100.0 * removed_share, flying_removed, flying, 100.0 * big_removed_share, flying_big_removed, flying_big,
+      100.0 * surface_lost_share, surface_lost, surface, 100.0 * edge_lost_share, edge_calm_lost, edge_calm);
   CHECK(flying > 1000);
   CHECK(big_removed_share > 0.9);
   CHECK(removed_share > 0.7);  // those off by 1 mm to 3 sigma are hard to tell from noise

@@ -126,7 +126,7 @@ TEST_CASE("permit: two writers for one room at once: off, and the second never m
 
 TEST_CASE("permit: liveliness of writers that never wrote for this room changes nothing") {
   BeamPermit p = qualified_permit(1);
-  p.on_writer_alive(99, true);   // another room's daemon
+  p.on_writer_alive(99, true);  // another room's daemon
   p.on_writer_alive(99, false);
   CHECK(p.permit(20 * kMs));
   p.on_writer_alive(1, false);
@@ -182,7 +182,7 @@ TEST_CASE("permit: more writers than it tracks: the adopted one is never forgott
 }
 
 TEST_CASE("permit: the deadline runs from when the decision was made, not from its receipt") {
-  BeamPermit p = qualified_permit(1);  // deadline 150 ms
+  BeamPermit p = qualified_permit(1);                  // deadline 150 ms
   REQUIRE(p.on_decision(enable_aged(3, 20, 100, 2)));  // 100 ms on the way
   CHECK(p.permit(20 * kMs));
   CHECK(p.permit(69 * kMs));
@@ -212,7 +212,7 @@ TEST_CASE("permit: a delay as long as the deadline holds for as long as it lasts
 }
 
 TEST_CASE("permit: a decision from this host's future beyond the clock tolerance is refused") {
-  BeamPermit p = qualified_permit(1);  // tolerance 20 ms
+  BeamPermit p = qualified_permit(1);                // tolerance 20 ms
   CHECK(p.on_decision(enable_aged(3, 20, -19, 2)));  // within: counts as made at its receipt
   CHECK(p.permit(20 * kMs));
   CHECK(p.off_reason(170 * kMs) == PermitOffReason::kStale);

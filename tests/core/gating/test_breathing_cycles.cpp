@@ -79,7 +79,7 @@ TEST_CASE("periodicity: learning, regular, a cough holds in that frame, N regula
   REQUIRE(released_k > 0);
   const double held_s = (released_k - cough_k) / kRateHz;
   INFO("released " << held_s << " s after the cough");
-  CHECK(held_s > 2.0 * 4.0);   // at least three cycles: the one in progress does not count in full
+  CHECK(held_s > 2.0 * 4.0);  // at least three cycles: the one in progress does not count in full
   CHECK(held_s < 5.0 * 4.0);
 }
 
@@ -106,7 +106,6 @@ TEST_CASE("periodicity: a cycle twice as long, or a breath hold, is irregular") 
     irregular = irregular || r == Regularity::kIrregular;
   }
   CHECK(irregular);
-
 }
 
 TEST_CASE("periodicity: an unplanned breath hold is irregular as soon as it leaves the expected course") {

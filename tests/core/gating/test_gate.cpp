@@ -106,7 +106,7 @@ TEST_CASE("gate: baseline drift holds until the baseline is reset") {
   Run r(cfg);
   r.breathe_for(30.0);
   REQUIRE(r.gate.state() == Gate::State::kTracking);
-  r.breathe_for(40.0, 5.0);  // the patient sank 5 mm... or rose: the whole curve moved
+  r.breathe_for(40.0, 5.0);                         // the patient sank 5 mm... or rose: the whole curve moved
   CHECK(r.gate.state() == Gate::State::kTracking);  // regular again at the new level
   CHECK((r.out.hold_reasons & kHoldBaselineDrift) != 0);
   r.gate.reset_baseline();
@@ -272,9 +272,9 @@ TEST_CASE("qualified_since_seq: the start of the run, then the start of the newe
   CHECK(q.update(1, false, false) == 0);
   CHECK(q.update(2, true, false) == 2);  // the run begins
   CHECK(q.update(3, true, false) == 2);
-  CHECK(q.update(4, true, true) == 2);   // a cycle completed: it began (for the run) at 2
+  CHECK(q.update(4, true, true) == 2);  // a cycle completed: it began (for the run) at 2
   CHECK(q.update(5, true, false) == 2);
-  CHECK(q.update(9, true, true) == 4);   // the cycle 4..9 completed
+  CHECK(q.update(9, true, true) == 4);  // the cycle 4..9 completed
   CHECK(q.update(10, true, false) == 4);
   CHECK(q.update(11, false, false) == 0);  // a break
   CHECK(q.update(12, true, true) == 12);
@@ -288,9 +288,9 @@ TEST_CASE("stall detector: a capture gap longer than the timeout, once; late fra
   constexpr std::int64_t kMs = 1'000'000;
   StallDetector s(75 * kMs, 100 * kMs);
   std::int64_t c = 500 * kMs, now = 510 * kMs;
-  CHECK_FALSE(s.frame(c, now));  // the first frame
+  CHECK_FALSE(s.frame(c, now));                                                       // the first frame
   for (int k = 0; k < 20; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 50 * kMs));  // 20 Hz
-  for (int k = 0; k < 5; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 90 * kMs));  // late, but decided
+  for (int k = 0; k < 5; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 90 * kMs));   // late, but decided
   CHECK_FALSE(s.frame(c += 75 * kMs, now += 75 * kMs));  // one frame lost at 1.5 periods: exactly the timeout
   CHECK(s.frame(c += 100 * kMs, now += 50 * kMs));       // the source skipped
   CHECK_FALSE(s.frame(c += 50 * kMs, now += 50 * kMs));  // once
@@ -302,13 +302,13 @@ TEST_CASE("stall detector: the daemon suspended while the source buffered its fr
   StallDetector s(75 * kMs, 100 * kMs);
   std::int64_t c = 0, now = 5 * kMs;
   for (int k = 0; k < 10; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 50 * kMs));
-  now += 1'000 * kMs;                                   // SIGSTOP for a second, then SIGCONT
-  CHECK(s.frame(c += 50 * kMs, now));                   // the burst: consecutive capture slots
+  now += 1'000 * kMs;                  // SIGSTOP for a second, then SIGCONT
+  CHECK(s.frame(c += 50 * kMs, now));  // the burst: consecutive capture slots
   for (int k = 0; k < 19; ++k) CHECK_FALSE(s.frame(c += 50 * kMs, now += 1 * kMs));
-  s.decided(now += 80 * kMs);                           // no frame: a no_fresh_frame decision
+  s.decided(now += 80 * kMs);  // no frame: a no_fresh_frame decision
   CHECK_FALSE(s.frame(c += 55 * kMs, now += 50 * kMs));
-  now += 1'000 * kMs;                                   // suspended again; on SIGCONT the loop
-  s.decided(now);                                       // first holds for want of a frame,
-  CHECK(s.frame(c += 50 * kMs, now += 1 * kMs));        // and the burst's first frame re-qualifies
+  now += 1'000 * kMs;                             // suspended again; on SIGCONT the loop
+  s.decided(now);                                 // first holds for want of a frame,
+  CHECK(s.frame(c += 50 * kMs, now += 1 * kMs));  // and the burst's first frame re-qualifies
   CHECK_FALSE(s.frame(c += 50 * kMs, now += 1 * kMs));
 }

@@ -52,7 +52,8 @@ TEST_CASE("randomised sessions: the beam is never on while the true signal is ou
     }
     // measured = gain * truth + offset, by least squares.
     double st = 0, sm = 0, stt = 0, stm = 0;
-    for (const auto& x : samples) st += x.truth, sm += x.measured, stt += x.truth * x.truth, stm += x.truth * x.measured;
+    for (const auto& x : samples)
+      st += x.truth, sm += x.measured, stt += x.truth * x.truth, stm += x.truth * x.measured;
     const auto n = static_cast<double>(samples.size());
     const double gain = (n * stm - st * sm) / (n * stt - st * st);
     REQUIRE(gain > 0.2);
@@ -66,15 +67,16 @@ TEST_CASE("randomised sessions: the beam is never on while the true signal is ou
       if (true_relative < lower || true_relative > upper) ++bad;
     }
     INFO("session " << s << ": rate " << pc.rate_bpm << "/min, abdomen " << pc.abdomen_amplitude_mm << " mm, cough at "
-                    << pc.cough_at_s << " s, switch at " << pc.switch_breathing_after_s << " s: gain " << gain << ", " << on
-                    << " frames beam on, " << bad << " outside the window");
+                    << pc.cough_at_s << " s, switch at " << pc.switch_breathing_after_s << " s: gain " << gain << ", "
+                    << on << " frames beam on, " << bad << " outside the window");
     CHECK(bad == 0);
     CHECK(on > 200);
     beam_on_frames += on;
     violations += bad;
     ++sessions;
   }
-  std::printf("randomised gating: %d sessions of %.0f s, %ld beam-on frames, %ld with the true signal outside the window "
-              "(tolerance %.1f mm)\n",
-              sessions, kSessionS, beam_on_frames, violations, kToleranceMm);
+  std::printf(
+      "randomised gating: %d sessions of %.0f s, %ld beam-on frames, %ld with the true signal outside the window "
+      "(tolerance %.1f mm)\n",
+      sessions, kSessionS, beam_on_frames, violations, kToleranceMm);
 }

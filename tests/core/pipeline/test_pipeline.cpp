@@ -8,9 +8,9 @@
 
 #include "core/pipeline/pipeline.hpp"
 #include "drivers/sim/sim_phantom.hpp"
-#include "tests/support/synthetic_scene.hpp"
 #include "tests/support/allocation_counter.hpp"
 #include "tests/support/statistics.hpp"
+#include "tests/support/synthetic_scene.hpp"
 
 using namespace respgate;
 
@@ -35,7 +35,6 @@ struct Session {
     pipeline->process(frame, armed, 0, result);
   }
 };
-
 
 }  // namespace
 
@@ -76,8 +75,8 @@ TEST_CASE("pipeline: the displacement signals follow the phantom's truth") {
   }
   const double r_thorax = test::pearson(truth[0], measured[0]), r_abdomen = test::pearson(truth[1], measured[1]);
   INFO("correlation thorax " << r_thorax << ", abdomen " << r_abdomen);
-  CHECK(r_thorax > 0.99);   // 4 mm breath in 6 mm per-pixel noise
-  CHECK(r_abdomen > 0.995); // 8 mm breath
+  CHECK(r_thorax > 0.99);    // 4 mm breath in 6 mm per-pixel noise
+  CHECK(r_abdomen > 0.995);  // 8 mm breath
 }
 
 TEST_CASE("pipeline: garbage frames, lost frames and wrong sizes hold") {

@@ -66,7 +66,7 @@ TEST_CASE("the couch is found when the floor beside it is the largest plane in v
   scene.camera_height_mm = 2200.0;
   scene.noise_mm = 5.0;
   scene.tilt_deg = 3.0;
-  scene.extra_boxes = {{{-2000, -265, 0}, {2000, 265, 900}},  // couch
+  scene.extra_boxes = {{{-2000, -265, 0}, {2000, 265, 900}},    // couch
                        {{-250, -170, 900}, {300, 170, 1110}}};  // patient
   CouchDetector detector;
   const auto found = detect_in(scene, detector);

@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "core/scene/couch_monitor.hpp"
 #include "core/pipeline/pipeline.hpp"
+#include "core/scene/couch_monitor.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "tests/support/synthetic_scene.hpp"
 

@@ -30,9 +30,9 @@ TEST_CASE("pixel model: the first sample fixes the ray and the reference at the 
   CHECK(m.count == 1);
   CHECK(m.region == 3);
   CHECK(m.in_estimate == 0);
-  CHECK(m.ref_mm == 1004.0f);  // 2 mm along the normal: 4 mm along a ray at up share 0.5
-  CHECK(weight_of(m) == 0.0f);                                   // noise unknown
-  CHECK(outlier_limit2(m, learning_at(1)) == 900.0f);           // an edge step
+  CHECK(m.ref_mm == 1004.0f);                          // 2 mm along the normal: 4 mm along a ray at up share 0.5
+  CHECK(weight_of(m) == 0.0f);                         // noise unknown
+  CHECK(outlier_limit2(m, learning_at(1)) == 900.0f);  // an edge step
 }
 
 TEST_CASE("pixel model: reference, noise variance and weight learn from inlier samples") {

@@ -44,9 +44,9 @@ TEST_CASE("a box of known size gives its volume within 1%") {
     double tilt;
   };
   const Case cases[] = {
-      {{-150, -100, 0}, {150, 100, 100}, 0.0},   // 6 l, centred
-      {{-120, -60, 0}, {180, 140, 150}, 5.0},    // off-centre, taller, tilted camera
-      {{-200, -150, 0}, {200, 150, 220}, 2.0},   // torso-sized
+      {{-150, -100, 0}, {150, 100, 100}, 0.0},  // 6 l, centred
+      {{-120, -60, 0}, {180, 140, 150}, 5.0},   // off-centre, taller, tilted camera
+      {{-200, -150, 0}, {200, 150, 220}, 2.0},  // torso-sized
   };
   for (const Case& c : cases) {
     test::SyntheticScene scene;
@@ -190,7 +190,8 @@ TEST_CASE("distance signal: far below the per-pixel noise on a rigid object, and
   CHECK(box.out[0].valid_points > 2000);
 }
 
-TEST_CASE("distance signal: a slow motion keeps its amplitude and level (the per-pixel learning does not high-pass it)") {
+TEST_CASE(
+    "distance signal: a slow motion keeps its amplitude and level (the per-pixel learning does not high-pass it)") {
   NoisyBox box(3.0);
   std::vector<double> truth, measured;
   const double period_frames = 200.0;  // 10 s at 20 Hz
@@ -238,8 +239,10 @@ TEST_CASE("region signals: dropouts and flying pixels take neither volume nor di
     for (std::size_t i = 0; i < f.depth.size(); ++i) {
       if (f.depth[i] == 0) continue;
       const double x = u01(rng);
-      if (x < 0.01) f.depth[i] = 0;                                                     // dropout
-      else if (x < 0.015) f.depth[i] = static_cast<std::uint16_t>(f.depth[i] + 1200);  // 300 mm too far
+      if (x < 0.01)
+        f.depth[i] = 0;  // dropout
+      else if (x < 0.015)
+        f.depth[i] = static_cast<std::uint16_t>(f.depth[i] + 1200);  // 300 mm too far
     }
   };
   for (int k = 0; k < 70; ++k) {

@@ -29,10 +29,17 @@ struct Grid {
   std::vector<std::uint8_t> status, measured;
   std::vector<PixelModel> models;
   Grid(int w_, int h_, float x0, float y0, float pitch, float height_mm)
-      : w(w_), h(h_), couch(w_ * h_), camera(w_ * h_), vertex_mm(w_ * h_), status(w_ * h_, kMeasured),
-        measured(w_ * h_, 1), models(w_ * h_) {
+      : w(w_),
+        h(h_),
+        couch(w_ * h_),
+        camera(w_ * h_),
+        vertex_mm(w_ * h_),
+        status(w_ * h_, kMeasured),
+        measured(w_ * h_, 1),
+        models(w_ * h_) {
     for (int v = 0; v < h; ++v)
-      for (int u = 0; u < w; ++u) set_height(u, v, x0 + pitch * static_cast<float>(u), y0 + pitch * static_cast<float>(v), height_mm);
+      for (int u = 0; u < w; ++u)
+        set_height(u, v, x0 + pitch * static_cast<float>(u), y0 + pitch * static_cast<float>(v), height_mm);
   }
   void set_height(int u, int v, float x, float y, float height_mm) {
     const auto i = static_cast<std::size_t>(v * w + u);
@@ -57,7 +64,8 @@ struct Grid {
     VolumeSums s;
     const MeshView m = view();
     for (int v = 0; v + 1 < h; ++v)
-      for (int u = 0; u + 1 < w; ++u) add_quad(m, layout, static_cast<std::size_t>(v * w + u), static_cast<std::size_t>(w), s);
+      for (int u = 0; u + 1 < w; ++u)
+        add_quad(m, layout, static_cast<std::size_t>(v * w + u), static_cast<std::size_t>(w), s);
     return s;
   }
 };

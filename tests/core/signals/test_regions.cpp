@@ -8,13 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "core/signals/breathing_analysis.hpp"
 #include "core/pipeline/pipeline.hpp"
+#include "core/signals/breathing_analysis.hpp"
 #include "core/signals/region_signals.hpp"
 #include "daemon/respgated/config.hpp"
 #include "drivers/sim/sim_phantom.hpp"
-#include "tests/support/synthetic_scene.hpp"
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/synthetic_scene.hpp"
 
 using namespace respgate;
 
@@ -38,8 +38,10 @@ SessionGeometry grid_geometry(const test::SyntheticScene& scene, int rows, int c
   g.frame = scene.couch_frame();
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) {
-      const double a0 = r0_min + (r0_max - r0_min) * r / rows, a1 = r + 1 == rows ? r0_max : r0_min + (r0_max - r0_min) * (r + 1) / rows;
-      const double b0 = r1_min + (r1_max - r1_min) * c / cols, b1 = c + 1 == cols ? r1_max : r1_min + (r1_max - r1_min) * (c + 1) / cols;
+      const double a0 = r0_min + (r0_max - r0_min) * r / rows,
+                   a1 = r + 1 == rows ? r0_max : r0_min + (r0_max - r0_min) * (r + 1) / rows;
+      const double b0 = r1_min + (r1_max - r1_min) * c / cols,
+                   b1 = c + 1 == cols ? r1_max : r1_min + (r1_max - r1_min) * (c + 1) / cols;
       g.regions[static_cast<std::size_t>(g.region_count++)] = box_of("cell", a0, a1, b0, b1);
     }
   return g;
@@ -215,7 +217,8 @@ TEST_CASE("regions: a grid layout on the phantom gives rows x cols regions in bo
       const RegionBox& b = g->regions[static_cast<std::size_t>(4 * r + c)];
       CHECK(b.name_str() == "r" + std::to_string(r) + "c" + std::to_string(c));
       if (c > 0) CHECK(b.rho1_min_mm == g->regions[static_cast<std::size_t>(4 * r + c - 1)].rho1_max_mm);  // across
-      if (r > 0) CHECK(b.rho0_max_mm == g->regions[static_cast<std::size_t>(4 * (r - 1) + c)].rho0_min_mm);  // towards the feet
+      if (r > 0)
+        CHECK(b.rho0_max_mm == g->regions[static_cast<std::size_t>(4 * (r - 1) + c)].rho0_min_mm);  // towards the feet
     }
   CHECK(g->regions[0].abdominal_share == 0.0);
   CHECK(g->regions[4].abdominal_share == Approx(0.5));  // the middle row straddles the midline
@@ -295,23 +298,41 @@ region = "belly"
 
 TEST_CASE("regions: configuration errors in region definitions name the key") {
   const std::string custom = "[regions]\nlayout = \"custom\"\n[gate]\nregion = \"a\"\n";
-  const std::string a = "[[regions.custom]]\nname = \"a\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.0\n";
-  CHECK(starts_with(first_error(custom + "[[regions.custom]]\nname = \"a\"\nalong_min = 0.5\nalong_max = 0.2\nacross_min = 0\nacross_max = 1\n"),
-                    "regions.custom[0].along_max: must be greater than along_min (0.5), got 0.2"));
+  const std::string a =
+      "[[regions.custom]]\nname = \"a\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.0\n";
+  CHECK(starts_with(
+      first_error(
+          custom +
+          "[[regions.custom]]\nname = \"a\"\nalong_min = 0.5\nalong_max = 0.2\nacross_min = 0\nacross_max = 1\n"),
+      "regions.custom[0].along_max: must be greater than along_min (0.5), got 0.2"));
   CHECK(starts_with(first_error(custom + a + "widht = 3\n"), "regions.custom[0].widht: unknown key"));
-  CHECK(starts_with(first_error(custom + a + "[[regions.custom]]\nname = \"a\"\nalong_min = 0.5\nalong_max = 1.0\nacross_min = 0\nacross_max = 1\n"),
-                    "regions.custom[1].name: \"a\" is already the name of another region"));
-  CHECK(first_error(custom + "[[regions.custom]]\nname = \"a\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.5\n") ==
-        "regions.custom[0].across_max: value 1.5 is outside [0, 1] (unit = \"fraction\")");
-  CHECK(starts_with(first_error(custom + "[[regions.custom]]\nname = \"a\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\n"),
-                    "regions.custom[0].across_max: missing"));
-  CHECK(starts_with(first_error(custom + "[[regions.custom]]\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.0\n"),
-                    "regions.custom[0].name: missing"));
-  CHECK(starts_with(first_error(custom + "[[regions.custom]]\nname = \"a b\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.0\n"),
-                    "regions.custom[0].name: \"a b\" may contain only"));
-  CHECK(starts_with(first_error(custom + "[[regions.custom]]\nname = \"a\"\nunit = \"inch\"\nalong_min = 0\nalong_max = 0.5\nacross_min = 0\nacross_max = 1\n"),
+  CHECK(starts_with(
+      first_error(
+          custom + a +
+          "[[regions.custom]]\nname = \"a\"\nalong_min = 0.5\nalong_max = 1.0\nacross_min = 0\nacross_max = 1\n"),
+      "regions.custom[1].name: \"a\" is already the name of another region"));
+  CHECK(
+      first_error(
+          custom +
+          "[[regions.custom]]\nname = \"a\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.5\n") ==
+      "regions.custom[0].across_max: value 1.5 is outside [0, 1] (unit = \"fraction\")");
+  CHECK(starts_with(
+      first_error(custom + "[[regions.custom]]\nname = \"a\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\n"),
+      "regions.custom[0].across_max: missing"));
+  CHECK(starts_with(
+      first_error(custom +
+                  "[[regions.custom]]\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.0\n"),
+      "regions.custom[0].name: missing"));
+  CHECK(starts_with(
+      first_error(
+          custom +
+          "[[regions.custom]]\nname = \"a b\"\nalong_min = 0.0\nalong_max = 0.5\nacross_min = 0.0\nacross_max = 1.0\n"),
+      "regions.custom[0].name: \"a b\" may contain only"));
+  CHECK(starts_with(first_error(custom + "[[regions.custom]]\nname = \"a\"\nunit = \"inch\"\nalong_min = 0\nalong_max "
+                                         "= 0.5\nacross_min = 0\nacross_max = 1\n"),
                     "regions.custom[0].unit: expected \"fraction\" or \"mm\""));
-  CHECK(starts_with(first_error(custom + "[regions.custom]\nname = \"a\"\n"), "regions.custom: expected an array of tables"));
+  CHECK(starts_with(first_error(custom + "[regions.custom]\nname = \"a\"\n"),
+                    "regions.custom: expected an array of tables"));
   CHECK(starts_with(first_error(custom), "regions.custom: regions.layout = \"custom\" needs at least one"));
   CHECK(starts_with(first_error(a), "regions.custom: custom regions are given, but regions.layout is not \"custom\""));
   CHECK(first_error("[regions]\nlayout = \"grid\"\ngrid_rows = 5\ngrid_cols = 4\n[gate]\nregion = \"r0c0\"\n") ==
@@ -322,7 +343,8 @@ TEST_CASE("regions: configuration errors in region definitions name the key") {
   CHECK(starts_with(first_error("[analysis]\nlambda = 1.5\n"), "analysis.lambda: value 1.5 is outside [0, 1]"));
   CHECK(starts_with(first_error("[analysis]\nenergy_window_s = 1\n"), "analysis.energy_window_s: value 1 is outside"));
   // And the good ones.
-  CHECK(first_error("[regions]\nlayout = \"grid\"\ngrid_rows = 4\ngrid_cols = 4\n[gate]\nregion = \"r3c1\"\n") == "accepted");
+  CHECK(first_error("[regions]\nlayout = \"grid\"\ngrid_rows = 4\ngrid_cols = 4\n[gate]\nregion = \"r3c1\"\n") ==
+        "accepted");
   CHECK(first_error(custom + a) == "accepted");
   CHECK(first_error("[analysis]\nenergy_window_s = 30\nlambda = 0.6\n") == "accepted");
   const ConfigResult d = parse_config("", "empty");

@@ -9,10 +9,10 @@
 #include <numbers>
 #include <random>
 
-#include "drivers/calibration/calibration_file.hpp"
-#include "core/tof/distance_calibration.hpp"
 #include "core/pipeline/pipeline.hpp"
+#include "core/tof/distance_calibration.hpp"
 #include "core/tof/tof_decode.hpp"
+#include "drivers/calibration/calibration_file.hpp"
 #include "drivers/sim/sim_calibration.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "tests/support/allocation_counter.hpp"
@@ -25,7 +25,8 @@ RawPhaseFrame one_pixel(const TofSamples& s, double f_hz = 20e6) {
   RawPhaseFrame raw;
   raw.resize(1, 1);
   raw.modulation_hz = f_hz;
-  for (int k = 0; k < 4; ++k) raw.samples[static_cast<std::size_t>(k)][0] = static_cast<std::uint16_t>(std::lround(s.c[k]));
+  for (int k = 0; k < 4; ++k)
+    raw.samples[static_cast<std::size_t>(k)][0] = static_cast<std::uint16_t>(std::lround(s.c[k]));
   return raw;
 }
 
@@ -115,14 +116,14 @@ TEST_CASE("tof: saturated and dark pixels are invalid") {
   REQUIRE(decode(raw, params, f));
   CHECK(f.depth[0] == 0);
   CHECK(f.amplitude[0] == 0);
-  params.saturation_level = 20000;  // a sensor that clips earlier
+  params.saturation_level = 20000;                               // a sensor that clips earlier
   raw = one_pixel(encode_pixel(1000.0, 9000.0, 14000.0, 20e6));  // c3 = 20690
   REQUIRE(decode(raw, params, f));
   CHECK(f.depth[0] == 0);
   raw = one_pixel(encode_pixel(1000.0, 60.0, 400.0, 20e6));  // too dark
   REQUIRE(decode(raw, params, f));
   CHECK(f.depth[0] == 0);
-  CHECK(f.amplitude[0] == Approx(60).margin(1));  // the amplitude is still reported
+  CHECK(f.amplitude[0] == Approx(60).margin(1));      // the amplitude is still reported
   raw = one_pixel(TofSamples{{500, 500, 500, 500}});  // no modulation at all
   params.min_amplitude = 0.0;
   REQUIRE(decode(raw, params, f));
@@ -222,7 +223,8 @@ TEST_CASE("tof: the pipeline runs on the raw-sample phantom (patient scene)") {
   ms /= static_cast<double>(sig.size()), mt /= static_cast<double>(sig.size());
   double sst = 0, ss = 0, tt = 0;
   for (std::size_t i = 0; i < sig.size(); ++i)
-    sst += (sig[i] - ms) * (truth[i] - mt), ss += (sig[i] - ms) * (sig[i] - ms), tt += (truth[i] - mt) * (truth[i] - mt);
+    sst += (sig[i] - ms) * (truth[i] - mt), ss += (sig[i] - ms) * (sig[i] - ms),
+        tt += (truth[i] - mt) * (truth[i] - mt);
   CHECK(sst / std::sqrt(ss * tt) > 0.9);
 }
 
@@ -269,7 +271,7 @@ TEST_CASE("calibration: apply subtracts kappa, interpolating in distance; alloca
   REQUIRE(cal.check().empty());
   // Two knots: the spline is linear. Amplitude 600, distance 1500: (15 + 30) / 2 = 22.5.
   CHECK(cal.kappa_mm(3, 3, 600.0, 1500.0) == Approx(22.5));
-  CHECK(cal.kappa_mm(3, 3, 5000.0, 500.0) == Approx(10.0));   // clamped both ways
+  CHECK(cal.kappa_mm(3, 3, 5000.0, 500.0) == Approx(10.0));    // clamped both ways
   CHECK(cal.kappa_mm(19, 9, 5000.0, 9000.0) == Approx(21.0));  // + the pixel offset
   cal.prepare();  // as load() and the builder leave it: apply() uses the precomputed segments
   CHECK(cal.prepared_kappa_mm(3, 3, 600.0, 1500.0) == Approx(22.5));
@@ -351,8 +353,10 @@ TEST_CASE("calibration: the precomputed segments give the direct evaluation's ka
       within_one += std::abs(static_cast<int>(f.depth[i]) - static_cast<int>(g.depth[i])) <= 1;
     }
   }
-  std::printf("test_tof: prepared calibration: largest kappa difference %.3g mm over %ld points; apply(): %ld of %ld pixels identical\n",
-              worst, compared, same, pixels);
+  std::printf(
+      "test_tof: prepared calibration: largest kappa difference %.3g mm over %ld points; apply(): %ld of %ld pixels "
+      "identical\n",
+      worst, compared, same, pixels);
   CHECK(worst <= 1e-3);
   CHECK(within_one == pixels);
   CHECK(static_cast<double>(same) >= 0.999 * static_cast<double>(pixels));
@@ -453,9 +457,11 @@ TEST_CASE("calibration: on the phantom it removes most of the intensity-related 
   for (const double d : {1100.0, 1300.0}) {
     const BoardErrorStats a = measure_board(p.camera, d, 0.5, 60, nullptr);
     const BoardErrorStats b = measure_board(p.camera, d, 0.5, 60, &*cal);
-    std::printf("test_tof: board %.0f mm: mean signed error %.2f -> %.2f mm, mean |bias| %.2f -> %.2f mm, plane RMS %.2f -> %.2f mm\n",
-                d, a.mean_signed_error_mm, b.mean_signed_error_mm, a.mean_abs_bias_mm, b.mean_abs_bias_mm, a.plane_rms_mm,
-                b.plane_rms_mm);
+    std::printf(
+        "test_tof: board %.0f mm: mean signed error %.2f -> %.2f mm, mean |bias| %.2f -> %.2f mm, plane RMS %.2f -> "
+        "%.2f mm\n",
+        d, a.mean_signed_error_mm, b.mean_signed_error_mm, a.mean_abs_bias_mm, b.mean_abs_bias_mm, a.plane_rms_mm,
+        b.plane_rms_mm);
     CHECK(a.mean_abs_bias_mm > 5.0);  // the bias is there
     CHECK(b.mean_abs_bias_mm * 2.0 < a.mean_abs_bias_mm);
     CHECK(std::abs(b.mean_signed_error_mm) < 0.5);
