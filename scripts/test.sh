@@ -12,7 +12,7 @@ ctest --preset default -j "$jobs"
 
 echo "== ThreadSanitizer: the SPSC ring and the frame pool"
 build_preset tsan test_spsc_ring
-RESPGATE_RING_ITEMS=1000000 TSAN_OPTIONS="halt_on_error=1" "$repo_root/build/tsan/tests/core/test_spsc_ring"
+RESPGATE_RING_ITEMS=1000000 TSAN_OPTIONS="halt_on_error=1" "$repo_root/build/tsan/tests/core/rt/test_spsc_ring"
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (core) and the phantom"
 asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_region_signal_parts test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit)
