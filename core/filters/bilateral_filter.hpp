@@ -23,6 +23,8 @@ struct BilateralParams {
   double sigma_spatial_px = 1.5;  // spatial Gaussian, pixels
   double sigma_range_mm = 12.0;   // range Gaussian, mm: about twice the surface noise sigma
   static constexpr int kMaxRadius = 7;
+
+  bool operator==(const BilateralParams&) const = default;
 };
 
 class BilateralFilter {

@@ -61,6 +61,8 @@ struct FilterConfig {
   [[nodiscard]] std::string check() const;
   // Everything off (for comparisons).
   [[nodiscard]] static FilterConfig none();
+
+  bool operator==(const FilterConfig&) const = default;
 };
 
 // Optional per-step timing of apply() (benchmarks): nanoseconds of each step of the last

@@ -18,6 +18,8 @@ struct InvalidMaskParams {
   std::uint16_t saturation_amplitude = 65535;  // at or above: saturated (65535 = only full scale)
   double min_depth_mm = 100.0;                 // closer than any couch set-up
   double max_depth_mm = 7500.0;                // the unambiguous range at 20 MHz
+
+  bool operator==(const InvalidMaskParams&) const = default;
 };
 
 class InvalidMaskFilter {

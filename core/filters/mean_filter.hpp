@@ -38,6 +38,8 @@ struct MeanFilterParams {
   int radius = 2;                       // window (2 radius + 1)^2: 2 = 5x5
   double edge_mm = 30.0;                // neighbours differing by more are on the other side of an edge
   static constexpr int kMaxRadius = 7;  // MeanFilter clamps radius to [0, kMaxRadius]
+
+  bool operator==(const MeanFilterParams&) const = default;
 };
 
 class MeanFilter {

@@ -15,6 +15,8 @@ struct DepthNoiseModel {
   [[nodiscard]] double sigma_mm(double amplitude) const {
     return sigma_mm_at_ref * ref_amplitude / std::max(amplitude, 1.0);
   }
+
+  bool operator==(const DepthNoiseModel&) const = default;
 };
 
 }  // namespace respgate

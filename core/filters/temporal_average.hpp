@@ -29,6 +29,8 @@ struct TemporalAverageParams {
   int frames = 4;
   double reset_mm = 50.0;  // per-pixel scene change; 0 = never (choose ~5x the noise sigma or more)
   static constexpr int kMaxFrames = 64;
+
+  bool operator==(const TemporalAverageParams&) const = default;
 };
 
 class TemporalAverageFilter {

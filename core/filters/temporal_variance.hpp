@@ -46,6 +46,8 @@ struct TemporalVarianceParams {
   double absolute_threshold_mm2 = 400.0;  // kAbsolute: variance in mm^2
   DepthNoiseModel noise;
   static constexpr int kMaxFrames = 64;
+
+  bool operator==(const TemporalVarianceParams&) const = default;
 };
 
 class TemporalVarianceFilter {

@@ -19,6 +19,8 @@ struct CycleDetectorParams {
   double min_amplitude = 1.0;      // smaller swings are not breaths (signal units)
   double hysteresis_share = 0.25;  // of the recent amplitude
   double min_period_s = 1.5;       // faster than 40/min is not breathing
+
+  bool operator==(const CycleDetectorParams&) const = default;
 };
 
 struct BreathingCycle {

@@ -60,6 +60,8 @@ struct GateConfig {
   std::uint32_t min_region_points = 200;
   CycleDetectorParams cycles;
   PeriodicityParams periodicity;
+
+  bool operator==(const GateConfig&) const = default;
 };
 
 struct GateInput {

@@ -28,6 +28,8 @@ struct PeriodicityParams {
   double outlier_share = 0.5;            // of the median amplitude, beyond the cycle's extremes
   double max_period_factor = 2.0;        // an end of inhale overdue by this many periods
   int required_regular_cycles = 3;
+
+  bool operator==(const PeriodicityParams&) const = default;
 };
 
 enum class Regularity { kLearning, kRegular, kIrregular };

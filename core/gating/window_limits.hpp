@@ -26,6 +26,8 @@ struct WindowLimits {
   double min_ml = -300.0, max_ml = 600.0, max_width_ml = 400.0;
   double min_percent = -20.0, max_percent = 100.0, max_width_percent = 50.0;
   double phase_max_width = 0.5;
+
+  bool operator==(const WindowLimits&) const = default;
 };
 
 // Which limit a window breaks (kNone: within every limit).

@@ -49,6 +49,8 @@ struct PipelineConfig {
   // core/filters/filter_chain.hpp. The constructor throws std::invalid_argument when
   // filters.check() is not empty.
   FilterConfig filters;
+
+  bool operator==(const PipelineConfig&) const = default;
 };
 
 // Everything the daemon publishes and records about one frame. Plain data, fixed size.

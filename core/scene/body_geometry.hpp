@@ -85,12 +85,16 @@ struct CustomRegion {
   std::string name;
   RegionUnit unit = RegionUnit::kFraction;
   double along_min = 0, along_max = 1, across_min = 0, across_max = 1;
+
+  bool operator==(const CustomRegion&) const = default;
 };
 
 struct RegionLayout {
   RegionLayoutKind kind = RegionLayoutKind::kHalves;
   int grid_rows = 2, grid_cols = 1;
   std::vector<CustomRegion> custom;
+
+  bool operator==(const RegionLayout&) const = default;
 };
 
 // The region names a layout gives, in session order (known before any frame).
@@ -109,6 +113,8 @@ struct SegmentationParams {
   double head_probe_mm = 150.0;                            // kAuto: how far beyond each torso end to look
   double narrow_share = 0.5;  // kAuto: a continuation narrower than this share of the torso is the neck
   RegionLayout layout;
+
+  bool operator==(const SegmentationParams&) const = default;
 };
 
 enum class SegmentationResult { kOk, kNoPatient };

@@ -46,6 +46,8 @@ struct CouchDetectionParams {
   double far_above_mm = 500.0;        // "far above" a candidate plane starts here ...
   double max_far_above_share = 0.03;  // ... and a plane with more valid points there is not the couch
   double max_rms_mm = 20.0;           // a couch candidate must be this flat (RMS of its inliers)
+
+  bool operator==(const CouchDetectionParams&) const = default;
 };
 
 struct CouchDetection {

@@ -46,6 +46,8 @@ struct BreathingAnalysisParams {
   // noise alone gives 1, noise through the signals' smoothing at its strongest about 2.4).
   double min_signal_to_noise = 10.0;
   double max_frame_rate_hz = 100.0;  // sizes the rings
+
+  bool operator==(const BreathingAnalysisParams&) const = default;
 };
 
 struct BreathingAnalysisResult {

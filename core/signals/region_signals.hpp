@@ -127,6 +127,8 @@ struct SignalParams {
   // this many frames (a ramp's lag; 1 frame = 50 ms at 20 Hz); 0: none. See "Smoothing".
   // 1.5 frames: the rigid object's 0.09 mm RMS falls to 0.045 mm (1 frame: 0.053 mm).
   double smoothing_max_lag_frames = 1.5;
+
+  bool operator==(const SignalParams&) const = default;
 };
 
 // Pixel indices of one frame, sized once per camera size: each pixel at most once, so a push

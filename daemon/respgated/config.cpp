@@ -786,6 +786,20 @@ ConfigResult load_config_file(const std::string& path) {
   return parse_config(text.str(), path);
 }
 
+std::vector<std::string> keys_whose_default_differs() {
+  std::vector<std::string> differ;
+  const ConfigResult defaults = parse_config("", "<defaults>");
+  for (const auto& s : key_specs()) {
+    const auto dot = s.key.find('.');
+    const std::string text = "[" + s.key.substr(0, dot) + "]\n" + s.key.substr(dot + 1) + " = " + s.default_toml + "\n";
+    const ConfigResult one = parse_config(text, "<" + s.key + ">");
+    if (!one.ok() || !(one.config == defaults.config)) differ.push_back(s.key);
+  }
+  return differ;
+}
+
+std::size_t config_key_count() { return key_specs().size(); }
+
 std::string default_config_toml() {
   std::string out = "# respgated configuration: every key with its default. Remove what you do not change.\n";
   std::string section;

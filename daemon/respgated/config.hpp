@@ -25,6 +25,8 @@ struct RecordingConfig {
   bool frames = false;          // also the depth frames (about 160 kB each at 200x200), not only signals
   bool audit_required = false;  // hold the beam (recording_failed) when decisions cannot be recorded
   int audit_max_lag_ms = 1000;  // a decision not written within this long counts as not recorded
+
+  bool operator==(const RecordingConfig&) const = default;
 };
 
 struct DaemonConfig {
@@ -59,6 +61,8 @@ struct DaemonConfig {
   // security.development_setup: --require-security lets an unsecured participant run (with a
   // warning). For development benches only.
   bool security_development_setup = false;
+
+  bool operator==(const DaemonConfig&) const = default;
 };
 
 struct ConfigError {
@@ -76,6 +80,12 @@ struct ConfigResult {
 // From TOML text; origin names the source in messages (a path, or "<built-in>").
 ConfigResult parse_config(const std::string& toml_text, const std::string& origin);
 ConfigResult load_config_file(const std::string& path);
+
+// The defaults live in two places, the struct initialisers (what an empty file gives) and the
+// key table (what --print-config documents): the keys where setting the table's default
+// changes the configuration, i.e. where the two disagree. Empty when they agree (a test).
+std::vector<std::string> keys_whose_default_differs();
+std::size_t config_key_count();
 
 // Every key with its default and documentation, as a TOML file (respgated --print-config).
 std::string default_config_toml();

@@ -123,6 +123,8 @@ struct PhantomConfig {
   double board_distance_mm = 1200.0;     // board plane, perpendicular to the optical axis, at z = this
   double board_stripe_width_mm = 100.0;  // width of one grey-level stripe (camera x)
   double board_shift_stripes = 0.0;      // the stripe pattern moved by this many stripe widths along +x
+
+  bool operator==(const PhantomConfig&) const = default;
 };
 
 // Fixed scene dimensions (mm, couch coordinates), for tests and demos.

@@ -26,6 +26,15 @@ TEST_CASE("config: the empty file gives the documented defaults") {
   CHECK(r.config.pipeline.gate.region_index == 1);  // abdomen
 }
 
+TEST_CASE("config: every key's documented default is the struct's default") {
+  const std::vector<std::string> differ = keys_whose_default_differs();
+  std::string list;
+  for (const auto& k : differ) list += k + " ";
+  INFO("keys whose table default differs from the struct initialiser: " << list);
+  CHECK(differ.empty());
+  CHECK(config_key_count() > 100);  // every key of the table was compared
+}
+
 TEST_CASE("config: the printed defaults parse back, and every key is documented") {
   const std::string text = default_config_toml();
   const ConfigResult r = parse_config(text, "defaults");
