@@ -14,9 +14,9 @@
 // The permit is on only while all of these hold:
 //   - no decision of another writer of the room was refused in the last
 //     kConflictQuietDeadlines deadlines (no conflict);
-//   - the adopted writer is alive and its newest accepted decision was made less than
-//     deadline_ns ago: its age when it arrived (this host's wall clock minus the decision's
-//     decision_utc_ns) plus the time since. A constant network delay therefore counts: a
+//   - the adopted writer is alive and the picture of the patient its newest accepted
+//     decision rests on is younger than deadline_ns: its age when it arrived
+//     (age_at_receipt_ns, below) plus the time since. A constant network delay therefore counts: a
 //     decision that arrives already as old as the deadline is refused (delayed), and one that
 //     arrives from more than clock_tolerance_ns in this host's future is refused too (the
 //     daemon's clock runs ahead, and its ages cannot be trusted). Both clocks must be
@@ -56,8 +56,9 @@ struct DecisionEvent {
   bool beam_enable = false;
   HoldMask hold_reasons = 0;
   std::int64_t received_ns = 0;  // local monotonic receive time
-  // This host's wall clock at receipt minus the decision's decision_utc_ns (negative: the
-  // daemon's clock runs ahead of this host's).
+  // How old the decision's picture of the patient was at receipt: this host's wall clock
+  // minus the decision's decision_utc_ns, plus its frame's age when it was made (negative:
+  // the daemon's clock runs ahead of this host's).
   std::int64_t age_at_receipt_ns = 0;
 };
 

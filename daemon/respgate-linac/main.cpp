@@ -162,15 +162,19 @@ int main(int argc, char** argv) {
     output.set(false, start, "reason=\"start\"");
     bool last_permit = false;
     while (!g_stop && (duration_s <= 0 || static_cast<double>(monotonic_ns() - start) * 1e-9 < duration_s)) {
-      decisions.take_each(
-          std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
-            if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
-            const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
-            const std::int64_t age_at_receipt_ns = clock_ns(CLOCK_REALTIME) - d.decision_utc_ns;
-            permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable,
-                                d.hold_reasons, monotonic_ns(), age_at_receipt_ns});
-            say_why_waiting(permit, writer_before, barrier_before);
-          });
+      decisions.take_each(std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d,
+                                                            const dds_sample_info_t& info) {
+        if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
+        const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
+        // The age of the picture of the patient it rests on: the wall-clock time since the
+        // decision was made, plus how old its frame was then (both on the daemon's clock).
+        const std::int64_t frame_age_at_decision_ns =
+            d.capture_ns > 0 && d.decision_ns >= d.capture_ns ? d.decision_ns - d.capture_ns : 0;
+        const std::int64_t age_at_receipt_ns = clock_ns(CLOCK_REALTIME) - d.decision_utc_ns + frame_age_at_decision_ns;
+        permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable,
+                            d.hold_reasons, monotonic_ns(), age_at_receipt_ns});
+        say_why_waiting(permit, writer_before, barrier_before);
+      });
       if (liveliness.drain([&](const LivelinessEvent& e) { permit.on_writer_alive(e.writer, e.alive); }))
         permit.on_liveliness_unknown();
       const std::int64_t now = monotonic_ns();
