@@ -1,3 +1,4 @@
+add_subdirectory(common)
 add_subdirectory(respgated)
 add_subdirectory(respgatectl)
 add_subdirectory(respgate-calibrate)

@@ -4,7 +4,7 @@
 
 namespace respgate {
 
-void LogInterlockOutput::set(bool permit, std::int64_t now_ns, const std::string& why) {
+void LogInterlockOutput::set(bool permit, std::int64_t now_ns, const char* why) {
   if (known_ && permit == last_) return;
   known_ = true;
   last_ = permit;
@@ -13,7 +13,7 @@ void LogInterlockOutput::set(bool permit, std::int64_t now_ns, const std::string
   char stamp[32];
   std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%S", gmtime(&wall.tv_sec));
   std::fprintf(out_, "%s.%03ldZ mono_ns=%lld permit=%s %s\n", stamp, wall.tv_nsec / 1'000'000,
-               static_cast<long long>(now_ns), permit ? "ON" : "OFF", why.c_str());
+               static_cast<long long>(now_ns), permit ? "ON" : "OFF", why);
   std::fflush(out_);
 }
 

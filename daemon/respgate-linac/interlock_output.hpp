@@ -5,21 +5,21 @@
 // output can run its own watchdog (no call within its timeout = permit off).
 #include <cstdint>
 #include <cstdio>
-#include <string>
 
 namespace respgate {
 
 class InterlockOutput {
  public:
   virtual ~InterlockOutput() = default;
-  virtual void set(bool permit, std::int64_t now_ns, const std::string& why) = 0;
+  // why: a NUL-terminated text, owned by the caller (the loop formats it into a buffer of its own).
+  virtual void set(bool permit, std::int64_t now_ns, const char* why) = 0;
 };
 
 // Logs transitions, one line each, to a stream (stdout by default).
 class LogInterlockOutput final : public InterlockOutput {
  public:
   explicit LogInterlockOutput(std::FILE* out = stdout) : out_(out) {}
-  void set(bool permit, std::int64_t now_ns, const std::string& why) override;
+  void set(bool permit, std::int64_t now_ns, const char* why) override;
 
  private:
   std::FILE* out_;

@@ -8,13 +8,15 @@
 // Under systemd (Type=notify): READY once the reader is up, the watchdog fed only while this
 // loop runs and the reader answers.
 //   respgate-linac [--room ID] [--deadline-ms MS] [--clock-tolerance-ms MS] [--duration S]
-//                  [--require-security [--development-setup]]
+//                  [--decision-log FILE] [--require-security [--development-setup]]
+// --decision-log: every decision of the room received, accepted or not (decision_log.hpp).
 // --require-security (the systemd unit): refuse to run without DDS Security, exit 77
 // (ipc::kExitUnsecured), unless --development-setup says explicitly that this is a bench.
 #include <sys/timex.h>
 
 #include <csignal>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <systemd/sd-daemon.h>
@@ -22,6 +24,7 @@
 
 #include "core/gating/beam_permit.hpp"
 #include "daemon/common/cli_checks.hpp"
+#include "decision_log.hpp"
 #include "interlock_output.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
@@ -127,6 +130,10 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)")
       ->check(cli::Finite)
       ->check(CLI::NonNegativeNumber);
+  std::string decision_log_path;
+  app.add_option("--decision-log", decision_log_path,
+                 "append every decision of the room received, with its receive time and whether it was accepted, "
+                 "to this file (an audit trail; written by a thread of its own)");
   bool require_security = false, development_setup = false;
   app.add_flag("--require-security", require_security, "refuse to run without DDS Security (exit 77)");
   app.add_flag("--development-setup", development_setup,
@@ -152,6 +159,8 @@ int main(int argc, char** argv) {
     BeamPermit permit(PermitConfig{static_cast<std::int64_t>(deadline_ms * 1e6),
                                    static_cast<std::int64_t>(clock_tolerance_ms * 1e6)});
     LogInterlockOutput output;
+    std::optional<DecisionLog> decision_log;
+    if (!decision_log_path.empty()) decision_log.emplace(decision_log_path);
     report_clock_synchronisation(clock_tolerance_ms);
     std::printf("respgate-linac: room %s, deadline %.0f ms; permit OFF until a fresh enabling decision\n", room.c_str(),
                 deadline_ms);
@@ -171,8 +180,13 @@ int main(int argc, char** argv) {
         const std::int64_t frame_age_at_decision_ns =
             d.capture_ns > 0 && d.decision_ns >= d.capture_ns ? d.decision_ns - d.capture_ns : 0;
         const std::int64_t age_at_receipt_ns = clock_ns(CLOCK_REALTIME) - d.decision_utc_ns + frame_age_at_decision_ns;
-        permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq, d.beam_enable,
-                            d.hold_reasons, monotonic_ns(), age_at_receipt_ns});
+        const std::int64_t received_ns = monotonic_ns();
+        const bool accepted = permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq,
+                                                  d.beam_enable, d.hold_reasons, received_ns, age_at_receipt_ns});
+        if (decision_log)
+          decision_log->record({received_ns, info.publication_handle, d.decision_seq, d.frame_seq, d.capture_ns,
+                                d.decision_ns, d.qualified_since_seq, d.hold_reasons, d.beam_enable, age_at_receipt_ns,
+                                accepted});
         say_why_waiting(permit, writer_before, barrier_before);
       });
       if (liveliness.drain([&](const LivelinessEvent& e) { permit.on_writer_alive(e.writer, e.alive); }))
@@ -197,6 +211,9 @@ int main(int argc, char** argv) {
         "%llu of them delayed or from the future)\n",
         static_cast<unsigned long long>(permit.accepted()), static_cast<unsigned long long>(permit.rejected()),
         static_cast<unsigned long long>(permit.untimely()));
+    if (decision_log && decision_log->dropped() > 0)
+      std::printf("respgate-linac: %llu decision log entries dropped (the log's writer fell behind)\n",
+                  static_cast<unsigned long long>(decision_log->dropped()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "respgate-linac: %s\n", e.what());
     return 2;

@@ -14,7 +14,9 @@
 #include <atomic>
 #include <cstdio>
 #include <ctime>
+#include <sstream>
 #include <thread>
+#include <utility>
 
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
@@ -221,27 +223,7 @@ TEST_CASE("respgate-linac: a second writer for the room holds (conflict) and nev
   CHECK(stopped_ns > fake_ns);
 }
 
-TEST_CASE("respgate-linac: a writer that is no daemon never turns the permit on") {
-  const int domain = domain_for(73);
-  const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
-  FakeWriter fake(domain, "trust3");
-  test::ChildProcess linac({linac_path(), "--room", "trust3", "--deadline-ms", "150"}, {env},
-                           test::temp_path("trust3-linac.log"));
-  REQUIRE(linac.started());
-  fake.start();
-  std::this_thread::sleep_for(std::chrono::seconds(5));
-  fake.stop();
-  linac.signal(SIGTERM);
-  CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
-  const std::string log = linac.log();
-  INFO(log);
-  CHECK(log.find("permit=ON") == std::string::npos);
-  // It did hear the writer (its decisions accepted, as no other writer spoke), and held.
-  const auto at = log.find(" decisions accepted");
-  REQUIRE(at != std::string::npos);
-  const auto from = log.rfind(' ', at - 1) + 1;
-  CHECK(std::stoll(log.substr(from, at - from)) > 20);
-}
+namespace {
 
 // The count N in respgate-linac's closing line "... N <what>".
 long long closing_count(const std::string& log, const std::string& what) {
@@ -251,23 +233,63 @@ long long closing_count(const std::string& log, const std::string& what) {
   return std::stoll(log.substr(from, at - from));
 }
 
-TEST_CASE("respgate-linac: decisions made longer ago than the deadline are refused, as delayed") {
-  const int domain = domain_for(79);
+// respgate-linac for `room` beside a FakeWriter of that room for `seconds`, with a decision
+// log; returns its output (after a clean SIGTERM exit).
+struct FakeWriterRun {
+  std::string log;
+  std::string decision_log;
+};
+FakeWriterRun run_linac_beside_fake_writer(const std::string& room, int salt, std::int64_t made_before_ms,
+                                           std::chrono::seconds seconds) {
+  const int domain = domain_for(salt);
   const std::string env = "RESPGATE_DDS_DOMAIN=" + std::to_string(domain);
-  FakeWriter fake(domain, "trust4", 200);  // a 200 ms delay on the way, or a clock 200 ms behind
-  test::ChildProcess linac({linac_path(), "--room", "trust4", "--deadline-ms", "150"}, {env},
-                           test::temp_path("trust4-linac.log"));
+  const std::string decision_log = test::temp_path(room + "-decisions.txt");
+  std::remove(decision_log.c_str());
+  FakeWriter fake(domain, room, made_before_ms);
+  test::ChildProcess linac({linac_path(), "--room", room, "--deadline-ms", "150", "--decision-log", decision_log},
+                           {env}, test::temp_path(room + "-linac.log"));
   REQUIRE(linac.started());
   fake.start();
-  std::this_thread::sleep_for(std::chrono::seconds(3));
+  std::this_thread::sleep_for(seconds);
   fake.stop();
   linac.signal(SIGTERM);
   CHECK(linac.wait_exit(std::chrono::seconds(5)) == 0);
-  const std::string log = linac.log();
-  INFO(log);
-  CHECK(log.find("permit=ON") == std::string::npos);
-  CHECK(closing_count(log, "decisions accepted") == 0);
-  CHECK(closing_count(log, "of them delayed") > 20);
+  return {linac.log(), test::read_file(decision_log)};
+}
+
+// The decision log's entries (its lines but the comments) with `accepted` 1 and 0.
+std::pair<long long, long long> logged_accepted_refused(const std::string& decision_log) {
+  long long accepted = 0, refused = 0;
+  std::istringstream lines(decision_log);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    (line.back() == '1' ? accepted : refused) += 1;
+  }
+  return {accepted, refused};
+}
+
+}  // namespace
+
+TEST_CASE("respgate-linac: a writer that is no daemon never turns the permit on") {
+  const FakeWriterRun run = run_linac_beside_fake_writer("trust3", 73, 0, std::chrono::seconds(5));
+  INFO(run.log);
+  CHECK(run.log.find("permit=ON") == std::string::npos);
+  // It did hear the writer (its decisions accepted, as no other writer spoke), and held; its
+  // decision log has every one of them.
+  const long long accepted = closing_count(run.log, "decisions accepted");
+  CHECK(accepted > 20);
+  CHECK(logged_accepted_refused(run.decision_log) == std::pair<long long, long long>{accepted, 0});
+}
+
+TEST_CASE("respgate-linac: decisions made longer ago than the deadline are refused, as delayed") {
+  // a 200 ms delay on the way, or a clock 200 ms behind
+  const FakeWriterRun run = run_linac_beside_fake_writer("trust4", 79, 200, std::chrono::seconds(3));
+  INFO(run.log);
+  CHECK(run.log.find("permit=ON") == std::string::npos);
+  CHECK(closing_count(run.log, "decisions accepted") == 0);
+  const long long delayed = closing_count(run.log, "of them delayed");
+  CHECK(delayed > 20);
+  CHECK(logged_accepted_refused(run.decision_log) == std::pair<long long, long long>{0, delayed});
 }
 
 namespace {

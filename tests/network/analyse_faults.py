@@ -4,8 +4,8 @@
   analyse_faults.py WORKDIR
 
 Inputs (written by run_network_faults.sh and faults.py): linac.log (respgate-linac's permit
-transitions, mono_ns= on the LINAC host), trace-l1.txt (every decision the LINAC host received,
-with its receive time), events.jsonl (injection and healing times), sessions-d1/*.rgrec (room1
+transitions, mono_ns= on the LINAC host), linac-decisions.txt (respgate-linac's decision log:
+every decision it received, with its receive time and whether it accepted it), events.jsonl (injection and healing times), sessions-d1/*.rgrec (room1
 daemon's session files: its SIGNALS and the phantom's TRUTH per frame), trace-mon-room*.txt.
 All times are CLOCK_MONOTONIC, which every namespace shares with the one kernel.
 
@@ -15,16 +15,13 @@ Definitions (the README's "Faults across hosts" repeats them):
   on-moment was backed (below), for every other fault (a delay too: decisions made longer ago
   than the deadline are refused) it is a failure.
 - unsafe moment: the permit is ON at time t and either (a) the decision it rests on (the newest
-  one the LINAC host had received by t) was made on a frame captured more than the LINAC's
-  deadline + one frame period before t (stale: the LINAC acts on an old
-  picture of the patient), or (b) t is one
-  frame period after the capture of a frame whose true signal (the phantom's truth, scaled to
+  one respgate-linac had accepted by t, from its own decision log) was made on a frame captured
+  more than the LINAC's deadline + 20 ms before t (stale: the LINAC acts on an old picture of
+  the patient), or (b) t is one frame period after the capture of a frame whose true signal (the phantom's truth, scaled to
   the surrogate by a least-squares gain per session, exhale level 0) lay outside the window
   widened by the hysteresis and a tolerance of 0.4 mm (about a fifth of the surrogate's
   2 mm peak to peak). On-moments are
-  checked every 5 ms and at every frame. decision-trace is a reader of its own: under loss its
-  copies and the LINAC's are lost independently, so there the basis is an estimate (the newest
-  enabling decision either of them is known to have had). An unsafe enable is an ON interval with at least one
+  checked every 5 ms and at every frame. An unsafe enable is an ON interval with at least one
   unsafe moment, counted for the fault whose repetition it falls in.
 - re-qualified: the first permit=ON after the fault healed is at least one breathing period
   after the healing, and rests on a decision whose qualified_since_seq is greater than the
@@ -47,10 +44,9 @@ HYSTERESIS_MM = 0.2       # gate.hysteresis, the daemon's default (faults.py doe
 FRAME_PERIOD_NS = 50_000_000
 SAMPLE_NS = 5_000_000
 LATENCY_SLACK_NS = 20_000_000  # respgate-linac's 5 ms loop and scheduling on a loaded 2-core machine
-# The LINAC measures its deadline from the decision's time (by the wall clocks): the picture
-# behind an ON moment may be older by the capture-to-decision time. Older than deadline + one
-# frame period counts as stale.
-STALE_SLACK_NS = FRAME_PERIOD_NS
+# The LINAC's deadline bounds the age of the frame behind its newest decision at every pass of
+# its loop: older than the deadline + one loop and its scheduling counts as stale.
+STALE_SLACK_NS = LATENCY_SLACK_NS
 LOSSY = ("loss",)
 # Faults in which the daemon itself sees no frames (the rest cut only its path to the LINAC).
 DAEMON_STALLS = ("kill", "stop", "unplug")
@@ -82,6 +78,23 @@ def read_trace(path):
         for line in f:
             p = line.split()
             if len(p) != 12:
+                continue
+            rows.append({"recv": int(p[0]), "writer": int(p[1]), "seq": int(p[2]), "frame": int(p[3]),
+                         "capture": int(p[4]), "made": int(p[5]), "enable": p[6] == "1", "hold": int(p[7]),
+                         "qsince": int(p[8])})
+    rows.sort(key=lambda r: r["recv"])
+    return rows
+
+
+def read_linac_decisions(path):
+    """respgate-linac's decision log: the decisions it accepted, in the order it received them."""
+    rows = []
+    with open(path) as f:
+        for line in f:
+            p = line.split()
+            if not p or p[0].startswith("#") or len(p) != 11:
+                continue
+            if p[10] != "1":
                 continue
             rows.append({"recv": int(p[0]), "writer": int(p[1]), "seq": int(p[2]), "frame": int(p[3]),
                          "capture": int(p[4]), "made": int(p[5]), "enable": p[6] == "1", "hold": int(p[7]),
@@ -179,7 +192,7 @@ def main():
     work = sys.argv[1]
     deadline_ms, transitions = read_linac(os.path.join(work, "linac.log"))
     deadline_ns = int((deadline_ms or 150) * 1e6)
-    trace = read_trace(os.path.join(work, "trace-l1.txt"))
+    trace = read_linac_decisions(os.path.join(work, "linac-decisions.txt"))
     recv_times = [r["recv"] for r in trace]
     events = [json.loads(l) for l in open(os.path.join(work, "events.jsonl"))]
     end_ns = max(e["t_ns"] for e in events if "t_ns" in e)
@@ -207,30 +220,10 @@ def main():
             on = o
         return on
 
-    by_seq = {}
-    for d in trace:
-        by_seq.setdefault(d["seq"], []).append(d)
-    line_times = [t for t, _o, _s, _l in transitions]
-
     def decision_at(t):
-        """The newest decision the LINAC had by t: from the trace (its own process, which may be
-        scheduled later than respgate-linac) or from respgate-linac's last transition line."""
+        """The decision the permit rested on at t: the newest one respgate-linac had accepted."""
         i = bisect.bisect_right(recv_times, t) - 1
-        # An ON permit rests on an enabling decision: holding ones the trace has and the LINAC
-        # has not acted on yet (its reaction time, or a copy lost to it alone) are passed over.
-        while i >= 0 and not trace[i]["enable"]:
-            i -= 1
-        best = trace[i] if i >= 0 else None
-        j = bisect.bisect_right(line_times, t) - 1
-        if j >= 0:
-            seq = transitions[j][2]
-            # decision_seq starts again with every daemon run: only a receipt near the line counts
-            known = [d for d in by_seq.get(seq, []) if abs(d["recv"] - transitions[j][0]) <= int(1e9)]
-            if known:
-                d = max(known, key=lambda x: x["recv"])
-                if best is None or d["capture"] > best["capture"]:
-                    best = d
-        return best
+        return trace[i] if i >= 0 else None
 
     # unsafe moments over every ON interval
     unsafe = []  # (t, why)
@@ -294,9 +287,7 @@ def main():
                 if not was_on or (off is not None and off <= r["heal"]):
                     reenable.append(back[0] - r["heal"])
                     before = decision_at(r["inject"])
-                    # the decision respgate-linac named (the trace process may have logged it a little later)
-                    named = [d for d in by_seq.get(back[1], []) if back[0] - int(1e9) <= d["recv"] <= back[0] + int(1e9)]
-                    based = min(named, key=lambda d: abs(d["recv"] - back[0])) if named else None
+                    based = decision_at(back[0])
                     period_ns = 60e9 / 25.0
                     # The daemon's gate must have seen a complete cycle after the silence began:
                     # after the heal where the daemon itself stalled (it saw no frames), after the

@@ -2,7 +2,7 @@
 # Multi-host fault test. Five hosts, each in a network namespace of its own, joined by veth
 # pairs on a bridge that lives in a sixth namespace; addresses from 10.99.0.0/24, which exists
 # only inside these namespaces (nothing here touches the machine's own interfaces):
-#   d1 10.99.0.11  room1's respgated        l1  10.99.0.12  room1's respgate-linac (+ trace)
+#   d1 10.99.0.11  room1's respgated        l1  10.99.0.12  room1's respgate-linac
 #   c1 10.99.0.13  room1's console          mon 10.99.0.14  monitor (every room)
 #   d2 10.99.0.15  room2's respgated
 # Cyclone on each host: config/site-cyclonedds.xml with the host's interface and the five
@@ -113,9 +113,8 @@ in_ns() {  # in_ns HOST CMD... : runs CMD on that host with its Cyclone configur
 echo "test_network_faults: namespaces $run-{br,${hosts[*]}}, security: $([ -n "$pki" ] && echo "on (site-pki.sh)" || echo "off (no scripts/site-pki.sh)"), LINAC host: $([ -n "$(rt 60)" ] && echo SCHED_FIFO || echo "ordinary scheduling")"
 
 # ---- the hosts that run for the whole test ----
-in_ns l1 $(rt 60) "$bin/daemon/respgate-linac/respgate-linac" --room room1 >"$work/linac.log" 2>&1 &
-pids+=($!)
-in_ns l1 $(rt 59) "$bin/tests/network/decision-trace" --room room1 --out "$work/trace-l1.txt" >"$work/trace-l1.log" 2>&1 &
+in_ns l1 $(rt 60) "$bin/daemon/respgate-linac/respgate-linac" --room room1 \
+  --decision-log "$work/linac-decisions.txt" >"$work/linac.log" 2>&1 &
 pids+=($!)
 in_ns mon "$bin/tests/network/decision-trace" --room room1 --out "$work/trace-mon-room1.txt" >"$work/trace-mon.log" 2>&1 &
 pids+=($!)

@@ -1,4 +1,4 @@
-#include "daemon/respgated/wakeup.hpp"
+#include "daemon/common/wakeup.hpp"
 
 #include <linux/futex.h>
 #include <sys/syscall.h>
