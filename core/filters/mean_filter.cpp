@@ -7,20 +7,29 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace respgate {
 
-MeanFilter::MeanFilter(const MeanFilterParams& params, int width, int height)
+MeanFilter::MeanFilter(const MeanFilterParams& params, int width, int height, MeanFilterVectors vectors)
     : p_(params), width_(std::max(width, 0)), height_(std::max(height, 0)) {
   p_.radius = std::clamp(p_.radius, 0, MeanFilterParams::kMaxRadius);
   const int r = p_.radius, side = 2 * r + 1;
-  const int row = (width_ + 7) / 8 * 8;
+  const int row = (width_ + kLanes - 1) / kLanes * kLanes;
   stride_ = row + 2 * r;
   scratch_.assign(static_cast<std::size_t>(stride_) * static_cast<std::size_t>(height_ + 2 * r), std::uint16_t{0});
   row_sum_.assign(static_cast<std::size_t>(row), std::int16_t{0});
   row_count_.assign(static_cast<std::size_t>(row), std::uint16_t{0});
   reciprocal_.assign(static_cast<std::size_t>(side * side + 1), 0U);
   for (std::uint64_t n = 1; n < reciprocal_.size(); ++n) reciprocal_[n] = ((std::uint64_t{1} << 32) + n - 1) / n;
+#if defined(__x86_64__)
+  use_avx2_ = vectors == MeanFilterVectors::kWidest && __builtin_cpu_supports("avx2");
+#endif
+#if defined(__SSE2__)
+  use_sse2_ = vectors != MeanFilterVectors::kNone;
+#endif
 }
 
 void MeanFilter::row_plain(int v, int edge, std::uint16_t* out) const {
@@ -79,6 +88,43 @@ void MeanFilter::row_sse2(int v, int edge, std::uint16_t* out) {
     _mm_storeu_si128(reinterpret_cast<__m128i*>(row_sum_.data() + u), sum);
     _mm_storeu_si128(reinterpret_cast<__m128i*>(row_count_.data() + u), count);
   }
+  divide_row(centre, out);
+}
+#endif
+
+#if defined(__x86_64__)
+// The same taps as row_sse2, 16 pixels at a time; compiled for AVX2 alone and called only
+// where the CPU has it (the integer lanes give the same output bit for bit).
+template <bool kCheckZero, int kRadius>
+__attribute__((target("avx2"))) void MeanFilter::row_avx2(int v, int edge, std::uint16_t* out) {
+  const int r = kRadius >= 0 ? kRadius : p_.radius, side = 2 * r + 1;
+  const auto stride = static_cast<std::size_t>(stride_);
+  const std::uint16_t* top = scratch_.data() + static_cast<std::size_t>(v) * stride;
+  const std::uint16_t* centre = top + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(r);
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256i edge_v = _mm256_set1_epi16(static_cast<short>(edge));
+  for (int u = 0; u < width_; u += 16) {
+    const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(centre + u));
+    __m256i sum = zero, count = zero;
+    for (int y = 0; y < side; ++y) {
+      const std::uint16_t* row = top + static_cast<std::size_t>(y) * stride + static_cast<std::size_t>(u);
+      for (int x = 0; x < side; ++x) {
+        const __m256i d = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + x));
+        const __m256i diff = _mm256_or_si256(_mm256_subs_epu16(d, c), _mm256_subs_epu16(c, d));
+        __m256i ok = _mm256_cmpeq_epi16(_mm256_subs_epu16(diff, edge_v), zero);
+        if constexpr (kCheckZero) ok = _mm256_andnot_si256(_mm256_cmpeq_epi16(d, zero), ok);
+        sum = _mm256_add_epi16(sum, _mm256_and_si256(ok, _mm256_sub_epi16(d, c)));
+        count = _mm256_sub_epi16(count, ok);
+      }
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(row_sum_.data() + u), sum);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(row_count_.data() + u), count);
+  }
+  divide_row(centre, out);
+}
+#endif
+
+void MeanFilter::divide_row(const std::uint16_t* centre, std::uint16_t* out) const {
   const std::uint64_t* recip = reciprocal_.data();
   for (int u = 0; u < width_; ++u) {
     const std::uint32_t c = centre[u];
@@ -90,7 +136,6 @@ void MeanFilter::row_sse2(int v, int edge, std::uint16_t* out) {
     out[u] = static_cast<std::uint16_t>((static_cast<std::uint64_t>(total + n / 2) * recip[n]) >> 32);
   }
 }
-#endif
 
 bool MeanFilter::apply(Frame& frame) {
   const auto n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
@@ -126,8 +171,17 @@ bool MeanFilter::apply(Frame& frame) {
   [[maybe_unused]] const bool fits_16_bits = side * side * edge <= 32767;
   for (int v = 0; v < height_; ++v) {
     std::uint16_t* out = frame.depth.data() + static_cast<std::size_t>(v) * w;
+#if defined(__x86_64__)
+    if (fits_16_bits && use_avx2_) {
+      if (r == 2)
+        zero_can_pass ? row_avx2<true, 2>(v, edge, out) : row_avx2<false, 2>(v, edge, out);
+      else
+        zero_can_pass ? row_avx2<true, -1>(v, edge, out) : row_avx2<false, -1>(v, edge, out);
+      continue;
+    }
+#endif
 #if defined(__SSE2__)
-    if (fits_16_bits) {
+    if (fits_16_bits && use_sse2_) {
       if (r == 2)  // the default 5x5, unrolled
         zero_can_pass ? row_sse2<true, 2>(v, edge, out) : row_sse2<false, 2>(v, edge, out);
       else

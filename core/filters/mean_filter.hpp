@@ -19,7 +19,8 @@
 // window sum is not separable (a box sum with a min/max pre-check would help only where the
 // whole window lies within edge_mm; on the phantom that is 42 % of the pixels, the floor's
 // and the couch's noise put the rest out of it). Instead every window tap is computed for 8
-// pixels at once (SSE2, part of every x86-64; a plain loop elsewhere), in 16-bit lanes: the
+// pixels at once (SSE2, part of every x86-64; 16 with AVX2 where the CPU has it; a plain loop
+// elsewhere), in 16-bit lanes: the
 // sum of (d - c) over the kept neighbours is at most (2 radius + 1)^2 edge in magnitude, so
 // it fits when that is below 2^15 (the default 25 * 120 LSB does; larger edges take the plain
 // per-pixel loop). Borders: the scratch copy has radius columns and rows of zeros (invalid)
@@ -42,9 +43,14 @@ struct MeanFilterParams {
   bool operator==(const MeanFilterParams&) const = default;
 };
 
+// The widest vector path the filter may take (the CPU's own limit applies too). All give the
+// same output; the narrower ones are for CPUs without AVX2 and for the tests that compare them.
+enum class MeanFilterVectors { kWidest, kSse2, kNone };
+
 class MeanFilter {
  public:
-  MeanFilter(const MeanFilterParams& params, int width, int height);
+  MeanFilter(const MeanFilterParams& params, int width, int height,
+             MeanFilterVectors vectors = MeanFilterVectors::kWidest);
   // The frame must have the size given at construction (otherwise nothing is done and
   // false is returned).
   bool apply(Frame& frame);
@@ -57,10 +63,19 @@ class MeanFilter {
   // the edge test (a valid centre within edge of 0) and has to be excluded explicitly.
   template <bool kCheckZero, int kRadius>
   void row_sse2(int v, int edge, std::uint16_t* out);
+  // The same, 16 pixels at a time, where the CPU has AVX2 (checked at construction).
+  template <bool kCheckZero, int kRadius>
+  void row_avx2(int v, int edge, std::uint16_t* out);
+  // The row's means from row_sum_ and row_count_ (centre: the row's first pixel in scratch_).
+  void divide_row(const std::uint16_t* centre, std::uint16_t* out) const;
+
+  static constexpr int kLanes = 16;  // pixels per step of the widest path
 
   MeanFilterParams p_;
   int width_, height_;
-  int stride_;                            // of scratch_: the row length rounded up to 8, + 2 radius
+  int stride_;  // of scratch_: the row length rounded up to kLanes, + 2 radius
+  bool use_avx2_ = false;
+  bool use_sse2_ = false;
   std::vector<std::uint16_t> scratch_;    // (height + 2 radius) rows of stride_, zero around the image
   std::vector<std::int16_t> row_sum_;     // per pixel of a row: sum of (d - c) over the kept neighbours
   std::vector<std::uint16_t> row_count_;  // and their count

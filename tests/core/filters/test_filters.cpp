@@ -198,6 +198,8 @@ std::vector<std::uint16_t> reference_mean(const Frame& f, int r, int edge) {
 }  // namespace
 
 TEST_CASE("filters: the fast mean filter equals the plain definition on random frames with holes and edges") {
+  // Each vector path (AVX2 where this CPU has it, SSE2, none) on the same frames.
+  const auto vectors = GENERATE(MeanFilterVectors::kWidest, MeanFilterVectors::kSse2, MeanFilterVectors::kNone);
   std::mt19937 rng(7);
   std::uniform_int_distribution<int> size(1, 40), radius(0, MeanFilterParams::kMaxRadius), pct(0, 100);
   const double edges_mm[] = {0.0, 0.25, 5.0, 30.0, 200.0, 1e6};
@@ -226,9 +228,10 @@ TEST_CASE("filters: the fast mean filter equals the plain definition on random f
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u)
         if (f.depth[f.index(u, v)] != 0 && step > 4.0 * p.edge_mm) ++edge_pixels;
-    MeanFilter filter(p, w, h);
+    MeanFilter filter(p, w, h, vectors);
     REQUIRE(filter.apply(f));
-    INFO("trial " << trial << ": " << w << "x" << h << ", radius " << r << ", edge " << p.edge_mm << " mm");
+    INFO("vectors " << static_cast<int>(vectors) << ", trial " << trial << ": " << w << "x" << h << ", radius " << r
+                    << ", edge " << p.edge_mm << " mm");
     CHECK(f.depth == expected);
     ++frames;
   }
