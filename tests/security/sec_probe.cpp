@@ -1,7 +1,7 @@
 // respgate-sec-probe: one DDS action under the identity of CYCLONEDDS_URI, for the security
 // tests. It creates a writer or a reader of one respgate topic in a room's partition (or, for
 // a reader, all rooms) and reports what DDS let it do:
-//   respgate-sec-probe writer|reader command|decision|status (--room R | --all-rooms)
+//   respgate-sec-probe writer|reader command|disarm|decision|status (--room R | --all-rooms)
 //                      [--key-room K] [--wait-ms N]
 // A writer writes a sample (room_id K, default R) every 100 ms for --wait-ms; a reader takes.
 // Exit: 0 matched (writer) / received data (reader); 4 created but never matched / no data;
@@ -92,6 +92,14 @@ int run_reader(const ipc::Participant& p, const dds_qos_t* q, const Options& o) 
   return received > 0 ? kExitMatched : kExitUnmatched;
 }
 
+respgate_v1_Disarm disarm_sample(const std::string& key_room) {
+  respgate_v1_Disarm d{};
+  fill(d, key_room);
+  ipc::copy_bounded(d.issuer, "sec-probe");
+  d.command_id = static_cast<std::uint64_t>(Clock::now().time_since_epoch().count());
+  return d;
+}
+
 respgate_v1_GatingDecision decision_sample(const std::string& key_room) {
   respgate_v1_GatingDecision d{};
   fill(d, key_room);
@@ -112,6 +120,10 @@ int run(const Options& o, const ipc::Participant& p) {
     if (writer) return run_writer<respgate_v1_Command>(p, ipc::qos::command_writer().get(), o, command_sample);
     return run_reader<respgate_v1_Command>(p, ipc::qos::command_reader().get(), o);
   }
+  if (o.topic == "disarm") {
+    if (writer) return run_writer<respgate_v1_Disarm>(p, ipc::qos::disarm_writer().get(), o, disarm_sample);
+    return run_reader<respgate_v1_Disarm>(p, ipc::qos::disarm_reader().get(), o);
+  }
   if (o.topic == "decision") {
     if (writer)
       return run_writer<respgate_v1_GatingDecision>(p, ipc::qos::decision_writer(kFramePeriod).get(), o,
@@ -128,7 +140,7 @@ int main(int argc, char** argv) {
   CLI::App app{"respgate-sec-probe: one DDS action, for the security tests"};
   Options o;
   app.add_option("role", o.role)->required()->check(CLI::IsMember({"writer", "reader"}));
-  app.add_option("topic", o.topic)->required()->check(CLI::IsMember({"command", "decision", "status"}));
+  app.add_option("topic", o.topic)->required()->check(CLI::IsMember({"command", "disarm", "decision", "status"}));
   app.add_option("--room", o.room);
   app.add_flag("--all-rooms", o.all_rooms);
   app.add_option("--key-room", o.key_room);

@@ -133,27 +133,41 @@ TEST_CASE("an unauthenticated participant's command or decision is never matched
   CHECK(twin.finish().exit_code == kMatched);
 }
 
-TEST_CASE("the monitor cannot publish a command", "[security][dds]") {
+TEST_CASE("the monitor and the LINAC cannot publish a command or a disarm", "[security][dds]") {
   Run command = probe(site().security_xml("monitor"), "monitor-command",
                       {"writer", "command", "--room", "room1", "--wait-ms", "0"});
-  const Result r = command.finish();
-  CHECK(r.exit_code == kRefused);
-  CHECK(r.output.find("Not Allowed By Security") != std::string::npos);
+  Run disarm = probe(site().security_xml("monitor"), "monitor-disarm",
+                     {"writer", "disarm", "--room", "room1", "--wait-ms", "0"});
+  Run linac_disarm = probe(site().security_xml("linac-room1"), "linac-disarm",
+                           {"writer", "disarm", "--room", "room1", "--wait-ms", "0"});
+  for (Run* run : {&command, &disarm, &linac_disarm}) {
+    const Result r = run->finish();
+    INFO(r.output);
+    CHECK(r.exit_code == kRefused);
+    CHECK(r.output.find("Not Allowed By Security") != std::string::npos);
+  }
 }
 
-TEST_CASE("console-room2 cannot command room1", "[security][dds]") {
+TEST_CASE("console-room2 cannot command or disarm room1", "[security][dds]") {
   secured_daemon();
   // In room1's partition: refused by its grant.
   Run into_room1 = probe(site().security_xml("console-room2"), "console2-room1",
                          {"writer", "command", "--room", "room1", "--wait-ms", "0"});
+  Run disarm_room1 = probe(site().security_xml("console-room2"), "console2-disarm-room1",
+                           {"writer", "disarm", "--room", "room1", "--wait-ms", "0"});
+  // room1's own console disarms room1: its daemon's disarm reader matches.
+  Run disarm_twin = probe(site().security_xml("console-room1"), "console1-disarm-twin",
+                          {"writer", "disarm", "--room", "room1", "--wait-ms", "1500"});
   // In its own partition with room1's key: allowed there, but room1's daemon never sees it.
   Run keyed_room1 = probe(site().security_xml("console-room2"), "console2-key-room1",
                           {"writer", "command", "--room", "room2", "--key-room", "room1", "--wait-ms", kWaitMs});
   Run twin = probe(site().security_xml("console-room1"), "console1-twin",
                    {"writer", "command", "--room", "room1", "--wait-ms", "1500"});
   CHECK(into_room1.finish().exit_code == kRefused);
+  CHECK(disarm_room1.finish().exit_code == kRefused);
   CHECK(keyed_room1.finish().exit_code == kUnmatched);
   CHECK(twin.finish().exit_code == kMatched);
+  CHECK(disarm_twin.finish().exit_code == kMatched);
 }
 
 TEST_CASE("daemon-room2 cannot write room1's decisions", "[security][dds]") {
