@@ -50,9 +50,14 @@ struct TemporalVarianceParams {
   bool operator==(const TemporalVarianceParams&) const = default;
 };
 
+// Whether apply() may take 4 pixels at a time where the CPU has AVX2 (the same integer sums
+// and the same IEEE double operations: the same output bit for bit), or only the plain loop.
+enum class VarianceVectors { kWidest, kNone };
+
 class TemporalVarianceFilter {
  public:
-  TemporalVarianceFilter(const TemporalVarianceParams& params, int width, int height);
+  TemporalVarianceFilter(const TemporalVarianceParams& params, int width, int height,
+                         VarianceVectors vectors = VarianceVectors::kWidest);
   // Adds the frame's depth to the window and invalidates the pixels whose variance is too
   // high. The frame must have the size given at construction (otherwise nothing is done
   // and false is returned).
@@ -63,7 +68,22 @@ class TemporalVarianceFilter {
   [[nodiscard]] std::size_t last_removed() const { return last_removed_; }
 
  private:
+  // The thresholds of one apply(), in LSB^2 (see apply()).
+  struct Thresholds {
+    double rel_k = 0.0;
+    double abs_lsb2 = 0.0;
+    bool relative = true;
+    std::uint32_t min_samples = 2;
+  };
+  // Pixels [from, to) of the frame: the window moves on, too-variable ones are invalidated.
+  // Return how many were invalidated.
+  std::size_t update_plain(std::size_t from, std::size_t to, const Thresholds& t, std::uint16_t* plane,
+                           std::uint16_t* depth, const std::uint16_t* amp);
+  std::size_t update_avx2(std::size_t to, const Thresholds& t, std::uint16_t* plane, std::uint16_t* depth,
+                          const std::uint16_t* amp);
+
   TemporalVarianceParams p_;
+  bool use_avx2_ = false;
   int width_, height_;
   std::size_t n_;
   std::vector<std::uint16_t> ring_;  // frames planes of n_ pixels; plane head_ is the oldest

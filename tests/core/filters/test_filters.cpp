@@ -380,6 +380,46 @@ TEST_CASE("filters: temporal variance removes a pixel that jumps and keeps one t
   CHECK(removed > 35);
 }
 
+TEST_CASE("filters: the temporal variance's vector path equals its plain loop, frame after frame") {
+  // Random depths with holes, extreme values (1 and 65535 LSB, where the sums are largest),
+  // steady and jumping pixels, the longest window, both threshold modes; odd sizes leave a
+  // remainder for the plain loop.
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<int> pct(0, 99), depth(1, 65535), amp(0, 65535);
+  for (const auto mode : {VarianceThreshold::kRelative, VarianceThreshold::kAbsolute}) {
+    for (const int frames : {2, 8, TemporalVarianceParams::kMaxFrames}) {
+      TemporalVarianceParams p;
+      p.mode = mode;
+      p.frames = frames;
+      p.min_samples = std::min(3, frames);
+      const int w = 37, h = 5;
+      TemporalVarianceFilter widest(p, w, h, VarianceVectors::kWidest), plain(p, w, h, VarianceVectors::kNone);
+      std::size_t removed = 0;
+      for (int k = 0; k < 3 * frames + 10; ++k) {
+        Frame f = constant_frame(w, h, 1000.0, 3000);
+        for (std::size_t i = 0; i < f.depth.size(); ++i) {
+          const int roll = pct(rng);
+          const int value = roll < 10   ? 0
+                            : roll < 15 ? 65535
+                            : roll < 18 ? 1
+                            : roll < 60 ? lsb(1000.0 + static_cast<double>(i % 7))
+                                        : depth(rng);
+          f.depth[i] = static_cast<std::uint16_t>(value);
+          f.amplitude[i] = static_cast<std::uint16_t>(roll < 5 ? 0 : amp(rng));
+        }
+        Frame g = f;
+        REQUIRE(widest.apply(f));
+        REQUIRE(plain.apply(g));
+        INFO("mode " << static_cast<int>(mode) << ", frames " << frames << ", frame " << k);
+        REQUIRE(f.depth == g.depth);
+        REQUIRE(widest.last_removed() == plain.last_removed());
+        removed += plain.last_removed();
+      }
+      CHECK(removed > 0);  // the threshold was crossed: both paths decided something
+    }
+  }
+}
+
 // The phantom renders the same frame three ways with the same seed: with noise and flying
 // pixels (the input), and noise-free with and without flying pixels (which pixels fly in
 // this frame, and by how much). Every pixel draws the same random bits in all three.
