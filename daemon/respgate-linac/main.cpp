@@ -25,6 +25,7 @@
 #include "core/gating/beam_permit.hpp"
 #include "daemon/common/cli_checks.hpp"
 #include "decision_log.hpp"
+#include "drivers/clock.hpp"
 #include "interlock_output.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
@@ -37,13 +38,6 @@ namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
-
-std::int64_t clock_ns(clockid_t clock) {
-  timespec ts{};
-  clock_gettime(clock, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-std::int64_t monotonic_ns() { return clock_ns(CLOCK_MONOTONIC); }
 
 // Decision ages compare the daemon's wall clock with this host's: say whether the kernel
 // considers this host's clock synchronised (by an NTP or PTP daemon), and its error bound.
@@ -171,24 +165,24 @@ int main(int argc, char** argv) {
     output.set(false, start, "reason=\"start\"");
     bool last_permit = false;
     while (!g_stop && (duration_s <= 0 || static_cast<double>(monotonic_ns() - start) * 1e-9 < duration_s)) {
-      decisions.take_each(std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d,
-                                                            const dds_sample_info_t& info) {
-        if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
-        const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
-        // The age of the picture of the patient it rests on: the wall-clock time since the
-        // decision was made, plus how old its frame was then (both on the daemon's clock).
-        const std::int64_t frame_age_at_decision_ns =
-            d.capture_ns > 0 && d.decision_ns >= d.capture_ns ? d.decision_ns - d.capture_ns : 0;
-        const std::int64_t age_at_receipt_ns = clock_ns(CLOCK_REALTIME) - d.decision_utc_ns + frame_age_at_decision_ns;
-        const std::int64_t received_ns = monotonic_ns();
-        const bool accepted = permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq,
-                                                  d.beam_enable, d.hold_reasons, received_ns, age_at_receipt_ns});
-        if (decision_log)
-          decision_log->record({received_ns, info.publication_handle, d.decision_seq, d.frame_seq, d.capture_ns,
-                                d.decision_ns, d.qualified_since_seq, d.hold_reasons, d.beam_enable, age_at_receipt_ns,
-                                accepted});
-        say_why_waiting(permit, writer_before, barrier_before);
-      });
+      decisions.take_each(
+          std::chrono::milliseconds(5), [&](const respgate_v1_GatingDecision& d, const dds_sample_info_t& info) {
+            if (ipc::bounded_view(d.room_id) != room) return;  // another room's: neither trusted nor a conflict
+            const std::uint64_t writer_before = permit.adopted_writer(), barrier_before = permit.barrier_seq();
+            // The age of the picture of the patient it rests on: the wall-clock time since the
+            // decision was made, plus how old its frame was then (both on the daemon's clock).
+            const std::int64_t frame_age_at_decision_ns =
+                d.capture_ns > 0 && d.decision_ns >= d.capture_ns ? d.decision_ns - d.capture_ns : 0;
+            const std::int64_t age_at_receipt_ns = utc_ns() - d.decision_utc_ns + frame_age_at_decision_ns;
+            const std::int64_t received_ns = monotonic_ns();
+            const bool accepted = permit.on_decision({info.publication_handle, d.decision_seq, d.qualified_since_seq,
+                                                      d.beam_enable, d.hold_reasons, received_ns, age_at_receipt_ns});
+            if (decision_log)
+              decision_log->record({received_ns, info.publication_handle, d.decision_seq, d.frame_seq, d.capture_ns,
+                                    d.decision_ns, d.qualified_since_seq, d.hold_reasons, d.beam_enable,
+                                    age_at_receipt_ns, accepted});
+            say_why_waiting(permit, writer_before, barrier_before);
+          });
       if (liveliness.drain([&](const LivelinessEvent& e) { permit.on_writer_alive(e.writer, e.alive); }))
         permit.on_liveliness_unknown();
       const std::int64_t now = monotonic_ns();

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/realtime.hpp"
+#include "drivers/clock.hpp"
 
 namespace respgate {
 

@@ -12,9 +12,9 @@
 
 #include <spdlog/spdlog.h>
 
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/realtime.hpp"
+#include "drivers/clock.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"

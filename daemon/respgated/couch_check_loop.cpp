@@ -2,8 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/realtime.hpp"
+#include "drivers/clock.hpp"
 
 namespace respgate {
 

@@ -6,8 +6,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/couch_check_loop.hpp"
+#include "drivers/clock.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 namespace respgate {

@@ -9,7 +9,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
-#include "daemon/respgated/clock.hpp"
+#include "drivers/clock.hpp"
 #include "ipc/topics.hpp"
 
 namespace respgate {

@@ -4,8 +4,8 @@
 #include <array>
 
 #include "core/gating/stall_detector.hpp"
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/realtime.hpp"
+#include "drivers/clock.hpp"
 
 namespace respgate {
 

@@ -6,12 +6,12 @@
 #include <vector>
 
 #include "core/gating/qualification.hpp"
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/dds_messages.hpp"
 #include "daemon/respgated/duplicate_daemon.hpp"
 #include "daemon/respgated/health_report.hpp"
 #include "daemon/respgated/latency_window.hpp"
 #include "daemon/respgated/realtime.hpp"
+#include "drivers/clock.hpp"
 #include "ipc/dds_error.hpp"
 #include "ipc/qos.hpp"
 #include "ipc/topics.hpp"

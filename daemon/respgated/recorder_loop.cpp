@@ -13,10 +13,10 @@
 #include <nlohmann/json.hpp>
 
 #include "core/recording/recording_writer.hpp"
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "daemon/respgated/signals_record.hpp"
+#include "drivers/clock.hpp"
 
 namespace respgate {
 

@@ -3,7 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 
-#include "daemon/respgated/clock.hpp"
+#include "drivers/clock.hpp"
 
 namespace respgate {
 

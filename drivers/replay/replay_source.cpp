@@ -8,25 +8,12 @@
 #include <utility>
 
 #include "core/tof/tof_decode.hpp"
+#include "drivers/clock.hpp"
 #include "drivers/replay/file_byte_source.hpp"
 
 namespace respgate {
 
 namespace {
-
-std::int64_t monotonic_now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-void sleep_until_ns(std::int64_t deadline_ns) {
-  timespec ts{};
-  ts.tv_sec = deadline_ns / 1'000'000'000;
-  ts.tv_nsec = deadline_ns % 1'000'000'000;
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
 
 bool same_camera(const CameraIntrinsics& a, const CameraIntrinsics& b) {
   return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy &&
@@ -191,7 +178,7 @@ ReadStatus ReplaySource::read(Frame& out, std::chrono::nanoseconds timeout) {
     open_pass();
   }
   if (options_.realtime_pacing) {
-    const std::int64_t now = monotonic_now_ns();
+    const std::int64_t now = monotonic_ns();
     if (!delivered_any_) {
       wall_start_ns_ = now;
       first_t_ns_ = ready_.capture_ns;

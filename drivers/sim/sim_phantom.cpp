@@ -17,6 +17,7 @@
 
 #include "core/camera/ray_table.hpp"
 #include "core/tof/tof_decode.hpp"
+#include "drivers/clock.hpp"
 #include "drivers/sim/breathing_model.hpp"
 #include "drivers/sim/phantom_body.hpp"
 #include "drivers/sim/sim_random.hpp"
@@ -70,20 +71,6 @@ struct DynamicPixel {
   float dir_x, dir_y, dir_z;
   float t_lo_mm, t_hi_mm;
 };
-
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-void sleep_until_ns(std::int64_t deadline_ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
 
 std::int64_t clamp_timeout_ns(std::chrono::nanoseconds timeout) {
   // A day is "for ever" here and keeps the deadline arithmetic far from overflow.

@@ -9,9 +9,9 @@
 #include <thread>
 
 #include "daemon/common/wakeup.hpp"
-#include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/latency_window.hpp"
 #include "daemon/respgated/loop_thread.hpp"
+#include "drivers/clock.hpp"
 
 using namespace respgate;
 
