@@ -15,3 +15,10 @@ add_library(respgate_replay STATIC
   replay/replay_source.cpp
 )
 target_link_libraries(respgate_replay PUBLIC respgate_recording respgate_core PRIVATE respgate_warnings)
+
+# drivers/usb/: USB Video Class cameras, the layers that need no USB bus (payload headers,
+# frame assembly, device clock mapping); the libusb transport comes on top of them.
+add_library(respgate_usb STATIC
+  usb/uvc_payload.cpp
+)
+target_link_libraries(respgate_usb PRIVATE respgate_warnings)

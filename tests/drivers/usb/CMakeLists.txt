@@ -1,0 +1,2 @@
+# tests/drivers/usb: the UVC layers without hardware.
+respgate_add_test(test_uvc_payload SOURCES test_uvc_payload.cpp LIBS respgate_usb)
