@@ -20,5 +20,6 @@ target_link_libraries(respgate_replay PUBLIC respgate_recording respgate_core PR
 # frame assembly, device clock mapping); the libusb transport comes on top of them.
 add_library(respgate_usb STATIC
   usb/uvc_payload.cpp
+  usb/uvc_frame_assembler.cpp
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)
