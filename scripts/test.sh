@@ -18,8 +18,8 @@ echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (co
 asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_region_signal_parts test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit)
 build_preset asan "${asan_tests[@]}"
 (cd "$repo_root/build/asan" && ctest -R "^($(IFS='|'; echo "${asan_tests[*]}"))\$" -j "$jobs" --output-on-failure)
-echo "== libFuzzer: the recording reader (clang, ASan+UBSan), a bounded 30 s run"
+echo "== libFuzzer (clang, ASan+UBSan): the recording reader 30 s, the UVC payload parser and assembler 20 s"
 cmake -S "$repo_root/tests/fuzz" -B "$repo_root/build/fuzz" -DCMAKE_CXX_COMPILER=/usr/bin/clang++ >/dev/null
 cmake --build "$repo_root/build/fuzz" -j "$jobs"
-"$repo_root/tests/fuzz/run_fuzz.sh" "$repo_root/build/fuzz" 30
+"$repo_root/tests/fuzz/run_fuzz.sh" "$repo_root/build/fuzz" 30 20
 echo "respgate: all tests passed"

@@ -40,3 +40,18 @@ target_link_options(fuzz_recording_reader PRIVATE ${sanitizers} -fsanitize=fuzze
 add_executable(recording_seeds make_seeds.cpp)
 target_link_libraries(recording_seeds PRIVATE recording_fuzz_objects)
 target_link_options(recording_seeds PRIVATE ${sanitizers})
+
+# The UVC payload parser and frame assembler (drivers/usb/): needs nothing beyond the standard library.
+add_library(uvc_fuzz_objects OBJECT
+  ${RESPGATE_ROOT}/drivers/usb/uvc_payload.cpp
+  ${RESPGATE_ROOT}/drivers/usb/uvc_frame_assembler.cpp)
+target_include_directories(uvc_fuzz_objects PUBLIC ${RESPGATE_ROOT})
+target_compile_options(uvc_fuzz_objects PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link)
+
+add_executable(fuzz_uvc_payload fuzz_uvc_payload.cpp)
+target_link_libraries(fuzz_uvc_payload PRIVATE uvc_fuzz_objects)
+target_link_options(fuzz_uvc_payload PRIVATE ${sanitizers} -fsanitize=fuzzer)
+
+add_executable(uvc_seeds make_uvc_seeds.cpp)
+target_link_libraries(uvc_seeds PRIVATE uvc_fuzz_objects)
+target_link_options(uvc_seeds PRIVATE ${sanitizers})
