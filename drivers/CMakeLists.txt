@@ -21,5 +21,6 @@ target_link_libraries(respgate_replay PUBLIC respgate_recording respgate_core PR
 add_library(respgate_usb STATIC
   usb/uvc_payload.cpp
   usb/uvc_frame_assembler.cpp
+  usb/uvc_clock.cpp
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)

@@ -1,5 +1,5 @@
-# libFuzzer target of the recording reader: a project of its own, built with clang (the main
-# build uses GCC, which has no libFuzzer). It compiles only the recording format's sources.
+# libFuzzer targets of the recording reader and of the UVC payload parser and frame assembler: a
+# project of its own, built with clang (the main build uses GCC, which has no libFuzzer).
 #   cmake -S tests/fuzz -B build/fuzz -DCMAKE_CXX_COMPILER=/usr/bin/clang++
 #   cmake --build build/fuzz -j 2
 #   tests/fuzz/run_fuzz.sh build/fuzz 30      # seeds from the writer, then 30 s of fuzzing
