@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <stdexcept>
+#include <utility>
 
 namespace respgate::recording {
 
@@ -25,9 +25,27 @@ std::string number_text(double v) {
   return text;
 }
 
-double finite_or_throw(double v, const char* key) {
-  if (!std::isfinite(v)) throw std::invalid_argument(std::string("session header: ") + key + " is not finite");
-  return v;
+// The first number of the header that JSON cannot hold (NaN, an infinity), by its key; null
+// when every one is finite.
+const char* non_finite_key(const SessionHeader& header) {
+  const CameraIntrinsics& c = header.camera;
+  const std::pair<const char*, double> numbers[] = {
+      {"camera.fx", c.fx},
+      {"camera.fy", c.fy},
+      {"camera.cx", c.cx},
+      {"camera.cy", c.cy},
+      {"camera.k1", c.k1},
+      {"camera.k2", c.k2},
+      {"camera.k3", c.k3},
+      {"camera.p1", c.p1},
+      {"camera.p2", c.p2},
+      {"camera.depth_unit_mm", static_cast<double>(header.depth_unit_mm)},
+      {"camera.modulation_hz", header.modulation_hz.value_or(0.0)},
+      {"frame_rate_hz", header.frame_rate_hz},
+  };
+  for (const auto& [key, value] : numbers)
+    if (!std::isfinite(value)) return key;
+  return nullptr;
 }
 
 // A short rendering of a JSON value for error messages.
@@ -228,7 +246,11 @@ bool parse_header(const Json& root, const ReaderLimits& limits, SessionHeader& h
 
 }  // namespace
 
-std::string header_to_json(const SessionHeader& header) {
+std::optional<std::string> header_to_json(const SessionHeader& header, std::string& error) {
+  if (const char* key = non_finite_key(header)) {
+    error = std::string("session header: ") + key + " is not finite";
+    return std::nullopt;
+  }
   const CameraIntrinsics& c = header.camera;
   OrderedJson source = OrderedJson::object();
   source["kind"] = header.source.kind;
@@ -239,19 +261,19 @@ std::string header_to_json(const SessionHeader& header) {
   OrderedJson camera = OrderedJson::object();
   camera["width"] = c.width;
   camera["height"] = c.height;
-  camera["fx"] = finite_or_throw(c.fx, "camera.fx");
-  camera["fy"] = finite_or_throw(c.fy, "camera.fy");
-  camera["cx"] = finite_or_throw(c.cx, "camera.cx");
-  camera["cy"] = finite_or_throw(c.cy, "camera.cy");
-  camera["k1"] = finite_or_throw(c.k1, "camera.k1");
-  camera["k2"] = finite_or_throw(c.k2, "camera.k2");
-  camera["k3"] = finite_or_throw(c.k3, "camera.k3");
-  camera["p1"] = finite_or_throw(c.p1, "camera.p1");
-  camera["p2"] = finite_or_throw(c.p2, "camera.p2");
+  camera["fx"] = c.fx;
+  camera["fy"] = c.fy;
+  camera["cx"] = c.cx;
+  camera["cy"] = c.cy;
+  camera["k1"] = c.k1;
+  camera["k2"] = c.k2;
+  camera["k3"] = c.k3;
+  camera["p1"] = c.p1;
+  camera["p2"] = c.p2;
   // A float widened to double is exact, and so is the way back.
-  camera["depth_unit_mm"] = finite_or_throw(static_cast<double>(header.depth_unit_mm), "camera.depth_unit_mm");
+  camera["depth_unit_mm"] = static_cast<double>(header.depth_unit_mm);
   camera["depth_kind"] = header.depth_kind;
-  if (header.modulation_hz) camera["modulation_hz"] = finite_or_throw(*header.modulation_hz, "camera.modulation_hz");
+  if (header.modulation_hz) camera["modulation_hz"] = *header.modulation_hz;
 
   OrderedJson root = OrderedJson::object();
   root["format_version"] = header.format_version;
@@ -259,7 +281,7 @@ std::string header_to_json(const SessionHeader& header) {
   root["room_id"] = header.room_id;
   root["source"] = std::move(source);
   root["camera"] = std::move(camera);
-  root["frame_rate_hz"] = finite_or_throw(header.frame_rate_hz, "frame_rate_hz");
+  root["frame_rate_hz"] = header.frame_rate_hz;
   root["truth_channels"] = header.truth_channels;
   // nlohmann writes doubles in the shortest form that reads back to the same bits; invalid
   // UTF-8 in a string becomes U+FFFD rather than an exception.

@@ -65,8 +65,8 @@ struct SessionHeader {
 
 // The session header as the JSON object the spec lists (keys in a fixed order, so that equal
 // headers give equal bytes; doubles in the shortest form that reads back bit for bit). A
-// non-finite number throws std::invalid_argument (JSON cannot hold it).
-[[nodiscard]] std::string header_to_json(const SessionHeader& header);
+// non-finite number (JSON cannot hold it) gives nullopt, with error naming its key.
+[[nodiscard]] std::optional<std::string> header_to_json(const SessionHeader& header, std::string& error);
 // Parses and checks a session header (format_version 1, camera size within limits, positive
 // focal lengths, depth_unit_mm > 0, depth_kind known). Required: format_version, frame_rate_hz
 // and every camera key but modulation_hz (absent or null: nullopt); created_utc, room_id,

@@ -6,6 +6,7 @@
 #include <bit>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -53,63 +54,72 @@ void finish_record(Bytes& out, std::size_t start, std::uint32_t payload_len) {
   put_u32(p + kRecordHeaderBytes + payload_len, crc32(p + 4, covered));
 }
 
-// The payload length of an image record (16-byte head, then bytes_per_pixel per pixel), after
-// checking the size against the default reader limits (what a reader would refuse is not written).
-std::uint32_t image_payload_len(const char* what, int width, int height, std::size_t bytes_per_pixel) {
+// Checks an image record's size against the default reader limits (what a reader would refuse
+// is not written) and sets payload_len (16-byte head, then bytes_per_pixel per pixel).
+bool image_payload_len(const char* what, int width, int height, std::size_t bytes_per_pixel, std::uint32_t& payload_len,
+                       std::string& error) {
   const ReaderLimits limits;
   if (width < 1 || height < 1 || width > limits.max_width || height > limits.max_height) {
-    throw std::invalid_argument(std::string(what) + ": image size " + std::to_string(width) + "x" +
-                                std::to_string(height) + " is outside 1x1 .. " + std::to_string(limits.max_width) +
-                                "x" + std::to_string(limits.max_height));
+    error = std::string(what) + ": image size " + std::to_string(width) + "x" + std::to_string(height) +
+            " is outside 1x1 .. " + std::to_string(limits.max_width) + "x" + std::to_string(limits.max_height);
+    return false;
   }
   const std::uint64_t len =
       16 + static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) * bytes_per_pixel;
-  return static_cast<std::uint32_t>(len);  // <= 16 + 4096 * 4096 * 8 < 2^32
+  payload_len = static_cast<std::uint32_t>(len);  // <= 16 + 4096 * 4096 * 8 < 2^32
+  return true;
 }
 
-void check_plane(const char* what, const char* plane, std::size_t size, int width, int height) {
+bool plane_fits(const char* what, const char* plane, std::size_t size, int width, int height, std::string& error) {
   const std::size_t expected = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-  if (size != expected) {
-    throw std::invalid_argument(std::string(what) + ": " + plane + " has " + std::to_string(size) +
-                                " values, width*height is " + std::to_string(expected));
-  }
+  if (size == expected) return true;
+  error = std::string(what) + ": " + plane + " has " + std::to_string(size) + " values, width*height is " +
+          std::to_string(expected);
+  return false;
 }
 
-void append_json_record(Bytes& out, RecordType type, std::int64_t t_ns, std::string_view json) {
+bool append_json_record(Bytes& out, RecordType type, std::int64_t t_ns, std::string_view json, std::string& error) {
   const ReaderLimits limits;
   if (json.size() > limits.max_json_payload_bytes) {
-    throw std::invalid_argument(std::string(record_type_name(static_cast<std::uint16_t>(type))) + ": " +
-                                std::to_string(json.size()) + " bytes of JSON, over the reader limit of " +
-                                std::to_string(limits.max_json_payload_bytes));
+    error = std::string(record_type_name(static_cast<std::uint16_t>(type))) + ": " + std::to_string(json.size()) +
+            " bytes of JSON, over the reader limit of " + std::to_string(limits.max_json_payload_bytes);
+    return false;
   }
   const auto len = static_cast<std::uint32_t>(json.size());
   const std::size_t start = begin_record(out, static_cast<std::uint16_t>(type), 0, t_ns, len);
   if (len > 0) std::memcpy(out.data() + start + kRecordHeaderBytes, json.data(), len);
   finish_record(out, start, len);
+  return true;
 }
 
 }  // namespace
 
-void append_file_header(Bytes& out, const SessionHeader& header) {
-  const std::string json = header_to_json(header);
-  if (json.size() > ReaderLimits{}.max_header_bytes) {
-    throw std::invalid_argument("session header: " + std::to_string(json.size()) +
-                                " bytes of JSON, over the reader limit");
+bool append_file_header(Bytes& out, const SessionHeader& header, std::string& error) {
+  const std::optional<std::string> json = header_to_json(header, error);
+  if (!json) return false;
+  const ReaderLimits limits;
+  if (json->size() > limits.max_header_bytes) {
+    error = "session header: " + std::to_string(json->size()) + " bytes of JSON, over the reader limit of " +
+            std::to_string(limits.max_header_bytes);
+    return false;
   }
-  const auto len = static_cast<std::uint32_t>(json.size());
+  const auto len = static_cast<std::uint32_t>(json->size());
   const std::size_t start = out.size();
   out.resize(start + kMagic.size() + 4 + len + 4);
   std::uint8_t* p = out.data() + start;
   std::memcpy(p, kMagic.data(), kMagic.size());
   put_u32(p + 8, len);
-  std::memcpy(p + 12, json.data(), len);
+  std::memcpy(p + 12, json->data(), len);
   put_u32(p + 12 + len, crc32(p + 12, len));
+  return true;
 }
 
-void append_frame(Bytes& out, const Frame& frame) {
-  const std::uint32_t len = image_payload_len("FRAME", frame.width, frame.height, 4);
-  check_plane("FRAME", "depth", frame.depth.size(), frame.width, frame.height);
-  check_plane("FRAME", "amplitude", frame.amplitude.size(), frame.width, frame.height);
+bool append_frame(Bytes& out, const Frame& frame, std::string& error) {
+  std::uint32_t len = 0;
+  if (!image_payload_len("FRAME", frame.width, frame.height, 4, len, error) ||
+      !plane_fits("FRAME", "depth", frame.depth.size(), frame.width, frame.height, error) ||
+      !plane_fits("FRAME", "amplitude", frame.amplitude.size(), frame.width, frame.height, error))
+    return false;
   const std::size_t n = frame.depth.size();
   const std::size_t start = begin_record(out, static_cast<std::uint16_t>(RecordType::kFrame), 0, frame.capture_ns, len);
   std::uint8_t* p = out.data() + start + kRecordHeaderBytes;
@@ -119,23 +129,31 @@ void append_frame(Bytes& out, const Frame& frame) {
   put_u16_array(p + 16, frame.depth.data(), n);
   put_u16_array(p + 16 + 2 * n, frame.amplitude.data(), n);
   finish_record(out, start, len);
+  return true;
 }
 
-void append_truth(Bytes& out, const Frame& frame) {
+bool append_truth(Bytes& out, const Frame& frame, std::string& error) {
   if (frame.truth_count < 0 || frame.truth_count > kMaxTruthChannels) {
-    throw std::invalid_argument("TRUTH: truth_count " + std::to_string(frame.truth_count) + " is outside 0 .. " +
-                                std::to_string(kMaxTruthChannels));
+    error = "TRUTH: truth_count " + std::to_string(frame.truth_count) + " is outside 0 .. " +
+            std::to_string(kMaxTruthChannels);
+    return false;
   }
-  append_truth(out, frame.seq, frame.capture_ns, frame.truth.data(), static_cast<std::uint32_t>(frame.truth_count));
+  return append_truth(out, frame.seq, frame.capture_ns, frame.truth.data(),
+                      static_cast<std::uint32_t>(frame.truth_count), error);
 }
 
-void append_truth(Bytes& out, std::uint64_t seq, std::int64_t t_ns, const float* values, std::uint32_t count) {
+bool append_truth(Bytes& out, std::uint64_t seq, std::int64_t t_ns, const float* values, std::uint32_t count,
+                  std::string& error) {
   const ReaderLimits limits;
   if (count > limits.max_truth_values) {
-    throw std::invalid_argument("TRUTH: " + std::to_string(count) + " values, over the reader limit of " +
-                                std::to_string(limits.max_truth_values));
+    error = "TRUTH: " + std::to_string(count) + " values, over the reader limit of " +
+            std::to_string(limits.max_truth_values);
+    return false;
   }
-  if (count > 0 && values == nullptr) throw std::invalid_argument("TRUTH: no values");
+  if (count > 0 && values == nullptr) {
+    error = "TRUTH: " + std::to_string(count) + " values announced, none given";
+    return false;
+  }
   const std::uint32_t len = 12 + 4 * count;
   const std::size_t start = begin_record(out, static_cast<std::uint16_t>(RecordType::kTruth), 0, t_ns, len);
   std::uint8_t* p = out.data() + start + kRecordHeaderBytes;
@@ -143,19 +161,22 @@ void append_truth(Bytes& out, std::uint64_t seq, std::int64_t t_ns, const float*
   put_u32(p + 8, count);
   for (std::uint32_t i = 0; i < count; ++i) put_u32(p + 12 + 4 * i, std::bit_cast<std::uint32_t>(values[i]));
   finish_record(out, start, len);
+  return true;
 }
 
-void append_event(Bytes& out, std::int64_t t_ns, std::string_view json) {
-  append_json_record(out, RecordType::kEvent, t_ns, json);
+bool append_event(Bytes& out, std::int64_t t_ns, std::string_view json, std::string& error) {
+  return append_json_record(out, RecordType::kEvent, t_ns, json, error);
 }
 
-void append_signals(Bytes& out, std::int64_t t_ns, std::string_view json) {
-  append_json_record(out, RecordType::kSignals, t_ns, json);
+bool append_signals(Bytes& out, std::int64_t t_ns, std::string_view json, std::string& error) {
+  return append_json_record(out, RecordType::kSignals, t_ns, json, error);
 }
 
-void append_raw_phase(Bytes& out, const RawPhaseFrame& raw) {
-  const std::uint32_t len = image_payload_len("RAW_PHASE", raw.width, raw.height, 8);
-  for (const auto& plane : raw.samples) check_plane("RAW_PHASE", "a sample plane", plane.size(), raw.width, raw.height);
+bool append_raw_phase(Bytes& out, const RawPhaseFrame& raw, std::string& error) {
+  std::uint32_t len = 0;
+  if (!image_payload_len("RAW_PHASE", raw.width, raw.height, 8, len, error)) return false;
+  for (const auto& plane : raw.samples)
+    if (!plane_fits("RAW_PHASE", "a sample plane", plane.size(), raw.width, raw.height, error)) return false;
   const std::size_t n = raw.samples[0].size();
   const std::size_t start =
       begin_record(out, static_cast<std::uint16_t>(RecordType::kRawPhase), 0, raw.capture_ns, len);
@@ -165,6 +186,7 @@ void append_raw_phase(Bytes& out, const RawPhaseFrame& raw) {
   put_u32(p + 12, static_cast<std::uint32_t>(raw.height));
   for (std::size_t k = 0; k < 4; ++k) put_u16_array(p + 16 + 2 * n * k, raw.samples[k].data(), n);
   finish_record(out, start, len);
+  return true;
 }
 
 void append_record(Bytes& out, std::uint16_t type, std::uint16_t flags, std::int64_t t_ns, const std::uint8_t* payload,

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <deque>
@@ -92,6 +93,12 @@ class Recorder {
            const RecorderOptions& options)
       : sink_(sink), ring_(ring), frames_(frames), state_(state), options_(options) {
     buffer_.reserve(2u << 20);
+    // The header is encoded once: a header the writer refuses leaves the session without a file.
+    std::string error;
+    if (sink_ && !recording::append_file_header(header_bytes_, options_.header, error)) {
+      spdlog::error("recording: the session header cannot be written ({}); nothing is recorded", error);
+      sink_ = nullptr;
+    }
     state_.recording = static_cast<int>(sink_ ? SharedState::Recording::kOk : SharedState::Recording::kFailed);
     state_.recording_healthy = sink_ != nullptr;
   }
@@ -126,34 +133,30 @@ class Recorder {
       while (!frame_slots_.empty()) drop_front_frame();
       return;
     }
-    if (failed_ && now < next_retry_ns_) {
+    if (backing_off(now)) {
       // Frames must not wait for a disk that fails: processing needs the slots back.
       while (!frame_slots_.empty()) drop_front_frame();
       return;
     }
     while (compose_batch(now, final_flush)) {
       std::string error;
-      if (sink_->write(buffer_.data(), buffer_.size(), error)) {
+      // A batch of refused records only has nothing to write, but is done with all the same.
+      if (buffer_.empty()) {
+        commit_batch(now);
+      } else if (sink_->write(buffer_.data(), buffer_.size(), error)) {
         if (failed_)
           spdlog::warn("recording: writing to the session file again ({} decisions waited in memory)",
                        decisions_.size());
         failed_ = false;
         header_written_ = true;
         state_.recording_bytes.fetch_add(buffer_.size(), std::memory_order_relaxed);
-        state_.decisions_recorded.fetch_add(batch_decisions_, std::memory_order_relaxed);
-        state_.frames_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);
-        decisions_.erase(decisions_.begin(), decisions_.begin() + static_cast<std::ptrdiff_t>(batch_decisions_));
-        seq_commands_.erase(seq_commands_.begin(),
-                            seq_commands_.begin() + static_cast<std::ptrdiff_t>(batch_seq_commands_));
-        other_commands_.erase(other_commands_.begin(),
-                              other_commands_.begin() + static_cast<std::ptrdiff_t>(batch_other_commands_));
+        commit_batch(now);
       } else {
         if (!failed_)
           spdlog::error("recording: write failed ({}); decisions wait in memory, retried every {} ms", error,
                         options_.retry_period_ns / 1'000'000);
-        failed_ = true;
-        next_retry_ns_ = now + options_.retry_period_ns;
-        state_.frames_not_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);  // their slots are back
+        fail_until_retry(now);
+        drop_batch();
         break;
       }
     }
@@ -202,7 +205,9 @@ class Recorder {
     end["commands_rate_limited"] = state_.commands_rate_limited.load();
     end["command_records_lost"] = state_.command_records_lost.load();
     buffer_.clear();
-    recording::append_event(buffer_, now, end.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
+    if (!add_record(recording::RecordType::kEvent,
+                    [&](std::string& error) { return recording::append_event(buffer_, now, dump(end), error); }))
+      return;
     std::string error;
     if (sink_->write(buffer_.data(), buffer_.size(), error)) state_.recording_bytes.fetch_add(buffer_.size());
   }
@@ -210,6 +215,8 @@ class Recorder {
   [[nodiscard]] bool idle() const { return !busy() && seq_commands_.empty(); }
   // Something to write now (a command due before a frame whose decision has not come yet is not).
   [[nodiscard]] bool busy() const { return !decisions_.empty() || !frame_slots_.empty() || !other_commands_.empty(); }
+  // After a failed write, until the retry is due: nothing can be written now.
+  [[nodiscard]] bool backing_off(std::int64_t now) const { return failed_ && now < next_retry_ns_; }
   [[nodiscard]] std::size_t waiting() const { return decisions_.size(); }
 
  private:
@@ -226,6 +233,10 @@ class Recorder {
     std::int64_t arrival_ns;
   };
 
+  static std::string dump(const nlohmann::ordered_json& json) {
+    return json.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+  }
+
   void lose_decisions(std::size_t n, std::int64_t now) {
     if (n == 0) return;
     state_.decisions_not_recorded.fetch_add(n, std::memory_order_relaxed);
@@ -236,22 +247,121 @@ class Recorder {
     frame_slots_.pop_front();
     state_.frames_not_recorded.fetch_add(1, std::memory_order_relaxed);
   }
+  void fail_until_retry(std::int64_t now) {
+    failed_ = true;
+    next_retry_ns_ = now + options_.retry_period_ns;
+  }
+
+  // One record into the batch by append (a writer call that sets its error text). A record the
+  // writer refuses, or whose making throws (its JSON, the buffer), is left out and the batch
+  // goes on without it; the first refusal of each record type is logged. The caller counts it.
+  template <class Append>
+  bool add_record(recording::RecordType type, Append&& append) {
+    std::string error;
+    try {
+      if (append(error)) return true;
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    const auto type_index = static_cast<std::size_t>(type);
+    if (type_index < refusal_logged_.size() && !refusal_logged_[type_index]) {
+      refusal_logged_[type_index] = true;
+      spdlog::error(
+          "recording: a {} record cannot be written ({}); it is left out and counted as not recorded, as is every "
+          "later one of its type (not logged again)",
+          recording::record_type_name(static_cast<std::uint16_t>(type)), error);
+    }
+    return false;
+  }
+
+  void reset_batch() {
+    batch_decisions_ = batch_frames_ = batch_seq_commands_ = batch_other_commands_ = 0;
+    batch_refused_decisions_ = batch_refused_commands_ = 0;
+    batch_done_any_ = false;
+  }
+
+  // The batch is in the file (or had nothing to write): its decisions and commands leave the
+  // queues, those the writer refused counted as not recorded.
+  void commit_batch(std::int64_t now) {
+    state_.decisions_recorded.fetch_add(batch_decisions_ - batch_refused_decisions_, std::memory_order_relaxed);
+    lose_decisions(batch_refused_decisions_, now);
+    state_.frames_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);
+    state_.command_records_lost.fetch_add(batch_refused_commands_, std::memory_order_relaxed);
+    decisions_.erase(decisions_.begin(), decisions_.begin() + static_cast<std::ptrdiff_t>(batch_decisions_));
+    seq_commands_.erase(seq_commands_.begin(),
+                        seq_commands_.begin() + static_cast<std::ptrdiff_t>(batch_seq_commands_));
+    other_commands_.erase(other_commands_.begin(),
+                          other_commands_.begin() + static_cast<std::ptrdiff_t>(batch_other_commands_));
+    buffer_.clear();
+    reset_batch();
+  }
+
+  // The batch did not reach the file: its frames are lost (their slots are back with
+  // processing); its decisions and commands stay queued for the next one.
+  void drop_batch() {
+    state_.frames_not_recorded.fetch_add(batch_frames_, std::memory_order_relaxed);
+    buffer_.clear();
+    reset_batch();
+  }
+
+  // The file's header and the session_start EVENT, before the first batch.
+  void append_session_start() {
+    buffer_.insert(buffer_.end(), header_bytes_.begin(), header_bytes_.end());
+    nlohmann::ordered_json start;
+    start["kind"] = "session_start";
+    start["region_names"] = options_.region_names;
+    start["frames_recorded"] = options_.frames;
+    start["armed"] = options_.armed_at_start;  // replays start as the session did
+    add_record(recording::RecordType::kEvent, [&](std::string& error) {
+      return recording::append_event(buffer_, monotonic_ns(), dump(start), error);
+    });
+  }
+
+  // The front frame copy, with its truth, into the batch (or neither: a refused frame is not
+  // recorded), and its slot back to processing.
+  void append_front_frame() {
+    const Frame& f = frames_->frame(frame_slots_.front().slot);
+    const std::size_t before = buffer_.size();
+    const bool written = add_record(recording::RecordType::kFrame,
+                                    [&](std::string& error) { return recording::append_frame(buffer_, f, error); }) &&
+                         (f.truth_count <= 0 || add_record(recording::RecordType::kTruth, [&](std::string& error) {
+                            return recording::append_truth(buffer_, f, error);
+                          }));
+    frames_->release(frame_slots_.front().slot);
+    frame_slots_.pop_front();
+    batch_done_any_ = true;
+    if (written) {
+      ++batch_frames_;
+    } else {
+      buffer_.resize(before);  // a frame is recorded with its truth or not at all
+      state_.frames_not_recorded.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+
+  void append_decision(const FrameResult& r) {
+    batch_done_any_ = true;
+    if (!add_record(recording::RecordType::kSignals, [&](std::string& error) {
+          return recording::append_signals(buffer_, r.capture_ns, signals_record_json(r, options_.region_names), error);
+        }))
+      ++batch_refused_decisions_;
+  }
+
+  void append_command(const CommandRecord& c, std::int64_t t_ns) {
+    batch_done_any_ = true;
+    if (!add_record(recording::RecordType::kEvent, [&](std::string& error) {
+          return recording::append_event(buffer_, t_ns, command_record_json(c, options_.region_names, options_.limits),
+                                         error);
+        }))
+      ++batch_refused_commands_;
+  }
 
   // Up to about 1 MB of records in time order: each frame before the decision made on it.
   // Frames are copied out and their slots released; decisions stay queued until written.
+  // False when there is nothing to do.
   bool compose_batch(std::int64_t now, bool final_flush) {
     buffer_.clear();
-    batch_decisions_ = batch_frames_ = batch_seq_commands_ = batch_other_commands_ = 0;
-    if (!header_written_) {
-      recording::append_file_header(buffer_, options_.header);
-      nlohmann::ordered_json start;
-      start["kind"] = "session_start";
-      start["region_names"] = options_.region_names;
-      start["frames_recorded"] = options_.frames;
-      start["armed"] = options_.armed_at_start;  // replays start as the session did
-      recording::append_event(buffer_, monotonic_ns(),
-                              start.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
-    }
+    reset_batch();
+    if (!header_written_) append_session_start();
     constexpr std::size_t kBatchBytes = 1u << 20;
     std::size_t next_decision = 0;
     while (buffer_.size() < kBatchBytes) {
@@ -261,11 +371,7 @@ class Recorder {
         const bool due = have_decision ? f.seq <= decisions_[next_decision].result.seq
                                        : final_flush || now - frame_slots_.front().arrival_ns > options_.frame_wait_ns;
         if (due) {
-          recording::append_frame(buffer_, f);
-          if (f.truth_count > 0) recording::append_truth(buffer_, f);
-          frames_->release(frame_slots_.front().slot);
-          frame_slots_.pop_front();
-          ++batch_frames_;
+          append_front_frame();
           continue;
         }
       }
@@ -278,7 +384,7 @@ class Recorder {
       while (batch_other_commands_ < other_commands_.size() &&
              other_commands_[batch_other_commands_].arrival_ns <= decisions_[next_decision].arrival_ns)
         append_command(other_commands_[batch_other_commands_++].record, r.capture_ns);
-      recording::append_signals(buffer_, r.capture_ns, signals_record_json(r, options_.region_names));
+      append_decision(r);
       ++next_decision;
     }
     batch_decisions_ = next_decision;
@@ -292,11 +398,7 @@ class Recorder {
         append_command(c, c.t_ns);
       }
     }
-    return !buffer_.empty();
-  }
-
-  void append_command(const CommandRecord& c, std::int64_t t_ns) {
-    recording::append_event(buffer_, t_ns, command_record_json(c, options_.region_names, options_.limits));
+    return !buffer_.empty() || batch_done_any_;
   }
 
   RecordSink* sink_;
@@ -304,11 +406,15 @@ class Recorder {
   RecordFramePool* frames_;
   SharedState& state_;
   const RecorderOptions& options_;
+  recording::Bytes header_bytes_;
   std::deque<PendingDecision> decisions_;
   std::deque<PendingFrame> frame_slots_;
   std::deque<PendingCommand> seq_commands_, other_commands_;
   recording::Bytes buffer_;
   std::size_t batch_decisions_ = 0, batch_frames_ = 0, batch_seq_commands_ = 0, batch_other_commands_ = 0;
+  std::size_t batch_refused_decisions_ = 0, batch_refused_commands_ = 0;
+  bool batch_done_any_ = false;           // a record was taken from a queue (written or refused)
+  std::array<bool, 8> refusal_logged_{};  // by record type
   bool header_written_ = false;
   bool failed_ = false;
   std::int64_t next_retry_ns_ = 0;

@@ -81,7 +81,8 @@ struct SharedState {
   std::atomic<std::uint64_t> commands_refused{0};
   std::atomic<std::uint64_t> commands_other_room{0};    // ignored silently
   std::atomic<std::uint64_t> commands_rate_limited{0};  // dropped: beyond the issuer's rate limit
-  std::atomic<std::uint64_t> command_records_lost{0};   // commands the recorder's ring had no room for
+  // Commands not in the session file: the recorder's ring had no room, or the writer refused the record.
+  std::atomic<std::uint64_t> command_records_lost{0};
 
   // The couch plane the session's regions were frozen on: written once by processing, before
   // session_couch_ready is set (release); read by the couch re-check after it (acquire).

@@ -2,6 +2,7 @@
 // between them hold every record type, the optional header keys, a run of garbage, a bad CRC
 // and a cut-off last record. Usage: recording_seeds DIR
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -60,6 +61,13 @@ RawPhaseFrame raw(std::uint64_t seq, int w, int h) {
   return r;
 }
 
+// Every seed record is valid: a refusal is a bug in this program, reported with the writer's reason.
+void written(bool ok, const std::string& error) {
+  if (ok) return;
+  std::fprintf(stderr, "recording_seeds: the writer refused a seed record: %s\n", error.c_str());
+  std::exit(1);
+}
+
 void save(const std::filesystem::path& dir, const char* name, const Bytes& bytes) {
   std::ofstream out(dir / name, std::ios::binary);
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
@@ -75,39 +83,40 @@ int main(int argc, char** argv) {
   const std::filesystem::path dir = argv[1];
   std::filesystem::create_directories(dir);
   const std::uint8_t unknown[] = {9, 8, 7};
+  std::string error;
 
   Bytes b;
-  append_file_header(b, header(3, 2, false));
+  written(append_file_header(b, header(3, 2, false), error), error);
   save(dir, "header_only", b);
 
   const Bytes head = b;
   b = head;
-  append_frame(b, frame(1, 3, 2));
-  append_truth(b, frame(1, 3, 2));
+  written(append_frame(b, frame(1, 3, 2), error), error);
+  written(append_truth(b, frame(1, 3, 2), error), error);
   save(dir, "frame_truth", b);
 
   b = head;
-  append_event(b, 5, R"({"kind":"cough"})");
-  append_signals(b, 6, R"({"seq":1,"gate":true,"phase":0.5})");
+  written(append_event(b, 5, R"({"kind":"cough"})", error), error);
+  written(append_signals(b, 6, R"({"seq":1,"gate":true,"phase":0.5})", error), error);
   append_record(b, 42, 0, 7, unknown, sizeof unknown);
   save(dir, "json_unknown", b);
 
   b = head;
-  append_raw_phase(b, raw(2, 3, 2));
+  written(append_raw_phase(b, raw(2, 3, 2), error), error);
   save(dir, "raw_phase", b);
 
   // Everything, with defects: garbage, a bad CRC, a cut-off last record.
   b.clear();
-  append_file_header(b, header(2, 2, true));
-  append_frame(b, frame(1, 2, 2));
-  append_truth(b, frame(1, 2, 2));
-  append_event(b, 60'000'000, R"({"kind":"note","text":"x"})");
+  written(append_file_header(b, header(2, 2, true), error), error);
+  written(append_frame(b, frame(1, 2, 2), error), error);
+  written(append_truth(b, frame(1, 2, 2), error), error);
+  written(append_event(b, 60'000'000, R"({"kind":"note","text":"x"})", error), error);
   for (const char c : std::string("junk")) b.push_back(static_cast<std::uint8_t>(c));
-  append_signals(b, 70'000'000, R"({"gate":false})");
+  written(append_signals(b, 70'000'000, R"({"gate":false})", error), error);
   b[b.size() - 2] ^= 0x20;  // its CRC
-  append_raw_phase(b, raw(2, 2, 2));
+  written(append_raw_phase(b, raw(2, 2, 2), error), error);
   append_record(b, 9, 0, 80'000'000, unknown, sizeof unknown);
-  append_frame(b, frame(3, 2, 2));
+  written(append_frame(b, frame(3, 2, 2), error), error);
   b.resize(b.size() - 9);
   save(dir, "defects", b);
   return 0;

@@ -4,12 +4,16 @@
 //     in time order;
 //   - a failing disk makes the recording unhealthy (audit holds), decisions wait in memory and
 //     are all written, in order, once the disk takes them again;
-//   - no file at all: unhealthy from the start, every decision counted as not recorded.
+//   - no file at all: unhealthy from the start, every decision counted as not recorded;
+//   - a record the writer refuses is left out and counted, logged once, the rest is written.
 #include <catch2/catch.hpp>
 
 #include <atomic>
 #include <mutex>
 #include <thread>
+
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 
 #include "core/recording/recording_reader.hpp"
 #include "daemon/respgated/recorder_loop.hpp"
@@ -58,12 +62,15 @@ RecorderOptions options(bool frames) {
 }
 
 // Processing and publisher for one frame: a frame copy when a slot is free, then the decision.
-void produce(std::uint64_t seq, RecordDecisionRing& ring, RecordFramePool* frames, SharedState& state) {
+// unwritable_frame: the copy claims a width its pixels do not have (the writer refuses it).
+void produce(std::uint64_t seq, RecordDecisionRing& ring, RecordFramePool* frames, SharedState& state,
+             bool unwritable_frame = false) {
   const std::int64_t t_ns = static_cast<std::int64_t>(seq) * 5'000'000;
   RecordFramePool::Index slot = 0;
   if (frames) {
     if (frames->acquire_free(slot)) {
       Frame& f = frames->frame(slot);
+      f.width = unwritable_frame ? kWidth + 1 : kWidth;
       f.seq = seq;
       f.capture_ns = t_ns;
       std::fill(f.depth.begin(), f.depth.end(), static_cast<std::uint16_t>(seq));
@@ -192,4 +199,64 @@ TEST_CASE("without a session file every decision counts as not recorded and the 
   CHECK_FALSE(state.recording_healthy.load());
   recorder.request_stop();
   recorder.join();
+}
+
+namespace {
+
+// The log lines of a test, kept in memory (the default logger is restored afterwards).
+class CapturedLog {
+ public:
+  CapturedLog() : sink_(std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(256)), previous_(spdlog::default_logger()) {
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("test", sink_));
+  }
+  ~CapturedLog() { spdlog::set_default_logger(previous_); }
+  CapturedLog(const CapturedLog&) = delete;
+  CapturedLog& operator=(const CapturedLog&) = delete;
+
+  [[nodiscard]] std::size_t count(const std::string& text) const {
+    std::size_t n = 0;
+    for (const auto& line : sink_->last_formatted())
+      if (line.find(text) != std::string::npos) ++n;
+    return n;
+  }
+  [[nodiscard]] std::string all() const {
+    std::string out;
+    for (const auto& line : sink_->last_formatted()) out += line;
+    return out;
+  }
+
+ private:
+  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink_;
+  std::shared_ptr<spdlog::logger> previous_;
+};
+
+}  // namespace
+
+TEST_CASE("a frame the writer refuses is left out and counted, logged once; every decision is written") {
+  CapturedLog log;
+  SharedState state;
+  auto ring = std::make_unique<RecordDecisionRing>();
+  auto frames = std::make_unique<RecordFramePool>(kWidth, kHeight);
+  TestSink sink;
+  const RecorderOptions o = options(true);
+  std::jthread recorder([&](std::stop_token stop) { run_recorder(&sink, *ring, frames.get(), state, o, stop); });
+  constexpr std::uint64_t kCount = 40;
+  for (std::uint64_t seq = 1; seq <= kCount; ++seq) {
+    produce(seq, *ring, frames.get(), state, seq % 10 == 3);  // 4 frames cannot be written
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  recorder.request_stop();
+  recorder.join();
+
+  const ReadBack back = read_back(sink.bytes());
+  CHECK(back.issues == 0);
+  REQUIRE(back.signal_seqs.size() == kCount);
+  CHECK(state.decisions_recorded.load() == kCount);
+  CHECK(state.decisions_not_recorded.load() == 0);
+  CHECK(state.frames_not_recorded.load() == 4);
+  CHECK(state.frames_recorded.load() == kCount - 4);
+  CHECK(back.frames == kCount - 4);
+  CHECK(back.truths == back.frames);  // a refused frame's truth is left out with it
+  INFO(log.all());
+  CHECK(log.count("a FRAME record cannot be written (FRAME: depth has 3072 values, width*height is 3120)") == 1);
 }

@@ -5,8 +5,10 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -97,6 +99,49 @@ inline RawPhaseFrame pattern_raw(std::uint64_t seq, std::int64_t t_ns, int w, in
   return r;
 }
 
+// The writer, for records a test knows to be valid: a refusal fails the test with the writer's
+// message.
+inline void require_written(bool written, const std::string& error) {
+  INFO(error);
+  REQUIRE(written);
+}
+inline void must_append_file_header(Bytes& out, const SessionHeader& header) {
+  std::string error;
+  require_written(append_file_header(out, header, error), error);
+}
+inline void must_append_frame(Bytes& out, const Frame& frame) {
+  std::string error;
+  require_written(append_frame(out, frame, error), error);
+}
+inline void must_append_truth(Bytes& out, const Frame& frame) {
+  std::string error;
+  require_written(append_truth(out, frame, error), error);
+}
+inline void must_append_truth(Bytes& out, std::uint64_t seq, std::int64_t t_ns, const float* values,
+                              std::uint32_t count) {
+  std::string error;
+  require_written(append_truth(out, seq, t_ns, values, count, error), error);
+}
+inline void must_append_event(Bytes& out, std::int64_t t_ns, std::string_view json) {
+  std::string error;
+  require_written(append_event(out, t_ns, json, error), error);
+}
+inline void must_append_signals(Bytes& out, std::int64_t t_ns, std::string_view json) {
+  std::string error;
+  require_written(append_signals(out, t_ns, json, error), error);
+}
+inline void must_append_raw_phase(Bytes& out, const RawPhaseFrame& raw) {
+  std::string error;
+  require_written(append_raw_phase(out, raw, error), error);
+}
+// The session header's JSON, for a header a test knows to be valid.
+inline std::string must_header_json(const SessionHeader& header) {
+  std::string error;
+  const std::optional<std::string> json = header_to_json(header, error);
+  require_written(json.has_value(), error);
+  return *json;
+}
+
 // One record as the writer placed it.
 struct Placed {
   std::size_t offset = 0, size = 0;
@@ -115,7 +160,7 @@ inline SmallFile small_file(int w = 3, int h = 2) {
   SessionHeader header = test_header();
   header.camera.width = w;
   header.camera.height = h;
-  append_file_header(file.bytes, header);
+  must_append_file_header(file.bytes, header);
   file.header_size = file.bytes.size();
   auto place = [&](std::uint16_t type, auto&& append) {
     const std::size_t before = file.bytes.size();
@@ -125,14 +170,14 @@ inline SmallFile small_file(int w = 3, int h = 2) {
   const Frame f1 = pattern_frame(7, -5'000'000'000, w, h);  // t_ns origin is free: negative is fine
   const Frame f2 = pattern_frame(8, -4'966'666'667, w, h);
   const std::uint8_t unknown[] = {1, 2, 3, 0xff, 0, 'x'};
-  place(1, [&] { append_frame(file.bytes, f1); });
-  place(2, [&] { append_truth(file.bytes, f1); });
-  place(3, [&] { append_event(file.bytes, -4'990'000'000, R"({"kind":"cough","note":"strong"})"); });
-  place(4, [&] { append_signals(file.bytes, -4'980'000'000, R"({"seq":7,"gate":true,"signal_mm":1.25})"); });
-  place(5, [&] { append_raw_phase(file.bytes, pattern_raw(7, -4'975'000'000, w, h)); });
+  place(1, [&] { must_append_frame(file.bytes, f1); });
+  place(2, [&] { must_append_truth(file.bytes, f1); });
+  place(3, [&] { must_append_event(file.bytes, -4'990'000'000, R"({"kind":"cough","note":"strong"})"); });
+  place(4, [&] { must_append_signals(file.bytes, -4'980'000'000, R"({"seq":7,"gate":true,"signal_mm":1.25})"); });
+  place(5, [&] { must_append_raw_phase(file.bytes, pattern_raw(7, -4'975'000'000, w, h)); });
   place(77, [&] { append_record(file.bytes, 77, 0, -4'970'000'000, unknown, sizeof unknown); });
-  place(1, [&] { append_frame(file.bytes, f2); });
-  place(2, [&] { append_truth(file.bytes, f2); });
+  place(1, [&] { must_append_frame(file.bytes, f2); });
+  place(2, [&] { must_append_truth(file.bytes, f2); });
   return file;
 }
 

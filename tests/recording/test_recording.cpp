@@ -45,8 +45,8 @@ TEST_CASE("recording: record type names") {
 TEST_CASE("recording: the writer's bytes are the spec's") {
   Bytes out;
   const SessionHeader h = test_header();
-  append_file_header(out, h);
-  const std::string json = header_to_json(h);
+  must_append_file_header(out, h);
+  const std::string json = must_header_json(h);
   REQUIRE(out.size() == 8 + 4 + json.size() + 4);
   CHECK(std::memcmp(out.data(), "RGREC1\r\n", 8) == 0);
   CHECK(le32(out.data() + 8) == json.size());
@@ -56,7 +56,7 @@ TEST_CASE("recording: the writer's bytes are the spec's") {
   SECTION("TRUTH, byte by byte") {
     Bytes r;
     const float values[2] = {1.0f, -2.5f};
-    append_truth(r, 0x0102030405060708ull, -2, values, 2);
+    must_append_truth(r, 0x0102030405060708ull, -2, values, 2);
     const std::vector<std::uint8_t> expected_head = {
         'G',  'R',  'E',  'C',                           // sync word 0x43455247, little-endian
         2,    0,                                         // type TRUTH
@@ -75,7 +75,7 @@ TEST_CASE("recording: the writer's bytes are the spec's") {
   SECTION("FRAME and RAW_PHASE layout") {
     Bytes r;
     const Frame f = pattern_frame(5, 123456789, 3, 2);
-    append_frame(r, f);
+    must_append_frame(r, f);
     REQUIRE(r.size() == 20 + 16 + 3 * 2 * 4 + 4);
     CHECK(le32(r.data()) == kSyncWord);
     CHECK(le32(r.data() + 8) == 16 + 24);
@@ -87,7 +87,7 @@ TEST_CASE("recording: the writer's bytes are the spec's") {
     }
     Bytes raw_bytes;
     const RawPhaseFrame raw = pattern_raw(5, 1, 3, 2);
-    append_raw_phase(raw_bytes, raw);
+    must_append_raw_phase(raw_bytes, raw);
     REQUIRE(raw_bytes.size() == 20 + 16 + 3 * 2 * 8 + 4);
     CHECK(le32(raw_bytes.data() + 4) == 5);  // type 5, flags 0
     for (std::size_t k = 0; k < 4; ++k) {
@@ -100,33 +100,61 @@ TEST_CASE("recording: the writer's bytes are the spec's") {
   SECTION("EVENT: the JSON bytes as given") {
     Bytes r;
     const std::string_view text = R"({"kind":"note","text":"x"})";
-    append_event(r, 42, text);
+    must_append_event(r, 42, text);
     REQUIRE(r.size() == 20 + text.size() + 4);
     CHECK(r[4] == 3);
     CHECK(std::string_view(reinterpret_cast<const char*>(r.data() + 20), text.size()) == text);
   }
 }
 
-TEST_CASE("recording: the writer refuses what a reader would refuse") {
+TEST_CASE("recording: the writer refuses what a reader would refuse, naming the record and the problem") {
   Bytes out = {1, 2, 3};
+  std::string error;
+  // Each refusal: false, a message naming the record and what is wrong, out unchanged.
+  const auto refused = [&](bool written, const std::string& expected) {
+    INFO("expected: " << expected << "; got: " << error);
+    CHECK_FALSE(written);
+    CHECK(error == expected);
+    CHECK(out == Bytes{1, 2, 3});
+    error.clear();
+  };
   Frame f = pattern_frame(1, 0, 4, 4);
   f.amplitude.pop_back();
-  CHECK_THROWS_AS(append_frame(out, f), std::invalid_argument);
+  refused(append_frame(out, f, error), "FRAME: amplitude has 15 values, width*height is 16");
   Frame empty;
-  CHECK_THROWS_AS(append_frame(out, empty), std::invalid_argument);
+  refused(append_frame(out, empty, error), "FRAME: image size 0x0 is outside 1x1 .. 4096x4096");
   Frame huge;
   huge.width = 5000;
   huge.height = 1;
-  CHECK_THROWS_AS(append_frame(out, huge), std::invalid_argument);
+  refused(append_frame(out, huge, error), "FRAME: image size 5000x1 is outside 1x1 .. 4096x4096");
   f = pattern_frame(1, 0, 4, 4);
   f.truth_count = 17;
-  CHECK_THROWS_AS(append_truth(out, f), std::invalid_argument);
-  CHECK_THROWS_AS(append_truth(out, 1, 0, nullptr, 3), std::invalid_argument);
+  refused(append_truth(out, f, error), "TRUTH: truth_count 17 is outside 0 .. 16");
+  const std::vector<float> many(257, 0.0f);
+  refused(append_truth(out, 1, 0, many.data(), 257, error), "TRUTH: 257 values, over the reader limit of 256");
+  refused(append_truth(out, 1, 0, nullptr, 3, error), "TRUTH: 3 values announced, none given");
   RawPhaseFrame raw = pattern_raw(1, 0, 2, 2);
   raw.samples[3].resize(3);
-  CHECK_THROWS_AS(append_raw_phase(out, raw), std::invalid_argument);
-  CHECK_THROWS_AS(append_event(out, 0, std::string((1u << 20) + 1, ' ')), std::invalid_argument);
-  CHECK(out == Bytes{1, 2, 3});  // unchanged
+  refused(append_raw_phase(out, raw, error), "RAW_PHASE: a sample plane has 3 values, width*height is 4");
+  const std::string too_long((1u << 20) + 1, ' ');
+  refused(append_event(out, 0, too_long, error), "EVENT: 1048577 bytes of JSON, over the reader limit of 1048576");
+  refused(append_signals(out, 0, too_long, error), "SIGNALS: 1048577 bytes of JSON, over the reader limit of 1048576");
+  SessionHeader big = test_header();
+  big.source.notes.assign(1u << 20, 'x');
+  CHECK_FALSE(append_file_header(out, big, error));
+  CHECK(error.find("session header: ") == 0);
+  CHECK(error.find("over the reader limit of 1048576") != std::string::npos);
+  CHECK(out == Bytes{1, 2, 3});
+}
+
+TEST_CASE("recording: what the writer accepts up to the limits is written") {
+  Bytes out;
+  std::string error;
+  const std::vector<float> most(256, 1.0f);
+  CHECK(append_truth(out, 1, 0, most.data(), 256, error));
+  CHECK(append_event(out, 0, std::string(1u << 20, ' '), error));
+  CHECK(error.empty());
+  CHECK(out.size() == (20 + 12 + 4 * 256 + 4) + (20 + (1u << 20) + 4));
 }
 
 TEST_CASE("recording: round trip of every record type, t_ns and seq preserved") {
@@ -219,14 +247,14 @@ TEST_CASE("recording: round trip of every record type, t_ns and seq preserved") 
 
 TEST_CASE("recording: extreme t_ns and seq, empty payloads") {
   Bytes bytes;
-  append_file_header(bytes, test_header());
+  must_append_file_header(bytes, test_header());
   Frame f = pattern_frame(~0ull, std::numeric_limits<std::int64_t>::min(), 1, 1);
-  append_frame(bytes, f);
+  must_append_frame(bytes, f);
   f.seq = 0;
   f.capture_ns = std::numeric_limits<std::int64_t>::max();
-  append_frame(bytes, f);
-  append_truth(bytes, 0x8000000000000001ull, 1, nullptr, 0);
-  append_event(bytes, 2, "");
+  must_append_frame(bytes, f);
+  must_append_truth(bytes, 0x8000000000000001ull, 1, nullptr, 0);
+  must_append_event(bytes, 2, "");
   append_record(bytes, 0xffff, 0, 3, nullptr, 0);
   const ReadResult result = read_all(bytes);
   REQUIRE(result.opened);
@@ -256,7 +284,7 @@ TEST_CASE("recording: decoders check the payload against its own fields") {
   TruthValues truth;
   RawPhaseFrame raw;
   Bytes bytes;
-  append_frame(bytes, pattern_frame(1, 0, 4, 4));
+  must_append_frame(bytes, pattern_frame(1, 0, 4, 4));
   std::vector<std::uint8_t> payload(bytes.begin() + 20, bytes.end() - 4);
   RecordView view{0, 1, 0, 0, payload};
   REQUIRE(decode_frame(view, ReaderLimits{}, 0.25f, frame, error));
@@ -295,11 +323,11 @@ TEST_CASE("recording: the writer allocates nothing once the vector has capacity"
   t_count_allocations = true;
   for (int i = 0; i < 3; ++i) {
     out.clear();
-    append_frame(out, f);
-    append_truth(out, f);
-    append_event(out, 3, R"({"kind":"note"})");
-    append_signals(out, 3, R"({"gate":false})");
-    append_raw_phase(out, raw);
+    must_append_frame(out, f);
+    must_append_truth(out, f);
+    must_append_event(out, 3, R"({"kind":"note"})");
+    must_append_signals(out, 3, R"({"gate":false})");
+    must_append_raw_phase(out, raw);
     append_record(out, 9, 0, 4, payload, 3);
   }
   t_count_allocations = false;
@@ -312,14 +340,14 @@ TEST_CASE("recording: the reader allocates nothing per record once its buffer ha
   WARN("allocation counting is off under sanitizers");
 #else
   Bytes bytes;
-  append_file_header(bytes, test_header());
+  must_append_file_header(bytes, test_header());
   for (std::uint64_t seq = 0; seq < 40; ++seq) {
     const Frame f = pattern_frame(seq, static_cast<std::int64_t>(seq) * 50'000'000, 200, 150);
-    append_frame(bytes, f);
-    append_truth(bytes, f);
-    append_signals(bytes, f.capture_ns, R"({"seq":1,"gate":true,"phase":0.25,"decision":"on"})");
-    if (seq % 10 == 3) append_event(bytes, f.capture_ns, R"({"kind":"note"})");
-    if (seq % 10 == 5) append_raw_phase(bytes, pattern_raw(seq, f.capture_ns, 100, 80));
+    must_append_frame(bytes, f);
+    must_append_truth(bytes, f);
+    must_append_signals(bytes, f.capture_ns, R"({"seq":1,"gate":true,"phase":0.25,"decision":"on"})");
+    if (seq % 10 == 3) must_append_event(bytes, f.capture_ns, R"({"kind":"note"})");
+    if (seq % 10 == 5) must_append_raw_phase(bytes, pattern_raw(seq, f.capture_ns, 100, 80));
   }
   for (const std::size_t chunk : {std::size_t{0}, std::size_t{4096}}) {
     MemoryByteSource memory(bytes);
@@ -361,11 +389,11 @@ TEST_CASE("recording: reader and writer throughput", "[.bench]") {
   const Frame f = pattern_frame(1, 0, 320, 240);
   const char* signals = R"({"seq":1,"gate":true,"phase":0.25,"decision":"on"})";
   Bytes bytes;
-  append_file_header(bytes, test_header());
+  must_append_file_header(bytes, test_header());
   for (int i = 0; i < 400; ++i) {
-    append_frame(bytes, f);
-    append_truth(bytes, f);
-    append_signals(bytes, 0, signals);
+    must_append_frame(bytes, f);
+    must_append_truth(bytes, f);
+    must_append_signals(bytes, 0, signals);
   }
   // The recorder's way: one vector, cleared per frame.
   Bytes out;
@@ -373,9 +401,9 @@ TEST_CASE("recording: reader and writer throughput", "[.bench]") {
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 400; ++i) {
     out.clear();
-    append_frame(out, f);
-    append_truth(out, f);
-    append_signals(out, 0, signals);
+    must_append_frame(out, f);
+    must_append_truth(out, f);
+    must_append_signals(out, 0, signals);
     written += out.size();
   }
   const auto t1 = std::chrono::steady_clock::now();

@@ -7,10 +7,12 @@
 
 #include <unistd.h>
 #include <bit>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "tests/recording/recording_test_support.hpp"
@@ -71,14 +73,14 @@ bool same_bits(float a, float b) { return std::bit_cast<std::uint32_t>(a) == std
 
 TEST_CASE("recording: header JSON round trip, bit for bit") {
   const SessionHeader h = test_header();
-  const std::string json = header_to_json(h);
+  const std::string json = must_header_json(h);
   std::string error;
   const auto back = header_from_json(json, ReaderLimits{}, error);
   INFO(json << "\n" << error);
   REQUIRE(back);
   check_same_header(h, *back);
-  CHECK(std::signbit(back->camera.k3));  // -0.0 stays negative
-  CHECK(header_to_json(*back) == json);  // equal headers give equal bytes
+  CHECK(std::signbit(back->camera.k3));    // -0.0 stays negative
+  CHECK(must_header_json(*back) == json);  // equal headers give equal bytes
 
   // The keys the spec lists, in the camera object.
   const auto j = nlohmann::json::parse(json);
@@ -97,7 +99,7 @@ TEST_CASE("recording: header JSON round trip, bit for bit") {
   SECTION("modulation_hz is optional") {
     SessionHeader no_mod = h;
     no_mod.modulation_hz.reset();
-    const std::string text = header_to_json(no_mod);
+    const std::string text = must_header_json(no_mod);
     CHECK(text.find("modulation_hz") == std::string::npos);
     const auto parsed = header_from_json(text, ReaderLimits{}, error);
     REQUIRE(parsed);
@@ -107,23 +109,42 @@ TEST_CASE("recording: header JSON round trip, bit for bit") {
     SessionHeader u = h;
     u.room_id = "Bestrahlungsraum \xc3\xbc \xe2\x9c\x93";
     u.source.notes = "line 1\nline \"2\"\t\\";
-    const auto parsed = header_from_json(header_to_json(u), ReaderLimits{}, error);
+    const auto parsed = header_from_json(must_header_json(u), ReaderLimits{}, error);
     REQUIRE(parsed);
     CHECK(parsed->room_id == u.room_id);
     CHECK(parsed->source.notes == u.source.notes);
   }
-  SECTION("a non-finite number is not written") {
-    SessionHeader bad = h;
-    bad.camera.k1 = std::nan("");
-    CHECK_THROWS_AS(header_to_json(bad), std::invalid_argument);
-    Bytes out;
-    CHECK_THROWS_AS(append_file_header(out, bad), std::invalid_argument);
-    CHECK(out.empty());
+  SECTION("a non-finite number is not written, and the error names its key") {
+    struct Spoiled {
+      const char* key;
+      void (*spoil)(SessionHeader&);
+    };
+    const Spoiled cases[] = {
+        {"camera.fx", [](SessionHeader& b) { b.camera.fx = std::numeric_limits<double>::infinity(); }},
+        {"camera.k1", [](SessionHeader& b) { b.camera.k1 = std::nan(""); }},
+        {"camera.p2", [](SessionHeader& b) { b.camera.p2 = -std::numeric_limits<double>::infinity(); }},
+        {"camera.depth_unit_mm", [](SessionHeader& b) { b.depth_unit_mm = std::nanf(""); }},
+        {"camera.modulation_hz", [](SessionHeader& b) { b.modulation_hz = std::nan(""); }},
+        {"frame_rate_hz", [](SessionHeader& b) { b.frame_rate_hz = std::nan(""); }},
+    };
+    for (const Spoiled& c : cases) {
+      INFO(c.key);
+      SessionHeader bad = h;
+      c.spoil(bad);
+      std::string why;
+      CHECK_FALSE(header_to_json(bad, why).has_value());
+      CHECK(why == std::string("session header: ") + c.key + " is not finite");
+      Bytes out = {7};
+      why.clear();
+      CHECK_FALSE(append_file_header(out, bad, why));
+      CHECK(why.find(c.key) != std::string::npos);
+      CHECK(out == Bytes{7});  // unchanged
+    }
   }
 }
 
 TEST_CASE("recording: header JSON checks, naming the key") {
-  const auto base = nlohmann::json::parse(header_to_json(test_header()));
+  const auto base = nlohmann::json::parse(must_header_json(test_header()));
   auto check_error = [](const nlohmann::json& j, const std::string& expected) {
     std::string error;
     const auto h = header_from_json(j.dump(), ReaderLimits{}, error);
@@ -324,32 +345,32 @@ TEST_CASE("recording python: the independent implementation reads a file written
   header.camera.height = 4;
   header.room_id = "Bunker \xc3\xa4 2";
   Bytes bytes;
-  append_file_header(bytes, header);
+  must_append_file_header(bytes, header);
   std::vector<std::size_t> offsets;
   const Frame f1 = pattern_frame(41, -77, 5, 4);
   const Frame f2 = pattern_frame(42, 33'333'256, 5, 4);
   offsets.push_back(bytes.size());
-  append_frame(bytes, f1);
+  must_append_frame(bytes, f1);
   offsets.push_back(bytes.size());
-  append_truth(bytes, f1);
+  must_append_truth(bytes, f1);
   offsets.push_back(bytes.size());
-  append_event(bytes, 10, R"({"kind":"patient_shift","text":"\u00fc","mm":3.5})");
+  must_append_event(bytes, 10, R"({"kind":"patient_shift","text":"\u00fc","mm":3.5})");
   offsets.push_back(bytes.size());
-  append_signals(bytes, 11, R"({"seq":41,"gate":false,"hold_reasons":["no_patient"]})");
+  must_append_signals(bytes, 11, R"({"seq":41,"gate":false,"hold_reasons":["no_patient"]})");
   offsets.push_back(bytes.size());
-  append_raw_phase(bytes, pattern_raw(41, 12, 2, 3));
+  must_append_raw_phase(bytes, pattern_raw(41, 12, 2, 3));
   offsets.push_back(bytes.size());
   const std::uint8_t unknown[] = {0xde, 0xad, 0xbe, 0xef};
   append_record(bytes, 300, 0, 13, unknown, sizeof unknown);
   const std::size_t garbage_at = bytes.size();
   for (const char c : std::string("garbage")) bytes.push_back(static_cast<std::uint8_t>(c));
   const std::size_t bad_crc_at = bytes.size();
-  append_event(bytes, 14, R"({"kind":"note"})");
+  must_append_event(bytes, 14, R"({"kind":"note"})");
   bytes[bytes.size() - 1] ^= 0x80;
   offsets.push_back(bytes.size());
-  append_frame(bytes, f2);
+  must_append_frame(bytes, f2);
   const std::size_t cut_at = bytes.size();
-  append_frame(bytes, pattern_frame(43, 66'666'589, 5, 4));
+  must_append_frame(bytes, pattern_frame(43, 66'666'589, 5, 4));
   bytes.resize(cut_at + 30);
   {
     std::ofstream out(file, std::ios::binary);

@@ -299,7 +299,7 @@ TEST_CASE("recording robustness: bad magic, version, header length, header CRC")
   CHECK(contains(open_error(Bytes(file.bytes.begin(), file.bytes.begin() + 40)), "cut off inside the session header"));
 
   // format_version 2 with a right CRC.
-  std::string json = header_to_json(test_header());
+  std::string json = must_header_json(test_header());
   const auto pos = json.find("\"format_version\":1");
   REQUIRE(pos != std::string::npos);
   json[pos + 17] = '2';
@@ -359,7 +359,7 @@ TEST_CASE("recording robustness: random corruption, the same however the bytes a
   // A bigger file with frames whose pixels contain sync words (depth 0x5247 'G' 'R', amplitude
   // 0x4345 'E' 'C'): false sync words inside payloads must not matter.
   Bytes base;
-  append_file_header(base, test_header());
+  must_append_file_header(base, test_header());
   for (std::uint64_t seq = 0; seq < 6; ++seq) {
     Frame f = pattern_frame(seq, static_cast<std::int64_t>(seq) * 1000, 4, 3);
     for (std::size_t i = 0; i < f.pixel_count(); i += 3) {
@@ -370,9 +370,9 @@ TEST_CASE("recording robustness: random corruption, the same however the bytes a
       f.depth.back() = 0x5247;
       f.amplitude.front() = 0x4345;
     }
-    append_frame(base, f);
-    append_truth(base, f);
-    append_event(base, f.capture_ns, R"({"kind":"note","text":"GREC"})");
+    must_append_frame(base, f);
+    must_append_truth(base, f);
+    must_append_event(base, f.capture_ns, R"({"kind":"note","text":"GREC"})");
   }
   std::mt19937_64 rng(20240501);
   for (int iteration = 0; iteration < 1500; ++iteration) {

@@ -65,7 +65,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   recording::Bytes bytes;
-  recording::append_file_header(bytes, header);
+  std::string error;
+  if (!recording::append_file_header(bytes, header, error)) {
+    std::cerr << "respgate-sim-session: the phantom's session header cannot be written: " << error << '\n';
+    return 1;
+  }
   const auto period_ns = static_cast<std::int64_t>(1e9 / sim.frame_rate_hz());
   const auto frames = static_cast<std::uint64_t>(seconds * sim.frame_rate_hz());
   Frame frame;
@@ -76,14 +80,18 @@ int main(int argc, char** argv) {
       return 1;
     }
     frame.capture_ns = static_cast<std::int64_t>(frame.seq) * period_ns;  // session time, not render time
+    bool written = false;
     if (raw_phase) {
       RawPhaseFrame raw = *sim.last_raw_phase();
       raw.capture_ns = frame.capture_ns;
-      recording::append_raw_phase(bytes, raw);
+      written = recording::append_raw_phase(bytes, raw, error);
     } else {
-      recording::append_frame(bytes, frame);
+      written = recording::append_frame(bytes, frame, error);
     }
-    recording::append_truth(bytes, frame);
+    if (!written || !recording::append_truth(bytes, frame, error)) {
+      std::cerr << "respgate-sim-session: frame " << i << " cannot be written: " << error << '\n';
+      return 1;
+    }
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
     bytes.clear();
   }
