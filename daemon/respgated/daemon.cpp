@@ -271,10 +271,11 @@ void GatingDaemon::log_totals() const {
       s.commands_other_room.load());
   if (recording_on_)
     spdlog::info(
-        "recording: {} decisions and {} frames recorded to {}; {} decisions and {} frames not recorded, "
-        "{} bytes",
+        "recording: {} decisions and {} frames recorded to {}; {} decisions, {} frames and {} commands not recorded, "
+        "{} bytes, {} recorder faults",
         s.decisions_recorded.load(), s.frames_recorded.load(), recording_path_.empty() ? "(no file)" : recording_path_,
-        s.decisions_not_recorded.load(), s.frames_not_recorded.load(), s.recording_bytes.load());
+        s.decisions_not_recorded.load(), s.frames_not_recorded.load(), s.command_records_lost.load(),
+        s.recording_bytes.load(), s.recorder_faults.load());
   if (const ReplaySource* replay = source_.replay) {
     for (const auto& issue : replay->issues())
       spdlog::warn("replay: {} at byte {}: {}", cfg_.replay_file, issue.offset, issue.message);

@@ -4,11 +4,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
 #include <deque>
 #include <filesystem>
+#include <typeinfo>
 
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
@@ -186,6 +188,26 @@ class Recorder {
     }
   }
 
+  // An exception out of the loop's body: counted, logged the first time for its kind, and
+  // handled as a failed write (the recording is failed until a retry succeeds). The batch
+  // being composed is dropped: its frames are lost (counted), its decisions and commands are
+  // still queued and go into the next batch.
+  void fault(const std::exception& e, std::int64_t now) {
+    state_.recorder_faults.fetch_add(1, std::memory_order_relaxed);
+    const std::string kind = typeid(e).name();
+    if (std::find(logged_fault_kinds_.begin(), logged_fault_kinds_.end(), kind) == logged_fault_kinds_.end()) {
+      logged_fault_kinds_.push_back(kind);
+      spdlog::error(
+          "recording: {} (in the recorder thread); the recording is failed until a retry in {} ms succeeds, gating "
+          "goes on; faults of this kind are counted (recorder_faults), not logged again",
+          e.what(), options_.retry_period_ns / 1'000'000);
+    }
+    drop_batch();
+    fail_until_retry(now);
+    state_.recording_healthy.store(false);
+    state_.recording.store(static_cast<int>(SharedState::Recording::kFailed));
+  }
+
   // The last record: what the session's counters say, for whoever reads the file later.
   void finish(std::int64_t now) {
     if (!sink_ || failed_ || !header_written_) return;
@@ -204,6 +226,7 @@ class Recorder {
     end["commands_refused"] = state_.commands_refused.load();
     end["commands_rate_limited"] = state_.commands_rate_limited.load();
     end["command_records_lost"] = state_.command_records_lost.load();
+    end["recorder_faults"] = state_.recorder_faults.load();
     buffer_.clear();
     if (!add_record(recording::RecordType::kEvent,
                     [&](std::string& error) { return recording::append_event(buffer_, now, dump(end), error); }))
@@ -215,7 +238,7 @@ class Recorder {
   [[nodiscard]] bool idle() const { return !busy() && seq_commands_.empty(); }
   // Something to write now (a command due before a frame whose decision has not come yet is not).
   [[nodiscard]] bool busy() const { return !decisions_.empty() || !frame_slots_.empty() || !other_commands_.empty(); }
-  // After a failed write, until the retry is due: nothing can be written now.
+  // After a failed write or a fault, until the retry is due: nothing can be written now.
   [[nodiscard]] bool backing_off(std::int64_t now) const { return failed_ && now < next_retry_ns_; }
   [[nodiscard]] std::size_t waiting() const { return decisions_.size(); }
 
@@ -415,6 +438,7 @@ class Recorder {
   std::size_t batch_refused_decisions_ = 0, batch_refused_commands_ = 0;
   bool batch_done_any_ = false;           // a record was taken from a queue (written or refused)
   std::array<bool, 8> refusal_logged_{};  // by record type
+  std::vector<std::string> logged_fault_kinds_;
   bool header_written_ = false;
   bool failed_ = false;
   std::int64_t next_retry_ns_ = 0;
@@ -435,26 +459,38 @@ void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePo
     const std::uint32_t seen = state.recorder_wakeup.epoch();
     const std::int64_t now = monotonic_ns();
     state.recorder.beat(now);  // supervision.hpp
-    recorder.drain(now);
-    recorder.flush(now, false);
-    recorder.update_health(now);
+    try {
+      recorder.drain(now);
+      recorder.flush(now, false);
+      recorder.update_health(now);
+    } catch (const std::exception& e) {
+      recorder.fault(e, now);
+    }
     // Woken by each decision or frame copy; bounded for the periodic sync, retries and the
-    // audit lag check.
-    if (!recorder.busy()) state.recorder_wakeup.wait_for(seen, kIdleWait_ns);
+    // audit lag check. While a retry is not due, decisions are only moved into memory.
+    if (!recorder.busy() || recorder.backing_off(now)) state.recorder_wakeup.wait_for(seen, kIdleWait_ns);
   }
   // Everything left (the publisher's last decisions are in by now); a failing disk gets a few
   // retries, bounded.
   const std::int64_t give_up_ns = monotonic_ns() + 3'000'000'000;
   while (true) {
     const std::int64_t now = monotonic_ns();
-    recorder.drain(now);
-    recorder.flush(now, true);
+    try {
+      recorder.drain(now);
+      recorder.flush(now, true);
+    } catch (const std::exception& e) {
+      recorder.fault(e, now);
+    }
     if (recorder.idle() || now > give_up_ns) break;
     sleep_for_ns(50'000'000);
   }
   if (!recorder.idle())
     spdlog::error("recording: {} decisions could not be written before stopping", recorder.waiting());
-  recorder.finish(monotonic_ns());
+  try {
+    recorder.finish(monotonic_ns());
+  } catch (const std::exception& e) {
+    recorder.fault(e, monotonic_ns());
+  }
   if (sink) {
     std::string error;
     if (!sink->sync(error)) spdlog::warn("recording: fdatasync failed: {}", error);

@@ -9,9 +9,11 @@
 // A write that fails (disk full, I/O error) is reported once and retried every second; the
 // file stays readable up to its last whole record (the reader resynchronises after a partial
 // one). A record the writer refuses (a frame of a size the reader would refuse, say) is left
-// out and counted as not recorded, logged the first time for its record type.
-// recording_healthy goes false while decisions are not reaching the file: a write failed,
-// decisions were lost, or the oldest decision waiting is older than audit_max_lag.
+// out and counted as not recorded, logged the first time for its record type. An exception
+// in the loop's body (std::exception) is counted (recorder_faults), logged once per kind and
+// handled as a failed write: the thread goes on, gating is never stopped by it.
+// recording_healthy goes false while decisions are not reaching the file: a write failed or
+// threw, decisions were lost, or the oldest decision waiting is older than audit_max_lag.
 // With recording.audit_required, processing then holds the beam (recording_failed).
 #include <atomic>
 #include <cstdint>

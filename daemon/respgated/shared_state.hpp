@@ -102,6 +102,7 @@ struct SharedState {
   std::atomic<std::uint64_t> decisions_recorded{0};
   std::atomic<std::uint64_t> decisions_not_recorded{0};
   std::atomic<std::uint64_t> recording_bytes{0};
+  std::atomic<std::uint64_t> recorder_faults{0};  // exceptions caught in the recorder's loop (recorder_loop.hpp)
 };
 
 }  // namespace respgate

@@ -5,11 +5,14 @@
 //   - a failing disk makes the recording unhealthy (audit holds), decisions wait in memory and
 //     are all written, in order, once the disk takes them again;
 //   - no file at all: unhealthy from the start, every decision counted as not recorded;
-//   - a record the writer refuses is left out and counted, logged once, the rest is written.
+//   - a record the writer refuses is left out and counted, logged once, the rest is written;
+//   - an exception in the recorder's loop is a counted, logged-once fault that fails the
+//     recording until a retry succeeds: the thread lives on and nothing else is lost.
 #include <catch2/catch.hpp>
 
 #include <atomic>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include <spdlog/sinks/ringbuffer_sink.h>
@@ -29,8 +32,10 @@ class TestSink final : public RecordSink {
  public:
   std::atomic<int> delay_ms{0};
   std::atomic<bool> failing{false};
+  std::atomic<bool> throwing{false};  // write() throws, as nothing in a sink should
   bool write(const std::uint8_t* data, std::size_t size, std::string& error) override {
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms.load()));
+    if (throwing) throw std::runtime_error("sink exploded (test)");
     if (failing) {
       error = "No space left on device (test)";
       return false;
@@ -257,6 +262,42 @@ TEST_CASE("a frame the writer refuses is left out and counted, logged once; ever
   CHECK(state.frames_recorded.load() == kCount - 4);
   CHECK(back.frames == kCount - 4);
   CHECK(back.truths == back.frames);  // a refused frame's truth is left out with it
+  CHECK(state.recorder_faults.load() == 0);
   INFO(log.all());
   CHECK(log.count("a FRAME record cannot be written (FRAME: depth has 3072 values, width*height is 3120)") == 1);
+}
+
+TEST_CASE("an exception in the recorder loop is a counted fault: the recording fails, then recovers, nothing lost") {
+  CapturedLog log;
+  SharedState state;
+  auto ring = std::make_unique<RecordDecisionRing>();
+  TestSink sink;
+  const RecorderOptions o = options(false);
+  std::jthread recorder([&](std::stop_token stop) { run_recorder(&sink, *ring, nullptr, state, o, stop); });
+  std::uint64_t seq = 0;
+  for (; seq < 10; ++seq) produce(seq + 1, *ring, nullptr, state);
+  CHECK(wait_for([&] { return state.decisions_recorded.load() == 10; }, 2000));
+
+  sink.throwing = true;
+  for (; seq < 40; ++seq) {
+    produce(seq + 1, *ring, nullptr, state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  CHECK(wait_for([&] { return state.recorder_faults.load() >= 2; }, 2000));  // retried, still throwing
+  CHECK_FALSE(state.recording_healthy.load());
+  CHECK(state.recording.load() == static_cast<int>(SharedState::Recording::kFailed));
+  CHECK(state.decisions_recorded.load() == 10);
+
+  sink.throwing = false;
+  CHECK(wait_for([&] { return state.recording_healthy.load() && state.decisions_recorded.load() == 40; }, 3000));
+  CHECK(state.recording.load() == static_cast<int>(SharedState::Recording::kOk));
+  recorder.request_stop();
+  recorder.join();
+  const ReadBack back = read_back(sink.bytes());
+  CHECK(back.issues == 0);
+  REQUIRE(back.signal_seqs.size() == 40);
+  for (std::uint64_t i = 0; i < 40; ++i) CHECK(back.signal_seqs[i] == i + 1);
+  CHECK(state.decisions_not_recorded.load() == 0);
+  INFO(log.all());
+  CHECK(log.count("sink exploded (test) (in the recorder thread)") == 1);  // once, however often it threw
 }
