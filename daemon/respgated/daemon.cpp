@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cstdlib>
 #include <ctime>
+#include <stdexcept>
 
 #include <spdlog/spdlog.h>
 
+#include "core/recording/recording_writer.hpp"
 #include "daemon/respgated/clock.hpp"
 #include "daemon/respgated/couch_check_loop.hpp"
 #include "drivers/sim/sim_phantom.hpp"
@@ -26,6 +28,8 @@ std::string utc_text(const char* format) {
   return text;
 }
 
+}  // namespace
+
 recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSource& source,
                                         const std::string& version) {
   recording::SessionHeader h;
@@ -39,10 +43,11 @@ recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSour
   h.frame_rate_hz = source.frame_rate_hz();
   h.truth_channels = source.truth_channels();
   if (cfg.source_kind == SourceKind::kSim && cfg.sim.raw_phase) h.modulation_hz = cfg.sim.modulation_hz;
+  recording::Bytes encoded;
+  if (std::string error; !recording::append_file_header(encoded, h, error))
+    throw std::runtime_error("source " + source.describe() + " refused: " + error);
   return h;
 }
-
-}  // namespace
 
 ConfiguredSource make_source(const DaemonConfig& cfg) {
   switch (cfg.source_kind) {
@@ -76,6 +81,7 @@ GatingDaemon::GatingDaemon(const DaemonConfig& cfg, ipc::Participant& participan
       source_(make_source(cfg)),
       replay_(cfg.source_kind == SourceKind::kReplay),
       frame_period_ns_(static_cast<std::int64_t>(1e9 / source_.source->frame_rate_hz())) {
+  recorder_options_.header = session_header(cfg_, *source_.source, identity_.version);  // first: it may refuse
   const CameraIntrinsics& camera = source_.source->intrinsics();
   pipeline_ = std::make_unique<Pipeline>(camera, cfg_.pipeline);
   frames_ = std::make_unique<DaemonFramePool>(camera.width, camera.height);
@@ -140,7 +146,6 @@ void GatingDaemon::build_options() {
   const std::vector<std::string> region_names = layout_region_names(cfg_.pipeline.segmentation.layout);
 
   RecorderOptions& rec = recorder_options_;
-  rec.header = session_header(cfg_, *source_.source, identity_.version);
   rec.region_names = region_names;
   rec.frames = cfg_.recording.frames;
   rec.audit_max_lag_ns = static_cast<std::int64_t>(cfg_.recording.audit_max_lag_ms) * 1'000'000;

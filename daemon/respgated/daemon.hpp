@@ -44,6 +44,11 @@ struct ConfiguredSource {
 };
 ConfiguredSource make_source(const DaemonConfig& cfg);
 
+// The session file's header for this source (created now). Throws std::runtime_error naming
+// the source and the problem when the writer would refuse it (a non-finite number in its camera
+// model, say): such a source is refused at start, not when recording begins.
+recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSource& source, const std::string& version);
+
 // Where the session is recorded: recording.directory, or systemd's StateDirectory=/sessions;
 // empty: nowhere.
 std::string recording_directory(const DaemonConfig& cfg);
@@ -55,6 +60,8 @@ struct DaemonIdentity {
 
 class GatingDaemon {
  public:
+  // Throws std::runtime_error naming the source when its camera cannot be described in a
+  // session header (session_header()).
   GatingDaemon(const DaemonConfig& cfg, ipc::Participant& participant, const DaemonIdentity& identity);
   ~GatingDaemon();
   GatingDaemon(const GatingDaemon&) = delete;

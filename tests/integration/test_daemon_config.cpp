@@ -3,9 +3,11 @@
 #include <catch2/catch.hpp>
 
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "daemon/respgated/config.hpp"
+#include "daemon/respgated/daemon.hpp"
 #include "daemon_process.hpp"
 
 using namespace respgate;
@@ -15,6 +17,21 @@ std::string first_error(const std::string& toml) {
   const ConfigResult r = parse_config(toml, "test.toml");
   return r.ok() ? std::string("accepted") : r.errors.front().key + ": " + r.errors.front().message;
 }
+// A source with the camera model it is given, and no frames.
+class CameraOnlySource final : public FrameSource {
+ public:
+  explicit CameraOnlySource(const CameraIntrinsics& camera) : camera_(camera) {}
+  [[nodiscard]] const CameraIntrinsics& intrinsics() const override { return camera_; }
+  [[nodiscard]] double frame_rate_hz() const override { return 20.0; }
+  [[nodiscard]] float depth_unit_mm() const override { return 0.25f; }
+  [[nodiscard]] const std::vector<std::string>& truth_channels() const override { return channels_; }
+  [[nodiscard]] std::string describe() const override { return "test camera"; }
+  ReadStatus read(Frame&, std::chrono::nanoseconds) override { return ReadStatus::kEnd; }
+
+ private:
+  CameraIntrinsics camera_;
+  std::vector<std::string> channels_;
+};
 }  // namespace
 
 TEST_CASE("config: the empty file gives the documented defaults") {
@@ -114,6 +131,19 @@ TEST_CASE("respgated refuses a bad configuration with exit code 78 and names the
   INFO(log);
   CHECK(log.find("gate.window_upper: expected a number, got a string") != std::string::npos);
   CHECK(log.find("nothing started") != std::string::npos);
+}
+
+TEST_CASE("a source whose camera cannot go into a session header is refused at start, naming the source and key") {
+  const DaemonConfig cfg;
+  CameraIntrinsics camera = CameraIntrinsics::with_fov(64, 48, 60.0);
+  CHECK(session_header(cfg, CameraOnlySource(camera), "1.0").camera.width == 64);
+  camera.fy = std::numeric_limits<double>::quiet_NaN();
+  try {
+    static_cast<void>(session_header(cfg, CameraOnlySource(camera), "1.0"));
+    FAIL("a camera with a NaN focal length was accepted");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()) == "source test camera refused: session header: camera.fy is not finite");
+  }
 }
 
 TEST_CASE("respgated --check-config accepts the defaults") {
