@@ -33,8 +33,27 @@ void Pipeline::set_stage_times(PipelineStageTimes* times) {
   filters_.set_stage_times(times ? &times->filters : nullptr);
 }
 
+bool calibration_fits_camera(const PipelineConfig& config, const CameraIntrinsics& camera, std::string& error) {
+  const DistanceCalibration* calibration = config.calibration.get();
+  if (calibration == nullptr || (calibration->width() == camera.width && calibration->height() == camera.height))
+    return true;
+  error = "the distance calibration is for " + std::to_string(calibration->width()) + "x" +
+          std::to_string(calibration->height()) + " pixels, the camera has " + std::to_string(camera.width) + "x" +
+          std::to_string(camera.height);
+  return false;
+}
+
+namespace {
+// The constructor's precondition, checked before any member is built from the configuration.
+const PipelineConfig& fitting_camera(const PipelineConfig& config, const CameraIntrinsics& camera) {
+  if (std::string error; !calibration_fits_camera(config, camera, error))
+    throw std::invalid_argument("Pipeline: " + error);
+  return config;
+}
+}  // namespace
+
 Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& config)
-    : config_(config),
+    : config_(fitting_camera(config, intrinsics)),
       rays_(intrinsics),
       couch_detector_(config.couch),
       segmenter_(config.segmentation),
@@ -45,11 +64,7 @@ Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& con
   filtered_.resize(intrinsics.width, intrinsics.height);
   cloud_.resize(intrinsics.width, intrinsics.height);
   couch_pixels_.reserve(cloud_.points.size());
-  if (config_.calibration) {
-    if (config_.calibration->width() != intrinsics.width || config_.calibration->height() != intrinsics.height)
-      throw std::invalid_argument("Pipeline: the distance calibration is for another image size");
-    calibrated_.resize(intrinsics.width, intrinsics.height);
-  }
+  if (config_.calibration) calibrated_.resize(intrinsics.width, intrinsics.height);
 }
 
 // The distance calibration stage: a corrected copy in a preallocated frame.

@@ -42,7 +42,8 @@ struct PipelineConfig {
   BreathingAnalysisParams analysis;
   double couch_check_share = 0.5;  // share of couch pixels that must still lie on the couch
   // Optional distance calibration, applied to every frame before the point cloud
-  // (null: none). Must match the camera size (the constructor throws std::invalid_argument).
+  // (null: none). Must match the camera size: calibration_fits_camera(); the constructor
+  // throws std::invalid_argument otherwise.
   std::shared_ptr<const DistanceCalibration> calibration;
   // Depth filters, applied after the calibration and before the point cloud,
   // to a preallocated working copy (the caller's frame is not modified). Defaults and why:
@@ -89,6 +90,12 @@ struct PipelineStageTimes {
   std::array<std::int64_t, kStageCount> ns{};
   FilterStageTimes filters;  // the filters stage, per filter
 };
+
+// Whether config.calibration (if any) is for the camera's image size. False with error naming
+// both sizes, e.g. "the distance calibration is for 100x100 pixels, the camera has 64x48". The
+// Pipeline constructor requires it; callers check it first with this function.
+[[nodiscard]] bool calibration_fits_camera(const PipelineConfig& config, const CameraIntrinsics& camera,
+                                           std::string& error);
 
 class Pipeline {
  public:

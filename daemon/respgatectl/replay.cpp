@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/pipeline/pipeline.hpp"
@@ -47,6 +48,11 @@ int run_replay(const ReplayCommandOptions& o) {
   replay.realtime_pacing = false;
   replay.loops = o.loops;
   ReplaySource source(replay);  // throws with the path and offset when the file is unusable
+  if (const std::optional<ConfigError> refused = check_calibration_for_camera(cfg, source.intrinsics())) {
+    std::cerr << (o.config.empty() ? "<built-in>" : o.config) << ": " << refused->key << ": " << refused->message
+              << " (" << o.file << ")\n";
+    return 78;
+  }
 
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> out(nullptr, std::fclose);
   if (!o.csv.empty()) {

@@ -733,17 +733,24 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
   c.sim.depth_unit_mm = 0.25f;
   // Keys that only make sense together (each is range-checked on its own above).
   if (const std::string why = c.pipeline.filters.check(); !why.empty()) errors.push_back({"filters", why});
-  // The calibration must be for the camera's image size.
-  if (c.pipeline.calibration && c.source_kind == SourceKind::kSim &&
-      (c.pipeline.calibration->width() != c.sim.width || c.pipeline.calibration->height() != c.sim.height))
-    errors.push_back({"pipeline.calibration_file", "calibration file \"" + c.calibration_file + "\" is for " +
-                                                       std::to_string(c.pipeline.calibration->width()) + "x" +
-                                                       std::to_string(c.pipeline.calibration->height()) +
-                                                       " pixels, the camera has " + std::to_string(c.sim.width) + "x" +
-                                                       std::to_string(c.sim.height)});
+  // The calibration must be for the camera's image size: the simulator's is known here (other
+  // sources' when they are opened).
+  if (c.source_kind == SourceKind::kSim) {
+    CameraIntrinsics sim_camera;
+    sim_camera.width = c.sim.width;
+    sim_camera.height = c.sim.height;
+    if (auto error = check_calibration_for_camera(c, sim_camera)) errors.push_back(std::move(*error));
+  }
 }
 
 }  // namespace
+
+std::optional<ConfigError> check_calibration_for_camera(const DaemonConfig& cfg, const CameraIntrinsics& camera) {
+  std::string why;
+  if (calibration_fits_camera(cfg.pipeline, camera, why)) return std::nullopt;
+  return ConfigError{"pipeline.calibration_file",
+                     "calibration file \"" + cfg.calibration_file + "\" does not fit the camera: " + why};
+}
 
 // The default (halves) layout's names; the configured layout's: layout_region_names().
 const std::vector<std::string>& region_names_by_index() {

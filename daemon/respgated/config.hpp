@@ -2,6 +2,7 @@
 // respgated's configuration: a TOML file whose every key has a documented default.
 // An unknown key, a wrong type or a value out of range is refused with a message that names
 // the key; the daemon then does not start (exit code 78, EX_CONFIG: systemd does not restart).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,13 @@ struct ConfigResult {
   [[nodiscard]] bool ok() const { return errors.empty(); }
   [[nodiscard]] std::string describe_errors(const std::string& origin) const;
 };
+
+// The distance calibration (pipeline.calibration_file) against the camera's image size, with
+// core's calibration_fits_camera(): nullopt when it fits or there is none, else the error for
+// pipeline.calibration_file naming the file and both sizes. The configuration checks the
+// simulator's size; every source's camera is checked again when it is opened (a replay's size
+// is its file's), before a Pipeline is built on it.
+std::optional<ConfigError> check_calibration_for_camera(const DaemonConfig& cfg, const CameraIntrinsics& camera);
 
 // From TOML text; origin names the source in messages (a path, or "<built-in>").
 ConfigResult parse_config(const std::string& toml_text, const std::string& origin);

@@ -74,11 +74,12 @@ std::string recording_directory(const DaemonConfig& cfg) {
   return dir + "/sessions";
 }
 
-GatingDaemon::GatingDaemon(const DaemonConfig& cfg, ipc::Participant& participant, const DaemonIdentity& identity)
+GatingDaemon::GatingDaemon(const DaemonConfig& cfg, ConfiguredSource source, ipc::Participant& participant,
+                           const DaemonIdentity& identity)
     : cfg_(cfg),
       participant_(participant),
       identity_(identity),
-      source_(make_source(cfg)),
+      source_(std::move(source)),
       replay_(cfg.source_kind == SourceKind::kReplay),
       frame_period_ns_(static_cast<std::int64_t>(1e9 / source_.source->frame_rate_hz())) {
   recorder_options_.header = session_header(cfg_, *source_.source, identity_.version);  // first: it may refuse

@@ -1,7 +1,7 @@
 #pragma once
 // The gating daemon as the architecture draws it: the frame source, the rings and pools
 // between the loops, the loops themselves (each a LoopThread) and their supervision, built
-// from the configuration:
+// from the configuration and the opened source:
 //
 //   acquisition (RT) -> [frame pool] -> processing (RT) -> [result ring] -> publisher -> DDS
 //   DDS Command -> commands -> [command rings] -> processing (between frames) -> [outcome
@@ -42,6 +42,9 @@ struct ConfiguredSource {
   std::unique_ptr<FrameSource> source;
   ReplaySource* replay = nullptr;  // the same object when source.kind = replay, else null
 };
+// Opens the configured source; throws (drivers/: the path or device and the cause) when it
+// cannot be opened. Its camera is then checked against the configuration
+// (check_calibration_for_camera) before the daemon is built on it.
 ConfiguredSource make_source(const DaemonConfig& cfg);
 
 // The session file's header for this source (created now). Throws std::runtime_error naming
@@ -60,9 +63,10 @@ struct DaemonIdentity {
 
 class GatingDaemon {
  public:
-  // Throws std::runtime_error naming the source when its camera cannot be described in a
-  // session header (session_header()).
-  GatingDaemon(const DaemonConfig& cfg, ipc::Participant& participant, const DaemonIdentity& identity);
+  // source: make_source(cfg), its camera checked against cfg. Throws std::runtime_error naming
+  // the source when its camera cannot be described in a session header (a non-finite number).
+  GatingDaemon(const DaemonConfig& cfg, ConfiguredSource source, ipc::Participant& participant,
+               const DaemonIdentity& identity);
   ~GatingDaemon();
   GatingDaemon(const GatingDaemon&) = delete;
   GatingDaemon& operator=(const GatingDaemon&) = delete;

@@ -1,12 +1,14 @@
 // respgated: the respiratory gating daemon. main() reads the configuration, makes sure this
-// daemon is the room's only one and its DDS participant is as secure as required, builds the
-// gating daemon (daemon.hpp: the loops and what they hand each other), starts it, serves
+// daemon is the room's only one and its DDS participant is as secure as required, opens the
+// frame source and checks the configuration against its camera, builds the gating daemon
+// (daemon.hpp: the loops and what they hand each other), starts it, serves
 // systemd until it is told to stop (service.hpp), and stops it. The computation itself lives
 // in core/.
 #include <csignal>
 #include <future>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include <spdlog/async.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -55,6 +57,15 @@ sigset_t block_stop_signals() {
   // not kill the daemon beside the LINAC.
   std::signal(SIGXFSZ, SIG_IGN);
   return signals;
+}
+
+// A configuration that does not fit the opened source (its camera is known only now): refused
+// as any configuration error, before the daemon is built.
+int refuse_configuration(const ConfigError& error, const std::string& source) {
+  spdlog::critical("{}: {} (source: {}); configuration refused, nothing started (exit code {})", error.key,
+                   error.message, source, kExitConfig);
+  spdlog::shutdown();
+  return kExitConfig;
 }
 
 // The room is served already: by a process on this host holding the room's lock file, or by
@@ -139,7 +150,10 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
       return find_serving_daemon(participant, cfg.room_id, std::chrono::milliseconds(cfg.duplicate_check_ms));
     });
 
-  GatingDaemon daemon(cfg, participant, {RESPGATE_VERSION, security.secured});
+  ConfiguredSource source = make_source(cfg);
+  if (const std::optional<ConfigError> refused = check_calibration_for_camera(cfg, source.source->intrinsics()))
+    return refuse_configuration(*refused, source.source->describe());
+  GatingDaemon daemon(cfg, std::move(source), participant, {RESPGATE_VERSION, security.secured});
 
   if (!serving.valid())
     spdlog::warn("--skip-duplicate-check: not looking for another respgated of room {} at start (tests only)",

@@ -5,7 +5,7 @@ add_dependencies(test_end_to_end respgated)
 
 respgate_add_test(test_daemon_config SOURCES test_daemon_config.cpp
   LIBS respgated_lib TIMEOUT 60)
-add_dependencies(test_daemon_config respgated)
+add_dependencies(test_daemon_config respgated respgatectl)
 
 respgate_add_test(test_watchdog SOURCES test_watchdog.cpp
   LIBS respgate_ipc respgate_core TIMEOUT 240 LABELS integration)

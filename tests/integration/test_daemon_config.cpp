@@ -3,12 +3,16 @@
 #include <catch2/catch.hpp>
 
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <sstream>
 
+#include "core/recording/recording_writer.hpp"
+#include "core/tof/distance_calibration.hpp"
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/daemon.hpp"
 #include "daemon_process.hpp"
+#include "drivers/calibration/calibration_file.hpp"
 
 using namespace respgate;
 
@@ -16,6 +20,34 @@ namespace {
 std::string first_error(const std::string& toml) {
   const ConfigResult r = parse_config(toml, "test.toml");
   return r.ok() ? std::string("accepted") : r.errors.front().key + ": " + r.errors.front().message;
+}
+
+// A distance calibration file for width x height pixels (a neutral table).
+std::string write_calibration(const std::string& name, int width, int height) {
+  const std::string path = test::temp_path(name);
+  std::string error;
+  REQUIRE(save_distance_calibration(DistanceCalibration(width, height, 8, 2, 1), path, error));
+  return path;
+}
+
+// A session file of a width x height camera: the header and a few frames.
+std::string write_session(const std::string& name, int width, int height) {
+  recording::SessionHeader header;
+  header.camera = CameraIntrinsics::with_fov(width, height, 60.0);
+  recording::Bytes bytes;
+  std::string error;
+  REQUIRE(recording::append_file_header(bytes, header, error));
+  Frame frame;
+  frame.resize(width, height);
+  for (std::uint64_t seq = 1; seq <= 3; ++seq) {
+    frame.seq = seq;
+    frame.capture_ns = static_cast<std::int64_t>(seq) * 50'000'000;
+    REQUIRE(recording::append_frame(bytes, frame, error));
+  }
+  const std::string path = test::temp_path(name);
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  return path;
 }
 // A source with the camera model it is given, and no frames.
 class CameraOnlySource final : public FrameSource {
@@ -131,6 +163,45 @@ TEST_CASE("respgated refuses a bad configuration with exit code 78 and names the
   INFO(log);
   CHECK(log.find("gate.window_upper: expected a number, got a string") != std::string::npos);
   CHECK(log.find("nothing started") != std::string::npos);
+}
+
+TEST_CASE("config: a calibration for another size than the simulated camera is refused, naming file and sizes") {
+  const std::string cal = write_calibration("cal-100x80.rgcal", 100, 80);
+  CHECK(first_error("[pipeline]\ncalibration_file = \"" + cal + "\"\n[sim]\nwidth = 64\nheight = 48\n") ==
+        "pipeline.calibration_file: calibration file \"" + cal +
+            "\" does not fit the camera: the distance calibration is for 100x80 pixels, the camera has 64x48");
+  CHECK(first_error("[pipeline]\ncalibration_file = \"" + cal + "\"\n[sim]\nwidth = 100\nheight = 80\n") == "accepted");
+}
+
+TEST_CASE("respgated refuses a replay whose camera does not fit the calibration with exit code 78, naming both sizes") {
+  const std::string cal = write_calibration("cal-100x80-replay.rgcal", 100, 80);
+  const std::string session = write_session("session-64x48.rgrec", 64, 48);
+  const std::string config = test::temp_path("replay-cal.toml");
+  test::write_file(config, "[pipeline]\ncalibration_file = \"" + cal + "\"\n[sim]\nwidth = 100\nheight = 80\n");
+  const std::string expected = "pipeline.calibration_file: calibration file \"" + cal +
+                               "\" does not fit the camera: the distance calibration is for 100x80 pixels, the "
+                               "camera has 64x48";
+  SECTION("respgated") {
+    test::ChildProcess p(
+        {test::respgated_path(), "--config", config, "--replay", session, "--replay-fast", "--skip-duplicate-check"},
+        {}, test::temp_path("replay-cal.log"));
+    REQUIRE(p.started());
+    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
+    const std::string log = p.log();
+    INFO(log);
+    CHECK(log.find(expected) != std::string::npos);
+    CHECK(log.find("configuration refused, nothing started") != std::string::npos);
+    CHECK(log.find("fatal") == std::string::npos);
+  }
+  SECTION("respgatectl replay") {
+    test::ChildProcess p({test::respgatectl_path(), "replay", session, "--config", config}, {},
+                         test::temp_path("ctl-replay-cal.log"));
+    REQUIRE(p.started());
+    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
+    const std::string log = p.log();
+    INFO(log);
+    CHECK(log.find(expected) != std::string::npos);
+  }
 }
 
 TEST_CASE("a source whose camera cannot go into a session header is refused at start, naming the source and key") {

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "core/pipeline/pipeline.hpp"
@@ -228,4 +231,24 @@ TEST_CASE("pipeline: an empty couch holds with no_patient; a patient lying down 
   CHECK(found_at != 0);
   CHECK(found_at <= 4 + 9);
   REQUIRE(pipeline.geometry().has_value());
+}
+
+TEST_CASE("pipeline: a calibration for another image size is named by both sizes, and the constructor refuses it") {
+  PipelineConfig config;
+  const CameraIntrinsics camera = CameraIntrinsics::with_fov(64, 48, 60.0);
+  std::string error;
+  CHECK(calibration_fits_camera(config, camera, error));  // none: nothing to fit
+  config.calibration = std::make_shared<DistanceCalibration>(64, 48, 8, 2, 1);
+  CHECK(calibration_fits_camera(config, camera, error));
+  CHECK(error.empty());
+
+  config.calibration = std::make_shared<DistanceCalibration>(100, 80, 10, 2, 1);
+  CHECK_FALSE(calibration_fits_camera(config, camera, error));
+  CHECK(error == "the distance calibration is for 100x80 pixels, the camera has 64x48");
+  try {
+    Pipeline pipeline(camera, config);
+    FAIL("the constructor accepted a calibration of another size");
+  } catch (const std::invalid_argument& e) {
+    CHECK(std::string(e.what()) == "Pipeline: " + error);
+  }
 }
