@@ -36,7 +36,8 @@ bool same_camera(const CameraIntrinsics& a, const CameraIntrinsics& b) {
 }  // namespace
 
 ReplaySource::ReplaySource(ReplayOptions options) : options_(std::move(options)) {
-  if (options_.loops < 0) throw std::runtime_error("replay: loops must be 0 (for ever) or more");
+  if (options_.loops < 0)
+    throw std::invalid_argument("replay: loops must be 0 (for ever) or more, got " + std::to_string(options_.loops));
   open_pass();
   truth_channels_ = header_.truth_channels;
   if (truth_channels_.size() > static_cast<std::size_t>(kMaxTruthChannels)) {

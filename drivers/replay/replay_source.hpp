@@ -33,7 +33,9 @@ struct ReplayOptions {
 class ReplaySource final : public FrameSource {
  public:
   // Throws std::runtime_error with the path, byte offset and reason when the file cannot be
-  // opened or its header is unusable.
+  // opened or its header is unusable. options.loops >= 0 is a precondition (std::invalid_argument):
+  // the callers' own checks refuse a negative count first (source.replay_loops, --replay-loops,
+  // respgatectl replay --loops).
   explicit ReplaySource(ReplayOptions options);
   ~ReplaySource() override;
   ReplaySource(const ReplaySource&) = delete;

@@ -1,2 +1,3 @@
 # tests/drivers
 respgate_add_test(test_sim_phantom SOURCES test_sim_phantom.cpp LIBS respgate_drivers)
+respgate_add_test(test_replay_source SOURCES test_replay_source.cpp LIBS respgate_replay)
