@@ -128,8 +128,7 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
   if (fast_replay_unscheduled) spdlog::info("fast replay: real-time scheduling not requested");
   const sigset_t signals = block_stop_signals();
   if (cfg.realtime) {
-    if (const std::string err = lock_memory(); !err.empty())
-      spdlog::warn("mlockall refused ({}); memory is not locked", err);
+    if (std::string error; !lock_memory(error)) spdlog::warn("mlockall refused ({}); memory is not locked", error);
   }
   std::string served_by;
   const std::unique_ptr<RoomLock> room_lock = lock_room(cfg.room_id, cl.skip_duplicate_check, served_by);

@@ -9,9 +9,10 @@
 
 namespace respgate {
 
-std::string lock_memory() {
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return {};
-  return std::strerror(errno);
+bool lock_memory(std::string& error) {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return true;
+  error = std::strerror(errno);
+  return false;
 }
 
 bool make_this_thread_realtime(int priority) {

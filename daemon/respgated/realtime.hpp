@@ -5,8 +5,8 @@
 
 namespace respgate {
 
-// Locks current and future pages (mlockall). Returns an empty string or the reason it failed.
-std::string lock_memory();
+// Locks current and future pages (mlockall). False with error set to the reason when refused.
+[[nodiscard]] bool lock_memory(std::string& error);
 // SCHED_FIFO at priority for the calling thread; verified with sched_getscheduler(0), not
 // glibc's cached attributes. Returns true when the thread really runs SCHED_FIFO.
 bool make_this_thread_realtime(int priority);
