@@ -1,7 +1,8 @@
 #include "ipc/qos.hpp"
 
-#include <new>
 #include <stdexcept>
+
+#include "ipc/dds_error.hpp"
 
 namespace respgate::ipc::qos {
 
@@ -22,7 +23,7 @@ static_assert(kDecisionDeadlinePeriods < kDecisionLeasePeriods);
 
 QosPtr make_qos() {
   QosPtr q(dds_create_qos());
-  if (!q) throw std::bad_alloc();
+  if (!q) throw DdsError("dds_create_qos", DDS_RETCODE_OUT_OF_RESOURCES);  // its only failure: no memory
   return q;
 }
 

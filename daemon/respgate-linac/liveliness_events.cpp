@@ -1,11 +1,11 @@
 #include "liveliness_events.hpp"
 
-#include <new>
+#include "ipc/dds_error.hpp"
 
 namespace respgate {
 
 LivelinessEvents::LivelinessEvents() : listener_(dds_create_listener(this)) {
-  if (listener_ == nullptr) throw std::bad_alloc();
+  if (listener_ == nullptr) throw ipc::DdsError("dds_create_listener", DDS_RETCODE_OUT_OF_RESOURCES);  // no memory
   dds_lset_liveliness_changed(listener_, &LivelinessEvents::on_liveliness_changed);
 }
 
