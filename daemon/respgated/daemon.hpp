@@ -1,7 +1,7 @@
 #pragma once
 // The gating daemon as the architecture draws it: the frame source, the rings and pools
 // between the loops, the loops themselves (each a LoopThread) and their supervision, built
-// from the configuration:
+// from the configuration and the opened source:
 //
 //   acquisition (RT) -> [frame pool] -> processing (RT) -> [result ring] -> publisher -> DDS
 //   DDS Command -> commands -> [command rings] -> processing (between frames) -> [outcome
@@ -42,7 +42,15 @@ struct ConfiguredSource {
   std::unique_ptr<FrameSource> source;
   ReplaySource* replay = nullptr;  // the same object when source.kind = replay, else null
 };
+// Opens the configured source; throws (drivers/: the path or device and the cause) when it
+// cannot be opened. Its camera is then checked against the configuration
+// (check_calibration_for_camera) before the daemon is built on it.
 ConfiguredSource make_source(const DaemonConfig& cfg);
+
+// The session file's header for this source (created now). Throws std::runtime_error naming
+// the source and the problem when the writer would refuse it (a non-finite number in its camera
+// model, say): such a source is refused at start, not when recording begins.
+recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSource& source, const std::string& version);
 
 // Where the session is recorded: recording.directory, or systemd's StateDirectory=/sessions;
 // empty: nowhere.
@@ -55,7 +63,10 @@ struct DaemonIdentity {
 
 class GatingDaemon {
  public:
-  GatingDaemon(const DaemonConfig& cfg, ipc::Participant& participant, const DaemonIdentity& identity);
+  // source: make_source(cfg), its camera checked against cfg. Throws std::runtime_error naming
+  // the source when its camera cannot be described in a session header (a non-finite number).
+  GatingDaemon(const DaemonConfig& cfg, ConfiguredSource source, ipc::Participant& participant,
+               const DaemonIdentity& identity);
   ~GatingDaemon();
   GatingDaemon(const GatingDaemon&) = delete;
   GatingDaemon& operator=(const GatingDaemon&) = delete;
