@@ -22,5 +22,7 @@ add_library(respgate_usb STATIC
   usb/uvc_payload.cpp
   usb/uvc_frame_assembler.cpp
   usb/uvc_clock.cpp
+  usb/uvc_descriptors.cpp
+  usb/uvc_pixel_formats.cpp
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)

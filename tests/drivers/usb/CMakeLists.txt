@@ -2,3 +2,10 @@
 respgate_add_test(test_uvc_payload SOURCES test_uvc_payload.cpp LIBS respgate_usb)
 respgate_add_test(test_uvc_frame_assembler SOURCES test_uvc_frame_assembler.cpp LIBS respgate_usb)
 respgate_add_test(test_uvc_clock SOURCES test_uvc_clock.cpp LIBS respgate_usb)
+
+# The descriptor parser, on descriptors built field by field and on real cameras' `lsusb -v`
+# dumps (descriptors/, rebuilt into bytes by lsusb_descriptor_text.cpp).
+add_library(respgate_lsusb_text STATIC lsusb_descriptor_text.cpp)
+target_link_libraries(respgate_lsusb_text PRIVATE respgate_warnings)
+respgate_add_test(test_uvc_descriptors SOURCES test_uvc_descriptors.cpp LIBS respgate_usb respgate_lsusb_text)
+respgate_add_test(test_uvc_descriptors_cameras SOURCES test_uvc_descriptors_cameras.cpp LIBS respgate_usb respgate_lsusb_text)
