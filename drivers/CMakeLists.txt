@@ -26,3 +26,11 @@ add_library(respgate_usb STATIC
   usb/uvc_pixel_formats.cpp
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)
+
+# drivers/usb/ at the libusb edge: the context, device enumeration, the configuration
+# descriptor written back into bytes for the parser.
+add_library(respgate_usb_libusb STATIC
+  usb/usb_context.cpp
+  usb/usb_configuration_bytes.cpp
+)
+target_link_libraries(respgate_usb_libusb PUBLIC respgate_usb PkgConfig::LIBUSB PRIVATE respgate_warnings)

@@ -9,3 +9,8 @@ add_library(respgate_lsusb_text STATIC lsusb_descriptor_text.cpp)
 target_link_libraries(respgate_lsusb_text PRIVATE respgate_warnings)
 respgate_add_test(test_uvc_descriptors SOURCES test_uvc_descriptors.cpp LIBS respgate_usb respgate_lsusb_text)
 respgate_add_test(test_uvc_descriptors_cameras SOURCES test_uvc_descriptors_cameras.cpp LIBS respgate_usb respgate_lsusb_text)
+
+# The libusb edge: the tree-to-bytes rewrite, and enumeration on whatever machine runs the tests
+# (on one without a USB bus, the listing must say so).
+respgate_add_test(test_usb_configuration_bytes SOURCES test_usb_configuration_bytes.cpp LIBS respgate_usb_libusb)
+respgate_add_test(test_usb_context SOURCES test_usb_context.cpp LIBS respgate_usb_libusb LABELS any-machine TIMEOUT 30)
