@@ -2,6 +2,8 @@
 # (see command.hpp); the rest are small shared helpers.
 add_executable(respgatectl
   commands.cpp
+  devices.cpp
+  devices_text.cpp
   main.cpp
   monitor.cpp
   replay.cpp
@@ -10,5 +12,5 @@ add_executable(respgatectl
   stop_signal.cpp
   text.cpp
 )
-target_link_libraries(respgatectl PRIVATE respgated_lib respgate_replay respgate_ipc respgate_core CLI11::CLI11 respgate_warnings)
+target_link_libraries(respgatectl PRIVATE respgated_lib respgate_replay respgate_usb_libusb respgate_ipc respgate_core CLI11::CLI11 respgate_warnings)
 install(TARGETS respgatectl RUNTIME DESTINATION bin)

@@ -39,5 +39,7 @@ Command add_set_surrogate_command(CLI::App& parent);
 Command add_reset_baseline_command(CLI::App& parent);
 // replay.cpp: offline replay of a session file, no DDS.
 Command add_replay_command(CLI::App& parent);
+// devices.cpp: the USB video cameras attached here, no DDS.
+Command add_devices_command(CLI::App& parent);
 
 }  // namespace respgate::ctl

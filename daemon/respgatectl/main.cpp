@@ -20,7 +20,8 @@ constexpr AddCommand kCommands[] = {
     respgate::ctl::add_arm_command, respgate::ctl::add_disarm_command, respgate::ctl::add_set_window_command,
     respgate::ctl::add_set_phase_window_command, respgate::ctl::add_set_surrogate_command,
     respgate::ctl::add_reset_baseline_command,
-    respgate::ctl::add_replay_command,  // offline, no DDS
+    respgate::ctl::add_replay_command,   // offline, no DDS
+    respgate::ctl::add_devices_command,  // the USB cameras attached here, no DDS
 };
 
 }  // namespace

@@ -78,3 +78,11 @@ respgate_add_test(test_couch_recheck_replay SOURCES test_couch_recheck_replay.cp
   LIBS respgate_test_sessions respgate_core TIMEOUT 900 LABELS integration soak)
 add_dependencies(test_couch_recheck_replay respgated respgate-sim-session)
 set_tests_properties(test_couch_recheck_replay PROPERTIES RUN_SERIAL TRUE)
+
+# respgatectl devices: on this machine (no USB bus, or whatever bus it has) and its text for a
+# real camera's descriptors.
+respgate_add_test(test_respgatectl_devices
+  SOURCES test_respgatectl_devices.cpp ${CMAKE_SOURCE_DIR}/daemon/respgatectl/devices_text.cpp
+          ${CMAKE_SOURCE_DIR}/daemon/respgatectl/text.cpp
+  LIBS respgate_usb_libusb respgate_lsusb_text respgate_core TIMEOUT 30 LABELS any-machine)
+add_dependencies(test_respgatectl_devices respgatectl)
