@@ -31,4 +31,16 @@ set(RESPGATE_UDEVRULESDIR "${_rg_udevdir}/rules.d" CACHE PATH "Where the udev ru
 install(FILES respgated.service respgate-linac.service DESTINATION "${RESPGATE_SYSTEMD_UNITDIR}")
 install(FILES respgate.sysusers DESTINATION "${RESPGATE_SYSUSERSDIR}" RENAME respgate.conf)
 install(FILES respgate.tmpfiles DESTINATION "${RESPGATE_TMPFILESDIR}" RENAME respgate.conf)
-install(FILES 60-respgate-camera.rules DESTINATION "${RESPGATE_UDEVRULESDIR}")
+# The camera the udev rule opens to the service: -DRESPGATE_CAMERA_USB_ID=vvvv:pppp (from
+# `lsusb` or `respgatectl devices`). Empty: the rule installed keeps its placeholders and
+# matches nothing until the site sets the ids (the rule's header says how).
+set(RESPGATE_CAMERA_USB_ID "" CACHE STRING "The camera's USB id vvvv:pppp for the udev rule (empty: placeholders)")
+if(RESPGATE_CAMERA_USB_ID)
+  include(${CMAKE_SOURCE_DIR}/cmake/respgate_camera_rule.cmake)
+  respgate_camera_rule(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/60-respgate-camera.rules
+    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/60-respgate-camera.rules USB_ID "${RESPGATE_CAMERA_USB_ID}")
+  set(RESPGATE_CAMERA_RULE ${CMAKE_CURRENT_BINARY_DIR}/60-respgate-camera.rules)
+else()
+  set(RESPGATE_CAMERA_RULE ${CMAKE_CURRENT_SOURCE_DIR}/60-respgate-camera.rules)
+endif()
+install(FILES "${RESPGATE_CAMERA_RULE}" DESTINATION "${RESPGATE_UDEVRULESDIR}")

@@ -30,6 +30,21 @@ set_tests_properties(systemd_unit_verify PROPERTIES
   TIMEOUT 60
   LABELS "systemd")
 
+# The udev rule as built with -DRESPGATE_CAMERA_USB_ID: here with the id of the RealSense D421
+# whose descriptors tests/drivers/usb/descriptors/ holds (8086:1155), checked against the unit.
+include(${CMAKE_SOURCE_DIR}/cmake/respgate_camera_rule.cmake)
+respgate_camera_rule(SOURCE "${respgate_systemd_dir}/60-respgate-camera.rules"
+  OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/60-respgate-camera-8086-1155.rules" USB_ID 8086:1155)
+add_test(NAME systemd_camera_rule_configured
+  COMMAND "${RESPGATE_BASH}" "${CMAKE_CURRENT_SOURCE_DIR}/verify_systemd.sh"
+    --unit "${respgate_systemd_dir}/respgated.service"
+    --exec "${respgate_verify_exec}"
+    --udev "${CMAKE_CURRENT_BINARY_DIR}/60-respgate-camera-8086-1155.rules" --udev-id 8086:1155)
+set_tests_properties(systemd_camera_rule_configured PROPERTIES
+  SKIP_RETURN_CODE 77
+  TIMEOUT 60
+  LABELS "systemd")
+
 # respgate-linac's unit: the network client profile.
 if(TARGET respgate-linac)
   set(respgate_linac_verify_exec "$<TARGET_FILE:respgate-linac>")

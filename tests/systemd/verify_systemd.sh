@@ -3,7 +3,7 @@
 #
 #   verify_systemd.sh --unit systemd/respgated.service --exec /path/to/respgated \
 #       [--sysusers systemd/respgate.sysusers] [--tmpfiles systemd/respgate.tmpfiles] \
-#       [--udev systemd/60-respgate-camera.rules]
+#       [--udev systemd/60-respgate-camera.rules [--udev-id vvvv:pppp]]
 #   verify_systemd.sh --profile linac --unit systemd/respgate-linac.service --exec /path/to/respgate-linac
 #
 # --profile daemon (the default) checks the facts of respgated's unit in 3; --profile linac
@@ -17,12 +17,15 @@
 # 3. The syscalls respgated depends on (SCHED_FIFO, mlockall, clock_nanosleep) are
 #    allowed by the unit's SystemCallFilter=; facts from notes/linux-rt.md hold.
 # 4. sysusers/tmpfiles snippets applied to a temporary --root (never the host).
-# 5. The udev rule never grants world access; `udevadm verify` if this systemd has it.
+# 5. The udev rule never grants world access, matches the USB device node only (the node
+#    DeviceAllow=char-usb_device lets through), gives it the group the unit's
+#    SupplementaryGroups= holds, and with --udev-id matches exactly that camera on every
+#    line; `udevadm verify` if this systemd has it.
 #
 # Exit: 0 pass, 1 fail, 77 skip (no systemd-analyze: CTest SKIP_RETURN_CODE).
 set -u
 
-unit= exec_bin= sysusers= tmpfiles= udev= profile=daemon
+unit= exec_bin= sysusers= tmpfiles= udev= udev_id= profile=daemon
 while [ $# -gt 0 ]; do
   case "$1" in
     --unit) unit=$2; shift 2 ;;
@@ -30,6 +33,7 @@ while [ $# -gt 0 ]; do
     --sysusers) sysusers=$2; shift 2 ;;
     --tmpfiles) tmpfiles=$2; shift 2 ;;
     --udev) udev=$2; shift 2 ;;
+    --udev-id) udev_id=$2; shift 2 ;;
     --profile) profile=$2; shift 2 ;;
     *) echo "usage error: unknown argument '$1'" >&2; exit 2 ;;
   esac
@@ -272,6 +276,22 @@ if [ -n "$udev" ]; then
   fi
   printf '%s\n' "$rules" | grep -q 'GROUP="respgate-camera"' && printf '%s\n' "$rules" | grep -q 'MODE="0660"' \
     && ok 'udev rule: GROUP="respgate-camera", MODE="0660"' || fail 'udev rule lacks GROUP="respgate-camera" MODE="0660"'
+  rule_lines=$(printf '%s\n' "$rules" | grep -c 'SUBSYSTEM==')
+  node_lines=$(printf '%s\n' "$rules" | grep -c 'SUBSYSTEM=="usb", ENV{DEVTYPE}=="usb_device"')
+  [ "$rule_lines" -gt 0 ] && [ "$rule_lines" = "$node_lines" ] \
+    && ok "udev rule: every line matches the USB device node (/dev/bus/usb, char-usb_device)" \
+    || fail "udev rule: a line matches something other than the usb_device node"
+  unit_groups=$(value SupplementaryGroups)
+  case " $unit_groups " in
+    *" respgate-camera "*) ok "the unit's SupplementaryGroups= holds the rule's group respgate-camera" ;;
+    *) fail "the unit's SupplementaryGroups= ($unit_groups) lacks the rule's group respgate-camera" ;;
+  esac
+  if [ -n "$udev_id" ]; then
+    vendor=${udev_id%%:*} product=${udev_id#*:}
+    id_lines=$(printf '%s\n' "$rules" | grep -c "ATTR{idVendor}==\"$vendor\", ATTR{idProduct}==\"$product\"")
+    [ "$id_lines" = "$rule_lines" ] && ok "udev rule: every line matches camera $udev_id" \
+      || fail "udev rule: $id_lines of $rule_lines lines match camera $udev_id"
+  fi
   if command -v udevadm >/dev/null 2>&1 && udevadm verify --help >/dev/null 2>&1; then
     out=$(udevadm verify --resolve-names=never "$udev" 2>&1); rc=$?
     printf '%s\n' "$out" | sed 's/^/   /'
