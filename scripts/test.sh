@@ -14,8 +14,8 @@ echo "== ThreadSanitizer: the SPSC ring and the frame pool"
 build_preset tsan test_spsc_ring
 RESPGATE_RING_ITEMS=1000000 TSAN_OPTIONS="halt_on_error=1" "$repo_root/build/tsan/tests/core/rt/test_spsc_ring"
 
-echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (core) and the phantom"
-asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_region_signal_parts test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit)
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (core), the phantom, the USB descriptor parser"
+asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_region_signal_parts test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit test_uvc_descriptors test_uvc_descriptors_cameras test_usb_configuration_bytes)
 build_preset asan "${asan_tests[@]}"
 (cd "$repo_root/build/asan" && ctest -R "^($(IFS='|'; echo "${asan_tests[*]}"))\$" -j "$jobs" --output-on-failure)
 echo "== libFuzzer (clang, ASan+UBSan): the recording reader 30 s, the UVC payload parser and assembler 20 s"
