@@ -18,8 +18,8 @@ echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (co
 asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_region_signal_parts test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_beam_permit test_uvc_descriptors test_uvc_descriptors_cameras test_usb_configuration_bytes)
 build_preset asan "${asan_tests[@]}"
 (cd "$repo_root/build/asan" && ctest -R "^($(IFS='|'; echo "${asan_tests[*]}"))\$" -j "$jobs" --output-on-failure)
-echo "== libFuzzer (clang, ASan+UBSan): the recording reader 30 s, the UVC payload parser and assembler 20 s"
+echo "== libFuzzer (clang, ASan+UBSan): the recording reader 30 s, the UVC payload parser and assembler 20 s, the UVC descriptor parser 10 s"
 cmake -S "$repo_root/tests/fuzz" -B "$repo_root/build/fuzz" -DCMAKE_CXX_COMPILER=/usr/bin/clang++ >/dev/null
 cmake --build "$repo_root/build/fuzz" -j "$jobs"
-"$repo_root/tests/fuzz/run_fuzz.sh" "$repo_root/build/fuzz" 30 20
+"$repo_root/tests/fuzz/run_fuzz.sh" "$repo_root/build/fuzz" 30 20 10
 echo "respgate: all tests passed"

@@ -55,3 +55,19 @@ target_link_options(fuzz_uvc_payload PRIVATE ${sanitizers} -fsanitize=fuzzer)
 add_executable(uvc_seeds make_uvc_seeds.cpp)
 target_link_libraries(uvc_seeds PRIVATE uvc_fuzz_objects)
 target_link_options(uvc_seeds PRIVATE ${sanitizers})
+
+# The UVC descriptor parser (drivers/usb/uvc_descriptors.cpp), seeded with real cameras' bytes.
+add_library(uvc_descriptor_fuzz_objects OBJECT
+  ${RESPGATE_ROOT}/drivers/usb/uvc_descriptors.cpp
+  ${RESPGATE_ROOT}/drivers/usb/uvc_pixel_formats.cpp)
+target_include_directories(uvc_descriptor_fuzz_objects PUBLIC ${RESPGATE_ROOT})
+target_compile_options(uvc_descriptor_fuzz_objects PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link)
+
+add_executable(fuzz_uvc_descriptors fuzz_uvc_descriptors.cpp)
+target_link_libraries(fuzz_uvc_descriptors PRIVATE uvc_descriptor_fuzz_objects)
+target_link_options(fuzz_uvc_descriptors PRIVATE ${sanitizers} -fsanitize=fuzzer)
+
+add_executable(uvc_descriptor_seeds make_uvc_descriptor_seeds.cpp ${RESPGATE_ROOT}/tests/drivers/usb/lsusb_descriptor_text.cpp)
+target_include_directories(uvc_descriptor_seeds PRIVATE ${RESPGATE_ROOT})
+target_compile_options(uvc_descriptor_seeds PRIVATE ${sanitizers})
+target_link_options(uvc_descriptor_seeds PRIVATE ${sanitizers})
