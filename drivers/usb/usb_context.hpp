@@ -1,8 +1,8 @@
 #pragma once
 // The libusb edge: a libusb context owned by one object, and the list of attached USB video
 // devices (interface class 0x0e) with what each offers, read from its configuration descriptor by
-// drivers/usb/uvc_descriptors.hpp. No failure is thrown: each is an outcome with a message. libusb itself is not
-// exposed: callers include this header only.
+// drivers/usb/uvc_descriptors.hpp. No failure is thrown: each is an outcome with a message.
+// libusb itself is not exposed: callers include this header only.
 //
 // A machine with no USB bus at all (a container, a virtual machine without a host controller)
 // is not an error of libusb: on Linux, libusb_init() succeeds and the device list is empty. That
