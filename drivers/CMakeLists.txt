@@ -5,6 +5,7 @@ add_library(respgate_drivers STATIC
   sim/breathing_model.cpp
   sim/sim_random.cpp
   sim/sim_calibration.cpp
+  sim/sim_checkerboard.cpp
   calibration/calibration_file.cpp
 )
 target_link_libraries(respgate_drivers PUBLIC respgate_core Threads::Threads PRIVATE respgate_warnings)

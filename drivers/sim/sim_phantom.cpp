@@ -19,6 +19,7 @@
 #include "core/tof/tof_decode.hpp"
 #include "drivers/clock.hpp"
 #include "drivers/sim/breathing_model.hpp"
+#include "drivers/sim/phantom_amplitude.hpp"
 #include "drivers/sim/phantom_body.hpp"
 #include "drivers/sim/sim_random.hpp"
 
@@ -27,14 +28,15 @@ namespace {
 
 using Scene = PhantomScene;
 
-// Reflectivity and the scale of the amplitude: amplitude = scale * albedo * cos / (d/1 m)^2,
-// which puts the couch under a camera at 1.3 m near 3000.
-constexpr double kAmplitudeScale = 10000.0;
+// Reflectivity and the scale of the amplitude (drivers/sim/phantom_amplitude.hpp):
+// amplitude = scale * albedo * cos / (d/1 m)^2, which puts the couch under a camera at 1.3 m
+// near 3000.
+using sim::kAlbedoCouch;
+using sim::kAmplitudeNoisePerSqrt;
+using sim::kAmplitudeScale;
+using sim::kMinValidAmplitudeShare;
 constexpr double kAlbedoBody = 0.7;
-constexpr double kAlbedoCouch = 0.5;
 constexpr double kAlbedoFloor = 0.35;
-constexpr double kMinValidAmplitudeShare = 0.05;  // of the reference amplitude
-constexpr double kAmplitudeNoisePerSqrt = 1.0;    // shot-noise-like amplitude sigma = sqrt(a)
 
 constexpr double kFlyingEdgeStep_mm = 40.0;  // a depth step this large between neighbours is an edge
 constexpr double kBodyLayerMargin_mm = 5.0;
