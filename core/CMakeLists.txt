@@ -35,8 +35,8 @@ endfunction()
 
 # Frames, the camera model and its rays.
 respgate_stage(camera
-  SOURCES camera_model.cpp ray_table.cpp
-  HEADERS camera_model.hpp frame.hpp raw_phase_frame.hpp ray_table.hpp)
+  SOURCES camera_model.cpp model_difference.cpp ray_table.cpp
+  HEADERS camera_model.hpp frame.hpp model_difference.hpp raw_phase_frame.hpp ray_table.hpp)
 # Time-of-flight: raw correlation samples to distance, the distance calibration.
 respgate_stage(tof
   SOURCES tof_decode.cpp distance_calibration.cpp

@@ -7,8 +7,12 @@ add_library(respgate_drivers STATIC
   sim/sim_calibration.cpp
   sim/sim_checkerboard.cpp
   calibration/calibration_file.cpp
+  calibration/intrinsics_file.cpp
 )
-target_link_libraries(respgate_drivers PUBLIC respgate_core Threads::Threads PRIVATE respgate_warnings)
+# nlohmann-json: the camera intrinsics file (calibration/intrinsics_file.cpp).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(respgate_drivers PUBLIC respgate_core Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
 
 # drivers/replay/: a recorded session (.rgrec) as a frame source.
 add_library(respgate_replay STATIC

@@ -12,6 +12,7 @@ packages=(
   catch2                                 # tests/: Catch2 v2
   libtomlplusplus-dev                    # daemon/: TOML configuration
   libcli11-dev                           # daemon/: command line
+  libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev # respgate-calibrate optical: checkerboard, calibrateCamera
   libsystemd-dev                         # daemon/: sd_notify, watchdog
   zlib1g-dev                             # core/recording: CRC-32 of the session format
   nlohmann-json3-dev                     # core/recording: JSON session header and records

@@ -1,7 +1,9 @@
 // respgate-calibrate: builds the distance calibration file (core/tof/distance_calibration.hpp)
-// that respgated loads with pipeline.calibration_file.
+// that respgated loads with pipeline.calibration_file, and (subcommand optical) the camera
+// intrinsics file (drivers/calibration/intrinsics_file.hpp) from checkerboard views.
 //
 //   respgate-calibrate --simulate --out FILE [--frames N] [--intensity-bias-mm S] ...
+//   respgate-calibrate optical --session FILE [--frames SEQ ...] --out FILE [--board 9x6] [--square-mm 30]
 //
 // --simulate captures the boards from the simulated phantom: a plane of 8 grey-level stripes
 // perpendicular to the optical axis at 1.0, 1.2 and 1.4 m, each distance with the stripes
@@ -16,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 #include "daemon/common/cli_checks.hpp"
+#include "daemon/respgate-calibrate/optical_command.hpp"
 #include "drivers/calibration/calibration_file.hpp"
 
 #include "drivers/sim/sim_calibration.hpp"
@@ -36,7 +39,7 @@ int main(int argc, char** argv) {
   p.frames_per_board = 60;
   bool quiet = false;
   app.add_flag("--simulate", simulate, "Capture the boards from the simulated phantom (the only source for now)");
-  app.add_option("-o,--out", out_path, "Calibration file to write")->required();
+  app.add_option("-o,--out", out_path, "Calibration file to write (required without a subcommand)");
   app.add_option("--frames", p.frames_per_board, "Frames averaged per board position")
       ->check(respgate::cli::Finite)
       ->check(CLI::Range(1, 10000));
@@ -67,8 +70,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--seed", p.camera.seed, "Simulation seed")->check(respgate::cli::Finite)->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No progress and no report");
+  OpticalArgs optical;
+  CLI::App* optical_cmd = add_optical_command(app, optical);
+  app.require_subcommand(0, 1);
   CLI11_PARSE(app, argc, argv);
 
+  if (optical_cmd->parsed()) return run_optical(optical);
+  if (out_path.empty()) {
+    std::cerr << "respgate-calibrate: --out is required\n";
+    return 64;  // EX_USAGE
+  }
   if (!simulate) {
     std::cerr << "respgate-calibrate: only --simulate is available; board captures from recorded session files cannot "
                  "be read yet\n";

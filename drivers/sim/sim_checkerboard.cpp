@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <numeric>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,13 @@ namespace {
 
 // The phantom's reference: the couch (albedo 0.5) under a camera at 1.3 m, amplitude ~2960.
 constexpr double kReferenceDistance_m = 1.3;
+// Sub-sample k of n sits in sub-column k and sub-row (k * stride) mod n: a permutation when
+// the stride is coprime to n; one a little above sqrt(n) spreads the samples over the pixel.
+int rook_stride(int n_samples, int supersampling) {
+  int stride = supersampling + 1;
+  while (std::gcd(stride, n_samples) != 1) ++stride;
+  return stride;
+}
 // A seed stream of its own, so that a view never repeats a phantom frame's noise.
 constexpr std::uint64_t kCheckerboardStream = 0xc4ec6b0a4dULL;
 
@@ -115,8 +123,9 @@ Frame render_checkerboard(const CheckerboardSpec& board, const CheckerboardPose&
   const double reference_amplitude =
       sim::kAmplitudeScale * sim::kAlbedoCouch / (kReferenceDistance_m * kReferenceDistance_m);
   const double min_valid_amplitude = sim::kMinValidAmplitudeShare * reference_amplitude;
-  const int n_sub = camera.supersampling;
-  const double sub_weight = 1.0 / (n_sub * n_sub);
+  const int n_samples = camera.supersampling * camera.supersampling;
+  const double sub_weight = 1.0 / n_samples;
+  const int stride = rook_stride(n_samples, camera.supersampling);
 
   Frame frame;
   frame.resize(in.width, in.height);
@@ -127,16 +136,17 @@ Frame render_checkerboard(const CheckerboardSpec& board, const CheckerboardPose&
   for (int v = 0; v < in.height; ++v) {
     for (int u = 0; u < in.width; ++u) {
       double amplitude = 0.0, t_mm = 0.0;
-      for (int sv = 0; sv < n_sub; ++sv) {
-        for (int su = 0; su < n_sub; ++su) {
-          // Pixel centres at integer coordinates (as OpenCV's and CameraIntrinsics' cx, cy).
-          const Eigen::Vector2d px(u - 0.5 + (su + 0.5) / n_sub, v - 0.5 + (sv + 0.5) / n_sub);
-          const Eigen::Vector3d ray = in.unproject(px);
-          const RaySample s = scene.sample(ray);
-          const double d_m = s.t_mm / 1000.0;
-          amplitude += sub_weight * sim::kAmplitudeScale * s.albedo * s.cos_incidence / (d_m * d_m);
-          t_mm += sub_weight * s.t_mm;
-        }
+      for (int k = 0; k < n_samples; ++k) {
+        // n-rooks pattern: every sample in its own sub-row and sub-column, so that an edge
+        // along a pixel row or column is resolved to 1 / n_samples of a pixel, not 1 / n_sub.
+        // Pixel centres at integer coordinates (as OpenCV's and CameraIntrinsics' cx, cy).
+        const int row = (k * stride) % n_samples;
+        const Eigen::Vector2d px(u - 0.5 + (k + 0.5) / n_samples, v - 0.5 + (row + 0.5) / n_samples);
+        const Eigen::Vector3d ray = in.unproject(px);
+        const RaySample s = scene.sample(ray);
+        const double d_m = s.t_mm / 1000.0;
+        amplitude += sub_weight * sim::kAmplitudeScale * s.albedo * s.cos_incidence / (d_m * d_m);
+        t_mm += sub_weight * s.t_mm;
       }
       const std::uint64_t bits = rng();
       const double noisy_amplitude = amplitude + sim::kAmplitudeNoisePerSqrt * std::sqrt(amplitude) * gauss(bits >> 16);
@@ -160,6 +170,69 @@ std::vector<Eigen::Vector2d> checkerboard_corners_px(const CheckerboardSpec& boa
   for (const Eigen::Vector3d& p : board.corner_points_mm())
     corners.push_back(intrinsics.project(pose.board_to_camera * p));
   return corners;
+}
+
+namespace {
+
+// The board's outline (margin included) inside the image, one pixel clear of the border.
+bool board_inside_image(const CheckerboardSpec& board, const CheckerboardPose& pose, const CameraIntrinsics& in) {
+  const double s = board.square_mm;
+  const double x0 = -s - board.margin_mm, x1 = board.corners_x * s + board.margin_mm;
+  const double y0 = -s - board.margin_mm, y1 = board.corners_y * s + board.margin_mm;
+  constexpr int kEdgeSamples = 16;
+  for (int k = 0; k <= kEdgeSamples; ++k) {
+    const double a = static_cast<double>(k) / kEdgeSamples;
+    for (const Eigen::Vector3d& p :
+         {Eigen::Vector3d(x0 + a * (x1 - x0), y0, 0.0), Eigen::Vector3d(x0 + a * (x1 - x0), y1, 0.0),
+          Eigen::Vector3d(x0, y0 + a * (y1 - y0), 0.0), Eigen::Vector3d(x1, y0 + a * (y1 - y0), 0.0)}) {
+      const Eigen::Vector3d c = pose.board_to_camera * p;
+      if (c.z() <= 0.0) return false;
+      const Eigen::Vector2d px = in.project(c);
+      if (px.x() < 1.0 || px.y() < 1.0 || px.x() > in.width - 2.0 || px.y() > in.height - 2.0) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<CheckerboardPose> checkerboard_view_poses(const CheckerboardSpec& board, const CameraIntrinsics& in,
+                                                      int count) {
+  // Image positions as fractions of the image (centre first, then the corners, then the edges).
+  // Image positions as fractions of the image (centre first, then the corners, then the
+  // edges); off-centre boards are pulled in until they fit, so they end at the image's border.
+  constexpr double kPositions[9][2] = {{0.5, 0.5}, {0.0, 0.0}, {1.0, 1.0}, {1.0, 0.0}, {0.0, 1.0},
+                                       {0.5, 0.0}, {0.0, 0.5}, {0.5, 1.0}, {1.0, 0.5}};
+  constexpr double kDistanceFactors[3] = {1.0, 0.85, 1.15};
+  constexpr double kTiltsX_deg[5] = {0.0, 35.0, -30.0, 20.0, -35.0};
+  constexpr double kTiltsY_deg[7] = {30.0, -35.0, 0.0, 25.0, -20.0, 35.0, -30.0};
+  constexpr double kRolls_deg[4] = {0.0, 8.0, -6.0, 12.0};
+  constexpr double kGridShare = 0.55;  // of the image width, at the middle distance
+  // In the image corners the board is smaller (farther), so that its outer corners reach further
+  // into the image corner, where the distortion is largest and otherwise extrapolated.
+  constexpr double kCornerGridShare = 0.4;
+  const double grid_width_mm = (board.corners_x - 1) * board.square_mm;
+  const double middle_distance_mm = grid_width_mm * in.fx / (kGridShare * in.width);
+
+  std::vector<CheckerboardPose> poses;
+  for (int k = 0; k < count; ++k) {
+    const bool image_corner = k % 9 >= 1 && k % 9 <= 4;
+    const double distance_mm =
+        middle_distance_mm * kDistanceFactors[k % 3] * (image_corner ? kGridShare / kCornerGridShare : 1.0);
+    const double tilt_x = kTiltsX_deg[k % 5], tilt_y = kTiltsY_deg[k % 7], roll = kRolls_deg[k % 4];
+    double fu = kPositions[k % 9][0], fv = kPositions[k % 9][1];
+    CheckerboardPose pose;
+    // Towards the centre until the whole board is in view (a far corner needs it most).
+    for (int step = 0; step < 40; ++step) {
+      const Eigen::Vector3d ray = in.unproject(Eigen::Vector2d(fu * (in.width - 1), fv * (in.height - 1)));
+      pose = CheckerboardPose::looking_at(board, ray * (distance_mm / ray.z()), tilt_x, tilt_y, roll);
+      if (board_inside_image(board, pose, in)) break;
+      fu = 0.5 + 0.95 * (fu - 0.5);
+      fv = 0.5 + 0.95 * (fv - 0.5);
+    }
+    poses.push_back(pose);
+  }
+  return poses;
 }
 
 }  // namespace respgate

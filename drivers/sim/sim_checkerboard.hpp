@@ -12,9 +12,10 @@
 // for i in [0, corners_x], j in [0, corners_y]; a white margin of margin_mm surrounds them.
 // Behind and around the board: a dark wall at background_distance_mm (camera z).
 //
-// Each pixel is the mean of supersampling x supersampling sub-pixel samples (ray through the
-// sample's pixel position, through the camera's distortion, met with the board plane), so
-// square edges are anti-aliased and corners are found to sub-pixel accuracy.
+// Each pixel is the mean of supersampling^2 sub-pixel samples (ray through the sample's pixel
+// position, through the camera's distortion, met with the board plane), placed as rooks that do
+// not attack each other (each in its own sub-row and sub-column): square edges are anti-aliased
+// to 1 / supersampling^2 of a pixel, so corners can be found to sub-pixel accuracy.
 #include <cstdint>
 #include <vector>
 
@@ -30,7 +31,7 @@ struct CheckerboardSpec {
   int corners_x = 9;  // inner corners along the board's x axis
   int corners_y = 6;  // inner corners along the board's y axis
   double square_mm = 30.0;
-  double margin_mm = 30.0;  // white border beyond the outer squares
+  double margin_mm = 8.0;  // white border beyond the outer squares (the board finder needs one)
   double black_albedo = 0.08;
   double white_albedo = 0.92;
 
@@ -41,7 +42,7 @@ struct CheckerboardSpec {
 
 struct CheckerboardCamera {
   CameraIntrinsics intrinsics;  // the true optics, distortion included
-  int supersampling = 4;        // sub-pixel samples per pixel and axis
+  int supersampling = 4;        // supersampling^2 sub-pixel samples per pixel
   double background_albedo = 0.10;
   double background_distance_mm = 3000.0;
   double noise_mm_at_ref = 6.0;  // depth noise at the phantom's reference amplitude, as PhantomConfig's
@@ -70,5 +71,13 @@ struct CheckerboardPose {
 [[nodiscard]] std::vector<Eigen::Vector2d> checkerboard_corners_px(const CheckerboardSpec& board,
                                                                    const CheckerboardPose& pose,
                                                                    const CameraIntrinsics& intrinsics);
+
+// A calibration set of `count` board poses, as a physicist would take them: the board at nine
+// image positions (centre, edges, corners) in turn, at three distances (the board's corner grid
+// about 55 % of the image width at the middle one), tilted up to +-35 degrees about both axes
+// and rolled a little. Every pose keeps the whole board, margin included, inside the image.
+// Deterministic: the same arguments give the same poses.
+[[nodiscard]] std::vector<CheckerboardPose> checkerboard_view_poses(const CheckerboardSpec& board,
+                                                                    const CameraIntrinsics& intrinsics, int count);
 
 }  // namespace respgate

@@ -3,6 +3,9 @@
 // own (seq x frame period), so the file replays at the recorded breathing rate.
 //   respgate-sim-session --out FILE [--seconds S] [--width W] [--height H] [--seed N] [--raw-phase]
 //                        [--thorax-mm A] [--abdomen-mm A]   (0 and 0: a static phantom)
+//   respgate-sim-session --out FILE --checkerboard-views N [--square-mm S] [--width W] [--height H] [--seed N]
+//     N views of a 9x6 checkerboard at varied poses (drivers/sim/sim_checkerboard.hpp) through the
+//     phantom's camera, whose intrinsics the header carries: input for respgate-calibrate optical.
 // Used by the replay, recording and soak tests, and to make QA sessions for commissioning.
 #include <cstdio>
 #include <fstream>
@@ -13,7 +16,50 @@
 
 #include "core/camera/camera_model.hpp"
 #include "core/recording/recording_writer.hpp"
+#include "drivers/sim/sim_checkerboard.hpp"
 #include "drivers/sim/sim_phantom.hpp"
+
+namespace {
+
+// The checkerboard views as frames 1..N of a session with the phantom's camera.
+int write_checkerboard_session(const std::string& out_path, const respgate::PhantomConfig& cfg, int views,
+                               double square_mm) {
+  using namespace respgate;
+  const SimPhantom sim(cfg);
+  CheckerboardSpec board;
+  board.square_mm = square_mm;
+  CheckerboardCamera camera;
+  camera.intrinsics = sim.intrinsics();
+  camera.seed = cfg.seed;
+  recording::SessionHeader header;
+  header.created_utc = "2026-01-01T00:00:00Z";  // fixed: equal arguments give equal files
+  header.room_id = "sim";
+  header.source.kind = "sim";
+  header.source.model = sim.describe() + ", checkerboard views";
+  header.source.notes = "respgate-sim-session --checkerboard-views";
+  header.camera = sim.intrinsics();
+  header.depth_unit_mm = camera.depth_unit_mm;
+  header.frame_rate_hz = 1.0;
+  std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
+  recording::Bytes bytes;
+  recording::append_file_header(bytes, header);
+  const std::vector<CheckerboardPose> poses = checkerboard_view_poses(board, camera.intrinsics, views);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    Frame frame = render_checkerboard(board, poses[i], camera, i + 1);
+    frame.capture_ns = static_cast<std::int64_t>(i + 1) * 1'000'000'000;
+    recording::append_frame(bytes, frame);
+  }
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) {
+    std::cerr << "respgate-sim-session: writing " << out_path << " failed\n";
+    return 1;
+  }
+  std::fprintf(stderr, "wrote %d checkerboard views (%dx%d) to %s\n", views, cfg.width, cfg.height, out_path.c_str());
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"respgate-sim-session: a session file of the simulated breathing phantom"};
@@ -34,6 +80,12 @@ int main(int argc, char** argv) {
   app.add_option("--height", height, "Camera height, pixels")->check(CLI::Range(32, 1024));
   app.add_option("--seed", seed, "Noise seed");
   app.add_flag("--raw-phase", raw_phase, "Record the raw correlation samples (RAW_PHASE) instead of frames");
+  int checkerboard_views = 0;
+  double square_mm = 30.0;
+  app.add_option("--checkerboard-views", checkerboard_views,
+                 "Instead of the patient: this many views of a 9x6 checkerboard (respgate-calibrate optical)")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--square-mm", square_mm, "Checkerboard square size, mm")->check(CLI::Range(5.0, 200.0));
   CLI11_PARSE(app, argc, argv);
 
   using namespace respgate;
@@ -45,6 +97,7 @@ int main(int argc, char** argv) {
   cfg.raw_phase = raw_phase;
   cfg.thorax_amplitude_mm = thorax_mm;
   cfg.abdomen_amplitude_mm = abdomen_mm;
+  if (checkerboard_views > 0) return write_checkerboard_session(out_path, cfg, checkerboard_views, square_mm);
   SimPhantom sim(cfg);
 
   recording::SessionHeader header;

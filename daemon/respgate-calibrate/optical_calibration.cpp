@@ -1,0 +1,236 @@
+#include "daemon/respgate-calibrate/optical_calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace respgate {
+namespace {
+
+using Corners = std::vector<cv::Point2f>;
+
+double percentile(std::vector<std::uint16_t> values, double p) {
+  const auto k = static_cast<std::size_t>(std::clamp(p / 100.0, 0.0, 1.0) * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+// The amplitude's dynamic range varies with distance and exposure; the board finder wants 8
+// bits, so the low..high percentile range is stretched over 0..255.
+cv::Mat to_8bit(const AmplitudeView& view, const OpticalCalibrationOptions& o) {
+  const double lo = percentile(view.amplitude, o.low_percentile);
+  const double hi = std::max(percentile(view.amplitude, o.high_percentile), lo + 1.0);
+  cv::Mat out(view.height, view.width, CV_8UC1);
+  for (int v = 0; v < view.height; ++v)
+    for (int u = 0; u < view.width; ++u) {
+      const double a = view.amplitude[static_cast<std::size_t>(v) * static_cast<std::size_t>(view.width) +
+                                      static_cast<std::size_t>(u)];
+      out.at<std::uint8_t>(v, u) = cv::saturate_cast<std::uint8_t>(255.0 * (a - lo) / (hi - lo));
+    }
+  return out;
+}
+
+// The smallest distance between neighbouring corners of the grid, pixels.
+double min_corner_spacing_px(const Corners& c, int cols, int rows) {
+  double best = 1e9;
+  for (int r = 0; r < rows; ++r)
+    for (int q = 0; q < cols; ++q) {
+      const cv::Point2f p = c[static_cast<std::size_t>(r * cols + q)];
+      if (q + 1 < cols) best = std::min(best, cv::norm(p - c[static_cast<std::size_t>(r * cols + q + 1)]));
+      if (r + 1 < rows) best = std::min(best, cv::norm(p - c[static_cast<std::size_t>((r + 1) * cols + q)]));
+    }
+  return best;
+}
+
+// The board's inner corners, sub-pixel, or nullopt. At a ToF camera's resolution a square
+// may be only a few pixels wide: when the finder fails on the image it is tried again on the
+// image enlarged twice (corners mapped back), then OpenCV's sector-based finder; cornerSubPix
+// refines on the original.
+std::optional<Corners> find_board(const cv::Mat& image, const OpticalCalibrationOptions& o) {
+  const cv::Size pattern(o.corners_x, o.corners_y);
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
+  Corners corners;
+  if (!cv::findChessboardCorners(image, pattern, corners, flags)) {
+    cv::Mat large;
+    cv::resize(image, large, cv::Size(), 2.0, 2.0, cv::INTER_CUBIC);
+    if (cv::findChessboardCorners(large, pattern, corners, flags)) {
+      // Pixel centres at integers in both images: x = (x2 + 0.5) / 2 - 0.5.
+      for (cv::Point2f& p : corners) p = cv::Point2f((p.x + 0.5f) * 0.5f - 0.5f, (p.y + 0.5f) * 0.5f - 0.5f);
+    } else if (!cv::findChessboardCornersSB(image, pattern, corners,
+                                            cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE)) {
+      // The sector-based finder, last: slower, but it copes with small, foreshortened squares.
+      return std::nullopt;
+    }
+  }
+  // The search window must stay inside the corner's own four squares. cornerSubPix on the
+  // sharp edges of a low-resolution image is drawn towards pixel centres ("pixel locking",
+  // up to ~0.1 px); it refines on a slightly blurred copy, whose edges are sampled smoothly.
+  const int half_window =
+      std::clamp(static_cast<int>(0.4 * min_corner_spacing_px(corners, o.corners_x, o.corners_y)), 2, 6);
+  cv::Mat smooth;
+  image.convertTo(smooth, CV_32F);
+  if (o.refine_blur_px > 0.0) cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), o.refine_blur_px);
+  cv::cornerSubPix(smooth, corners, cv::Size(half_window, half_window), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+  return corners;
+}
+
+std::vector<cv::Point3f> board_points(const OpticalCalibrationOptions& o) {
+  std::vector<cv::Point3f> points;
+  for (int r = 0; r < o.corners_y; ++r)
+    for (int q = 0; q < o.corners_x; ++q)
+      points.emplace_back(static_cast<float>(q * o.square_mm), static_cast<float>(r * o.square_mm), 0.0f);
+  return points;
+}
+
+struct Fit {
+  cv::Mat camera_matrix, distortion;
+  double rms_px = 0.0;
+  std::vector<double> view_rms_px;  // per view of the fit, in its order
+};
+
+Fit fit(const std::vector<Corners>& image_points, const cv::Size& size, const OpticalCalibrationOptions& o) {
+  const std::vector<std::vector<cv::Point3f>> object_points(image_points.size(), board_points(o));
+  Fit f;
+  std::vector<cv::Mat> rvecs, tvecs;
+  // k1, k2, p1, p2, k3: OpenCV's default model, the one core/camera uses.
+  f.rms_px = cv::calibrateCamera(object_points, image_points, size, f.camera_matrix, f.distortion, rvecs, tvecs, 0,
+                                 cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+  for (std::size_t i = 0; i < image_points.size(); ++i) {
+    std::vector<cv::Point2f> projected;
+    cv::projectPoints(object_points[i], rvecs[i], tvecs[i], f.camera_matrix, f.distortion, projected);
+    double sum = 0.0;
+    for (std::size_t k = 0; k < projected.size(); ++k) {
+      const cv::Point2f d = projected[k] - image_points[i][k];
+      sum += d.x * d.x + d.y * d.y;
+    }
+    f.view_rms_px.push_back(std::sqrt(sum / static_cast<double>(projected.size())));
+  }
+  return f;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+CameraIntrinsics to_intrinsics(const Fit& f, const cv::Size& size) {
+  CameraIntrinsics k;
+  k.width = size.width;
+  k.height = size.height;
+  k.fx = f.camera_matrix.at<double>(0, 0);
+  k.fy = f.camera_matrix.at<double>(1, 1);
+  k.cx = f.camera_matrix.at<double>(0, 2);
+  k.cy = f.camera_matrix.at<double>(1, 2);
+  const cv::Mat d = f.distortion.reshape(1, 1);
+  k.k1 = d.at<double>(0, 0);
+  k.k2 = d.at<double>(0, 1);
+  k.p1 = d.at<double>(0, 2);
+  k.p2 = d.at<double>(0, 3);
+  k.k3 = d.at<double>(0, 4);
+  return k;
+}
+
+int cells_covered(const std::vector<const Corners*>& used, const cv::Size& size) {
+  std::set<int> cells;
+  for (const Corners* c : used)
+    for (const cv::Point2f& p : *c) {
+      const int cu = std::clamp(static_cast<int>(3.0f * (p.x + 0.5f) / static_cast<float>(size.width)), 0, 2);
+      const int cv_ = std::clamp(static_cast<int>(3.0f * (p.y + 0.5f) / static_cast<float>(size.height)), 0, 2);
+      cells.insert(cv_ * 3 + cu);
+    }
+  return static_cast<int>(cells.size());
+}
+
+std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+}  // namespace
+
+OpticalCalibrationResult calibrate_optics(const std::vector<AmplitudeView>& views,
+                                          const OpticalCalibrationOptions& options) {
+  OpticalCalibrationResult result;
+  if (views.empty()) {
+    result.error = "no views";
+    return result;
+  }
+  const cv::Size size(views.front().width, views.front().height);
+  std::vector<std::optional<Corners>> found(views.size());
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const AmplitudeView& v = views[i];
+    ViewReport report;
+    report.name = v.name;
+    if (v.width != size.width || v.height != size.height) {
+      report.refused =
+          "image is " + size_text(v.width, v.height) + ", the first view's " + size_text(size.width, size.height);
+    } else if (v.amplitude.size() != static_cast<std::size_t>(v.width) * static_cast<std::size_t>(v.height)) {
+      report.refused = "amplitude buffer does not match the image size";
+    } else {
+      found[i] = find_board(to_8bit(v, options), options);
+      report.board_found = found[i].has_value();
+      if (!report.board_found)
+        report.refused = "board of " + size_text(options.corners_x, options.corners_y) + " inner corners not found";
+    }
+    result.views.push_back(report);
+  }
+
+  // Calibrate, refuse the outliers, calibrate again without them, until none is left.
+  std::vector<std::size_t> in_use;
+  for (std::size_t i = 0; i < views.size(); ++i)
+    if (found[i]) in_use.push_back(i);
+  Fit f;
+  for (;;) {
+    if (static_cast<int>(in_use.size()) < options.min_views) {
+      result.error = std::to_string(in_use.size()) + " usable views, at least " + std::to_string(options.min_views) +
+                     " are needed";
+      return result;
+    }
+    std::vector<Corners> points;
+    for (const std::size_t i : in_use) points.push_back(*found[i]);
+    f = fit(points, size, options);
+    ++result.rounds;
+    const double med = median(f.view_rms_px);
+    std::vector<std::size_t> kept;
+    for (std::size_t k = 0; k < in_use.size(); ++k) {
+      ViewReport& r = result.views[in_use[k]];
+      r.rms_px = f.view_rms_px[k];
+      char why[160] = "";
+      if (r.rms_px > options.max_view_rms_px)
+        std::snprintf(why, sizeof why, "reprojection error %.3f px above %.3f px", r.rms_px, options.max_view_rms_px);
+      else if (r.rms_px > options.outlier_factor * med && r.rms_px > options.outlier_floor_px)
+        std::snprintf(why, sizeof why, "reprojection error %.3f px above %.1f x the median %.3f px", r.rms_px,
+                      options.outlier_factor, med);
+      if (why[0] != '\0')
+        r.refused = why;
+      else
+        kept.push_back(in_use[k]);
+    }
+    if (kept.size() == in_use.size()) break;
+    in_use = kept;
+  }
+
+  IntrinsicsCalibration cal;
+  cal.camera = to_intrinsics(f, size);
+  cal.rms_px = f.rms_px;
+  std::vector<const Corners*> used;
+  for (const std::size_t i : in_use) {
+    result.views[i].used = true;
+    cal.views_used.push_back(views[i].name);
+    used.push_back(&*found[i]);
+  }
+  result.image_cells_covered = cells_covered(used, size);
+  for (const Corners* c : used)
+    for (const cv::Point2f& p : *c)
+      result.corner_radius_px = std::max(result.corner_radius_px, std::hypot(p.x - cal.camera.cx, p.y - cal.camera.cy));
+  for (const double u : {0.0, size.width - 1.0})
+    for (const double v : {0.0, size.height - 1.0})
+      result.image_radius_px = std::max(result.image_radius_px, std::hypot(u - cal.camera.cx, v - cal.camera.cy));
+  result.calibration = cal;
+  return result;
+}
+
+}  // namespace respgate
