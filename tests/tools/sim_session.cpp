@@ -42,12 +42,19 @@ int write_checkerboard_session(const std::string& out_path, const respgate::Phan
   header.frame_rate_hz = 1.0;
   std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
   recording::Bytes bytes;
-  recording::append_file_header(bytes, header);
+  std::string error;
+  if (!recording::append_file_header(bytes, header, error)) {
+    std::cerr << "respgate-sim-session: the checkerboard session's header cannot be written: " << error << '\n';
+    return 1;
+  }
   const std::vector<CheckerboardPose> poses = checkerboard_view_poses(board, camera.intrinsics, views);
   for (std::size_t i = 0; i < poses.size(); ++i) {
     Frame frame = render_checkerboard(board, poses[i], camera, i + 1);
     frame.capture_ns = static_cast<std::int64_t>(i + 1) * 1'000'000'000;
-    recording::append_frame(bytes, frame);
+    if (!recording::append_frame(bytes, frame, error)) {
+      std::cerr << "respgate-sim-session: checkerboard view " << i << " cannot be written: " << error << '\n';
+      return 1;
+    }
   }
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   out.close();

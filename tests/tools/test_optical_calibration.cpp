@@ -77,10 +77,11 @@ ViewSession write_view_session(const CheckerboardSpec& board, const Checkerboard
   header.depth_unit_mm = camera.depth_unit_mm;
   header.frame_rate_hz = 1.0;
   recording::Bytes bytes;
-  recording::append_file_header(bytes, header);
+  std::string error;
+  REQUIRE(recording::append_file_header(bytes, header, error));
   const auto append = [&](Frame& f) {
     f.capture_ns = static_cast<std::int64_t>(f.seq) * 1'000'000'000;
-    recording::append_frame(bytes, f);
+    REQUIRE(recording::append_frame(bytes, f, error));
   };
   for (std::size_t i = 0; i < s.poses.size(); ++i) {
     Frame f = render_checkerboard(board, s.poses[i], camera, i + 1);
