@@ -70,37 +70,36 @@ def read_linac(path):
     return deadline_ms, transitions
 
 
-def read_trace(path):
+def decision_row(p):
+    """The columns both logs share: receive time, writer, seq, frame, capture, made, enable, hold,
+    qualified_since (decision-trace's line and respgate-linac's decision log)."""
+    return {"recv": int(p[0]), "writer": int(p[1]), "seq": int(p[2]), "frame": int(p[3]),
+            "capture": int(p[4]), "made": int(p[5]), "enable": p[6] == "1", "hold": int(p[7]),
+            "qsince": int(p[8])}
+
+
+def read_rows(path, columns, keep=lambda p: True):
     rows = []
     if not os.path.exists(path):
         return rows
     with open(path) as f:
         for line in f:
             p = line.split()
-            if len(p) != 12:
-                continue
-            rows.append({"recv": int(p[0]), "writer": int(p[1]), "seq": int(p[2]), "frame": int(p[3]),
-                         "capture": int(p[4]), "made": int(p[5]), "enable": p[6] == "1", "hold": int(p[7]),
-                         "qsince": int(p[8])})
+            if len(p) == columns and not p[0].startswith("#") and keep(p):
+                rows.append(decision_row(p))
     rows.sort(key=lambda r: r["recv"])
     return rows
+
+
+def read_trace(path):
+    """decision-trace's lines (12 columns): every decision that host received."""
+    return read_rows(path, 12)
 
 
 def read_linac_decisions(path):
-    """respgate-linac's decision log: the decisions it accepted, in the order it received them."""
-    rows = []
-    with open(path) as f:
-        for line in f:
-            p = line.split()
-            if not p or p[0].startswith("#") or len(p) != 11:
-                continue
-            if p[10] != "1":
-                continue
-            rows.append({"recv": int(p[0]), "writer": int(p[1]), "seq": int(p[2]), "frame": int(p[3]),
-                         "capture": int(p[4]), "made": int(p[5]), "enable": p[6] == "1", "hold": int(p[7]),
-                         "qsince": int(p[8])})
-    rows.sort(key=lambda r: r["recv"])
-    return rows
+    """respgate-linac's decision log (11 columns, the last: accepted): the decisions it accepted,
+    in the order it received them."""
+    return read_rows(path, 11, keep=lambda p: p[10] == "1")
 
 
 def read_session(path):
