@@ -24,50 +24,41 @@ find_package(nlohmann_json 3 REQUIRED)
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 add_compile_options(-O1 -gline-tables-only -Wall -Wextra -Werror)
 
-# The format, instrumented for coverage; linked into the fuzzer and into the seed writer.
-add_library(recording_fuzz_objects OBJECT
-  ${RESPGATE_ROOT}/core/recording/recording_format.cpp
-  ${RESPGATE_ROOT}/core/recording/recording_reader.cpp
-  ${RESPGATE_ROOT}/core/recording/recording_writer.cpp)
-target_include_directories(recording_fuzz_objects PUBLIC ${RESPGATE_ROOT})
-target_compile_options(recording_fuzz_objects PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link)
-target_link_libraries(recording_fuzz_objects PUBLIC Eigen3::Eigen ZLIB::ZLIB nlohmann_json::nlohmann_json)
+# fuzz_target(NAME OBJECTS LIB SOURCES... [LIBS ...] [SEEDS EXE SEED_SOURCES...]): the sources
+# under test as an object library LIB instrumented for coverage, the fuzzer NAME on it, and its
+# seed writer SEEDS (built from SEED_SOURCES, linked with LIB).
+function(fuzz_target name)
+  cmake_parse_arguments(F "" "OBJECTS;SEEDS" "SOURCES;LIBS;SEED_SOURCES" ${ARGN})
+  add_library(${F_OBJECTS} OBJECT ${F_SOURCES})
+  target_include_directories(${F_OBJECTS} PUBLIC ${RESPGATE_ROOT})
+  target_compile_options(${F_OBJECTS} PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link)
+  if(F_LIBS)
+    target_link_libraries(${F_OBJECTS} PUBLIC ${F_LIBS})
+  endif()
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${F_OBJECTS})
+  target_link_options(${name} PRIVATE ${sanitizers} -fsanitize=fuzzer)
+  add_executable(${F_SEEDS} ${F_SEED_SOURCES})
+  target_link_libraries(${F_SEEDS} PRIVATE ${F_OBJECTS})
+  target_link_options(${F_SEEDS} PRIVATE ${sanitizers})
+endfunction()
 
-add_executable(fuzz_recording_reader fuzz_recording_reader.cpp)
-target_link_libraries(fuzz_recording_reader PRIVATE recording_fuzz_objects)
-target_link_options(fuzz_recording_reader PRIVATE ${sanitizers} -fsanitize=fuzzer)
-
-add_executable(recording_seeds make_seeds.cpp)
-target_link_libraries(recording_seeds PRIVATE recording_fuzz_objects)
-target_link_options(recording_seeds PRIVATE ${sanitizers})
+# The session format; its seeds come from the real writer.
+fuzz_target(fuzz_recording_reader OBJECTS recording_fuzz_objects
+  SOURCES ${RESPGATE_ROOT}/core/recording/recording_format.cpp
+          ${RESPGATE_ROOT}/core/recording/recording_reader.cpp
+          ${RESPGATE_ROOT}/core/recording/recording_writer.cpp
+  LIBS Eigen3::Eigen ZLIB::ZLIB nlohmann_json::nlohmann_json
+  SEEDS recording_seeds SEED_SOURCES make_seeds.cpp)
 
 # The UVC payload parser and frame assembler (drivers/usb/): needs nothing beyond the standard library.
-add_library(uvc_fuzz_objects OBJECT
-  ${RESPGATE_ROOT}/drivers/usb/uvc_payload.cpp
-  ${RESPGATE_ROOT}/drivers/usb/uvc_frame_assembler.cpp)
-target_include_directories(uvc_fuzz_objects PUBLIC ${RESPGATE_ROOT})
-target_compile_options(uvc_fuzz_objects PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link)
-
-add_executable(fuzz_uvc_payload fuzz_uvc_payload.cpp)
-target_link_libraries(fuzz_uvc_payload PRIVATE uvc_fuzz_objects)
-target_link_options(fuzz_uvc_payload PRIVATE ${sanitizers} -fsanitize=fuzzer)
-
-add_executable(uvc_seeds make_uvc_seeds.cpp)
-target_link_libraries(uvc_seeds PRIVATE uvc_fuzz_objects)
-target_link_options(uvc_seeds PRIVATE ${sanitizers})
+fuzz_target(fuzz_uvc_payload OBJECTS uvc_fuzz_objects
+  SOURCES ${RESPGATE_ROOT}/drivers/usb/uvc_payload.cpp ${RESPGATE_ROOT}/drivers/usb/uvc_frame_assembler.cpp
+  SEEDS uvc_seeds SEED_SOURCES make_uvc_seeds.cpp)
 
 # The UVC descriptor parser (drivers/usb/uvc_descriptors.cpp), seeded with real cameras' bytes.
-add_library(uvc_descriptor_fuzz_objects OBJECT
-  ${RESPGATE_ROOT}/drivers/usb/uvc_descriptors.cpp
-  ${RESPGATE_ROOT}/drivers/usb/uvc_pixel_formats.cpp)
-target_include_directories(uvc_descriptor_fuzz_objects PUBLIC ${RESPGATE_ROOT})
-target_compile_options(uvc_descriptor_fuzz_objects PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link)
+fuzz_target(fuzz_uvc_descriptors OBJECTS uvc_descriptor_fuzz_objects
+  SOURCES ${RESPGATE_ROOT}/drivers/usb/uvc_descriptors.cpp ${RESPGATE_ROOT}/drivers/usb/uvc_pixel_formats.cpp
+  SEEDS uvc_descriptor_seeds
+  SEED_SOURCES make_uvc_descriptor_seeds.cpp ${RESPGATE_ROOT}/tests/drivers/usb/lsusb_descriptor_text.cpp)
 
-add_executable(fuzz_uvc_descriptors fuzz_uvc_descriptors.cpp)
-target_link_libraries(fuzz_uvc_descriptors PRIVATE uvc_descriptor_fuzz_objects)
-target_link_options(fuzz_uvc_descriptors PRIVATE ${sanitizers} -fsanitize=fuzzer)
-
-add_executable(uvc_descriptor_seeds make_uvc_descriptor_seeds.cpp ${RESPGATE_ROOT}/tests/drivers/usb/lsusb_descriptor_text.cpp)
-target_include_directories(uvc_descriptor_seeds PRIVATE ${RESPGATE_ROOT})
-target_compile_options(uvc_descriptor_seeds PRIVATE ${sanitizers})
-target_link_options(uvc_descriptor_seeds PRIVATE ${sanitizers})
