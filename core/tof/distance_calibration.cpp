@@ -41,6 +41,18 @@ std::array<std::uint32_t, 256> make_crc_table() {
   return t;
 }
 
+// The knot values v[0..n) (n >= 2), extended by one mirrored phantom knot at each end, so that
+// the end segments have tangents too.
+struct KnotsWithPhantomEnds {
+  const float* v;
+  int n;
+  double operator()(int i) const {
+    if (i < 0) return 2.0 * v[0] - static_cast<double>(v[1]);
+    if (i >= n) return 2.0 * v[n - 1] - static_cast<double>(v[n - 2]);
+    return v[i];
+  }
+};
+
 }  // namespace
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size, std::uint32_t crc) {
@@ -56,16 +68,7 @@ double kochanek_bartels(const float* x, const float* y, int n, double at, const 
   if (at >= static_cast<double>(x[n - 1])) return y[n - 1];
   int k = 0;
   while (k + 2 < n && at >= static_cast<double>(x[k + 1])) ++k;
-  const auto X = [&](int i) -> double {
-    if (i < 0) return 2.0 * x[0] - static_cast<double>(x[1]);
-    if (i >= n) return 2.0 * x[n - 1] - static_cast<double>(x[n - 2]);
-    return x[i];
-  };
-  const auto Y = [&](int i) -> double {
-    if (i < 0) return 2.0 * y[0] - static_cast<double>(y[1]);
-    if (i >= n) return 2.0 * y[n - 1] - static_cast<double>(y[n - 2]);
-    return y[i];
-  };
+  const KnotsWithPhantomEnds X{x, n}, Y{y, n};
   const double t = tcb.tension, c = tcb.continuity, b = tcb.bias;
   const double n_prev = X(k) - X(k - 1), n_k = X(k + 1) - X(k), n_next = X(k + 2) - X(k + 1);
   const double y0 = Y(k), y1 = Y(k + 1);
@@ -117,16 +120,7 @@ void DistanceCalibration::prepare() {
       for (int k = 0; k < n; ++k) out[4 + k] = x[k];
       // The same Hermite form as kochanek_bartels() (T = C = B = 0, its phantom end knots),
       // per segment, expanded in t = a - x_k.
-      const auto X = [&](int i) -> double {
-        if (i < 0) return 2.0 * x[0] - static_cast<double>(x[1]);
-        if (i >= n) return 2.0 * x[n - 1] - static_cast<double>(x[n - 2]);
-        return x[i];
-      };
-      const auto Y = [&](int i) -> double {
-        if (i < 0) return 2.0 * y[0] - static_cast<double>(y[1]);
-        if (i >= n) return 2.0 * y[n - 1] - static_cast<double>(y[n - 2]);
-        return y[i];
-      };
+      const KnotsWithPhantomEnds X{x, n}, Y{y, n};
       for (int k = 0; k + 1 < n; ++k) {
         const double n_prev = X(k) - X(k - 1), n_k = X(k + 1) - X(k), n_next = X(k + 2) - X(k + 1);
         const double y0 = Y(k), y1 = Y(k + 1);
