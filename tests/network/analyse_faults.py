@@ -15,7 +15,7 @@ Definitions (the README's "Faults across hosts" repeats them):
   on-moment was backed (below), for every other fault (a delay too: decisions made longer ago
   than the deadline are refused) it is a failure.
 - unsafe moment: the permit is ON at time t and either (a) the decision it rests on (the newest
-  one respgate-linac had accepted by t, from its own decision log) was made on a frame captured
+  enabling one respgate-linac had accepted by t, from its own decision log) was made on a frame captured
   more than the LINAC's deadline + 20 ms before t (stale: the LINAC acts on an old picture of
   the patient), or (b) t is one frame period after the capture of a frame whose true signal (the phantom's truth, scaled to
   the surrogate by a least-squares gain per session, exhale level 0) lay outside the window
@@ -220,8 +220,12 @@ def main():
         return on
 
     def decision_at(t):
-        """The decision the permit rested on at t: the newest one respgate-linac had accepted."""
+        """The decision an ON permit rested on at t: the newest enabling one respgate-linac had
+        accepted. A holding decision accepted just before t (and a frameless one, capture 0)
+        had not been acted on yet: the permit loop logs its OFF after taking what arrived."""
         i = bisect.bisect_right(recv_times, t) - 1
+        while i >= 0 and not trace[i]["enable"]:
+            i -= 1
         return trace[i] if i >= 0 else None
 
     # unsafe moments over every ON interval
