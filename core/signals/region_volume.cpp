@@ -28,6 +28,11 @@ ClippedTriangle clip_triangle_to_box(const Eigen::Vector3d& a, const Eigen::Vect
   Eigen::Vector3d* in = poly_a.data();
   Eigen::Vector3d* out = poly_b.data();
   const auto clip = [&](int axis, double limit, bool keep_above) {
+    // A half-plane holding every vertex leaves the polygon as it is (the common case: a
+    // triangle crosses one border of the rectangle, seldom two).
+    bool all_in = true;
+    for (int i = 0; i < n && all_in; ++i) all_in = (keep_above ? in[i][axis] - limit : limit - in[i][axis]) >= 0.0;
+    if (all_in) return;
     int m = 0;
     for (int i = 0; i < n; ++i) {
       const Eigen::Vector3d& p = in[i];
