@@ -44,9 +44,9 @@ respgate_stage(tof
   DEPENDS camera)
 # Depth image filters.
 respgate_stage(filters
-  SOURCES bilateral_filter.cpp filter_chain.cpp invalid_mask.cpp mean_filter.cpp temporal_average.cpp
+  SOURCES bilateral_filter.cpp binning.cpp filter_chain.cpp invalid_mask.cpp mean_filter.cpp temporal_average.cpp
           temporal_variance.cpp
-  HEADERS bilateral_filter.hpp filter_chain.hpp invalid_mask.hpp mean_filter.hpp noise_model.hpp
+  HEADERS bilateral_filter.hpp binning.hpp filter_chain.hpp invalid_mask.hpp mean_filter.hpp noise_model.hpp
           temporal_average.hpp temporal_variance.hpp
   DEPENDS camera)
 # Point clouds and planes.

@@ -47,4 +47,17 @@ CameraIntrinsics CameraIntrinsics::with_fov(int width, int height, double hfov_d
   return c;
 }
 
+CameraIntrinsics binned_intrinsics(const CameraIntrinsics& camera, int factor) {
+  if (factor <= 1) return camera;
+  CameraIntrinsics b = camera;
+  const double f = factor;
+  b.width = camera.width / factor;
+  b.height = camera.height / factor;
+  b.fx = camera.fx / f;
+  b.fy = camera.fy / f;
+  b.cx = (camera.cx - 0.5 * (f - 1.0)) / f;
+  b.cy = (camera.cy - 0.5 * (f - 1.0)) / f;
+  return b;
+}
+
 }  // namespace respgate

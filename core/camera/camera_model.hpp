@@ -25,4 +25,10 @@ struct CameraIntrinsics {
   static CameraIntrinsics with_fov(int width, int height, double hfov_deg);
 };
 
+// The camera model of the image binned factor x factor (core/filters/binning.hpp): pixel
+// centres at integer coordinates, so binned pixel u covers camera pixels factor u ..
+// factor u + factor - 1, centred at factor u + (factor - 1) / 2. Distortion acts on normalised
+// coordinates and stays as it is.
+[[nodiscard]] CameraIntrinsics binned_intrinsics(const CameraIntrinsics& camera, int factor);
+
 }  // namespace respgate

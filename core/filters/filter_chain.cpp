@@ -31,12 +31,15 @@ class StepClock {
 }  // namespace
 
 const char* FilterStageTimes::name(int step) {
-  static constexpr const char* kNames[kStepCount] = {"copy", "mask",     "temporal_variance", "temporal_average",
-                                                     "mean", "bilateral"};
+  static constexpr const char* kNames[kStepCount] = {
+      "copy", "bin", "mask", "temporal_variance", "temporal_average", "mean", "bilateral"};
   return step >= 0 && step < kStepCount ? kNames[step] : "?";
 }
 
 std::string FilterConfig::check() const {
+  if (binning.factor != BinningParams::kAuto && (binning.factor < 1 || binning.factor > BinningParams::kMaxFactor))
+    return "binning: factor must be auto (0) or in [1, " + std::to_string(BinningParams::kMaxFactor) + "]";
+  if (!(std::isfinite(binning.edge_mm) && binning.edge_mm >= 0.0)) return "binning: edge_mm must be >= 0";
   if (!(std::isfinite(mask.min_depth_mm) && std::isfinite(mask.max_depth_mm) && mask.min_depth_mm >= 0.0 &&
         mask.min_depth_mm < mask.max_depth_mm))
     return "mask: min_depth_mm must be >= 0 and below max_depth_mm";
@@ -81,12 +84,20 @@ const FilterConfig& checked(const FilterConfig& c) {
 }  // namespace
 
 FilterChain::FilterChain(const FilterConfig& config, int width, int height)
-    : config_(checked(config)), width_(width), height_(height), mask_(config.mask) {
-  // Buffers only for the filters that run.
-  if (config_.temporal_variance.enabled) variance_.emplace(config_.temporal_variance, width, height);
-  if (config_.temporal_average.enabled) average_.emplace(config_.temporal_average, width, height);
-  if (config_.mean.enabled) mean_.emplace(config_.mean, width, height);
-  if (config_.bilateral.enabled) bilateral_.emplace(config_.bilateral, width, height);
+    : config_(checked(config)),
+      width_(width),
+      height_(height),
+      factor_(respgate::binning_factor(config.binning, width, height)),
+      out_width_(width / factor_),
+      out_height_(height / factor_),
+      binner_(factor_, config.binning.edge_mm, config.mask),
+      mask_(config.mask) {
+  // Buffers only for the filters that run, at the binned size.
+  const int w = out_width_, h = out_height_;
+  if (config_.temporal_variance.enabled) variance_.emplace(config_.temporal_variance, w, h);
+  if (config_.temporal_average.enabled) average_.emplace(config_.temporal_average, w, h);
+  if (config_.mean.enabled) mean_.emplace(config_.mean, w, h);
+  if (config_.bilateral.enabled) bilateral_.emplace(config_.bilateral, w, h);
 }
 
 void FilterChain::reset() {
@@ -100,17 +111,26 @@ std::size_t FilterChain::last_flying_removed() const { return variance_ ? varian
 bool FilterChain::apply(const Frame& in, Frame& out) {
   const auto n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   if (in.width != width_ || in.height != height_ || in.depth.size() != n || in.amplitude.size() != n) return false;
-  if (out.width != width_ || out.height != height_ || out.depth.size() != n || out.amplitude.size() != n)
-    out.resize(width_, height_);
+  const auto out_n = static_cast<std::size_t>(out_width_) * static_cast<std::size_t>(out_height_);
+  if (out.width != out_width_ || out.height != out_height_ || out.depth.size() != out_n ||
+      out.amplitude.size() != out_n)
+    out.resize(out_width_, out_height_);
   StepClock clock(times_);
-  out.seq = in.seq;
-  out.capture_ns = in.capture_ns;
-  out.depth_unit_mm = in.depth_unit_mm;
-  out.truth = in.truth;
-  out.truth_count = in.truth_count;
-  std::copy(in.depth.begin(), in.depth.end(), out.depth.begin());
-  std::copy(in.amplitude.begin(), in.amplitude.end(), out.amplitude.begin());
-  clock.lap(FilterStageTimes::kCopy);
+  if (factor_ > 1) {
+    last_masked_ = binner_.apply(in, out);  // the mask's rule applied within
+    clock.lap(FilterStageTimes::kBin);
+  } else {
+    out.seq = in.seq;
+    out.capture_ns = in.capture_ns;
+    out.depth_unit_mm = in.depth_unit_mm;
+    out.truth = in.truth;
+    out.truth_count = in.truth_count;
+    std::copy(in.depth.begin(), in.depth.end(), out.depth.begin());
+    std::copy(in.amplitude.begin(), in.amplitude.end(), out.amplitude.begin());
+    clock.lap(FilterStageTimes::kCopy);
+    last_masked_ = config_.mask.enabled ? mask_.apply(out) : 0;
+    if (config_.mask.enabled) clock.lap(FilterStageTimes::kMask);
+  }
 
   if (have_seq_) {
     const int window =
@@ -120,8 +140,6 @@ bool FilterChain::apply(const Frame& in, Frame& out) {
   last_seq_ = in.seq;
   have_seq_ = true;
 
-  last_masked_ = config_.mask.enabled ? mask_.apply(out) : 0;
-  if (config_.mask.enabled) clock.lap(FilterStageTimes::kMask);
   if (variance_) variance_->apply(out), clock.lap(FilterStageTimes::kTemporalVariance);
   if (average_) average_->apply(out), clock.lap(FilterStageTimes::kTemporalAverage);
   if (mean_) mean_->apply(out), clock.lap(FilterStageTimes::kMean);

@@ -1,6 +1,7 @@
 #pragma once
 // The depth filters, in one configurable chain that the Pipeline applies to every frame
 // before the point cloud. Order (fixed):
+//   0. binning                  (large cameras only; the mask's rule applied within it)
 //   1. invalid-pixel mask       (low amplitude, saturation, depth out of range)
 //   2. temporal variance        (flying pixels; on the raw depth, before any smoothing
 //                                mixes a flying pixel into its neighbours)
@@ -11,6 +12,9 @@
 // valid.
 //
 // Defaults (FilterConfig{}), and why:
+//   binning auto (2x2 above 320x240 pixels, see binning.hpp): a 640x480 frame costs 12 ms
+//     unbinned and about 3.5 ms binned (bench_stages), with no loss in the breathing signals
+//     (bench_pipeline); the steps after it work on the binned image.
 //   mask on: costs nothing and keeps dark, saturated and impossible pixels out of every
 //     later step (the point cloud applies the same min_amplitude again).
 //   temporal variance on (8 frames, variance > 4 sigma(a)^2): flying pixels at the torso's
@@ -43,6 +47,7 @@
 
 #include "core/camera/frame.hpp"
 #include "core/filters/bilateral_filter.hpp"
+#include "core/filters/binning.hpp"
 #include "core/filters/invalid_mask.hpp"
 #include "core/filters/mean_filter.hpp"
 #include "core/filters/temporal_average.hpp"
@@ -51,6 +56,7 @@
 namespace respgate {
 
 struct FilterConfig {
+  BinningParams binning;
   InvalidMaskParams mask;
   TemporalVarianceParams temporal_variance;
   TemporalAverageParams temporal_average;
@@ -68,19 +74,20 @@ struct FilterConfig {
 // Optional per-step timing of apply() (benchmarks): nanoseconds of each step of the last
 // apply(), 0 for a step that is off. kCopy is the copy of the input into the output frame.
 struct FilterStageTimes {
-  enum Step : int { kCopy, kMask, kTemporalVariance, kTemporalAverage, kMean, kBilateral, kStepCount };
+  enum Step : int { kCopy, kBin, kMask, kTemporalVariance, kTemporalAverage, kMean, kBilateral, kStepCount };
   std::array<std::int64_t, kStepCount> ns{};
   static const char* name(int step);
 };
 
 class FilterChain {
  public:
+  // For a camera of width x height pixels; the output is binned (output_width(), output_height()).
   // Throws std::invalid_argument when config.check() is not empty.
   FilterChain(const FilterConfig& config, int width, int height);
 
-  // out = in filtered; in is not modified. out must already have the chain's size (then no
-  // allocation happens; otherwise it is resized, which allocates). Returns false, and leaves
-  // out untouched, when in does not have the chain's size.
+  // out = in filtered; in is not modified. out must already have the chain's output size (then
+  // no allocation happens; otherwise it is resized, which allocates). Returns false, and leaves
+  // out untouched, when in does not have the camera's size.
   // The temporal filters' history is dropped when the sequence number goes backwards or
   // jumps by more than their window (its content would be from another scene or too old).
   bool apply(const Frame& in, Frame& out);
@@ -88,6 +95,9 @@ class FilterChain {
   void reset();
 
   [[nodiscard]] const FilterConfig& config() const { return config_; }
+  [[nodiscard]] int binning_factor() const { return factor_; }
+  [[nodiscard]] int output_width() const { return out_width_; }
+  [[nodiscard]] int output_height() const { return out_height_; }
   // Pixels invalidated in the last apply(): by the mask, by the temporal-variance filter.
   [[nodiscard]] std::size_t last_masked() const { return last_masked_; }
   [[nodiscard]] std::size_t last_flying_removed() const;
@@ -98,6 +108,9 @@ class FilterChain {
  private:
   FilterConfig config_;
   int width_, height_;
+  int factor_;
+  int out_width_, out_height_;
+  FrameBinner binner_;
   InvalidMaskFilter mask_;
   std::optional<TemporalVarianceFilter> variance_;
   std::optional<TemporalAverageFilter> average_;

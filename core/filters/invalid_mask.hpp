@@ -22,6 +22,20 @@ struct InvalidMaskParams {
   bool operator==(const InvalidMaskParams&) const = default;
 };
 
+// The mask's rule for one depth unit, for whoever judges pixels one by one (the binning).
+struct InvalidMaskRule {
+  std::uint16_t min_amplitude = 0;
+  std::uint16_t saturation_amplitude = 65535;
+  std::uint32_t min_depth_lsb = 1, max_depth_lsb = 65535;  // the depth range in LSB, inclusive
+
+  [[nodiscard]] static InvalidMaskRule of(const InvalidMaskParams& params, float depth_unit_mm);
+  // Whether a valid pixel (depth != 0) with this amplitude passes.
+  [[nodiscard]] bool keeps(std::uint32_t depth_lsb, std::uint16_t amplitude) const {
+    return amplitude >= min_amplitude && amplitude < saturation_amplitude && depth_lsb >= min_depth_lsb &&
+           depth_lsb <= max_depth_lsb;
+  }
+};
+
 class InvalidMaskFilter {
  public:
   explicit InvalidMaskFilter(const InvalidMaskParams& params) : p_(params) {}

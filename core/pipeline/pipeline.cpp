@@ -54,15 +54,18 @@ const PipelineConfig& fitting_camera(const PipelineConfig& config, const CameraI
 
 Pipeline::Pipeline(const CameraIntrinsics& intrinsics, const PipelineConfig& config)
     : config_(fitting_camera(config, intrinsics)),
-      rays_(intrinsics),
+      camera_(intrinsics),
+      processing_camera_(
+          binned_intrinsics(intrinsics, binning_factor(config.filters.binning, intrinsics.width, intrinsics.height))),
+      rays_(processing_camera_),
       couch_detector_(config.couch),
       segmenter_(config.segmentation),
       extractor_(config.signals),
       gate_(config.gate),
       analysis_(config.analysis),
       filters_(config.filters, intrinsics.width, intrinsics.height) {
-  filtered_.resize(intrinsics.width, intrinsics.height);
-  cloud_.resize(intrinsics.width, intrinsics.height);
+  filtered_.resize(processing_camera_.width, processing_camera_.height);
+  cloud_.resize(processing_camera_.width, processing_camera_.height);
   couch_pixels_.reserve(cloud_.points.size());
   if (config_.calibration) calibrated_.resize(intrinsics.width, intrinsics.height);
 }
@@ -140,7 +143,7 @@ void Pipeline::process(const Frame& frame, bool armed, HoldMask upstream, FrameR
   last_seq_ = frame.seq;
   have_seq_ = true;
 
-  if (frame.width != rays_.width() || frame.height != rays_.height() || frame.depth.size() != frame.pixel_count() ||
+  if (frame.width != camera_.width || frame.height != camera_.height || frame.depth.size() != frame.pixel_count() ||
       frame.amplitude.size() != frame.pixel_count()) {
     reasons |= kHoldCameraFault;
     out.region_count = 0;

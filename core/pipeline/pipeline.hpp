@@ -127,12 +127,16 @@ class Pipeline {
   [[nodiscard]] int gating_region_index() const { return gate_region_index_; }
 
   [[nodiscard]] const std::optional<SessionGeometry>& geometry() const { return geometry_; }
-  // The frame the newest process() built its points from (calibrated and filtered): the
-  // session's couch was detected on such a frame, so the couch re-check looks at one too.
+  // The frame the newest process() built its points from (calibrated, binned and filtered):
+  // the session's couch was detected on such a frame, so the couch re-check looks at one too
+  // (with processing_intrinsics()).
   [[nodiscard]] const Frame& filtered_frame() const { return filtered_; }
   [[nodiscard]] std::vector<std::string> region_names() const;
   [[nodiscard]] const PipelineConfig& config() const { return config_; }
   [[nodiscard]] const RayTable& rays() const { return rays_; }
+  // The camera model of the frames after binning (filtered_frame(), rays()): the camera's own
+  // when the filters do not bin.
+  [[nodiscard]] const CameraIntrinsics& processing_intrinsics() const { return processing_camera_; }
   // Benchmarks: when not null, process() writes its stage times there (a clock
   // read per stage); null (the default) costs nothing. No allocation either way.
   void set_stage_times(PipelineStageTimes* times);
@@ -144,6 +148,8 @@ class Pipeline {
   const Frame& calibrated(const Frame& frame);  // frame itself when no calibration
 
   PipelineConfig config_;
+  CameraIntrinsics camera_;             // of the frames process() takes
+  CameraIntrinsics processing_camera_;  // of the image after binning, which the stages after it see
   RayTable rays_;
   PointCloud cloud_;
   CouchDetector couch_detector_;

@@ -333,6 +333,15 @@ const std::vector<KeySpec>& key_specs() {
                      "Breathing type: abdominal when the abdominal share of the energy exceeds this", 0.0, 1.0,
                      [](DaemonConfig& c, double v) { c.pipeline.analysis.lambda = v; }));
     // [filters] Depth filters before the point cloud; defaults and why: core/filters/filter_chain.hpp.
+    s.push_back(
+        choice("filters.binning", "auto",
+               "Pixel binning before the filters: auto bins 2x2 above 320x240 pixels (core/filters/binning.hpp)",
+               {"auto", "1", "2", "3", "4"}, [](DaemonConfig& c, const std::string& v) {
+                 c.pipeline.filters.binning.factor = v == "auto" ? BinningParams::kAuto : std::stoi(v);
+               }));
+    s.push_back(real("filters.binning_edge_mm", "30.0",
+                     "Binning: a block whose valid depths spread more than this is invalid (an occluding edge)", 0.0,
+                     1000.0, [](DaemonConfig& c, double v) { c.pipeline.filters.binning.edge_mm = v; }));
     s.push_back(boolean("filters.mask_enabled", "true", "Invalid-pixel mask: dark, saturated and out-of-range pixels",
                         [](DaemonConfig& c, bool v) { c.pipeline.filters.mask.enabled = v; }));
     s.push_back(integer("filters.mask_min_amplitude", "40", "Mask: pixels with a lower amplitude are invalid", 0, 65535,

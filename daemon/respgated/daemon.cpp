@@ -88,10 +88,12 @@ GatingDaemon::GatingDaemon(const DaemonConfig& cfg, ConfiguredSource source, ipc
   frames_ = std::make_unique<DaemonFramePool>(camera.width, camera.height);
   results_ = std::make_unique<ResultRing>();
   timings_ = std::make_unique<TimingRing>();
-  snapshots_ = std::make_unique<SnapshotPool>(camera.width, camera.height);
+  // The couch re-check looks at the pipeline's filtered frames: binned when the filters bin.
+  const CameraIntrinsics& processing = pipeline_->processing_intrinsics();
+  snapshots_ = std::make_unique<SnapshotPool>(processing.width, processing.height);
   CouchCheckParams couch_check_params;
   couch_check_params.min_amplitude = cfg_.pipeline.min_amplitude;  // the pipeline's points
-  couch_monitor_ = std::make_unique<CouchMonitor>(camera, cfg_.pipeline.couch, couch_check_params);
+  couch_monitor_ = std::make_unique<CouchMonitor>(processing, cfg_.pipeline.couch, couch_check_params);
   command_channel_ = std::make_unique<CommandChannel>();
   processing_command_records_ = std::make_unique<CommandRecordRing>();
   refused_command_records_ = std::make_unique<CommandRecordRing>();

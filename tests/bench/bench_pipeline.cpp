@@ -2,12 +2,13 @@
 // the simulated phantom, at several resolutions. Prints median and 99th percentile and the
 // share of the 20 Hz frame period; also the correlation of each region's signals with the
 // phantom's ground truth, as a sanity check. Not a test: timings on a shared VM are noisy.
-//   bench_pipeline [frames_per_resolution]
+//   bench_pipeline [frames_per_resolution] [binning: auto (default), 1, 2, 3 or 4]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "core/pipeline/pipeline.hpp"
@@ -20,6 +21,12 @@ namespace {}  // namespace
 
 int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 400;
+  PipelineConfig config;
+  if (argc > 2 && std::string(argv[2]) != "auto") config.filters.binning.factor = std::atoi(argv[2]);
+  if (const std::string why = config.filters.check(); !why.empty()) {
+    std::fprintf(stderr, "bench_pipeline: %s\n", why.c_str());
+    return 2;
+  }
   const int sizes[][2] = {{176, 144}, {200, 200}, {320, 240}, {512, 424}, {640, 480}};
   std::printf("%-9s %8s %10s %10s %10s %12s %8s %8s %8s %8s\n", "size", "frames", "median_us", "p99_us", "max_us",
               "share_20Hz", "r_th_d", "r_ab_d", "r_th_v", "r_ab_v");
@@ -34,7 +41,7 @@ int main(int argc, char** argv) {
       f.resize(pc.width, pc.height);
       if (phantom.read(f, std::chrono::milliseconds(100)) != ReadStatus::kFrame) return 1;
     }
-    Pipeline pipeline(phantom.intrinsics(), PipelineConfig{});
+    Pipeline pipeline(phantom.intrinsics(), config);
     FrameResult result;
     std::vector<double> times_us;
     std::vector<double> truth[4], measured[4];

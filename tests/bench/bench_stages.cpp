@@ -63,6 +63,7 @@ constexpr Row kRows[] = {
     {"calibration", false, PipelineStageTimes::kCalibration},
     {"filters", false, PipelineStageTimes::kFilters},
     {"  copy", true, FilterStageTimes::kCopy},
+    {"  bin", true, FilterStageTimes::kBin},
     {"  mask", true, FilterStageTimes::kMask},
     {"  temporal_variance", true, FilterStageTimes::kTemporalVariance},
     {"  temporal_average", true, FilterStageTimes::kTemporalAverage},

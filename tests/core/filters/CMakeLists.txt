@@ -1,1 +1,2 @@
 respgate_add_test(test_filters SOURCES test_filters.cpp LIBS respgate_drivers respgate_filters)
+respgate_add_test(test_binning SOURCES test_binning.cpp LIBS respgate_drivers respgate_pipeline TIMEOUT 120)
