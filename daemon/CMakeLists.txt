@@ -1,4 +1,3 @@
-add_subdirectory(common)
 add_subdirectory(respgated)
 add_subdirectory(respgatectl)
 add_subdirectory(respgate-calibrate)

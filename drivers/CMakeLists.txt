@@ -1,3 +1,9 @@
+# The futex wake-up of a consumer thread (drivers/wakeup.hpp): a frame source wakes its reader
+# with it, and the daemons' loops wake each other; a library of its own so that a program that
+# needs only it (respgate-linac) links no frame source.
+add_library(respgate_wakeup STATIC wakeup.cpp)
+target_link_libraries(respgate_wakeup PRIVATE respgate_warnings)
+
 # drivers/: frame sources behind drivers/frame_source.hpp, and calibration files on disk.
 add_library(respgate_drivers STATIC
   sim/sim_phantom.cpp

@@ -14,7 +14,7 @@
 #include <thread>
 
 #include "core/rt/spsc_ring.hpp"
-#include "daemon/common/wakeup.hpp"
+#include "drivers/wakeup.hpp"
 
 namespace respgate {
 

@@ -11,7 +11,7 @@
 #include "core/pipeline/pipeline.hpp"
 #include "core/rt/frame_pool.hpp"
 #include "core/rt/spsc_ring.hpp"
-#include "daemon/common/wakeup.hpp"
+#include "drivers/wakeup.hpp"
 
 namespace respgate {
 

@@ -8,10 +8,10 @@
 #include <stdexcept>
 #include <thread>
 
-#include "daemon/common/wakeup.hpp"
 #include "daemon/respgated/latency_window.hpp"
 #include "daemon/respgated/loop_thread.hpp"
 #include "drivers/clock.hpp"
+#include "drivers/wakeup.hpp"
 
 using namespace respgate;
 

@@ -1,4 +1,4 @@
-#include "daemon/common/wakeup.hpp"
+#include "drivers/wakeup.hpp"
 
 #include <linux/futex.h>
 #include <sys/syscall.h>
