@@ -92,6 +92,7 @@ TEST_CASE("the frame format's byte count follows its layout") {
   CHECK(kFormat.frame_bytes() == kFrameBytes);
   CHECK((UvcFrameFormat{640, 480, UvcPixelLayout::kDepthThenAmplitudeY16}.frame_bytes()) == 640u * 480 * 4);
   CHECK((UvcFrameFormat{640, 480, UvcPixelLayout::kDepthAmplitudeInterleavedY16}.frame_bytes()) == 640u * 480 * 4);
+  CHECK((UvcFrameFormat{320, 240, UvcPixelLayout::kRawCorrelationPlanes16}.frame_bytes()) == 320u * 240 * 4 * 2);
 }
 
 TEST_CASE("well-formed frames in several payloads, FID toggling per frame, are assembled byte for byte") {
