@@ -39,6 +39,11 @@ add_library(respgate_usb STATIC
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)
 
+# drivers/usb/: a UVC camera as a FrameSource over any UvcTransport (the frames into core's
+# Frame, raw correlation samples through core's ToF decode, the reader woken by a Wakeup).
+add_library(respgate_uvc_source STATIC usb/uvc_frame_source.cpp)
+target_link_libraries(respgate_uvc_source PUBLIC respgate_usb respgate_tof respgate_wakeup PRIVATE respgate_warnings)
+
 # drivers/usb/ at the libusb edge: the context, device enumeration, the configuration
 # descriptor written back into bytes for the parser.
 add_library(respgate_usb_libusb STATIC

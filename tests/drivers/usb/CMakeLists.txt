@@ -14,3 +14,6 @@ respgate_add_test(test_uvc_descriptors_cameras SOURCES test_uvc_descriptors_came
 # (on one without a USB bus, the listing must say so).
 respgate_add_test(test_usb_configuration_bytes SOURCES test_usb_configuration_bytes.cpp LIBS respgate_usb_libusb)
 respgate_add_test(test_usb_context SOURCES test_usb_context.cpp LIBS respgate_usb_libusb LABELS any-machine TIMEOUT 30)
+
+# The frame source on a fake transport that plays scripted payload streams on its own thread.
+respgate_add_test(test_uvc_frame_source SOURCES test_uvc_frame_source.cpp LIBS respgate_uvc_source TIMEOUT 60)
