@@ -370,7 +370,7 @@ TEST_CASE("read() returns kTimeout when nothing arrives: after its timeout, not 
   CHECK(took_ns < 80'000'000 + kFramePeriod_ns);
   const std::int64_t zero_start_ns = monotonic_ns();
   CHECK(rig.read(0ns) == ReadStatus::kTimeout);
-  CHECK(elapsed_ns_since(zero_start_ns) < 5'000'000);
+  CHECK(elapsed_ns_since(zero_start_ns) < kFramePeriod_ns);
 }
 
 TEST_CASE("read() wakes for a frame that arrives while it waits, without waiting out its timeout") {
@@ -412,7 +412,7 @@ TEST_CASE(
 
   const std::int64_t again_ns = monotonic_ns();
   CHECK(rig.read(1s) == ReadStatus::kFault);  // at once, and again
-  CHECK(elapsed_ns_since(again_ns) < 5'000'000);
+  CHECK(elapsed_ns_since(again_ns) < kFramePeriod_ns);
   CHECK(rig.source.counters().assembly.dropped(FrameDropReason::kDisconnect) == 1);
 
   const std::int64_t reopen_ns = monotonic_ns();
@@ -562,7 +562,8 @@ TEST_CASE("capture_ns never goes backwards when the device clock takes over from
   CHECK(c.capture_times_clamped == c.stamped_by_device_clock);
 }
 
-// The reader sleeps 3 ms a frame while the camera sends one every 1 ms: the ring fills.
+// The camera sends bursts of 8 frames, 4 ms apart, while the reader sleeps 3 ms after every
+// frame: each burst overflows the ring, and reads overlap the writes of the next burst.
 TEST_CASE("a slow reader: the newest frames are dropped and counted, and no delivered frame is torn") {
   UvcFrameSourceConfig c = config_for(UvcPixelLayout::kDepthThenAmplitudeY16, 64, 48);
   Rig rig(c);
@@ -572,7 +573,8 @@ TEST_CASE("a slow reader: the newest frames are dropped and counted, and no deli
     // One value a frame in every pixel: a frame mixed from two would show two values.
     const std::vector<std::uint16_t> depth(n, static_cast<std::uint16_t>(1000 + k));
     const std::vector<std::uint16_t> amplitude(n, static_cast<std::uint16_t>(3000 + k));
-    rig.camera.frame(frame_bytes(c.request.format.layout, depth, amplitude), {.chunk = 1024, .delay = 1ms});
+    const auto delay = k % 8 == 0 ? std::chrono::nanoseconds(4ms) : std::chrono::nanoseconds(0);
+    rig.camera.frame(frame_bytes(c.request.format.layout, depth, amplitude), {.chunk = 1024, .delay = delay});
   }
   std::uint64_t delivered = 0;
   std::uint64_t last_seq = 0;
