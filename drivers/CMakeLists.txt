@@ -1,3 +1,9 @@
+# The futex wake-up of a consumer thread (drivers/wakeup.hpp): a frame source wakes its reader
+# with it, and the daemons' loops wake each other; a library of its own so that a program that
+# needs only it (respgate-linac) links no frame source.
+add_library(respgate_wakeup STATIC wakeup.cpp)
+target_link_libraries(respgate_wakeup PRIVATE respgate_warnings)
+
 # drivers/: frame sources behind drivers/frame_source.hpp, and calibration files on disk.
 add_library(respgate_drivers STATIC
   sim/sim_phantom.cpp
@@ -32,6 +38,11 @@ add_library(respgate_usb STATIC
   usb/uvc_transport.cpp
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)
+
+# drivers/usb/: a UVC camera as a FrameSource over any UvcTransport (the frames into core's
+# Frame, raw correlation samples through core's ToF decode, the reader woken by a Wakeup).
+add_library(respgate_uvc_source STATIC usb/uvc_frame_source.cpp)
+target_link_libraries(respgate_uvc_source PUBLIC respgate_usb respgate_tof respgate_wakeup PRIVATE respgate_warnings)
 
 # drivers/usb/ at the libusb edge: the context, device enumeration, the configuration
 # descriptor written back into bytes for the parser.
