@@ -30,6 +30,7 @@ add_library(respgate_usb STATIC
   usb/uvc_descriptors.cpp
   usb/uvc_pixel_formats.cpp
   usb/uvc_transport.cpp
+  usb/uvc_probe_commit.cpp
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)
 

@@ -10,6 +10,9 @@ target_link_libraries(respgate_lsusb_text PRIVATE respgate_warnings)
 respgate_add_test(test_uvc_descriptors SOURCES test_uvc_descriptors.cpp LIBS respgate_usb respgate_lsusb_text)
 respgate_add_test(test_uvc_descriptors_cameras SOURCES test_uvc_descriptors_cameras.cpp LIBS respgate_usb respgate_lsusb_text)
 
+# Probe/commit negotiation and the alternate setting, on the cameras' dumps and a fake control pipe.
+respgate_add_test(test_uvc_probe_commit SOURCES test_uvc_probe_commit.cpp LIBS respgate_usb respgate_lsusb_text)
+
 # The libusb edge: the tree-to-bytes rewrite, and enumeration on whatever machine runs the tests
 # (on one without a USB bus, the listing must say so).
 respgate_add_test(test_usb_configuration_bytes SOURCES test_usb_configuration_bytes.cpp LIBS respgate_usb_libusb)
