@@ -35,9 +35,10 @@ add_library(respgate_usb STATIC
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)
 
 # drivers/usb/ at the libusb edge: the context, device enumeration, the configuration
-# descriptor written back into bytes for the parser.
+# descriptor written back into bytes for the parser, the UVC transport (transfers, hot-plug).
 add_library(respgate_usb_libusb STATIC
   usb/usb_context.cpp
   usb/usb_configuration_bytes.cpp
+  usb/libusb_uvc_transport.cpp
 )
-target_link_libraries(respgate_usb_libusb PUBLIC respgate_usb PkgConfig::LIBUSB PRIVATE respgate_warnings)
+target_link_libraries(respgate_usb_libusb PUBLIC respgate_usb PkgConfig::LIBUSB Threads::Threads PRIVATE respgate_warnings)

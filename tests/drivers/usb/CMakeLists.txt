@@ -17,3 +17,5 @@ respgate_add_test(test_uvc_probe_commit SOURCES test_uvc_probe_commit.cpp LIBS r
 # (on one without a USB bus, the listing must say so).
 respgate_add_test(test_usb_configuration_bytes SOURCES test_usb_configuration_bytes.cpp LIBS respgate_usb_libusb)
 respgate_add_test(test_usb_context SOURCES test_usb_context.cpp LIBS respgate_usb_libusb LABELS any-machine TIMEOUT 30)
+# The libusb transport on this machine: with no bus or no such camera, open() says so plainly.
+respgate_add_test(test_libusb_uvc_transport SOURCES test_libusb_uvc_transport.cpp LIBS respgate_usb_libusb LABELS any-machine TIMEOUT 30)
