@@ -62,3 +62,9 @@ fuzz_target(fuzz_uvc_descriptors OBJECTS uvc_descriptor_fuzz_objects
   SEEDS uvc_descriptor_seeds
   SEED_SOURCES make_uvc_descriptor_seeds.cpp ${RESPGATE_ROOT}/tests/drivers/usb/lsusb_descriptor_text.cpp)
 
+# The UVC probe/commit block and negotiation (drivers/usb/uvc_probe_commit.cpp): a camera's answer
+# to the probe, seeded with accepted and refused answers of each UVC version.
+fuzz_target(fuzz_uvc_probe_commit OBJECTS uvc_probe_fuzz_objects
+  SOURCES ${RESPGATE_ROOT}/drivers/usb/uvc_probe_commit.cpp ${RESPGATE_ROOT}/drivers/usb/uvc_descriptors.cpp
+          ${RESPGATE_ROOT}/drivers/usb/uvc_pixel_formats.cpp
+  SEEDS uvc_probe_seeds SEED_SOURCES make_uvc_probe_seeds.cpp)
