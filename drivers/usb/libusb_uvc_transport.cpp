@@ -42,8 +42,9 @@ namespace {
 // The pool. Isochronous: 5 transfers of 32 packets, as the kernel's uvcvideo has it (UVC_URBS,
 // UVC_MAX_PACKETS): 32 service intervals of 125 us are 4 ms a transfer, 20 ms in flight, so
 // the event thread may be late by 16 ms before the device has no buffer to fill. Bulk: each
-// transfer takes one payload of dwMaxPayloadTransferSize; 8 of them cover 8 payloads' worth of
-// event thread delay (a D4xx's payload is a whole frame: 89 ms at 90 Hz).
+// transfer takes one payload of dwMaxPayloadTransferSize; with 8, the event thread may be 7
+// payloads late before the device has no buffer to fill. The 125 us assumes bInterval 1, which
+// the descriptor parser does not read.
 constexpr std::size_t kIsochronousTransfers = 5;
 constexpr int kIsochronousPacketsPerTransfer = 32;
 constexpr std::size_t kBulkTransfers = 8;
