@@ -36,6 +36,7 @@ add_library(respgate_usb STATIC
   usb/uvc_descriptors.cpp
   usb/uvc_pixel_formats.cpp
   usb/uvc_transport.cpp
+  usb/uvc_probe_commit.cpp
 )
 target_link_libraries(respgate_usb PRIVATE respgate_warnings)
 
@@ -45,9 +46,10 @@ add_library(respgate_uvc_source STATIC usb/uvc_frame_source.cpp)
 target_link_libraries(respgate_uvc_source PUBLIC respgate_usb respgate_tof respgate_wakeup PRIVATE respgate_warnings)
 
 # drivers/usb/ at the libusb edge: the context, device enumeration, the configuration
-# descriptor written back into bytes for the parser.
+# descriptor written back into bytes for the parser, the UVC transport (transfers, hot-plug).
 add_library(respgate_usb_libusb STATIC
   usb/usb_context.cpp
   usb/usb_configuration_bytes.cpp
+  usb/libusb_uvc_transport.cpp
 )
-target_link_libraries(respgate_usb_libusb PUBLIC respgate_usb PkgConfig::LIBUSB PRIVATE respgate_warnings)
+target_link_libraries(respgate_usb_libusb PUBLIC respgate_usb PkgConfig::LIBUSB Threads::Threads PRIVATE respgate_warnings)
