@@ -49,17 +49,11 @@ std::string version_text(std::uint16_t bcd) {
   return std::to_string((bcd >> 8) & 0xff) + "." + minor;
 }
 
-const char* layout_text(UvcPixelLayout layout) {
-  switch (layout) {
-    case UvcPixelLayout::kDepthZ16: return "depth Z16";
-    case UvcPixelLayout::kDepthThenAmplitudeY16: return "depth then amplitude Y16";
-    case UvcPixelLayout::kDepthAmplitudeInterleavedY16: return "depth and amplitude interleaved Y16";
-  }
-  return "?";
-}
-
 bool format_carries(const UvcFormat& f, UvcPixelLayout layout, const UvcGuid* guid) {
-  if (guid != nullptr) return f.guid == *guid && (f.bits_per_pixel == 0 || f.bits_per_pixel == 32);
+  // A vendor's layout (amplitude beside the depth, raw correlation planes) has its own GUID and
+  // the layout's bits per pixel.
+  const auto layout_bits = static_cast<std::uint8_t>(8 * UvcFrameFormat{0, 0, layout}.bytes_per_pixel());
+  if (guid != nullptr) return f.guid == *guid && (f.bits_per_pixel == 0 || f.bits_per_pixel == layout_bits);
   if (layout != UvcPixelLayout::kDepthZ16) return false;
   return f.pixel_code == UvcPixelCode::kZ16 && (f.bits_per_pixel == 0 || f.bits_per_pixel == 16);
 }
@@ -206,10 +200,10 @@ bool uvc_frame_offers_interval(const UvcFrame& frame, std::uint32_t interval_100
 UvcStreamSelection select_uvc_stream(const UvcStreamingInterface& interface, const UvcFrameFormat& format,
                                      std::uint32_t interval_100ns, const UvcGuid* format_guid) {
   UvcStreamSelection s;
-  const std::string wanted = size_text(format.width_px, format.height_px) + " " + layout_text(format.layout);
+  const std::string wanted = size_text(format.width_px, format.height_px) + " " + to_string(format.layout);
   if (format_guid == nullptr && format.layout != UvcPixelLayout::kDepthZ16) {
     s.status = UvcTransportStatus::kNotSupported;
-    s.message = "no format GUID is known for " + std::string(layout_text(format.layout)) +
+    s.message = "no format GUID is known for " + std::string(to_string(format.layout)) +
                 ": the camera's own GUID for it must be given";
     return s;
   }

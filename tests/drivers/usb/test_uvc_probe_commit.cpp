@@ -162,7 +162,7 @@ TEST_CASE("selection refuses an absent size, naming the sizes offered") {
   const UvcStreamSelection sel =
       select_uvc_stream(camera_interface("realsense_d421_depth.lsusb.txt"), z16(320, 240), 333333);
   CHECK(sel.status == UvcTransportStatus::kNotSupported);
-  CHECK_THAT(sel.message, Contains("offers no 320x240 depth Z16 frame"));
+  CHECK_THAT(sel.message, Contains("offers no 320x240 Z16 depth frame"));
   CHECK_THAT(sel.message, Contains("256x144, 424x240, 480x270, 640x360, 640x480, 848x100, 848x480, 1280x720"));
 
   const UvcStreamSelection d555 =
@@ -176,13 +176,13 @@ TEST_CASE("selection: the amplitude layouts need the camera's GUID, and match a 
   const UvcFrameFormat interleaved{848, 480, UvcPixelLayout::kDepthAmplitudeInterleavedY16};
   UvcStreamSelection sel = select_uvc_stream(s, interleaved, 333333);
   CHECK(sel.status == UvcTransportStatus::kNotSupported);
-  CHECK_THAT(sel.message, Contains("no format GUID is known for depth and amplitude interleaved Y16"));
+  CHECK_THAT(sel.message, Contains("no format GUID is known for Z16 depth + Y16 amplitude interleaved"));
 
   // The D421's second format has its own GUID but 16 bits per pixel: not a 32-bit layout.
   const UvcGuid second = s.formats.at(1).guid;
   sel = select_uvc_stream(s, interleaved, 333333, &second);
   CHECK(sel.status == UvcTransportStatus::kNotSupported);
-  CHECK_THAT(sel.message, Contains("has no format for 848x480 depth and amplitude interleaved Y16"));
+  CHECK_THAT(sel.message, Contains("has no format for 848x480 Z16 depth + Y16 amplitude interleaved"));
   CHECK_THAT(sel.message, Contains("Z16 2036315a-0000-0010-8000-00aa00389b71 16 bits"));
 
   UvcStreamingInterface tof = s;
