@@ -22,7 +22,7 @@ add_library(respgated_lib STATIC
 )
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(respgated_lib
-  PUBLIC respgate_core respgate_wakeup respgate_drivers respgate_replay respgate_recording respgate_ipc tomlplusplus::tomlplusplus spdlog::spdlog Threads::Threads
+  PUBLIC respgate_core respgate_wakeup respgate_drivers respgate_replay respgate_uvc_source respgate_usb_libusb respgate_recording respgate_ipc tomlplusplus::tomlplusplus spdlog::spdlog Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
 
 add_executable(respgated main.cpp command_line.cpp service.cpp)

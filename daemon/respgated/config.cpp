@@ -1,5 +1,6 @@
 #include "daemon/respgated/config.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include "drivers/calibration/calibration_file.hpp"
+#include "drivers/usb/uvc_descriptors.hpp"
 
 namespace respgate {
 
@@ -124,6 +126,60 @@ KeySpec path_key(const std::string& key, const std::string& doc,
           }};
 }
 
+// usb.camera_id: "vvvv:pppp" in hex, as lsusb and respgatectl devices print it, or "" (unset).
+std::optional<std::pair<std::uint16_t, std::uint16_t>> parse_usb_id(const std::string& v) {
+  if (v.size() != 9 || v[4] != ':') return std::nullopt;
+  const auto hex4 = [&](std::size_t at) -> std::optional<std::uint16_t> {
+    std::uint32_t value = 0;
+    for (std::size_t i = at; i < at + 4; ++i) {
+      if (!std::isxdigit(static_cast<unsigned char>(v[i]))) return std::nullopt;
+      value = 16 * value + static_cast<std::uint32_t>(std::stoi(std::string(1, v[i]), nullptr, 16));
+    }
+    return static_cast<std::uint16_t>(value);
+  };
+  const auto vendor = hex4(0), product = hex4(5);
+  if (!vendor || !product) return std::nullopt;
+  return std::make_pair(*vendor, *product);
+}
+
+KeySpec usb_camera_id_key() {
+  return {"usb.camera_id", "\"\"",
+          "The camera's USB vendor and product id, \"vvvv:pppp\" in hex (lsusb, respgatectl devices); required with "
+          "source.kind = \"uvc\"",
+          [](const toml::node& n, DaemonConfig& c) -> std::string {
+            if (!n.is_string()) return "expected a string, got " + type_name(n);
+            const std::string v = n.as_string()->get();
+            if (v.empty()) {
+              c.usb.vendor_id = c.usb.product_id = 0;
+              return {};
+            }
+            const auto id = parse_usb_id(v);
+            if (!id) return "\"" + v.substr(0, 40) + "\" is not a USB id \"vvvv:pppp\" (four hex digits each)";
+            c.usb.vendor_id = id->first;
+            c.usb.product_id = id->second;
+            return {};
+          }};
+}
+
+// Text that may be empty (unset): printable ASCII, at most max_len characters, and whatever
+// valid() adds ("" when fine, else why not).
+KeySpec optional_text(const std::string& key, const std::string& doc, std::size_t max_len,
+                      std::function<std::string(const std::string&)> valid,
+                      std::function<void(DaemonConfig&, const std::string&)> set) {
+  return {key, "\"\"", doc, [=](const toml::node& n, DaemonConfig& c) -> std::string {
+            if (!n.is_string()) return "expected a string, got " + type_name(n);
+            const std::string v = n.as_string()->get();
+            if (v.size() > max_len) return "at most " + std::to_string(max_len) + " characters";
+            for (const char ch : v)
+              if (static_cast<unsigned char>(ch) < 0x20 || static_cast<unsigned char>(ch) > 0x7e)
+                return "only printable ASCII characters";
+            if (!v.empty())
+              if (std::string why = valid(v); !why.empty()) return why;
+            set(c, v);
+            return {};
+          }};
+}
+
 HeadDirection parse_head(const std::string& s) {
   if (s == "auto") return HeadDirection::kAuto;
   if (s == "image_bottom") return HeadDirection::kImageBottom;
@@ -188,11 +244,13 @@ const std::vector<KeySpec>& key_specs() {
                         "thread timing, so decisions may differ from the offline replay's)",
                         [](DaemonConfig& c, bool v) { c.replay_couch_check = v; }));
     // [source]
-    s.push_back(choice("source.kind", "sim",
-                       "Frame source: the simulated breathing phantom, or a recorded session (source.replay_file)",
-                       {"sim", "replay"}, [](DaemonConfig& c, const std::string& v) {
-                         c.source_kind = v == "replay" ? SourceKind::kReplay : SourceKind::kSim;
-                       }));
+    s.push_back(
+        choice("source.kind", "sim",
+               "Frame source: the simulated breathing phantom, a recorded session (source.replay_file), or "
+               "a USB Video Class depth camera (usb.*)",
+               {"sim", "replay", "uvc"}, [](DaemonConfig& c, const std::string& v) {
+                 c.source_kind = v == "replay" ? SourceKind::kReplay : v == "uvc" ? SourceKind::kUvc : SourceKind::kSim;
+               }));
     // [source] replay: a recorded session instead of a camera.
     s.push_back(path_key("source.replay_file", "The session file (.rgrec) source.kind = \"replay\" plays",
                          [](DaemonConfig& c, const std::string& v) { c.replay_file = v; }));
@@ -203,6 +261,42 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(integer("source.replay_loops", "1",
                         "How many times the file is played, each pass continuing the last one's time (0: for ever)", 0,
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.replay_loops = static_cast<int>(v); }));
+    // [usb] source.kind = "uvc": the camera and its stream.
+    s.push_back(usb_camera_id_key());
+    s.push_back(optional_text(
+        "usb.serial", "The camera's serial number (respgatectl devices); empty: the first camera with usb.camera_id",
+        126, [](const std::string&) { return std::string(); },
+        [](DaemonConfig& c, const std::string& v) { c.usb.serial = v; }));
+    s.push_back(integer("usb.width", "640", "Depth image width, pixels (a size the camera offers)", 16, 4096,
+                        [](DaemonConfig& c, std::int64_t v) { c.usb.width = static_cast<int>(v); }));
+    s.push_back(integer("usb.height", "480", "Depth image height, pixels", 16, 4096,
+                        [](DaemonConfig& c, std::int64_t v) { c.usb.height = static_cast<int>(v); }));
+    s.push_back(real("usb.frame_rate_hz", "20.0", "Frame rate asked of the camera (the nearest it offers is taken)",
+                     1.0, 400.0, [](DaemonConfig& c, double v) { c.usb.frame_rate_hz = v; }));
+    s.push_back(choice("usb.layout", "z16",
+                       "What a frame holds: depth alone, depth then amplitude, depth and amplitude interleaved, or "
+                       "the four raw correlation samples (decoded here)",
+                       {"z16", "z16_y16_planes", "z16_y16_interleaved", "raw_planes"},
+                       [](DaemonConfig& c, const std::string& v) { c.usb.layout = v; }));
+    s.push_back(optional_text(
+        "usb.format_guid", "The camera's format GUID as lsusb -v prints it; required for every layout but z16", 36,
+        [](const std::string& v) {
+          return uvc::parse_uvc_guid(v) ? std::string()
+                                        : "\"" + v + "\" is not a GUID xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx";
+        },
+        [](DaemonConfig& c, const std::string& v) { c.usb.format_guid = v; }));
+    s.push_back(real("usb.depth_unit_mm", "1.0", "Value of one depth LSB, mm", 0.001, 100.0,
+                     [](DaemonConfig& c, double v) { c.usb.depth_unit_mm = v; }));
+    s.push_back(real("usb.hfov_deg", "70.0",
+                     "Horizontal field of view of the nominal camera model (used until an optical calibration is "
+                     "given)",
+                     10.0, 170.0, [](DaemonConfig& c, double v) { c.usb.hfov_deg = v; }));
+    s.push_back(integer("usb.amplitude_without_y16", "3000",
+                        "Amplitude given to every pixel of a camera that sends depth alone (above the mask's minimum)",
+                        1, 65534,
+                        [](DaemonConfig& c, std::int64_t v) { c.usb.amplitude_without_y16 = static_cast<int>(v); }));
+    s.push_back(real("usb.modulation_hz", "20000000.0", "raw_planes: the camera's modulation frequency, Hz", 1e5, 1e9,
+                     [](DaemonConfig& c, double v) { c.usb.modulation_hz = v; }));
     // [recording]
     s.push_back(
         path_key("recording.directory",
@@ -690,6 +784,15 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
         {"gate.arm_at_start",
          "allowed only with the simulated or replayed source; a clinical source is armed by the operator"});
   // A replay needs its file, and only a replay has one.
+  const auto refused = [&](const char* key) {
+    return std::any_of(errors.begin(), errors.end(), [&](const ConfigError& e) { return e.key == key; });
+  };
+  if (c.source_kind == SourceKind::kUvc && c.usb.vendor_id == 0 && c.usb.product_id == 0 && !refused("usb.camera_id"))
+    errors.push_back({"usb.camera_id", "source.kind = \"uvc\" needs the camera's \"vvvv:pppp\" (respgatectl devices)"});
+  if (c.source_kind == SourceKind::kUvc && c.usb.layout != "z16" && c.usb.format_guid.empty() &&
+      !refused("usb.format_guid"))
+    errors.push_back({"usb.format_guid", "usb.layout = \"" + c.usb.layout +
+                                             "\" needs the camera's format GUID: UVC defines one only for z16"});
   if (c.source_kind == SourceKind::kReplay && c.replay_file.empty())
     errors.push_back({"source.replay_file", "source.kind = \"replay\" needs the session file to play"});
   if (c.source_kind != SourceKind::kReplay && !c.replay_file.empty())
@@ -849,6 +952,7 @@ const char* source_kind_name(SourceKind kind) {
   switch (kind) {
     case SourceKind::kSim: return "sim";
     case SourceKind::kReplay: return "replay";
+    case SourceKind::kUvc: return "uvc";
   }
   return "unknown";
 }

@@ -2,6 +2,7 @@
 // respgated's configuration: a TOML file whose every key has a documented default.
 // An unknown key, a wrong type or a value out of range is refused with a message that names
 // the key; the daemon then does not start (exit code 78, EX_CONFIG: systemd does not restart).
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,11 +15,28 @@ namespace respgate {
 
 // Where frames come from (source.kind). A type, not a string: every place that treats the
 // kinds differently is found by the compiler when a kind (a real camera) is added.
-enum class SourceKind { kSim, kReplay };
-const char* source_kind_name(SourceKind kind);  // "sim", "replay": the configuration's and the session file's words
+enum class SourceKind { kSim, kReplay, kUvc };
+// "sim", "replay", "uvc": the configuration's and the session file's words
+const char* source_kind_name(SourceKind kind);
 // Simulated or recorded frames, never a patient: --arm-at-start and --skip-duplicate-check are
 // allowed only for these.
 constexpr bool is_test_source(SourceKind kind) { return kind == SourceKind::kSim || kind == SourceKind::kReplay; }
+
+// source.kind = "uvc": a USB Video Class depth camera (usb.*; drivers/usb/uvc_frame_source.hpp).
+struct UsbCameraConfig {
+  std::uint16_t vendor_id = 0, product_id = 0;  // usb.camera_id "vvvv:pppp"; 0:0 = not set
+  std::string serial;                           // "" : the first camera with the VID:PID
+  int width = 640, height = 480;
+  double frame_rate_hz = 20.0;
+  std::string layout = "z16";  // z16, z16_y16_planes, z16_y16_interleaved, raw_planes
+  std::string format_guid;     // the vendor's format GUID, for every layout but z16
+  double depth_unit_mm = 1.0;  // one Z16 LSB (or of the raw decode's output)
+  double hfov_deg = 70.0;      // the nominal camera model until an optical calibration is loaded
+  int amplitude_without_y16 = 3000;
+  double modulation_hz = 20e6;  // raw_planes: the camera's modulation frequency
+
+  bool operator==(const UsbCameraConfig&) const = default;
+};
 
 // Where and what respgated records (daemon/respgated/recorder_loop.hpp).
 struct RecordingConfig {
@@ -45,6 +63,7 @@ struct DaemonConfig {
   bool replay_couch_check = false;       // run the live re-check on a replay too (QA; timing-dependent)
   SourceKind source_kind = SourceKind::kSim;
   PhantomConfig sim;
+  UsbCameraConfig usb;  // source.kind = "uvc"
   PipelineConfig pipeline;
   std::string calibration_file;  // pipeline.calibration_file; loaded into pipeline.calibration
   std::string gate_region = "abdomen";

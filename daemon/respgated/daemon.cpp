@@ -1,6 +1,7 @@
 #include "daemon/respgated/daemon.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <stdexcept>
@@ -11,6 +12,8 @@
 #include "daemon/respgated/couch_check_loop.hpp"
 #include "drivers/clock.hpp"
 #include "drivers/sim/sim_phantom.hpp"
+#include "drivers/usb/libusb_uvc_transport.hpp"
+#include "drivers/usb/uvc_frame_source.hpp"
 
 namespace respgate {
 
@@ -28,6 +31,31 @@ std::string utc_text(const char* format) {
   return text;
 }
 
+uvc::UvcPixelLayout usb_layout(const std::string& name) {
+  if (name == "z16_y16_planes") return uvc::UvcPixelLayout::kDepthThenAmplitudeY16;
+  if (name == "z16_y16_interleaved") return uvc::UvcPixelLayout::kDepthAmplitudeInterleavedY16;
+  if (name == "raw_planes") return uvc::UvcPixelLayout::kRawCorrelationPlanes16;
+  return uvc::UvcPixelLayout::kDepthZ16;
+}
+
+// The camera over libusb; throws (naming the camera) when it cannot be opened: the service
+// then exits and systemd restarts it, so a camera plugged in later is found.
+std::unique_ptr<FrameSource> open_usb_camera(const UsbCameraConfig& usb) {
+  uvc::UvcFrameSourceConfig c;
+  c.request.vendor_id = usb.vendor_id;
+  c.request.product_id = usb.product_id;
+  c.request.serial = usb.serial;
+  c.request.format = {static_cast<std::uint32_t>(usb.width), static_cast<std::uint32_t>(usb.height),
+                      usb_layout(usb.layout)};
+  if (!usb.format_guid.empty()) c.request.format_guid = uvc::parse_uvc_guid(usb.format_guid);
+  c.request.frame_interval_100ns = static_cast<std::uint32_t>(std::lround(1e7 / usb.frame_rate_hz));
+  c.intrinsics = CameraIntrinsics::with_fov(usb.width, usb.height, usb.hfov_deg);
+  c.depth_unit_mm = static_cast<float>(usb.depth_unit_mm);
+  c.amplitude_without_y16 = static_cast<std::uint16_t>(usb.amplitude_without_y16);
+  c.raw.modulation_hz = usb.modulation_hz;
+  return std::make_unique<uvc::UvcFrameSource>(std::make_unique<usb::LibusbUvcTransport>(), c);
+}
+
 }  // namespace
 
 recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSource& source,
@@ -43,6 +71,7 @@ recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSour
   h.frame_rate_hz = source.frame_rate_hz();
   h.truth_channels = source.truth_channels();
   if (cfg.source_kind == SourceKind::kSim && cfg.sim.raw_phase) h.modulation_hz = cfg.sim.modulation_hz;
+  if (cfg.source_kind == SourceKind::kUvc && cfg.usb.layout == "raw_planes") h.modulation_hz = cfg.usb.modulation_hz;
   recording::Bytes encoded;
   if (std::string error; !recording::append_file_header(encoded, h, error))
     throw std::runtime_error("source " + source.describe() + " refused: " + error);
@@ -60,6 +89,7 @@ ConfiguredSource make_source(const DaemonConfig& cfg) {
       ReplaySource* typed = source.get();
       return {std::move(source), typed};
     }
+    case SourceKind::kUvc: return {open_usb_camera(cfg.usb), nullptr};
     case SourceKind::kSim: break;
   }
   return {std::make_unique<SimPhantom>(cfg.sim), nullptr};

@@ -467,7 +467,8 @@ UvcTransportResult LibusbUvcTransport::Impl::open_device(const UvcStreamRequest&
   uvc::UvcStreamSelection selection;
   std::string refusals;
   for (const uvc::UvcStreamingInterface& s : descriptors.streaming_interfaces) {
-    selection = uvc::select_uvc_stream(s, request.format, request.frame_interval_100ns);
+    selection = uvc::select_uvc_stream(s, request.format, request.frame_interval_100ns,
+                                       request.format_guid ? &*request.format_guid : nullptr);
     if (selection.ok()) {
       stream = &s;
       break;

@@ -9,8 +9,10 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace respgate::uvc {
@@ -67,6 +69,9 @@ using UvcGuid = std::array<std::uint8_t, 16>;  // as the descriptor carries it, 
 [[nodiscard]] const char* to_string(UvcPixelCode code) noexcept;
 // The GUID as lsusb and the kernel print it: the first three groups little endian.
 [[nodiscard]] std::string format_uvc_guid(const UvcGuid& guid);
+// The inverse of format_uvc_guid ("xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx", hex digits in either
+// case); nullopt for any other text.
+[[nodiscard]] std::optional<UvcGuid> parse_uvc_guid(std::string_view text);
 
 enum class UvcFormatKind : std::uint8_t { kUncompressed, kFrameBased };
 

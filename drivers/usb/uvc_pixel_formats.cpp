@@ -5,6 +5,8 @@
 #include "drivers/usb/uvc_descriptors.hpp"
 
 #include <cstdio>
+#include <string>
+#include <utility>
 
 namespace respgate::uvc {
 
@@ -72,6 +74,38 @@ std::string format_uvc_guid(const UvcGuid& g) {
   std::snprintf(text, sizeof text, "%02x%02x%02x%02x-%02x%02x-%02x%02x-%02x%02x-%02x%02x%02x%02x%02x%02x", g[3], g[2],
                 g[1], g[0], g[5], g[4], g[7], g[6], g[8], g[9], g[10], g[11], g[12], g[13], g[14], g[15]);
   return text;
+}
+
+namespace {
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+}  // namespace
+
+std::optional<UvcGuid> parse_uvc_guid(std::string_view text) {
+  if (text.size() != 36) return std::nullopt;
+  std::string hex;  // the 32 digits without the dashes, in the order shown
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const bool dash_place = i == 8 || i == 13 || i == 18 || i == 23;
+    if (dash_place != (text[i] == '-')) return std::nullopt;
+    if (!dash_place) hex += text[i];
+  }
+  UvcGuid shown{};
+  for (std::size_t k = 0; k < shown.size(); ++k) {
+    const int hi = hex_digit(hex[2 * k]), lo = hex_digit(hex[2 * k + 1]);
+    if (hi < 0 || lo < 0) return std::nullopt;
+    shown[k] = static_cast<std::uint8_t>(16 * hi + lo);
+  }
+  // The first three groups are printed little endian (format_uvc_guid): turned back here.
+  UvcGuid g = shown;
+  std::swap(g[0], g[3]);
+  std::swap(g[1], g[2]);
+  std::swap(g[4], g[5]);
+  std::swap(g[6], g[7]);
+  return g;
 }
 
 }  // namespace respgate::uvc

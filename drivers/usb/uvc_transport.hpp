@@ -5,9 +5,11 @@
 // commit), and then delivers every payload it receives to its listener, on a thread of its own,
 // until stop(). It allocates at open() only; the listener's calls must not block.
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 
+#include "drivers/usb/uvc_descriptors.hpp"
 #include "drivers/usb/uvc_frame_format.hpp"
 
 namespace respgate::uvc {
@@ -30,6 +32,9 @@ struct UvcStreamRequest {
   std::uint16_t product_id = 0;
   std::string serial;  // empty: the first device with this VID:PID
   UvcFrameFormat format;
+  // The format's GUID, for the layouts UVC has none for (amplitude beside the depth, raw
+  // correlation planes: the camera vendor's); none for Z16.
+  std::optional<UvcGuid> format_guid;
   std::uint32_t frame_interval_100ns = 500000;  // 20 Hz
 };
 

@@ -2,7 +2,8 @@
 # Bounded libFuzzer runs: the recording reader (seed corpus written by the real writer) for
 # SECONDS (default 30), then the UVC payload parser and frame assembler (seeds from uvc_seeds)
 # for UVC_SECONDS (default 20), then the UVC descriptor parser (seeds: real cameras' descriptors)
-# for DESCRIPTOR_SECONDS (default 10), each from its seeds in a scratch corpus. Fails on any crash, sanitizer
+# for DESCRIPTOR_SECONDS (default 10), then the UVC probe/commit decoder and stream choice for
+# DESCRIPTOR_SECONDS too, each from its seeds in a scratch corpus. Fails on any crash, sanitizer
 # report, broken invariant, slow input (-timeout), or allocation over -malloc_limit_mb; the
 # input that did it is kept as BUILD_DIR/crash-* (or leak-*, timeout-*, ...).
 #   tests/fuzz/run_fuzz.sh BUILD_DIR [SECONDS] [UVC_SECONDS] [DESCRIPTOR_SECONDS]
@@ -47,3 +48,8 @@ fuzz fuzz_uvc_payload "$uvc_seconds" "$work/uvc_seeds" -malloc_limit_mb=16
 # cameras' seeds are 0.3-0.9 KiB. It allocates per format and frame, bounded by its limits.
 RESPGATE_SOURCE_DIR="$here/../.." "$build/uvc_descriptor_seeds" "$work/descriptor_seeds"
 fuzz fuzz_uvc_descriptors "$descriptor_seconds" "$work/descriptor_seeds" -malloc_limit_mb=16
+
+# The probe/commit decoder and the stream choice: the device's answer is at most 48 bytes, the
+# choice walks the descriptors of the seeds; nothing near the allocation limit is legitimate.
+"$build/uvc_probe_seeds" "$work/probe_seeds"
+fuzz fuzz_uvc_probe_commit "$descriptor_seconds" "$work/probe_seeds" -malloc_limit_mb=16

@@ -246,3 +246,39 @@ TEST_CASE("config: windows outside the clinical limits are refused, naming the l
   CHECK(d.config.command_rate_per_s == 10.0);
   CHECK(d.config.command_burst == 20);
 }
+
+TEST_CASE("config: a USB camera is chosen by VID:PID and serial, and its stream keys are checked together") {
+  const ConfigResult r = parse_config(
+      "[source]\nkind = \"uvc\"\n[usb]\ncamera_id = \"8086:0B5b\"\nserial = \"048522071234\"\nwidth = 848\n"
+      "layout = \"raw_planes\"\nformat_guid = \"2036315a-0000-0010-8000-00aa00389b71\"\n",
+      "usb.toml");
+  REQUIRE(r.ok());
+  CHECK(r.config.source_kind == SourceKind::kUvc);
+  CHECK(r.config.usb.vendor_id == 0x8086);
+  CHECK(r.config.usb.product_id == 0x0b5b);
+  CHECK(r.config.usb.serial == "048522071234");
+  CHECK(r.config.usb.width == 848);
+  CHECK(r.config.usb.layout == "raw_planes");
+  CHECK(first_error("[source]\nkind = \"uvc\"\n").rfind("usb.camera_id: source.kind = \"uvc\" needs", 0) == 0);
+  CHECK(first_error("[usb]\ncamera_id = \"80:0b5b\"\n") ==
+        "usb.camera_id: \"80:0b5b\" is not a USB id \"vvvv:pppp\" (four hex digits each)");
+  CHECK(first_error("[usb]\ncamera_id = \"80860:b5b\"\n").rfind("usb.camera_id: \"80860:b5b\" is not a USB id", 0) ==
+        0);
+  CHECK(first_error("[source]\nkind = \"uvc\"\n[usb]\ncamera_id = \"8086:0b5b\"\nlayout = \"z16_y16_planes\"\n")
+            .rfind("usb.format_guid: usb.layout = \"z16_y16_planes\" needs the camera's format GUID", 0) == 0);
+  CHECK(first_error("[usb]\nformat_guid = \"zz\"\n").rfind("usb.format_guid: \"zz\" is not a GUID", 0) == 0);
+  CHECK(first_error("[usb]\nserial = \"a\\u0001b\"\n") == "usb.serial: only printable ASCII characters");
+}
+
+TEST_CASE("respgated on a USB camera that is not attached stops at start, naming the camera and why") {
+  const std::string path = test::temp_path("usb-absent.toml");
+  test::write_file(path, "[source]\nkind = \"uvc\"\n[usb]\ncamera_id = \"ffff:fffe\"\n");
+  test::ChildProcess p({test::respgated_path(), "--config", path}, {}, test::temp_path("usb-absent.log"));
+  REQUIRE(p.started());
+  const int code = p.wait_exit(std::chrono::seconds(20));
+  const std::string log = p.log();
+  INFO(log);
+  CHECK(code != 0);
+  CHECK(log.find("UVC camera ffff:fffe") != std::string::npos);
+  CHECK(log.find("not found") != std::string::npos);
+}

@@ -170,6 +170,20 @@ TEST_CASE("the depth GUIDs of the Linux driver's table are recognised, byte orde
   CHECK(identify_uvc_pixel_format(byte_order_swapped) == UvcPixelCode::kUnknown);
 }
 
+TEST_CASE("a GUID as lsusb prints it is read back into the descriptor's bytes; other text is refused") {
+  const UvcGuid invz{'I', 'N', 'V', 'Z', 0x90, 0x2d, 0x58, 0x4a, 0x92, 0x0b, 0x77, 0x3f, 0x1f, 0x2c, 0x55, 0x6b};
+  const auto parsed = parse_uvc_guid(format_uvc_guid(invz));
+  REQUIRE(parsed.has_value());
+  CHECK(*parsed == invz);
+  const auto upper = parse_uvc_guid("2036315A-0000-0010-8000-00AA00389B71");
+  REQUIRE(upper.has_value());
+  CHECK(identify_uvc_pixel_format(*upper) == UvcPixelCode::kZ16);
+  CHECK_FALSE(parse_uvc_guid("").has_value());
+  CHECK_FALSE(parse_uvc_guid("2036315a00000010800000aa00389b71").has_value());      // no dashes
+  CHECK_FALSE(parse_uvc_guid("2036315a-0000-0010-8000-00aa00389b7g").has_value());  // not hex
+  CHECK_FALSE(parse_uvc_guid("2036315a-00000-010-8000-00aa00389b71").has_value());  // dash misplaced
+}
+
 TEST_CASE("no bytes, or a first descriptor that is not a configuration, is refused at byte 0") {
   CHECK(parse_exact({}).status == UvcDescriptorStatus::kEmpty);
   CHECK(parse_exact({0x12, 0x01, 0x00, 0x02}).status ==
