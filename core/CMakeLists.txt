@@ -92,10 +92,12 @@ respgate_stage(rt
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 respgate_stage(recording
-  SOURCES recording_format.cpp recording_reader.cpp recording_writer.cpp
-  HEADERS recording_format.hpp recording_reader.hpp recording_writer.hpp
+  SOURCES recording_format.cpp recording_reader.cpp recording_writer.cpp camera_json.cpp json_fields.cpp
+  HEADERS recording_format.hpp recording_reader.hpp recording_writer.hpp camera_json.hpp json_fields.hpp
   DEPENDS camera)
-target_link_libraries(respgate_recording PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)
+# nlohmann-json is public: camera_json.hpp and json_fields.hpp take and give its objects, for the
+# files that embed the camera's JSON form (drivers/calibration/).
+target_link_libraries(respgate_recording PRIVATE ZLIB::ZLIB PUBLIC nlohmann_json::nlohmann_json)
 
 # Everything above, for the edges (drivers/, daemon/) and the tests.
 add_library(respgate_core INTERFACE)

@@ -9,10 +9,10 @@ add_library(respgate_drivers STATIC
   calibration/calibration_file.cpp
   calibration/intrinsics_file.cpp
 )
-# nlohmann-json: the camera intrinsics file (calibration/intrinsics_file.cpp).
-find_package(nlohmann_json 3 REQUIRED)
+# The camera intrinsics file (calibration/intrinsics_file.cpp) writes and reads the camera in the
+# session format's JSON form (core/recording/camera_json.hpp).
 target_link_libraries(respgate_drivers PUBLIC respgate_core Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
+  PRIVATE respgate_recording respgate_warnings)
 
 # drivers/replay/: a recorded session (.rgrec) as a frame source.
 add_library(respgate_replay STATIC

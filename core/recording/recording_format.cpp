@@ -2,6 +2,9 @@
 // docs/recording-format.md.
 #include "core/recording/recording_format.hpp"
 
+#include "core/recording/camera_json.hpp"
+#include "core/recording/json_fields.hpp"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -19,26 +22,16 @@ namespace {
 using Json = nlohmann::json;
 using OrderedJson = nlohmann::ordered_json;
 
-std::string number_text(double v) {
-  char text[40];
-  std::snprintf(text, sizeof text, "%.17g", v);
-  return text;
-}
+using json_fields::find_key;
+using json_fields::get_double;
+using json_fields::get_string;
+using json_fields::number_text;
 
-// The first number of the header that JSON cannot hold (NaN, an infinity), by its key; null
-// when every one is finite.
+// The first number of the header outside its camera intrinsics that JSON cannot hold (NaN, an
+// infinity), by its key; null when every one is finite. The intrinsics are checked by
+// camera_to_json.
 const char* non_finite_key(const SessionHeader& header) {
-  const CameraIntrinsics& c = header.camera;
   const std::pair<const char*, double> numbers[] = {
-      {"camera.fx", c.fx},
-      {"camera.fy", c.fy},
-      {"camera.cx", c.cx},
-      {"camera.cy", c.cy},
-      {"camera.k1", c.k1},
-      {"camera.k2", c.k2},
-      {"camera.k3", c.k3},
-      {"camera.p1", c.p1},
-      {"camera.p2", c.p2},
       {"camera.depth_unit_mm", static_cast<double>(header.depth_unit_mm)},
       {"camera.modulation_hz", header.modulation_hz.value_or(0.0)},
       {"frame_rate_hz", header.frame_rate_hz},
@@ -48,81 +41,6 @@ const char* non_finite_key(const SessionHeader& header) {
   return nullptr;
 }
 
-// A short rendering of a JSON value for error messages.
-std::string json_excerpt(const Json& value) {
-  std::string text = value.dump(-1, ' ', false, Json::error_handler_t::replace);
-  if (text.size() > 40) text = text.substr(0, 37) + "...";
-  return text;
-}
-
-// Each getter: nullptr when the key is absent (or null, where optional); sets error and returns
-// false when it is present with a wrong type or value.
-const Json* find_key(const Json& object, const char* key) {
-  const auto it = object.find(key);
-  if (it == object.end()) return nullptr;
-  return &*it;
-}
-
-bool get_string(const Json& object, const char* key, const char* path, bool required, std::string& out,
-                std::string& error) {
-  const Json* value = find_key(object, key);
-  if (value == nullptr) {
-    if (required) error = std::string(path) + " is missing";
-    return !required;
-  }
-  if (!value->is_string()) {
-    error = std::string(path) + " must be a string (got " + json_excerpt(*value) + ")";
-    return false;
-  }
-  out = value->get_ref<const std::string&>();
-  return true;
-}
-
-// A finite number (JSON integer or float); optionally > 0.
-bool get_double(const Json& object, const char* key, const char* path, bool required, bool positive, double& out,
-                std::string& error) {
-  const Json* value = find_key(object, key);
-  if (value == nullptr) {
-    if (required) error = std::string(path) + " is missing";
-    return !required;
-  }
-  if (!value->is_number()) {
-    error = std::string(path) + " must be a number (got " + json_excerpt(*value) + ")";
-    return false;
-  }
-  const double v = value->get<double>();
-  if (!std::isfinite(v) || (positive && !(v > 0.0))) {
-    error = std::string(path) + " must be a " + (positive ? "positive " : "") + "finite number (got " + number_text(v) +
-            ")";
-    return false;
-  }
-  out = v;
-  return true;
-}
-
-// An integer in [lo, hi].
-bool get_int(const Json& object, const char* key, const char* path, std::int64_t lo, std::int64_t hi, std::int64_t& out,
-             std::string& error) {
-  const Json* value = find_key(object, key);
-  if (value == nullptr) {
-    error = std::string(path) + " is missing";
-    return false;
-  }
-  if (!value->is_number_integer()) {
-    error = std::string(path) + " must be an integer (got " + json_excerpt(*value) + ")";
-    return false;
-  }
-  const bool too_big = value->is_number_unsigned() && value->get<std::uint64_t>() > static_cast<std::uint64_t>(hi);
-  const std::int64_t v = too_big ? hi : value->get<std::int64_t>();
-  if (too_big || v < lo || v > hi) {
-    error = std::string(path) + " = " + json_excerpt(*value) + " is out of range [" + std::to_string(lo) + ", " +
-            std::to_string(hi) + "]";
-    return false;
-  }
-  out = v;
-  return true;
-}
-
 bool parse_format_version(const Json& root, SessionHeader& h, std::string& error) {
   const Json* version = find_key(root, "format_version");
   if (version == nullptr) {
@@ -130,7 +48,7 @@ bool parse_format_version(const Json& root, SessionHeader& h, std::string& error
     return false;
   }
   if (!version->is_number_integer() || version->get<std::int64_t>() != kFormatVersion) {
-    error = "format_version " + json_excerpt(*version) + " is not supported (this reader reads version " +
+    error = "format_version " + json_fields::excerpt(*version) + " is not supported (this reader reads version " +
             std::to_string(kFormatVersion) + ")";
     return false;
   }
@@ -181,29 +99,15 @@ bool parse_camera(const Json& root, const ReaderLimits& limits, SessionHeader& h
     error = camera == nullptr ? "camera is missing" : "camera must be an object";
     return false;
   }
-  std::int64_t width = 0, height = 0;
-  if (!get_int(*camera, "width", "camera.width", 1, std::max(1, limits.max_width), width, error) ||
-      !get_int(*camera, "height", "camera.height", 1, std::max(1, limits.max_height), height, error)) {
+  const std::optional<CameraIntrinsics> intrinsics =
+      camera_from_json(*camera, "camera.", std::max(1, limits.max_width), std::max(1, limits.max_height), error);
+  if (!intrinsics) return false;
+  if (intrinsics->width > limits.max_width || intrinsics->height > limits.max_height) {
+    error = "camera size " + std::to_string(intrinsics->width) + "x" + std::to_string(intrinsics->height) +
+            " is over the limit";
     return false;
   }
-  if (width > limits.max_width || height > limits.max_height) {
-    error = "camera size " + std::to_string(width) + "x" + std::to_string(height) + " is over the limit";
-    return false;
-  }
-  CameraIntrinsics& c = h.camera;
-  c.width = static_cast<int>(width);
-  c.height = static_cast<int>(height);
-  if (!get_double(*camera, "fx", "camera.fx", true, true, c.fx, error) ||
-      !get_double(*camera, "fy", "camera.fy", true, true, c.fy, error) ||
-      !get_double(*camera, "cx", "camera.cx", true, false, c.cx, error) ||
-      !get_double(*camera, "cy", "camera.cy", true, false, c.cy, error) ||
-      !get_double(*camera, "k1", "camera.k1", true, false, c.k1, error) ||
-      !get_double(*camera, "k2", "camera.k2", true, false, c.k2, error) ||
-      !get_double(*camera, "k3", "camera.k3", true, false, c.k3, error) ||
-      !get_double(*camera, "p1", "camera.p1", true, false, c.p1, error) ||
-      !get_double(*camera, "p2", "camera.p2", true, false, c.p2, error)) {
-    return false;
-  }
+  h.camera = *intrinsics;
   return parse_depth(*camera, h, error);
 }
 
@@ -247,40 +151,32 @@ bool parse_header(const Json& root, const ReaderLimits& limits, SessionHeader& h
 }  // namespace
 
 std::optional<std::string> header_to_json(const SessionHeader& header, std::string& error) {
+  std::optional<OrderedJson> camera = camera_to_json(header.camera, "camera.", error);
+  if (!camera) {
+    error = "session header: " + error;
+    return std::nullopt;
+  }
   if (const char* key = non_finite_key(header)) {
     error = std::string("session header: ") + key + " is not finite";
     return std::nullopt;
   }
-  const CameraIntrinsics& c = header.camera;
   OrderedJson source = OrderedJson::object();
   source["kind"] = header.source.kind;
   source["model"] = header.source.model;
   source["serial"] = header.source.serial;
   source["notes"] = header.source.notes;
 
-  OrderedJson camera = OrderedJson::object();
-  camera["width"] = c.width;
-  camera["height"] = c.height;
-  camera["fx"] = c.fx;
-  camera["fy"] = c.fy;
-  camera["cx"] = c.cx;
-  camera["cy"] = c.cy;
-  camera["k1"] = c.k1;
-  camera["k2"] = c.k2;
-  camera["k3"] = c.k3;
-  camera["p1"] = c.p1;
-  camera["p2"] = c.p2;
   // A float widened to double is exact, and so is the way back.
-  camera["depth_unit_mm"] = static_cast<double>(header.depth_unit_mm);
-  camera["depth_kind"] = header.depth_kind;
-  if (header.modulation_hz) camera["modulation_hz"] = *header.modulation_hz;
+  (*camera)["depth_unit_mm"] = static_cast<double>(header.depth_unit_mm);
+  (*camera)["depth_kind"] = header.depth_kind;
+  if (header.modulation_hz) (*camera)["modulation_hz"] = *header.modulation_hz;
 
   OrderedJson root = OrderedJson::object();
   root["format_version"] = header.format_version;
   root["created_utc"] = header.created_utc;
   root["room_id"] = header.room_id;
   root["source"] = std::move(source);
-  root["camera"] = std::move(camera);
+  root["camera"] = std::move(*camera);
   root["frame_rate_hz"] = header.frame_rate_hz;
   root["truth_channels"] = header.truth_channels;
   // nlohmann writes doubles in the shortest form that reads back to the same bits; invalid

@@ -6,6 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/recording/camera_json.hpp"
+#include "core/recording/json_fields.hpp"
+
 namespace respgate {
 namespace {
 
@@ -13,30 +16,17 @@ constexpr const char* kFormatName = "respgate-camera-intrinsics";
 
 using Json = nlohmann::json;
 
-// The number at key, finite; error names the key otherwise.
-std::optional<double> number_at(const Json& j, const char* key, std::string& error) {
-  const auto it = j.find(key);
-  if (it == j.end()) {
-    error = std::string("\"") + key + "\" is missing";
-    return std::nullopt;
-  }
-  if (!it->is_number()) {
-    error = std::string("\"") + key + "\" is not a number";
-    return std::nullopt;
-  }
-  const double v = it->get<double>();
-  if (!std::isfinite(v)) {
-    error = std::string("\"") + key + "\" is not finite";
-    return std::nullopt;
-  }
-  return v;
-}
+// Beyond this the file is not a camera of ours (the recording reader's default limit too).
+constexpr int kMaxSidePx = 4096;
 
-// Every value of the file in its range; "" when it is, or what is out of range.
+// Every value of the file in the range of a camera that can be calibrated (beyond the checks of
+// the camera's JSON form, which a session header of any size passes too); "" when it is, or
+// what is out of range.
 std::string check_ranges(const IntrinsicsCalibration& c) {
   const CameraIntrinsics& k = c.camera;
-  if (k.width < 8 || k.width > 4096 || k.height < 8 || k.height > 4096)
-    return "image size " + std::to_string(k.width) + "x" + std::to_string(k.height) + " out of range (8..4096)";
+  if (k.width < 8 || k.width > kMaxSidePx || k.height < 8 || k.height > kMaxSidePx)
+    return "image size " + std::to_string(k.width) + "x" + std::to_string(k.height) + " out of range (8.." +
+           std::to_string(kMaxSidePx) + ")";
   if (!(k.fx > 0.0 && k.fy > 0.0)) return "fx and fy must be positive";
   if (k.cx < 0.0 || k.cx > k.width - 1 || k.cy < 0.0 || k.cy > k.height - 1)
     return "principal point (cx, cy) outside the image";
@@ -44,7 +34,7 @@ std::string check_ranges(const IntrinsicsCalibration& c) {
     if (std::abs(d) > 100.0) return "a radial distortion coefficient (k1, k2, k3) beyond +-100";
   for (const double d : {k.p1, k.p2})
     if (std::abs(d) > 1.0) return "a tangential distortion coefficient (p1, p2) beyond +-1";
-  if (c.rms_px < 0.0) return "rms_px is negative";
+  if (!(c.rms_px >= 0.0) || !std::isfinite(c.rms_px)) return "rms_px must be a finite number, not negative";
   return {};
 }
 
@@ -56,22 +46,17 @@ bool save_intrinsics_calibration(const IntrinsicsCalibration& calibration, const
     error = "not written: " + why;
     return false;
   }
-  const CameraIntrinsics& k = calibration.camera;
-  const Json j = {{"format", kFormatName},
-                  {"version", kIntrinsicsFileVersion},
-                  {"width", k.width},
-                  {"height", k.height},
-                  {"fx", k.fx},
-                  {"fy", k.fy},
-                  {"cx", k.cx},
-                  {"cy", k.cy},
-                  {"k1", k.k1},
-                  {"k2", k.k2},
-                  {"k3", k.k3},
-                  {"p1", k.p1},
-                  {"p2", k.p2},
-                  {"rms_px", calibration.rms_px},
-                  {"views_used", calibration.views_used}};
+  const std::optional<nlohmann::ordered_json> camera = recording::camera_to_json(calibration.camera, "", error);
+  if (!camera) {
+    error = "not written: " + error;
+    return false;
+  }
+  // nlohmann::json keeps its keys sorted: the camera's keys go in among the file's own.
+  Json j(*camera);
+  j["format"] = kFormatName;
+  j["version"] = kIntrinsicsFileVersion;
+  j["rms_px"] = calibration.rms_px;
+  j["views_used"] = calibration.views_used;
   std::ofstream out(path, std::ios::trunc);
   if (!out) {
     error = "cannot open for writing";
@@ -103,34 +88,18 @@ std::optional<IntrinsicsCalibration> load_intrinsics_calibration(const std::stri
     error = std::string("\"format\" is not \"") + kFormatName + "\" (not a camera intrinsics file)";
     return std::nullopt;
   }
-  const auto version = number_at(j, "version", error);
-  if (!version) return std::nullopt;
-  if (*version != kIntrinsicsFileVersion) {
+  double version = 0.0;
+  if (!recording::json_fields::get_double(j, "version", "version", true, false, version, error)) return std::nullopt;
+  if (version != kIntrinsicsFileVersion) {
     error = "version " + j["version"].dump() + " is not supported (this build reads version " +
             std::to_string(kIntrinsicsFileVersion) + ")";
     return std::nullopt;
   }
   IntrinsicsCalibration c;
-  CameraIntrinsics& k = c.camera;
-  const auto width = number_at(j, "width", error);
-  if (!width) return std::nullopt;
-  const auto height = number_at(j, "height", error);
-  if (!height) return std::nullopt;
-  if (*width != std::floor(*width) || *height != std::floor(*height) || *width < 1 || *height < 1 || *width > 1e6 ||
-      *height > 1e6) {
-    error = "\"width\" and \"height\" must be positive whole numbers";
-    return std::nullopt;
-  }
-  k.width = static_cast<int>(*width);
-  k.height = static_cast<int>(*height);
-  const std::pair<const char*, double*> fields[] = {{"fx", &k.fx}, {"fy", &k.fy},        {"cx", &k.cx}, {"cy", &k.cy},
-                                                    {"k1", &k.k1}, {"k2", &k.k2},        {"k3", &k.k3}, {"p1", &k.p1},
-                                                    {"p2", &k.p2}, {"rms_px", &c.rms_px}};
-  for (const auto& [key, target] : fields) {
-    const auto v = number_at(j, key, error);
-    if (!v) return std::nullopt;
-    *target = *v;
-  }
+  const std::optional<CameraIntrinsics> camera = recording::camera_from_json(j, "", kMaxSidePx, kMaxSidePx, error);
+  if (!camera) return std::nullopt;
+  c.camera = *camera;
+  if (!recording::json_fields::get_double(j, "rms_px", "rms_px", true, false, c.rms_px, error)) return std::nullopt;
   if (const auto it = j.find("views_used"); it != j.end()) {
     if (!it->is_array()) {
       error = "\"views_used\" is not a list";

@@ -5,7 +5,9 @@
 //    "fx": .., "fy": .., "cx": .., "cy": .., "k1": .., "k2": .., "k3": .., "p1": .., "p2": ..,
 //    "rms_px": .., "views_used": ["frame 3", ...]}
 // Pixel coordinates with pixel centres at integers, the OpenCV distortion model
-// (core/camera/camera_model.hpp).
+// (core/camera/camera_model.hpp). The camera's keys are the session header's camera
+// (core/recording/camera_json.hpp): written and checked by the same code, with the same
+// messages, naming the key.
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,8 +27,10 @@ inline constexpr int kIntrinsicsFileVersion = 1;
 // Writes the file (replacing it). False, with error set, on failure.
 [[nodiscard]] bool save_intrinsics_calibration(const IntrinsicsCalibration& calibration, const std::string& path,
                                                std::string& error);
-// Reads and checks a file. nullopt, with error naming the problem (the key and what is wrong
-// with it), on failure.
+// Reads and checks a file: the camera's JSON form, then what a calibrated camera must be (at
+// least 8x8 pixels, the principal point inside the image, distortion coefficients within
+// +-100 radial and +-1 tangential). nullopt, with error naming the problem (the key and what is
+// wrong with it), on failure.
 [[nodiscard]] std::optional<IntrinsicsCalibration> load_intrinsics_calibration(const std::string& path,
                                                                                std::string& error);
 

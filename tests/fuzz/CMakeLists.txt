@@ -48,6 +48,8 @@ fuzz_target(fuzz_recording_reader OBJECTS recording_fuzz_objects
   SOURCES ${RESPGATE_ROOT}/core/recording/recording_format.cpp
           ${RESPGATE_ROOT}/core/recording/recording_reader.cpp
           ${RESPGATE_ROOT}/core/recording/recording_writer.cpp
+          ${RESPGATE_ROOT}/core/recording/camera_json.cpp
+          ${RESPGATE_ROOT}/core/recording/json_fields.cpp
   LIBS Eigen3::Eigen ZLIB::ZLIB nlohmann_json::nlohmann_json
   SEEDS recording_seeds SEED_SOURCES make_seeds.cpp)
 

@@ -15,6 +15,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "core/recording/camera_json.hpp"
 #include "tests/recording/recording_test_support.hpp"
 
 using namespace respgate;
@@ -225,6 +226,54 @@ TEST_CASE("recording: header JSON checks, naming the key") {
     REQUIRE(h);
     CHECK(h->camera.fx == 275.0);
   }
+}
+
+TEST_CASE("recording: the camera's JSON form is the header's camera, and names the bad field by its path") {
+  const SessionHeader header = test_header();
+  std::string error;
+  const auto camera = camera_to_json(header.camera, "camera.", error);
+  REQUIRE(camera);
+  // The header's camera object begins with exactly these keys, in this order, with these bytes.
+  const std::string header_json = *header_to_json(header, error);
+  std::string camera_keys = camera->dump();
+  camera_keys.pop_back();  // the closing brace: the header's camera goes on with depth_unit_mm
+  CHECK(header_json.find("\"camera\":" + camera_keys + ",\"depth_unit_mm\"") != std::string::npos);
+  const std::vector<std::string> order = {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2"};
+  std::vector<std::string> keys;
+  for (const auto& item : camera->items()) keys.push_back(item.key());
+  CHECK(keys == order);
+
+  const auto back = camera_from_json(Json(*camera), "camera.", 4096, 4096, error);
+  REQUIRE(back);
+  CHECK(same_bits(back->fx, header.camera.fx));
+  CHECK(same_bits(back->cx, header.camera.cx));
+  CHECK(same_bits(back->k1, header.camera.k1));
+  CHECK(back->width == header.camera.width);
+
+  // One check, one message: the prefix is the only difference between where the object sits.
+  Json bad = Json(*camera);
+  bad["fx"] = -1.0;
+  CHECK_FALSE(camera_from_json(bad, "", 4096, 4096, error));
+  CHECK(error == "fx must be a positive finite number (got -1)");
+  CHECK_FALSE(camera_from_json(bad, "camera.", 4096, 4096, error));
+  CHECK(error == "camera.fx must be a positive finite number (got -1)");
+  Json header_bad = Json::parse(header_json);
+  header_bad["camera"]["fx"] = -1.0;
+  CHECK_FALSE(header_from_json(header_bad.dump(), ReaderLimits{}, error));
+  CHECK(error == "camera.fx must be a positive finite number (got -1)");
+  bad = Json(*camera);
+  bad.erase("p2");
+  CHECK_FALSE(camera_from_json(bad, "", 4096, 4096, error));
+  CHECK(error == "p2 is missing");
+  bad = Json(*camera);
+  bad["height"] = 4097;
+  CHECK_FALSE(camera_from_json(bad, "", 4096, 4096, error));
+  CHECK(error == "height = 4097 is out of range [1, 4096]");
+
+  CameraIntrinsics nan_camera = header.camera;
+  nan_camera.k3 = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(camera_to_json(nan_camera, "", error));
+  CHECK(error == "k3 is not finite");
 }
 
 TEST_CASE("recording python: a file written by the independent implementation") {

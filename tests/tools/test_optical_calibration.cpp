@@ -197,10 +197,10 @@ TEST_CASE("the intrinsics file loader names what is wrong with a file") {
       R"("fy": 275, "cx": 99.5, "cy": 99.5, "k1": 0, "k2": 0, "k3": 0, "p1": 0, "p2": 0, "rms_px": 0.1})";
   CHECK(refused_because("not json").find("not a JSON object") != std::string::npos);
   CHECK(refused_because(R"({"format": "something else"})").find("format") != std::string::npos);
-  CHECK(refused_because(good_head + good_tail).find("\"fx\" is missing") != std::string::npos);
-  CHECK(refused_because(good_head + R"("fx": "275", )" + good_tail).find("\"fx\" is not a number") !=
+  CHECK(refused_because(good_head + good_tail).find("fx is missing") != std::string::npos);
+  CHECK(refused_because(good_head + R"("fx": "275", )" + good_tail).find("fx must be a number (got \"275\")") !=
         std::string::npos);
-  CHECK(refused_because(good_head + R"("fx": -1, )" + good_tail).find("fx and fy must be positive") !=
+  CHECK(refused_because(good_head + R"("fx": -1, )" + good_tail).find("fx must be a positive finite number (got -1)") !=
         std::string::npos);
   std::string v2 = good_head + R"("fx": 275, )" + good_tail;
   v2.replace(v2.find("\"version\": 1"), 12, "\"version\": 2");
