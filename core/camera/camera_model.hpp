@@ -12,6 +12,9 @@ struct CameraIntrinsics {
   double k1 = 0.0, k2 = 0.0, k3 = 0.0;
   double p1 = 0.0, p2 = 0.0;
 
+  // Field by field (the daemon's configuration compares whole configurations).
+  bool operator==(const CameraIntrinsics&) const = default;
+
   // Normalised undistorted image coordinates -> distorted normalised coordinates.
   [[nodiscard]] Eigen::Vector2d distort(const Eigen::Vector2d& xn) const;
   // Inverse of distort() by fixed-point iteration (as OpenCV's undistortPoints).

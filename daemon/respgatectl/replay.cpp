@@ -48,11 +48,14 @@ int run_replay(const ReplayCommandOptions& o) {
   replay.realtime_pacing = false;
   replay.loops = o.loops;
   ReplaySource source(replay);  // throws with the path and offset when the file is unusable
-  if (const std::optional<ConfigError> refused = check_calibration_for_camera(cfg, source.intrinsics())) {
-    std::cerr << (o.config.empty() ? "<built-in>" : o.config) << ": " << refused->key << ": " << refused->message
-              << " (" << o.file << ")\n";
+  if (const std::vector<ConfigError> refused = check_config_for_camera(cfg, source.intrinsics()); !refused.empty()) {
+    for (const ConfigError& error : refused)
+      std::cerr << (o.config.empty() ? "<built-in>" : o.config) << ": " << error.key << ": " << error.message << " ("
+                << o.file << ")\n";
     return 78;
   }
+  // As respgated's pipeline: camera.intrinsics_file's model, else the file's header's.
+  const CameraIntrinsics camera = camera_model(cfg, source.intrinsics());
 
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> out(nullptr, std::fclose);
   if (!o.csv.empty()) {
@@ -72,7 +75,7 @@ int run_replay(const ReplayCommandOptions& o) {
   std::atomic<bool> armed{!o.disarmed && recorded.armed_at_start.value_or(true)};
   std::size_t next_command = 0, commands_applied = 0;
 
-  Pipeline pipeline(source.intrinsics(), cfg.pipeline);
+  Pipeline pipeline(camera, cfg.pipeline);
   Frame frame;
   frame.resize(source.intrinsics().width, source.intrinsics().height);
   FrameResult result;

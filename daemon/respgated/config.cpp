@@ -11,6 +11,7 @@
 #include <toml++/toml.h>
 
 #include "drivers/calibration/calibration_file.hpp"
+#include "drivers/calibration/intrinsics_file.hpp"
 
 namespace respgate {
 
@@ -110,15 +111,21 @@ KeySpec text(const std::string& key, const std::string& default_value, const std
           }};
 }
 
+// Why v cannot be a path; "" when it can.
+std::string path_problem(const std::string& v) {
+  if (v.size() > 4000) return "a path of at most 4000 characters";
+  for (const char ch : v)
+    if (static_cast<unsigned char>(ch) < 0x20) return "the path contains a control character";
+  return {};
+}
+
 // A file or directory path: any non-empty text without control characters, or "" (unset).
 KeySpec path_key(const std::string& key, const std::string& doc,
                  std::function<void(DaemonConfig&, const std::string&)> set) {
   return {key, "\"\"", doc, [=](const toml::node& n, DaemonConfig& c) -> std::string {
             if (!n.is_string()) return "expected a string, got " + type_name(n);
             const std::string v = n.as_string()->get();
-            if (v.size() > 4000) return "a path of at most 4000 characters";
-            for (const char ch : v)
-              if (static_cast<unsigned char>(ch) < 0x20) return "the path contains a control character";
+            if (std::string why = path_problem(v); !why.empty()) return why;
             set(c, v);
             return {};
           }};
@@ -203,6 +210,26 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(integer("source.replay_loops", "1",
                         "How many times the file is played, each pass continuing the last one's time (0: for ever)", 0,
                         1'000'000, [](DaemonConfig& c, std::int64_t v) { c.replay_loops = static_cast<int>(v); }));
+    // [camera] The camera model from an optical calibration, loaded and validated here.
+    s.push_back(
+        {"camera.intrinsics_file", "\"\"",
+         "Camera intrinsics file written by respgate-calibrate optical (fx, fy, cx, cy, k1, k2, k3, p1, p2): used "
+         "instead of the source's own intrinsics by the pipeline (rays, undistortion) and stored in the session "
+         "header (empty: the source's own); a file that cannot be loaded, or is for another image size than the "
+         "source's frames, refuses the configuration",
+         [](const toml::node& n, DaemonConfig& c) -> std::string {
+           if (!n.is_string()) return "expected a string, got " + type_name(n);
+           const std::string path = n.as_string()->get();
+           if (std::string why = path_problem(path); !why.empty()) return why;
+           c.intrinsics_file = path;
+           c.camera_intrinsics.reset();
+           if (path.empty()) return {};
+           std::string why;
+           const std::optional<IntrinsicsCalibration> loaded = load_intrinsics_calibration(path, why);
+           if (!loaded) return "cannot use intrinsics file \"" + path + "\": " + why;
+           c.camera_intrinsics = loaded->camera;
+           return {};
+         }});
     // [recording]
     s.push_back(
         path_key("recording.directory",
@@ -733,13 +760,13 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
   c.sim.depth_unit_mm = 0.25f;
   // Keys that only make sense together (each is range-checked on its own above).
   if (const std::string why = c.pipeline.filters.check(); !why.empty()) errors.push_back({"filters", why});
-  // The calibration must be for the camera's image size: the simulator's is known here (other
-  // sources' when they are opened).
+  // The calibration and the intrinsics file must be for the camera's image size: the
+  // simulator's is known here (other sources' when they are opened).
   if (c.source_kind == SourceKind::kSim) {
     CameraIntrinsics sim_camera;
     sim_camera.width = c.sim.width;
     sim_camera.height = c.sim.height;
-    if (auto error = check_calibration_for_camera(c, sim_camera)) errors.push_back(std::move(*error));
+    for (ConfigError& error : check_config_for_camera(c, sim_camera)) errors.push_back(std::move(error));
   }
 }
 
@@ -750,6 +777,28 @@ std::optional<ConfigError> check_calibration_for_camera(const DaemonConfig& cfg,
   if (calibration_fits_camera(cfg.pipeline, camera, why)) return std::nullopt;
   return ConfigError{"pipeline.calibration_file",
                      "calibration file \"" + cfg.calibration_file + "\" does not fit the camera: " + why};
+}
+
+std::optional<ConfigError> check_intrinsics_for_camera(const DaemonConfig& cfg, const CameraIntrinsics& camera) {
+  if (!cfg.camera_intrinsics) return std::nullopt;
+  const CameraIntrinsics& file = *cfg.camera_intrinsics;
+  if (file.width == camera.width && file.height == camera.height) return std::nullopt;
+  return ConfigError{"camera.intrinsics_file", "intrinsics file \"" + cfg.intrinsics_file +
+                                                   "\" does not fit the camera: the intrinsics are for " +
+                                                   std::to_string(file.width) + "x" + std::to_string(file.height) +
+                                                   " pixels, the camera has " + std::to_string(camera.width) + "x" +
+                                                   std::to_string(camera.height)};
+}
+
+std::vector<ConfigError> check_config_for_camera(const DaemonConfig& cfg, const CameraIntrinsics& camera) {
+  std::vector<ConfigError> errors;
+  if (auto error = check_intrinsics_for_camera(cfg, camera)) errors.push_back(std::move(*error));
+  if (auto error = check_calibration_for_camera(cfg, camera)) errors.push_back(std::move(*error));
+  return errors;
+}
+
+CameraIntrinsics camera_model(const DaemonConfig& cfg, const CameraIntrinsics& source_camera) {
+  return cfg.camera_intrinsics.value_or(source_camera);
 }
 
 // The default (halves) layout's names; the configured layout's: layout_region_names().

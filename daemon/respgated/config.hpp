@@ -47,6 +47,10 @@ struct DaemonConfig {
   PhantomConfig sim;
   PipelineConfig pipeline;
   std::string calibration_file;  // pipeline.calibration_file; loaded into pipeline.calibration
+  // camera.intrinsics_file (respgate-calibrate optical), loaded into camera_intrinsics; unset:
+  // the source's own intrinsics.
+  std::string intrinsics_file;
+  std::optional<CameraIntrinsics> camera_intrinsics;
   std::string gate_region = "abdomen";
   bool arm_at_start = false;  // only with the simulated or replayed source (demos, tests)
   RecordingConfig recording;  // recording.*
@@ -84,6 +88,17 @@ struct ConfigResult {
 // simulator's size; every source's camera is checked again when it is opened (a replay's size
 // is its file's), before a Pipeline is built on it.
 std::optional<ConfigError> check_calibration_for_camera(const DaemonConfig& cfg, const CameraIntrinsics& camera);
+
+// The intrinsics file (camera.intrinsics_file) against the size of the source's frames: nullopt
+// when it fits or there is none, else the error for camera.intrinsics_file naming the file and
+// both sizes. Checked as the calibration is: the simulator's size by the configuration, every
+// source's when it is opened.
+std::optional<ConfigError> check_intrinsics_for_camera(const DaemonConfig& cfg, const CameraIntrinsics& camera);
+// Both checks of the configuration against the opened source's camera, every error found.
+std::vector<ConfigError> check_config_for_camera(const DaemonConfig& cfg, const CameraIntrinsics& camera);
+// The camera model the pipeline (rays, undistortion, couch re-check) works with and the session
+// header records: camera.intrinsics_file's when configured, else the source's own.
+CameraIntrinsics camera_model(const DaemonConfig& cfg, const CameraIntrinsics& source_camera);
 
 // From TOML text; origin names the source in messages (a path, or "<built-in>").
 ConfigResult parse_config(const std::string& toml_text, const std::string& origin);

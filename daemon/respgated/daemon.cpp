@@ -38,7 +38,9 @@ recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSour
   h.source.kind = source_kind_name(cfg.source_kind);
   h.source.model = source.describe();
   h.source.notes = "respgated " + version;
-  h.camera = source.intrinsics();
+  // What the pipeline works with, so that a replay of the file decides as this session did.
+  h.camera = camera_model(cfg, source.intrinsics());
+  if (cfg.camera_intrinsics) h.source.notes += ", camera intrinsics from " + cfg.intrinsics_file;
   h.depth_unit_mm = source.depth_unit_mm();
   h.frame_rate_hz = source.frame_rate_hz();
   h.truth_channels = source.truth_channels();
@@ -83,7 +85,14 @@ GatingDaemon::GatingDaemon(const DaemonConfig& cfg, ConfiguredSource source, ipc
       replay_(cfg.source_kind == SourceKind::kReplay),
       frame_period_ns_(static_cast<std::int64_t>(1e9 / source_.source->frame_rate_hz())) {
   recorder_options_.header = session_header(cfg_, *source_.source, identity_.version);  // first: it may refuse
-  const CameraIntrinsics& camera = source_.source->intrinsics();
+  // The header's camera model: camera.intrinsics_file's or the source's (the size is the
+  // source's either way, checked in main()).
+  const CameraIntrinsics camera = recorder_options_.header.camera;
+  if (cfg_.camera_intrinsics)
+    spdlog::info(
+        "camera intrinsics from {} instead of the source's: fx {} fy {} cx {} cy {} k1 {} k2 {} k3 {} p1 {} p2 {}",
+        cfg_.intrinsics_file, camera.fx, camera.fy, camera.cx, camera.cy, camera.k1, camera.k2, camera.k3, camera.p1,
+        camera.p2);
   pipeline_ = std::make_unique<Pipeline>(camera, cfg_.pipeline);
   frames_ = std::make_unique<DaemonFramePool>(camera.width, camera.height);
   results_ = std::make_unique<ResultRing>();

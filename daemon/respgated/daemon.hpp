@@ -44,10 +44,11 @@ struct ConfiguredSource {
 };
 // Opens the configured source; throws (drivers/: the path or device and the cause) when it
 // cannot be opened. Its camera is then checked against the configuration
-// (check_calibration_for_camera) before the daemon is built on it.
+// (check_config_for_camera) before the daemon is built on it.
 ConfiguredSource make_source(const DaemonConfig& cfg);
 
-// The session file's header for this source (created now). Throws std::runtime_error naming
+// The session file's header for this source (created now), with the camera model the pipeline
+// uses (camera_model(): camera.intrinsics_file's, else the source's). Throws std::runtime_error naming
 // the source and the problem when the writer would refuse it (a non-finite number in its camera
 // model, say): such a source is refused at start, not when recording begins.
 recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSource& source, const std::string& version);

@@ -60,10 +60,11 @@ sigset_t block_stop_signals() {
 }
 
 // A configuration that does not fit the opened source (its camera is known only now): refused
-// as any configuration error, before the daemon is built.
-int refuse_configuration(const ConfigError& error, const std::string& source) {
-  spdlog::critical("{}: {} (source: {}); configuration refused, nothing started (exit code {})", error.key,
-                   error.message, source, kExitConfig);
+// as any configuration error, every one named, before the daemon is built.
+int refuse_configuration(const std::vector<ConfigError>& errors, const std::string& source) {
+  for (const ConfigError& error : errors)
+    spdlog::critical("{}: {} (source: {}); configuration refused, nothing started (exit code {})", error.key,
+                     error.message, source, kExitConfig);
   spdlog::shutdown();
   return kExitConfig;
 }
@@ -150,8 +151,9 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
     });
 
   ConfiguredSource source = make_source(cfg);
-  if (const std::optional<ConfigError> refused = check_calibration_for_camera(cfg, source.source->intrinsics()))
-    return refuse_configuration(*refused, source.source->describe());
+  if (const std::vector<ConfigError> refused = check_config_for_camera(cfg, source.source->intrinsics());
+      !refused.empty())
+    return refuse_configuration(refused, source.source->describe());
   GatingDaemon daemon(cfg, std::move(source), participant, {RESPGATE_VERSION, security.secured});
 
   if (!serving.valid())

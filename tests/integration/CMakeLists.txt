@@ -4,8 +4,8 @@ respgate_add_test(test_end_to_end SOURCES test_end_to_end.cpp
 add_dependencies(test_end_to_end respgated)
 
 respgate_add_test(test_daemon_config SOURCES test_daemon_config.cpp
-  LIBS respgated_lib TIMEOUT 60)
-add_dependencies(test_daemon_config respgated respgatectl)
+  LIBS respgated_lib respgate_test_sessions TIMEOUT 90)
+add_dependencies(test_daemon_config respgated respgatectl respgate-sim-session)
 
 respgate_add_test(test_watchdog SOURCES test_watchdog.cpp
   LIBS respgate_ipc respgate_core TIMEOUT 240 LABELS integration)

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -13,6 +14,9 @@
 #include "daemon/respgated/daemon.hpp"
 #include "daemon_process.hpp"
 #include "drivers/calibration/calibration_file.hpp"
+#include "drivers/calibration/intrinsics_file.hpp"
+#include "drivers/sim/sim_phantom.hpp"
+#include "session_files.hpp"
 
 using namespace respgate;
 
@@ -28,6 +32,39 @@ std::string write_calibration(const std::string& name, int width, int height) {
   std::string error;
   REQUIRE(save_distance_calibration(DistanceCalibration(width, height, 8, 2, 1), path, error));
   return path;
+}
+
+// An intrinsics file (respgate-calibrate optical's) for width x height pixels: the simulator's
+// optics with its focal length scaled by fx_scale and a distortion of its own, so that every
+// field differs from the simulator's.
+CameraIntrinsics calibrated_camera(int width, int height, double fx_scale) {
+  PhantomConfig sim;
+  sim.width = width;
+  sim.height = height;
+  CameraIntrinsics k = SimPhantom(sim).intrinsics();
+  k.fx *= fx_scale;
+  k.fy *= fx_scale * 1.001;
+  k.cx += 0.75;
+  k.cy -= 0.5;
+  k.k1 = -0.07;
+  k.k2 = 0.02;
+  k.k3 = -0.003;
+  k.p1 = 0.0004;
+  k.p2 = -0.0002;
+  return k;
+}
+std::string write_intrinsics(const std::string& name, const CameraIntrinsics& camera) {
+  const std::string path = test::temp_path(name);
+  IntrinsicsCalibration cal;
+  cal.camera = camera;
+  cal.rms_px = 0.05;
+  cal.views_used = {"frame 1"};
+  std::string error;
+  REQUIRE(save_intrinsics_calibration(cal, path, error));
+  return path;
+}
+std::string intrinsics_config(const std::string& file, const std::string& more = "") {
+  return "[camera]\nintrinsics_file = \"" + file + "\"\n" + more;
 }
 
 // A session file of a width x height camera: the header and a few frames.
@@ -245,4 +282,148 @@ TEST_CASE("config: windows outside the clinical limits are refused, naming the l
   CHECK(d.config.limits.max_width_mm == 6.0);
   CHECK(d.config.command_rate_per_s == 10.0);
   CHECK(d.config.command_burst == 20);
+}
+
+TEST_CASE("config: camera.intrinsics_file loads the file; a missing, malformed or wrongly sized one is refused") {
+  const CameraIntrinsics file_camera = calibrated_camera(200, 200, 1.1);
+  const std::string path = write_intrinsics("intrinsics-200x200.json", file_camera);
+  const ConfigResult r = parse_config(intrinsics_config(path), "test.toml");
+  REQUIRE(r.ok());
+  CHECK(r.config.intrinsics_file == path);
+  REQUIRE(r.config.camera_intrinsics);
+  CHECK(*r.config.camera_intrinsics == file_camera);
+  // The file's model replaces the source's, for the pipeline and the session header.
+  const CameraIntrinsics source_camera = CameraIntrinsics::with_fov(200, 200, 60.0);
+  CHECK(camera_model(r.config, source_camera) == file_camera);
+  CHECK(camera_model(DaemonConfig{}, source_camera) == source_camera);
+  const recording::SessionHeader header = session_header(r.config, CameraOnlySource(source_camera), "1.0");
+  CHECK(header.camera == file_camera);
+  CHECK(header.source.notes == "respgated 1.0, camera intrinsics from " + path);
+  CHECK(parse_config(intrinsics_config(""), "test.toml").config == parse_config("", "empty").config);
+
+  const std::string missing = test::temp_path("no-such-intrinsics.json");
+  CHECK(first_error(intrinsics_config(missing)) ==
+        "camera.intrinsics_file: cannot use intrinsics file \"" + missing + "\": cannot open");
+  const std::string bad = test::temp_path("bad-intrinsics.json");
+  std::string text = test::read_file(path);
+  test::write_file(bad, text.substr(0, text.size() / 2));  // cut short
+  CHECK(first_error(intrinsics_config(bad)) ==
+        "camera.intrinsics_file: cannot use intrinsics file \"" + bad + "\": not a JSON object");
+  text.replace(text.find("\"fx\": "), 6, "\"fx\": -");
+  test::write_file(bad, text);
+  CHECK(first_error(intrinsics_config(bad))
+            .rfind("camera.intrinsics_file: cannot use intrinsics file \"" + bad +
+                       "\": fx must be a positive finite number (got -3",
+                   0) == 0);
+  // The simulator's size is known when the configuration is read: another size is refused now,
+  // naming both sizes.
+  CHECK(first_error(intrinsics_config(path, "[sim]\nwidth = 64\nheight = 48\n")) ==
+        "camera.intrinsics_file: intrinsics file \"" + path +
+            "\" does not fit the camera: the intrinsics are for 200x200 pixels, the camera has 64x48");
+  const ConfigResult refused = parse_config(intrinsics_config(bad, "[gate]\nwindow_upper = 0.5\n"), "test.toml");
+  CHECK(refused.errors.size() == 1);
+  CHECK_FALSE(refused.config.camera_intrinsics);  // nothing half-applied
+}
+
+TEST_CASE("respgated with camera.intrinsics_file records the file's intrinsics in the session header") {
+  const CameraIntrinsics file_camera = calibrated_camera(200, 200, 1.1);
+  const std::string path = write_intrinsics("intrinsics-recorded.json", file_camera);
+  const std::string config = test::temp_path("intrinsics-recorded.toml");
+  test::write_file(config, intrinsics_config(path, "[daemon]\nrealtime = false\n"));
+  const std::string dir = test::temp_path("intrinsics-recorded");
+  std::filesystem::remove_all(dir);
+  const int domain = 100 + static_cast<int>(getpid() % 100);
+  test::ChildProcess p(
+      {test::respgated_path(), "--config", config, "--record-dir", dir, "--duration", "1.5", "--skip-duplicate-check"},
+      {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("intrinsics-recorded.log"));
+  REQUIRE(p.started());
+  CHECK(p.wait_exit(std::chrono::seconds(30)) == 0);
+  const std::string log = p.log();
+  INFO(log);
+  CHECK(log.find("camera intrinsics from " + path + " instead of the source's") != std::string::npos);
+  const auto files = test::files_in(dir, ".rgrec");
+  REQUIRE(files.size() == 1);
+  const test::SessionContents s = test::read_session(files[0]);
+  REQUIRE(s.opened);
+  CHECK(s.header.camera == file_camera);  // every field, bit for bit (the JSON round trip is exact)
+  CHECK(s.header.camera.fx != SimPhantom(PhantomConfig{}).intrinsics().fx);
+  CHECK(s.header.source.notes.find("camera intrinsics from " + path) != std::string::npos);
+  CHECK(s.signals.size() > 10);
+}
+
+TEST_CASE("respgatectl replay with camera.intrinsics_file runs the pipeline on the file's camera model") {
+  const std::string session = test::temp_path("intrinsics-replay.rgrec");
+  REQUIRE(test::make_sim_session(session, 20.0, 160, 160));
+  const test::SessionContents contents = test::read_session(session);
+  REQUIRE(contents.opened);
+  const auto replay_csv = [&](const std::string& name, const std::string& config_text) {
+    const std::string csv = test::temp_path(name + ".csv");
+    std::string command = test::respgatectl_path() + " replay " + session + " --csv " + csv;
+    if (!config_text.empty()) {
+      const std::string config = test::temp_path(name + ".toml");
+      // The configuration's simulator is checked against the file too (as for a calibration).
+      test::write_file(config, config_text + "[sim]\nwidth = 160\nheight = 160\n");
+      command += " --config " + config;
+    }
+    REQUIRE(test::run(command + " 2>/dev/null") == 0);
+    return test::read_file(csv);
+  };
+  const std::string own = replay_csv("intrinsics-none", "");
+  // The header's own camera through the file: the same decisions, byte for byte.
+  const std::string same = replay_csv(
+      "intrinsics-same", intrinsics_config(write_intrinsics("intrinsics-same.json", contents.header.camera)));
+  CHECK(same == own);
+  // A camera model 10 % longer in focal length: other rays, other signals.
+  const std::string longer =
+      replay_csv("intrinsics-longer",
+                 intrinsics_config(write_intrinsics("intrinsics-longer.json", calibrated_camera(160, 160, 1.1))));
+  CHECK(longer != own);
+  CHECK(test::read_csv(test::temp_path("intrinsics-longer.csv")).rows.size() ==
+        test::read_csv(test::temp_path("intrinsics-none.csv")).rows.size());
+}
+
+TEST_CASE(
+    "respgated refuses at start an intrinsics file of another size than the source's frames, or a malformed one") {
+  const std::string session = write_session("session-64x48-intrinsics.rgrec", 64, 48);
+  const std::string path = write_intrinsics("intrinsics-100x80.json", calibrated_camera(100, 80, 1.0));
+  const std::string config = test::temp_path("replay-intrinsics.toml");
+  // The simulator's size fits (the replay's camera is known only when the file is opened).
+  test::write_file(config, intrinsics_config(path, "[sim]\nwidth = 100\nheight = 80\n"));
+  const std::string expected = "camera.intrinsics_file: intrinsics file \"" + path +
+                               "\" does not fit the camera: the intrinsics are for 100x80 pixels, the camera has 64x48";
+  SECTION("respgated") {
+    test::ChildProcess p(
+        {test::respgated_path(), "--config", config, "--replay", session, "--replay-fast", "--skip-duplicate-check"},
+        {}, test::temp_path("replay-intrinsics.log"));
+    REQUIRE(p.started());
+    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
+    const std::string log = p.log();
+    INFO(log);
+    CHECK(log.find(expected) != std::string::npos);
+    CHECK(log.find("configuration refused, nothing started") != std::string::npos);
+    CHECK(log.find("fatal") == std::string::npos);
+  }
+  SECTION("respgatectl replay") {
+    test::ChildProcess p({test::respgatectl_path(), "replay", session, "--config", config}, {},
+                         test::temp_path("ctl-replay-intrinsics.log"));
+    REQUIRE(p.started());
+    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
+    const std::string log = p.log();
+    INFO(log);
+    CHECK(log.find(expected) != std::string::npos);
+  }
+  SECTION("respgated, a malformed file") {
+    const std::string bad = test::temp_path("intrinsics-malformed.json");
+    test::write_file(bad, "{\"format\": \"respgate-camera-intrinsics\", \"version\": 1, \"width\": 100}");
+    test::write_file(config, intrinsics_config(bad));
+    test::ChildProcess p({test::respgated_path(), "--config", config, "--skip-duplicate-check"}, {},
+                         test::temp_path("malformed-intrinsics.log"));
+    REQUIRE(p.started());
+    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
+    const std::string log = p.log();
+    INFO(log);
+    CHECK(log.find("camera.intrinsics_file: cannot use intrinsics file \"" + bad + "\": height is missing") !=
+          std::string::npos);
+    CHECK(log.find("nothing started") != std::string::npos);
+  }
 }
