@@ -8,6 +8,7 @@ add_library(respgate_drivers STATIC
   sim/sim_checkerboard.cpp
   calibration/calibration_file.cpp
   calibration/intrinsics_file.cpp
+  calibration/board_captures.cpp
 )
 # The camera intrinsics file (calibration/intrinsics_file.cpp) writes and reads the camera in the
 # session format's JSON form (core/recording/camera_json.hpp).
@@ -18,8 +19,10 @@ target_link_libraries(respgate_drivers PUBLIC respgate_core Threads::Threads
 add_library(respgate_replay STATIC
   replay/file_byte_source.cpp
   replay/replay_source.cpp
+  replay/session_boards.cpp
 )
-target_link_libraries(respgate_replay PUBLIC respgate_recording respgate_core PRIVATE respgate_warnings)
+# respgate_drivers: the board captures a calibration takes (replay/session_boards.cpp).
+target_link_libraries(respgate_replay PUBLIC respgate_recording respgate_core respgate_drivers PRIVATE respgate_warnings)
 
 # drivers/usb/: USB Video Class cameras, the layers that need no USB bus (payload headers,
 # frame assembly, device clock mapping); the libusb transport comes on top of them.

@@ -522,4 +522,20 @@ std::optional<DistanceCalibration> CalibrationBuilder::build(std::string& error)
   return cal;
 }
 
+std::vector<std::int8_t> striped_board_levels(const CameraIntrinsics& camera, const StripedBoard& board, int levels) {
+  if (!(board.stripe_width_mm > 0.0) || levels < 1 || levels > 127)
+    throw std::invalid_argument("striped_board_levels: stripe width and levels must be positive");
+  const RayTable rays(camera);
+  const std::size_t n = static_cast<std::size_t>(rays.width()) * static_cast<std::size_t>(rays.height());
+  std::vector<std::int8_t> level(n);
+  const double period = levels;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d r = rays.ray(i).cast<double>();
+    const double t = board.distance_mm / r.z();  // along the ray to the plane
+    const double stripe = std::floor(r.x() * t / board.stripe_width_mm + board.shift_stripes);
+    level[i] = static_cast<std::int8_t>(stripe - period * std::floor(stripe / period));
+  }
+  return level;
+}
+
 }  // namespace respgate

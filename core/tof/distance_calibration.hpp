@@ -225,4 +225,18 @@ class CalibrationBuilder {
   std::vector<std::uint32_t> count_;
 };
 
+// The calibration board: a plane perpendicular to the optical axis at z = distance_mm (camera
+// coordinates), with vertical stripes (constant along image columns) of grey levels 0..levels-1,
+// stripe k = floor(x / stripe_width_mm + shift_stripes) at camera x, level k mod levels. The
+// simulator's board scene is this board (drivers/sim/sim_phantom.hpp); a real one is mounted so.
+struct StripedBoard {
+  double distance_mm = 1200.0;
+  double stripe_width_mm = 100.0;
+  double shift_stripes = 0.0;  // the pattern moved by this many stripe widths along +x
+};
+// The grey level each pixel of the camera sees on the board (the level map begin_board takes).
+// The caller checks stripe_width_mm > 0 and levels >= 1 (std::invalid_argument otherwise).
+[[nodiscard]] std::vector<std::int8_t> striped_board_levels(const CameraIntrinsics& camera, const StripedBoard& board,
+                                                            int levels = 8);
+
 }  // namespace respgate

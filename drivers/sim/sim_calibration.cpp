@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
+#include <utility>
 
 #include "core/camera/ray_table.hpp"
 #include "core/geometry/plane_fit.hpp"
@@ -9,7 +11,8 @@
 namespace respgate {
 
 namespace {
-PhantomConfig board_config(const PhantomConfig& camera, double distance_mm, double shift, std::uint64_t seed_offset) {
+PhantomConfig phantom_board_config(const PhantomConfig& camera, double distance_mm, double shift,
+                                   std::uint64_t seed_offset) {
   PhantomConfig c = camera;
   c.scene = "board";
   c.board_distance_mm = distance_mm;
@@ -21,40 +24,43 @@ PhantomConfig board_config(const PhantomConfig& camera, double distance_mm, doub
 }
 }  // namespace
 
+SimBoardCaptures::SimBoardCaptures(SimCalibrationParams params)
+    // The camera's optics do not depend on the scene.
+    : params_(std::move(params)),
+      intrinsics_(SimPhantom(phantom_board_config(params_.camera, 1200.0, 0.0, 0)).intrinsics()) {}
+
+int SimBoardCaptures::count() const { return static_cast<int>(params_.distances_mm.size()) * params_.shifts; }
+
+PhantomConfig SimBoardCaptures::board_config(int i) const {
+  const double d = params_.distances_mm.at(static_cast<std::size_t>(i / params_.shifts));
+  return phantom_board_config(params_.camera, d, i % params_.shifts, static_cast<std::uint64_t>(i) * 7919U);
+}
+
+BoardCapture SimBoardCaptures::open(int i) {
+  const PhantomConfig c = board_config(i);
+  auto phantom = std::make_unique<SimPhantom>(c);
+  BoardCapture board;
+  board.name = "phantom board at " + std::to_string(static_cast<int>(c.board_distance_mm)) + " mm, shift " +
+               std::to_string(static_cast<int>(c.board_shift_stripes));
+  board.distance_mm = c.board_distance_mm;
+  board.levels = phantom->board_levels();
+  board.frames = std::move(phantom);
+  return board;
+}
+
 std::optional<DistanceCalibration> calibrate_on_phantom(const SimCalibrationParams& params, std::string& error,
                                                         const std::function<void(int, int)>& progress) {
   if (params.distances_mm.empty() || params.shifts < 1 || params.frames_per_board < 1) {
     error = "no distances, shifts or frames";
     return std::nullopt;
   }
-  std::optional<CalibrationBuilder> builder;
-  Frame frame;
-  const int total = static_cast<int>(params.distances_mm.size()) * params.shifts;
-  int done = 0;
-  for (const double d : params.distances_mm) {
-    for (int s = 0; s < params.shifts; ++s) {
-      SimPhantom phantom(board_config(params.camera, d, s, static_cast<std::uint64_t>(done) * 7919U));
-      if (!builder) builder.emplace(phantom.intrinsics(), params.build);
-      frame.resize(phantom.intrinsics().width, phantom.intrinsics().height);
-      builder->begin_board(d, phantom.board_levels());
-      for (int f = 0; f < params.frames_per_board; ++f) {
-        if (phantom.read(frame, std::chrono::seconds(1)) != ReadStatus::kFrame) {
-          error = "the phantom delivered no frame";
-          return std::nullopt;
-        }
-        builder->add_frame(frame);
-      }
-      builder->end_board();
-      ++done;
-      if (progress) progress(done, total);
-    }
-  }
-  return builder->build(error);
+  SimBoardCaptures boards(params);
+  return calibrate_from_boards(boards, params.build, params.frames_per_board, error, progress);
 }
 
 BoardErrorStats measure_board(const PhantomConfig& camera, double distance_mm, double shift_stripes, int frames,
                               const DistanceCalibration* cal) {
-  SimPhantom phantom(board_config(camera, distance_mm, shift_stripes, 1'000'003U));
+  SimPhantom phantom(phantom_board_config(camera, distance_mm, shift_stripes, 1'000'003U));
   const RayTable rays(phantom.intrinsics());
   const std::size_t n = static_cast<std::size_t>(rays.width()) * static_cast<std::size_t>(rays.height());
   Frame frame;

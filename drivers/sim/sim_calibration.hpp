@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/tof/distance_calibration.hpp"
+#include "drivers/calibration/board_captures.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 namespace respgate {
@@ -22,7 +23,24 @@ struct SimCalibrationParams {
   CalibrationBuildParams build;
 };
 
-// Captures every board (distances x shifts x frames) and builds the calibration.
+// The phantom's boards: for each distance (in order) the board shifted by 0, 1, .. shifts-1
+// stripes, board i a phantom of its own (seed camera.seed + 7919 i) in the board scene.
+class SimBoardCaptures final : public BoardCaptures {
+ public:
+  explicit SimBoardCaptures(SimCalibrationParams params);
+  [[nodiscard]] int count() const override;
+  [[nodiscard]] const CameraIntrinsics& intrinsics() const override { return intrinsics_; }
+  [[nodiscard]] BoardCapture open(int i) override;
+  // The phantom's configuration of board i (what respgate-sim-session is given to record it).
+  [[nodiscard]] PhantomConfig board_config(int i) const;
+
+ private:
+  SimCalibrationParams params_;
+  CameraIntrinsics intrinsics_;
+};
+
+// Captures every board (distances x shifts x frames) and builds the calibration
+// (SimBoardCaptures through calibrate_from_boards).
 // progress (optional) is called after each board with (done, total).
 std::optional<DistanceCalibration> calibrate_on_phantom(const SimCalibrationParams& params, std::string& error,
                                                         const std::function<void(int, int)>& progress = {});

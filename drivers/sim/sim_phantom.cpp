@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "core/camera/ray_table.hpp"
+#include "core/tof/distance_calibration.hpp"
 #include "core/tof/tof_decode.hpp"
 #include "drivers/clock.hpp"
 #include "drivers/sim/breathing_model.hpp"
@@ -576,13 +577,14 @@ void SimPhantom::Impl::setup_raw_and_bias() {
 void SimPhantom::Impl::build_board_scene(const RayTable& rays) {
   const std::size_t n = static_cast<std::size_t>(cfg.width) * static_cast<std::size_t>(cfg.height);
   clean.resize(n);
-  board_level.resize(n);
+  // The board a calibration from recorded sessions assumes is this one: one function for both.
+  board_level =
+      striped_board_levels(intrinsics, {cfg.board_distance_mm, cfg.board_stripe_width_mm, cfg.board_shift_stripes},
+                           static_cast<int>(Scene::board_albedo.size()));
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d r = rays.ray(i).cast<double>();
     const double t = cfg.board_distance_mm / r.z();
-    const double stripe = std::floor(r.x() * t / cfg.board_stripe_width_mm + cfg.board_shift_stripes);
-    const int level = static_cast<int>(stripe - 8.0 * std::floor(stripe / 8.0));
-    board_level[i] = static_cast<std::int8_t>(level);
+    const int level = board_level[i];
     const double d_m = t / 1000.0;
     clean[i] =
         pixel_state(t, kAmplitudeScale * Scene::board_albedo[static_cast<std::size_t>(level)] * r.z() / (d_m * d_m));

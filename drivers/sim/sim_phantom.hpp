@@ -62,8 +62,9 @@
 // - scene "board": only a plane perpendicular to the optical axis at z = board_distance_mm
 //   (camera coordinates, filling the view; no couch, floor or patient), vertical stripes
 //   (constant along image columns) of PhantomScene::board_albedo, stripe k = floor(x /
-//   board_stripe_width_mm + board_shift_stripes) mod 8 at camera x. Amplitude as above with
-//   cos(incidence) = ray z. No truth channels.
+//   board_stripe_width_mm + board_shift_stripes) mod 8 at camera x (core/tof's
+//   StripedBoard, striped_board_levels: what a calibration from recorded board sessions
+//   assumes). Amplitude as above with cos(incidence) = ray z. No truth channels.
 #include <array>
 #include <chrono>
 #include <cstdint>

@@ -3,6 +3,9 @@
 // own (seq x frame period), so the file replays at the recorded breathing rate.
 //   respgate-sim-session --out FILE [--seconds S] [--width W] [--height H] [--seed N] [--raw-phase]
 //                        [--thorax-mm A] [--abdomen-mm A]   (0 and 0: a static phantom)
+//   respgate-sim-session --out FILE --board-distance-mm D [--board-shift K] [--intensity-bias-mm S] [--raw-phase] ...
+//     the phantom's striped calibration board (scene "board") instead of the patient: input for
+//     respgate-calibrate --session, the board at D mm shifted by K stripes.
 //   respgate-sim-session --out FILE --checkerboard-views N [--square-mm S] [--width W] [--height H] [--seed N]
 //     N views of a 9x6 checkerboard at varied poses (drivers/sim/sim_checkerboard.hpp) through the
 //     phantom's camera, whose intrinsics the header carries: input for respgate-calibrate optical.
@@ -87,6 +90,16 @@ int main(int argc, char** argv) {
   app.add_option("--height", height, "Camera height, pixels")->check(CLI::Range(32, 1024));
   app.add_option("--seed", seed, "Noise seed");
   app.add_flag("--raw-phase", raw_phase, "Record the raw correlation samples (RAW_PHASE) instead of frames");
+  double board_distance_mm = 0.0, board_shift = 0.0, intensity_bias_mm = defaults.intensity_bias_mm;
+  app.add_option(
+         "--board-distance-mm", board_distance_mm,
+         "Instead of the patient: the striped calibration board at this distance (respgate-calibrate --session)")
+      ->check(CLI::Range(300.0, 5000.0));
+  app.add_option("--board-shift", board_shift, "The board's stripes shifted by this many stripe widths")
+      ->check(CLI::Range(-1000.0, 1000.0));
+  app.add_option("--intensity-bias-mm", intensity_bias_mm,
+                 "Scale of the simulated intensity-related distance error (respgate-calibrate --simulate uses 30)")
+      ->check(CLI::Range(0.0, 200.0));
   int checkerboard_views = 0;
   double square_mm = 30.0;
   app.add_option("--checkerboard-views", checkerboard_views,
@@ -104,6 +117,12 @@ int main(int argc, char** argv) {
   cfg.raw_phase = raw_phase;
   cfg.thorax_amplitude_mm = thorax_mm;
   cfg.abdomen_amplitude_mm = abdomen_mm;
+  cfg.intensity_bias_mm = intensity_bias_mm;
+  if (board_distance_mm > 0.0) {
+    cfg.scene = "board";
+    cfg.board_distance_mm = board_distance_mm;
+    cfg.board_shift_stripes = board_shift;
+  }
   if (checkerboard_views > 0) return write_checkerboard_session(out_path, cfg, checkerboard_views, square_mm);
   SimPhantom sim(cfg);
 
