@@ -86,3 +86,5 @@ respgate_add_test(test_respgatectl_devices
           ${CMAKE_SOURCE_DIR}/daemon/respgatectl/text.cpp
   LIBS respgate_usb_libusb respgate_lsusb_text respgate_core TIMEOUT 30 LABELS any-machine)
 add_dependencies(test_respgatectl_devices respgatectl)
+# The acquisition loop on the UVC frame source over a fake transport: unplug and replug.
+respgate_add_test(test_uvc_acquisition SOURCES test_uvc_acquisition.cpp LIBS respgated_lib respgate_uvc_source TIMEOUT 60)
