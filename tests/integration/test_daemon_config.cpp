@@ -26,6 +26,33 @@ std::string first_error(const std::string& toml) {
   return r.ok() ? std::string("accepted") : r.errors.front().key + ": " + r.errors.front().message;
 }
 
+// respgated and respgatectl replay, each on the session with this configuration: refused at
+// start with exit 78 and the expected message, nothing started.
+void check_replay_refused(const std::string& config, const std::string& session, const std::string& expected,
+                          const std::string& log_name) {
+  SECTION("respgated") {
+    test::ChildProcess p(
+        {test::respgated_path(), "--config", config, "--replay", session, "--replay-fast", "--skip-duplicate-check"},
+        {}, test::temp_path(log_name + ".log"));
+    REQUIRE(p.started());
+    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
+    const std::string log = p.log();
+    INFO(log);
+    CHECK(log.find(expected) != std::string::npos);
+    CHECK(log.find("configuration refused, nothing started") != std::string::npos);
+    CHECK(log.find("fatal") == std::string::npos);
+  }
+  SECTION("respgatectl replay") {
+    test::ChildProcess p({test::respgatectl_path(), "replay", session, "--config", config}, {},
+                         test::temp_path("ctl-" + log_name + ".log"));
+    REQUIRE(p.started());
+    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
+    const std::string log = p.log();
+    INFO(log);
+    CHECK(log.find(expected) != std::string::npos);
+  }
+}
+
 // A distance calibration file for width x height pixels (a neutral table).
 std::string write_calibration(const std::string& name, int width, int height) {
   const std::string path = test::temp_path(name);
@@ -218,27 +245,7 @@ TEST_CASE("respgated refuses a replay whose camera does not fit the calibration 
   const std::string expected = "pipeline.calibration_file: calibration file \"" + cal +
                                "\" does not fit the camera: the distance calibration is for 100x80 pixels, the "
                                "camera has 64x48";
-  SECTION("respgated") {
-    test::ChildProcess p(
-        {test::respgated_path(), "--config", config, "--replay", session, "--replay-fast", "--skip-duplicate-check"},
-        {}, test::temp_path("replay-cal.log"));
-    REQUIRE(p.started());
-    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
-    const std::string log = p.log();
-    INFO(log);
-    CHECK(log.find(expected) != std::string::npos);
-    CHECK(log.find("configuration refused, nothing started") != std::string::npos);
-    CHECK(log.find("fatal") == std::string::npos);
-  }
-  SECTION("respgatectl replay") {
-    test::ChildProcess p({test::respgatectl_path(), "replay", session, "--config", config}, {},
-                         test::temp_path("ctl-replay-cal.log"));
-    REQUIRE(p.started());
-    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
-    const std::string log = p.log();
-    INFO(log);
-    CHECK(log.find(expected) != std::string::npos);
-  }
+  check_replay_refused(config, session, expected, "replay-cal");
 }
 
 TEST_CASE("a source whose camera cannot go into a session header is refused at start, naming the source and key") {
@@ -427,27 +434,7 @@ TEST_CASE(
   test::write_file(config, intrinsics_config(path, "[sim]\nwidth = 100\nheight = 80\n"));
   const std::string expected = "camera.intrinsics_file: intrinsics file \"" + path +
                                "\" does not fit the camera: the intrinsics are for 100x80 pixels, the camera has 64x48";
-  SECTION("respgated") {
-    test::ChildProcess p(
-        {test::respgated_path(), "--config", config, "--replay", session, "--replay-fast", "--skip-duplicate-check"},
-        {}, test::temp_path("replay-intrinsics.log"));
-    REQUIRE(p.started());
-    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
-    const std::string log = p.log();
-    INFO(log);
-    CHECK(log.find(expected) != std::string::npos);
-    CHECK(log.find("configuration refused, nothing started") != std::string::npos);
-    CHECK(log.find("fatal") == std::string::npos);
-  }
-  SECTION("respgatectl replay") {
-    test::ChildProcess p({test::respgatectl_path(), "replay", session, "--config", config}, {},
-                         test::temp_path("ctl-replay-intrinsics.log"));
-    REQUIRE(p.started());
-    CHECK(p.wait_exit(std::chrono::seconds(20)) == 78);
-    const std::string log = p.log();
-    INFO(log);
-    CHECK(log.find(expected) != std::string::npos);
-  }
+  check_replay_refused(config, session, expected, "replay-intrinsics");
   SECTION("respgated, a malformed file") {
     const std::string bad = test::temp_path("intrinsics-malformed.json");
     test::write_file(bad, "{\"format\": \"respgate-camera-intrinsics\", \"version\": 1, \"width\": 100}");
