@@ -46,11 +46,39 @@ double min_corner_spacing_px(const Corners& c, int cols, int rows) {
   return best;
 }
 
+// The amplitude image as floats, for the corner refinement: not the 8-bit copy the finder
+// needs, whose steps are a few hundredths of the squares' contrast.
+cv::Mat to_float(const AmplitudeView& view) {
+  cv::Mat out(view.height, view.width, CV_32F);
+  for (int v = 0; v < view.height; ++v)
+    for (int u = 0; u < view.width; ++u)
+      out.at<float>(v, u) = view.amplitude[static_cast<std::size_t>(v) * static_cast<std::size_t>(view.width) +
+                                           static_cast<std::size_t>(u)];
+  return out;
+}
+
+// The image flat-fielded: each pixel between the darkest and the brightest pixel within about
+// a square of it (0 black, 1 white). A ToF camera's amplitude falls with distance and
+// incidence, so across a corner's window the white squares are not equally bright; cornerSubPix
+// takes that gradient for an edge and moves the corner along it (about 0.01 px outwards on
+// average, up to 0.1 px on tilted boards). Flat-fielded, the squares are flat again.
+cv::Mat flat_fielded(const cv::Mat& amplitude, double spacing_px) {
+  const int side = 2 * static_cast<int>(std::ceil(spacing_px)) + 1;  // a square and a half each way: both colours
+  const cv::Mat box = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(side, side));
+  cv::Mat dark, bright;
+  cv::erode(amplitude, dark, box);
+  cv::dilate(amplitude, bright, box);
+  cv::GaussianBlur(dark, dark, cv::Size(0, 0), spacing_px);
+  cv::GaussianBlur(bright, bright, cv::Size(0, 0), spacing_px);
+  cv::Mat flat = (amplitude - dark) / cv::max(bright - dark, 1.0f);
+  return flat;
+}
+
 // The board's inner corners, sub-pixel, or nullopt. At a ToF camera's resolution a square
 // may be only a few pixels wide: when the finder fails on the image it is tried again on the
 // image enlarged twice (corners mapped back), then OpenCV's sector-based finder; cornerSubPix
-// refines on the original.
-std::optional<Corners> find_board(const cv::Mat& image, const OpticalCalibrationOptions& o) {
+// refines on the flat-fielded amplitude image.
+std::optional<Corners> find_board(const cv::Mat& image, const cv::Mat& amplitude, const OpticalCalibrationOptions& o) {
   const cv::Size pattern(o.corners_x, o.corners_y);
   const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
   Corners corners;
@@ -69,10 +97,9 @@ std::optional<Corners> find_board(const cv::Mat& image, const OpticalCalibration
   // The search window must stay inside the corner's own four squares. cornerSubPix on the
   // sharp edges of a low-resolution image is drawn towards pixel centres ("pixel locking",
   // up to ~0.1 px); it refines on a slightly blurred copy, whose edges are sampled smoothly.
-  const int half_window =
-      std::clamp(static_cast<int>(0.4 * min_corner_spacing_px(corners, o.corners_x, o.corners_y)), 2, 6);
-  cv::Mat smooth;
-  image.convertTo(smooth, CV_32F);
+  const double spacing_px = min_corner_spacing_px(corners, o.corners_x, o.corners_y);
+  const int half_window = std::clamp(static_cast<int>(0.4 * spacing_px), 2, 6);
+  cv::Mat smooth = flat_fielded(amplitude, spacing_px);
   if (o.refine_blur_px > 0.0) cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), o.refine_blur_px);
   cv::cornerSubPix(smooth, corners, cv::Size(half_window, half_window), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
@@ -170,7 +197,7 @@ OpticalCalibrationResult calibrate_optics(const std::vector<AmplitudeView>& view
     } else if (v.amplitude.size() != static_cast<std::size_t>(v.width) * static_cast<std::size_t>(v.height)) {
       report.refused = "amplitude buffer does not match the image size";
     } else {
-      found[i] = find_board(to_8bit(v, options), options);
+      found[i] = find_board(to_8bit(v, options), to_float(v), options);
       report.board_found = found[i].has_value();
       if (!report.board_found)
         report.refused = "board of " + size_text(options.corners_x, options.corners_y) + " inner corners not found";
