@@ -208,9 +208,11 @@ std::vector<CheckerboardPose> checkerboard_view_poses(const CheckerboardSpec& bo
   constexpr double kTiltsY_deg[7] = {30.0, -35.0, 0.0, 25.0, -20.0, 35.0, -30.0};
   constexpr double kRolls_deg[4] = {0.0, 8.0, -6.0, 12.0};
   constexpr double kGridShare = 0.55;  // of the image width, at the middle distance
-  // In the image corners the board is smaller (farther), so that its outer corners reach further
-  // into the image corner, where the distortion is largest and otherwise extrapolated.
-  constexpr double kCornerGridShare = 0.4;
+  // In the image corners the board is smaller (farther), upright and less tilted, so that its
+  // outer corners reach deep into the image corner: the distortion is largest there, and the
+  // fit extrapolates it beyond the last corner, the more wildly the farther (k3's r^6).
+  constexpr double kCornerGridShare = 0.3;
+  constexpr double kCornerTiltShare = 0.6;
   const double grid_width_mm = (board.corners_x - 1) * board.square_mm;
   const double middle_distance_mm = grid_width_mm * in.fx / (kGridShare * in.width);
 
@@ -219,16 +221,18 @@ std::vector<CheckerboardPose> checkerboard_view_poses(const CheckerboardSpec& bo
     const bool image_corner = k % 9 >= 1 && k % 9 <= 4;
     const double distance_mm =
         middle_distance_mm * kDistanceFactors[k % 3] * (image_corner ? kGridShare / kCornerGridShare : 1.0);
-    const double tilt_x = kTiltsX_deg[k % 5], tilt_y = kTiltsY_deg[k % 7], roll = kRolls_deg[k % 4];
+    const double tilt_share = image_corner ? kCornerTiltShare : 1.0;
+    const double tilt_x = tilt_share * kTiltsX_deg[k % 5], tilt_y = tilt_share * kTiltsY_deg[k % 7];
+    const double roll = image_corner ? 0.0 : kRolls_deg[k % 4];
     double fu = kPositions[k % 9][0], fv = kPositions[k % 9][1];
     CheckerboardPose pose;
     // Towards the centre until the whole board is in view (a far corner needs it most).
-    for (int step = 0; step < 40; ++step) {
+    for (int step = 0; step < 200; ++step) {
       const Eigen::Vector3d ray = in.unproject(Eigen::Vector2d(fu * (in.width - 1), fv * (in.height - 1)));
       pose = CheckerboardPose::looking_at(board, ray * (distance_mm / ray.z()), tilt_x, tilt_y, roll);
       if (board_inside_image(board, pose, in)) break;
-      fu = 0.5 + 0.95 * (fu - 0.5);
-      fv = 0.5 + 0.95 * (fv - 0.5);
+      fu = 0.5 + 0.99 * (fu - 0.5);
+      fv = 0.5 + 0.99 * (fv - 0.5);
     }
     poses.push_back(pose);
   }

@@ -75,7 +75,9 @@ struct CheckerboardPose {
 // A calibration set of `count` board poses, as a physicist would take them: the board at nine
 // image positions (centre, edges, corners) in turn, at three distances (the board's corner grid
 // about 55 % of the image width at the middle one), tilted up to +-35 degrees about both axes
-// and rolled a little. Every pose keeps the whole board, margin included, inside the image.
+// and rolled a little; in the image corners smaller (30 %), upright and tilted at most 21 degrees,
+// to reach deep into the corner. Every pose keeps the whole board, margin included, inside the
+// image.
 // Deterministic: the same arguments give the same poses.
 [[nodiscard]] std::vector<CheckerboardPose> checkerboard_view_poses(const CheckerboardSpec& board,
                                                                     const CameraIntrinsics& intrinsics, int count);
