@@ -33,12 +33,25 @@ struct PixelModel {
 
 // The learning's constants of one frame.
 struct PixelLearning {
-  float beta_min = 1.0f / 32.0f;   // 1 / reference_frames: the running means' shortest memory
-  float k2 = 16.0f;                // outlier_sigmas^2
-  float edge_limit2_mm2 = 900.0f;  // discontinuity_mm^2: the outlier limit while the residual's variance is unknown
-  int join_frames = 32;            // a pixel first seen later joins the estimate after this many updates
-  std::uint32_t frame = 0;         // frames since the reference
+  float beta_min = 1.0f / 32.0f;     // 1 / memory_frames: the running means' shortest memory
+  std::uint32_t memory_frames = 32;  // reference_frames (at least 1)
+  float k2 = 16.0f;                  // outlier_sigmas^2
+  float edge_limit2_mm2 = 900.0f;    // discontinuity_mm^2: the outlier limit while the residual's variance is unknown
+  int join_frames = 32;              // a pixel first seen later joins the estimate after this many updates
+  std::uint32_t frame = 0;           // frames since the reference
+
+  void set_memory_frames(int frames) {
+    memory_frames = static_cast<std::uint32_t>(std::max(1, frames));
+    beta_min = 1.0f / static_cast<float>(memory_frames);
+  }
 };
+
+// A running mean's share of its n-th sample, max(1 / n, beta_min). From n = memory_frames on
+// 1 / n rounds to at most beta_min (the division is monotonic), so the division, the costly part
+// of the per-pixel update, is only done while the pixel is young.
+[[nodiscard]] inline float running_share(std::uint32_t n, const PixelLearning& l) {
+  return n >= l.memory_frames ? l.beta_min : 1.0f / static_cast<float>(n);
+}
 
 // Inverse-variance weight of the pixel's displacement; 0 while its noise is unknown.
 [[nodiscard]] inline float weight_of(const PixelModel& m) {
@@ -62,14 +75,14 @@ void start_pixel_model(PixelModel& m, const Eigen::Vector3f& ray, float up, floa
 inline void learn_inlier(PixelModel& m, float resid_mm, int region, const PixelLearning& l) {
   m.outlier_run = 0;
   // The reference learns: a running mean of the sample's distance at zero displacement.
-  m.ref_mm -= std::max(1.0f / static_cast<float>(m.count + 1), l.beta_min) * resid_mm / m.up;
+  m.ref_mm -= running_share(m.count + 1u, l) * resid_mm / m.up;
   if (m.count < kMaxModelCount) ++m.count;
   m.region = static_cast<std::int8_t>(region);
   if (!m.in_estimate && m.count >= l.join_frames) m.in_estimate = 1;
   if (m.last_frame + 1 == l.frame) {
     const float diff = resid_mm - m.last_resid;
     if (m.diff_count < kMaxModelCount) ++m.diff_count;
-    const float beta_v = std::max(1.0f / static_cast<float>(m.diff_count), l.beta_min);
+    const float beta_v = running_share(m.diff_count, l);
     m.noise_var += beta_v * (0.5f * diff * diff - m.noise_var);
     const float r2 =
         m.diff_count > kMinVarianceSamples ? std::min(resid_mm * resid_mm, l.k2 * m.resid_var) : resid_mm * resid_mm;

@@ -331,7 +331,7 @@ void RegionSignalExtractor::compute(const PointCloud& cloud, const SessionGeomet
   prepare(cloud, k.rot);
   const bool first = !have_reference_;
   ++frame_;
-  k.learning.beta_min = 1.0f / static_cast<float>(std::max(1, params_.reference_frames));
+  k.learning.set_memory_frames(params_.reference_frames);
   k.learning.k2 = static_cast<float>(params_.outlier_sigmas * params_.outlier_sigmas);
   k.learning.edge_limit2_mm2 = k.edge_mm * k.edge_mm;
   k.learning.join_frames = std::min(params_.reference_frames, kJoinFrames);

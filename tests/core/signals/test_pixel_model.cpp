@@ -13,7 +13,7 @@ using namespace respgate;
 namespace {
 PixelLearning learning_at(std::uint32_t frame) {
   PixelLearning l;
-  l.beta_min = 1.0f / 32.0f;
+  l.set_memory_frames(32);
   l.k2 = 16.0f;
   l.edge_limit2_mm2 = 900.0f;
   l.join_frames = 32;
@@ -76,4 +76,15 @@ TEST_CASE("pixel model: 8 outliers in a row relearn the reference from the sampl
   CHECK(m.ray_z == 1.0f);
   CHECK(m.up == 1.0f);
   CHECK(m.diff_count == 0);
+}
+
+TEST_CASE("pixel model: a running mean's share is max(1 / n, beta_min), also where it skips the division") {
+  for (const int frames : {1, 2, 3, 7, 32, 33, 100, 1000}) {
+    PixelLearning l;
+    l.set_memory_frames(frames);
+    for (std::uint32_t n = 1; n <= 70000; ++n) {
+      const float expected = std::max(1.0f / static_cast<float>(n), l.beta_min);
+      REQUIRE(running_share(n, l) == expected);
+    }
+  }
 }
