@@ -120,13 +120,39 @@ __attribute__((target("avx2"))) void MeanFilter::row_avx2(int v, int edge, std::
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(row_sum_.data() + u), sum);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(row_count_.data() + u), count);
   }
-  divide_row(centre, out);
+  divide_row_avx2(centre, out);
+}
+
+// divide_row's floor((total + n / 2) / n) for 8 pixels at once. The per-pixel 64-bit multiply
+// has no 8-lane form; a float quotient does: total and n are below 2^24 (exact in float) and the
+// quotient's rounding is below 1, so its truncation is the floor or one off, and the remainder
+// corrects it by one step.
+__attribute__((target("avx2"))) void MeanFilter::divide_row_avx2(const std::uint16_t* centre,
+                                                                 std::uint16_t* out) const {
+  const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);
+  int u = 0;
+  for (; u + 8 <= width_; u += 8) {
+    const auto load8 = [u](const auto* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + u)); };
+    const __m256i c = _mm256_cvtepu16_epi32(load8(centre));
+    // n >= 1 at valid pixels; at invalid ones (n may be 0) the result is discarded.
+    const __m256i n = _mm256_max_epi32(_mm256_cvtepu16_epi32(load8(row_count_.data())), one);
+    const __m256i total = _mm256_add_epi32(_mm256_mullo_epi32(n, c), _mm256_cvtepi16_epi32(load8(row_sum_.data())));
+    const __m256i x = _mm256_add_epi32(total, _mm256_srli_epi32(n, 1));
+    __m256i q = _mm256_cvttps_epi32(_mm256_div_ps(_mm256_cvtepi32_ps(x), _mm256_cvtepi32_ps(n)));
+    const __m256i rem = _mm256_sub_epi32(x, _mm256_mullo_epi32(q, n));
+    q = _mm256_add_epi32(q, _mm256_cmpgt_epi32(zero, rem));                      // rem < 0: one less
+    q = _mm256_sub_epi32(q, _mm256_cmpgt_epi32(rem, _mm256_sub_epi32(n, one)));  // rem >= n: one more
+    q = _mm256_andnot_si256(_mm256_cmpeq_epi32(c, zero), q);                     // invalid stays 0
+    const __m128i q16 = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + u), q16);
+  }
+  divide_row(centre, out, u);  // the row's last pixels
 }
 #endif
 
-void MeanFilter::divide_row(const std::uint16_t* centre, std::uint16_t* out) const {
+void MeanFilter::divide_row(const std::uint16_t* centre, std::uint16_t* out, int u_begin) const {
   const std::uint64_t* recip = reciprocal_.data();
-  for (int u = 0; u < width_; ++u) {
+  for (int u = u_begin; u < width_; ++u) {
     const std::uint32_t c = centre[u];
     if (c == 0) continue;                                             // invalid stays invalid
     const std::uint32_t n = row_count_[static_cast<std::size_t>(u)];  // >= 1: the centre itself

@@ -66,8 +66,11 @@ class MeanFilter {
   // The same, 16 pixels at a time, where the CPU has AVX2 (checked at construction).
   template <bool kCheckZero, int kRadius>
   void row_avx2(int v, int edge, std::uint16_t* out);
-  // The row's means from row_sum_ and row_count_ (centre: the row's first pixel in scratch_).
-  void divide_row(const std::uint16_t* centre, std::uint16_t* out) const;
+  // The row's means from row_sum_ and row_count_ (centre: the row's first pixel in scratch_),
+  // from column u_begin on.
+  void divide_row(const std::uint16_t* centre, std::uint16_t* out, int u_begin = 0) const;
+  // The same means, 8 pixels at a time (AVX2).
+  void divide_row_avx2(const std::uint16_t* centre, std::uint16_t* out) const;
 
   static constexpr int kLanes = 16;  // pixels per step of the widest path
 
