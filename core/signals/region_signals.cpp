@@ -27,6 +27,7 @@ void RegionSignalExtractor::prepare(const PointCloud& cloud, const Eigen::Matrix
   const std::size_t n = cloud.points.size();
   if (model_.size() != n || field_width_ != cloud.width) {  // a new camera size: sized once, here
     couch_points_.resize(n);
+    couch_ray_.resize(n);
     region_of_.resize(n);
     delta_mm_.resize(n);
     vertex_mm_.resize(n);
@@ -46,10 +47,15 @@ void RegionSignalExtractor::prepare(const PointCloud& cloud, const Eigen::Matrix
     smooth_displacement_.fill(AdaptiveSmoother{});
     smooth_volume_.fill(AdaptiveSmoother{});
   } else if (rot != model_rotation_) {
-    // The couch frame changed without a new reference: the rays' shares along the normal too.
+    // The couch frame changed without a new reference: the rays' shares along the normal and
+    // their couch-frame directions too.
     const Eigen::Vector3f up_cam = rot.row(2).transpose();
-    for (PixelModel& m : model_)
-      if (m.count > 0) m.up = -up_cam.dot(m.ray());
+    for (std::size_t i = 0; i < n; ++i) {
+      PixelModel& m = model_[i];
+      if (m.count == 0) continue;
+      m.up = -up_cam.dot(m.ray());
+      couch_ray_[i] = rot * m.ray();
+    }
   }
   model_rotation_ = rot;
 }
@@ -66,7 +72,7 @@ void RegionSignalExtractor::take_point(const PointCloud& cloud, const FrameConst
   if (m.count > 0) {
     const float step = m.ref_mm - cloud.distance_mm[i];  // along the ray, to the reference point
     delta = step * m.up;
-    q += step * (k.rot * m.ray());
+    q += step * couch_ray_[i];
   }
   delta_mm_[i] = delta;
   if (q.z() < k.min_height_mm) return;  // the couch
@@ -161,7 +167,7 @@ void RegionSignalExtractor::estimate_displacements(const PointCloud& cloud, cons
       if (resid * resid <= limit2) inliers[first_region].add(wt, delta);
       continue;
     }
-    const Eigen::Vector3f q = couch_points_[i] + (m.ref_mm - cloud.distance_mm[i]) * (k.rot * m.ray());
+    const Eigen::Vector3f q = couch_points_[i] + (m.ref_mm - cloud.distance_mm[i]) * couch_ray_[i];
     for (std::size_t r = first_region; r < regions; ++r) {
       if (!(*k.layout.exact)[r].contains(q.x(), q.y())) continue;
       const auto resid = static_cast<float>(delta - sums.s[r]);
@@ -205,6 +211,7 @@ void RegionSignalExtractor::update_pixel_models(const PointCloud& cloud, const F
     if (m.count == 0) {  // first seen: its reference from this sample; its vertex is measured
       const Eigen::Vector3f ray = cloud.points[i] / d;
       start_pixel_model(m, ray, -k.up_cam.dot(ray), d, sr, r, first, k.learning.frame);
+      couch_ray_[i] = k.rot * m.ray();
       continue;
     }
     const float delta = delta_mm_[i];

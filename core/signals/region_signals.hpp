@@ -210,6 +210,10 @@ class RegionSignalExtractor {
   PixelList near_;     // pixels near the regions
   // Per pixel, learned:
   std::vector<PixelModel> model_;
+  // The model's ray in couch coordinates, rot * ray (its reference point's direction from the
+  // measured point): the scan's membership test needs it for every near pixel of every frame;
+  // it changes only with the ray (a new model) or the couch frame (prepare()).
+  std::vector<Eigen::Vector3f> couch_ray_;
   Eigen::Matrix3f model_rotation_ = Eigen::Matrix3f::Zero();  // the couch frame of the models' up shares
   std::array<AdaptiveSmoother, kMaxRegions> smooth_displacement_{}, smooth_volume_{};
   std::array<double, kMaxRegions> reference_distance_mm_{};  // NaN until a plane fit gave it

@@ -259,3 +259,22 @@ TEST_CASE("region signals: dropouts and flying pixels take neither volume nor di
   CHECK(h.displacement_mm == Approx(c.displacement_mm).margin(0.05));
   CHECK(c.displacement_mm == Approx(rise).margin(0.05));
 }
+
+TEST_CASE("region signals: a new couch frame without a new reference keeps the same points in the region") {
+  // The couch frame turned by 180 degrees about its normal (rho0 and rho1 negated, exact in
+  // float) and the region symmetric about the origin: the same pixels, the same reference
+  // points, so the same signals as without the turn.
+  NoisyBox fixed(3.0), turned(3.0);
+  for (int k = 0; k < 120; ++k) {
+    if (k == 60) {
+      turned.g.frame.rotation.row(0) *= -1.0;
+      turned.g.frame.rotation.row(1) *= -1.0;
+    }
+    const double rise = 4.0 * std::sin(2.0 * M_PI * k / 40.0);
+    const RegionSignal a = fixed.step(rise);
+    const RegionSignal b = turned.step(rise);
+    INFO("frame " << k);
+    REQUIRE(b.valid_points == a.valid_points);
+    REQUIRE(b.displacement_mm == Approx(a.displacement_mm).margin(1e-4));
+  }
+}
