@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include <opencv2/calib3d.hpp>
@@ -74,13 +75,63 @@ cv::Mat flat_fielded(const cv::Mat& amplitude, double spacing_px) {
   return flat;
 }
 
-// The board's inner corners, sub-pixel, or nullopt. At a ToF camera's resolution a square
-// may be only a few pixels wide: when the finder fails on the image it is tried again on the
-// image enlarged twice (corners mapped back), then OpenCV's sector-based finder; cornerSubPix
-// refines on the flat-fielded amplitude image.
-std::optional<Corners> find_board(const cv::Mat& image, const cv::Mat& amplitude, const OpticalCalibrationOptions& o) {
+// The amplitude at image point p (bilinear), or NaN outside the image.
+float amplitude_at(const cv::Mat& amplitude, cv::Point2f p) {
+  if (p.x < 0.0f || p.y < 0.0f || p.x > static_cast<float>(amplitude.cols - 1) ||
+      p.y > static_cast<float>(amplitude.rows - 1))
+    return std::numeric_limits<float>::quiet_NaN();
+  cv::Mat patch;
+  cv::getRectSubPix(amplitude, cv::Size(1, 1), p, patch);
+  return patch.at<float>(0, 0);
+}
+
+// The finders do not agree on the order of the corners (findChessboardCornersSB starts at the
+// other end of the board from findChessboardCorners), nor does either promise one. Every view
+// must name the same physical corner first, or the fitted board poses flip between views and a
+// mirrored order puts the board's back towards the camera (the intrinsics survive that, the
+// poses do not mean what they say). So the order is made the board's own. Handedness first:
+// seen from its front, with corner 1 to the right of corner 0, corner cols (the next row) is
+// below, and a board's front keeps that in the image whatever its pose. Then which end: a board
+// of cols + rows odd (9x6) has a black and a white square at the two ends of a diagonal, and
+// corner 0 is the black one's (as CheckerboardSpec draws it); otherwise both ends look alike
+// and the one nearer the image's top left comes first. Returns "" or why the order cannot be
+// told.
+std::string orient(Corners& c, const cv::Mat& amplitude, int cols, int rows) {
+  const auto at = [&](int q, int r) -> cv::Point2f& { return c[static_cast<std::size_t>(r * cols + q)]; };
+  const cv::Point2f along = at(1, 0) - at(0, 0), down = at(0, 1) - at(0, 0);
+  if (along.x * down.y - along.y * down.x < 0.0f)
+    for (int r = 0; r < rows; ++r) std::reverse(&at(0, r), &at(0, r) + cols);
+  if ((cols + rows) % 2 == 0) {
+    if (c.front().x + c.front().y > c.back().x + c.back().y) std::reverse(c.begin(), c.end());
+    return "";
+  }
+  // The centres of the outer squares diagonally beyond the first and the last corner.
+  const cv::Point2f first_square = at(0, 0) - 0.5f * (at(1, 0) - at(0, 0)) - 0.5f * (at(0, 1) - at(0, 0));
+  const cv::Point2f last_square = at(cols - 1, rows - 1) + 0.5f * (at(cols - 1, rows - 1) - at(cols - 2, rows - 1)) +
+                                  0.5f * (at(cols - 1, rows - 1) - at(cols - 1, rows - 2));
+  const float first = amplitude_at(amplitude, first_square), last = amplitude_at(amplitude, last_square);
+  // Black and white squares differ by a factor ~10 in amplitude; a factor 1.5 is a clear call.
+  if (std::isnan(first) || std::isnan(last) || std::max(first, last) < 1.5f * std::min(first, last))
+    return "board found, but not which end is its origin: its corner squares are not one dark, one bright";
+  if (first > last) std::reverse(c.begin(), c.end());
+  return "";
+}
+
+struct BoardSearch {
+  std::optional<Corners> corners;
+  std::string refused;  // when not found
+};
+
+// The board's inner corners, sub-pixel. At a ToF camera's resolution a square may be only a
+// few pixels wide: when the finder fails on the image it is tried again on the image enlarged
+// twice (corners mapped back), then OpenCV's sector-based finder; cornerSubPix refines on the
+// flat-fielded amplitude image. No CALIB_CB_NORMALIZE_IMAGE: the image is already stretched,
+// and its histogram equalisation, on an image that is mostly dark background around a small
+// board, spreads the background's noise over half the grey levels and loses the board (in
+// simulation 6 of the 8 views in the image corners).
+BoardSearch find_board(const cv::Mat& image, const cv::Mat& amplitude, const OpticalCalibrationOptions& o) {
   const cv::Size pattern(o.corners_x, o.corners_y);
-  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK;
   Corners corners;
   if (!cv::findChessboardCorners(image, pattern, corners, flags)) {
     cv::Mat large;
@@ -88,12 +139,13 @@ std::optional<Corners> find_board(const cv::Mat& image, const cv::Mat& amplitude
     if (cv::findChessboardCorners(large, pattern, corners, flags)) {
       // Pixel centres at integers in both images: x = (x2 + 0.5) / 2 - 0.5.
       for (cv::Point2f& p : corners) p = cv::Point2f((p.x + 0.5f) * 0.5f - 0.5f, (p.y + 0.5f) * 0.5f - 0.5f);
-    } else if (!cv::findChessboardCornersSB(image, pattern, corners,
-                                            cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE)) {
-      // The sector-based finder, last: slower, but it copes with small, foreshortened squares.
-      return std::nullopt;
+    } else if (!cv::findChessboardCornersSB(image, pattern, corners, cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY)) {
+      // The sector-based finder, last: slower, and it finds some boards the other misses.
+      return {std::nullopt, "board of " + std::to_string(o.corners_x) + "x" + std::to_string(o.corners_y) +
+                                " inner corners not found"};
     }
   }
+  if (std::string why = orient(corners, amplitude, o.corners_x, o.corners_y); !why.empty()) return {std::nullopt, why};
   // The search window must stay inside the corner's own four squares. cornerSubPix on the
   // sharp edges of a low-resolution image is drawn towards pixel centres ("pixel locking",
   // up to ~0.1 px); it refines on a slightly blurred copy, whose edges are sampled smoothly.
@@ -103,7 +155,7 @@ std::optional<Corners> find_board(const cv::Mat& image, const cv::Mat& amplitude
   if (o.refine_blur_px > 0.0) cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), o.refine_blur_px);
   cv::cornerSubPix(smooth, corners, cv::Size(half_window, half_window), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
-  return corners;
+  return {corners, ""};
 }
 
 std::vector<cv::Point3f> board_points(const OpticalCalibrationOptions& o) {
@@ -197,10 +249,10 @@ OpticalCalibrationResult calibrate_optics(const std::vector<AmplitudeView>& view
     } else if (v.amplitude.size() != static_cast<std::size_t>(v.width) * static_cast<std::size_t>(v.height)) {
       report.refused = "amplitude buffer does not match the image size";
     } else {
-      found[i] = find_board(to_8bit(v, options), to_float(v), options);
+      BoardSearch search = find_board(to_8bit(v, options), to_float(v), options);
+      found[i] = std::move(search.corners);
       report.board_found = found[i].has_value();
-      if (!report.board_found)
-        report.refused = "board of " + size_text(options.corners_x, options.corners_y) + " inner corners not found";
+      report.refused = search.refused;
     }
     result.views.push_back(report);
   }

@@ -131,7 +131,9 @@ TEST_CASE("optical calibration recovers known intrinsics and distortion and refu
     const auto line_at = output.find(name + " ");
     CHECK(output.substr(line_at, output.find('\n', line_at) - line_at).find("REFUSED") != std::string::npos);
   }
-  CHECK(cal->views_used.size() >= 15);
+  // All but one of the board views (a close board tilted 30 degrees both ways, at the image's
+  // lower edge, which neither finder sees).
+  CHECK(cal->views_used.size() >= 22);
 
   // Where the used views had corners: the radius the distortion is measured over.
   double corner_radius_px = 0.0;
@@ -159,10 +161,9 @@ TEST_CASE("optical calibration recovers known intrinsics and distortion and refu
   CHECK(relative_error_percent(got.cx, want.cx) <= 0.5);
   CHECK(relative_error_percent(got.cy, want.cy) <= 0.5);
   CHECK(seen.max_distortion_px <= 0.2);
-  // Over the whole image the fit extrapolates beyond the last corner (about 170 of 199 px):
-  // 0.12-0.24 px over view counts and noise seeds, so this guards that, not the 0.2 px the
-  // requirement asks for.
-  CHECK(whole.max_distortion_px <= 0.3);
+  // Over the whole image the fit extrapolates beyond the last corner (176 of 199 px): the
+  // requirement's 0.2 px. Here 0.07 px; 0.07-0.19 px over 24 to 36 views and noise seeds.
+  CHECK(whole.max_distortion_px <= 0.2);
   CHECK(cal->rms_px < 0.3);
   std::remove(out_json.c_str());
   std::remove(session.path.c_str());
@@ -180,9 +181,7 @@ TEST_CASE("optical calibration refuses a frame number not in the session, and to
   CHECK(output.find("no frame 999") != std::string::npos);
   CHECK(run(calibrate_path() + " optical --session " + session.path + " --out " + out_json, output) != 0);
   INFO(output);
-  // The third pose is a small board deep in an image corner, which the finder may miss: 2 or 3.
-  CHECK((output.find("3 usable views, at least 6 are needed") != std::string::npos ||
-         output.find("2 usable views, at least 6 are needed") != std::string::npos));
+  CHECK(output.find("3 usable views, at least 6 are needed") != std::string::npos);
   CHECK(output.find("frame " + std::to_string(session.blank_seq) + " ") != std::string::npos);
   CHECK(!std::ifstream(out_json).good());
   std::remove(session.path.c_str());
