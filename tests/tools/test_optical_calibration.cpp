@@ -162,7 +162,7 @@ TEST_CASE("optical calibration recovers known intrinsics and distortion and refu
   CHECK(relative_error_percent(got.cy, want.cy) <= 0.5);
   CHECK(seen.max_distortion_px <= 0.2);
   // Over the whole image the fit extrapolates beyond the last corner (176 of 199 px): the
-  // requirement's 0.2 px. Here 0.07 px; 0.07-0.19 px over 24 to 36 views and noise seeds.
+  // requirement's 0.2 px. Here 0.07 px; 0.05-0.19 px over 24 to 36 views and noise seeds.
   CHECK(whole.max_distortion_px <= 0.2);
   CHECK(cal->rms_px < 0.3);
   std::remove(out_json.c_str());
