@@ -16,30 +16,16 @@
 
 #include "drivers/replay/session_boards.hpp"
 #include "drivers/sim/sim_calibration.hpp"
+#include "tests/tools/tool_run.hpp"
 
 namespace respgate {
 namespace {
 
-std::string binary_dir() {
-  const char* d = std::getenv("RESPGATE_BINARY_DIR");
-  return d ? d : ".";
-}
-std::string temp_path(const std::string& name) { return "/tmp/respgate-test-" + std::to_string(getpid()) + "-" + name; }
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-// Runs a command line, its stdout and stderr into output; returns the exit status.
-int run(const std::string& command, std::string& output) {
-  const std::string out = temp_path("command.out");
-  const int status = std::system((command + " >" + out + " 2>&1").c_str());
-  output = read_bytes(out);
-  std::remove(out.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-std::string calibrate_path() { return binary_dir() + "/daemon/respgate-calibrate/respgate-calibrate"; }
+using test::binary_dir;
+using test::calibrate_path;
+using test::read_bytes;
+using test::run;
+using test::temp_path;
 std::string sim_session_path() { return binary_dir() + "/tests/tools/respgate-sim-session"; }
 
 // respgate-calibrate --simulate's camera at a small size: raw phase samples, intensity bias 30.

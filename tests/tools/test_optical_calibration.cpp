@@ -18,30 +18,16 @@
 #include "core/recording/recording_writer.hpp"
 #include "drivers/calibration/intrinsics_file.hpp"
 #include "drivers/sim/sim_checkerboard.hpp"
+#include "tests/tools/tool_run.hpp"
 
 namespace respgate {
 namespace {
 
-std::string binary_dir() {
-  const char* d = std::getenv("RESPGATE_BINARY_DIR");
-  return d ? d : ".";
-}
-std::string temp_path(const std::string& name) { return "/tmp/respgate-test-" + std::to_string(getpid()) + "-" + name; }
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-// Runs a command line, its stdout and stderr into output; returns the exit status.
-int run(const std::string& command, std::string& output) {
-  const std::string out = temp_path("command.out");
-  const int status = std::system((command + " >" + out + " 2>&1").c_str());
-  output = read_text(out);
-  std::remove(out.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-std::string calibrate_path() { return binary_dir() + "/daemon/respgate-calibrate/respgate-calibrate"; }
+using test::binary_dir;
+using test::calibrate_path;
+using test::read_bytes;
+using test::run;
+using test::temp_path;
 
 // A wide-angle ToF lens with clear barrel distortion and a little decentring.
 CameraIntrinsics true_camera() {
