@@ -20,11 +20,13 @@ struct Frame {
   std::array<float, kMaxTruthChannels> truth{};
   int truth_count = 0;
 
-  // Sizes the buffers once; calling it again with the same size does not allocate.
+  // Sizes the buffers once; calling it again with the same size does not allocate. A negative
+  // size gives no pixels (the product of two negative ints must not become a huge buffer; GCC 12
+  // at -O3 also warns about that path, -Wstringop-overflow, where it is inlined).
   void resize(int w, int h) {
     width = w;
     height = h;
-    depth.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+    depth.resize(w > 0 && h > 0 ? static_cast<std::size_t>(w) * static_cast<std::size_t>(h) : 0);
     amplitude.resize(depth.size());
   }
   [[nodiscard]] std::size_t pixel_count() const { return depth.size(); }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -102,7 +103,15 @@ std::vector<std::string> layout_region_names(const RegionLayout& layout) {
     case RegionLayoutKind::kHalves: names = {"thorax", "abdomen"}; break;
     case RegionLayoutKind::kGrid:
       for (int r = 0; r < layout.grid_rows; ++r)
-        for (int c = 0; c < layout.grid_cols; ++c) names.push_back("r" + std::to_string(r) + "c" + std::to_string(c));
+        for (int c = 0; c < layout.grid_cols; ++c) {
+          // Appended, not "r" + std::to_string(r) + ...: GCC 12 at -O3 inlines operator+(const char*,
+          // string&&) into a memcpy it wrongly believes may overlap (a known false -Wrestrict).
+          std::string name = "r";
+          name += std::to_string(r);
+          name += 'c';
+          name += std::to_string(c);
+          names.push_back(std::move(name));
+        }
       break;
     case RegionLayoutKind::kCustom:
       for (const auto& c : layout.custom) names.push_back(c.name);

@@ -959,7 +959,15 @@ std::vector<std::string> keys_whose_default_differs() {
   const ConfigResult defaults = parse_config("", "<defaults>");
   for (const auto& s : key_specs()) {
     const auto dot = s.key.find('.');
-    const std::string text = "[" + s.key.substr(0, dot) + "]\n" + s.key.substr(dot + 1) + " = " + s.default_toml + "\n";
+    // Appended, not "[" + s.key.substr(...) + ...: GCC 12 at -O3 inlines operator+(const char*,
+    // string&&) into a memcpy it wrongly believes may overlap (a known false -Wrestrict).
+    std::string text = "[";
+    text += s.key.substr(0, dot);
+    text += "]\n";
+    text += s.key.substr(dot + 1);
+    text += " = ";
+    text += s.default_toml;
+    text += "\n";
     const ConfigResult one = parse_config(text, "<" + s.key + ">");
     if (!one.ok() || !(one.config == defaults.config)) differ.push_back(s.key);
   }

@@ -73,7 +73,14 @@ std::unique_ptr<RecordSink> open_session_file(const std::string& directory, cons
     return nullptr;
   }
   for (int attempt = 0; attempt < 100; ++attempt) {
-    path = directory + "/" + file_stem + (attempt == 0 ? "" : "-" + std::to_string(attempt)) + ".rgrec";
+    path = directory + "/" + file_stem;
+    // Appended, not "-" + std::to_string(attempt): GCC 12 at -O3 inlines operator+(const char*,
+    // string&&) into a memcpy it wrongly believes may overlap (a known false -Wrestrict).
+    if (attempt != 0) {
+      path += '-';
+      path += std::to_string(attempt);
+    }
+    path += ".rgrec";
     const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
     if (fd >= 0) return std::make_unique<FileSink>(fd);
     if (errno != EEXIST) {

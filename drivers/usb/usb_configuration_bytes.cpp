@@ -2,13 +2,21 @@
 // never gives one) is treated as none.
 #include "drivers/usb/usb_configuration_bytes.hpp"
 
+#include <cstddef>
+#include <cstring>
+
 namespace respgate::usb {
 
 namespace {
 
 void append_extra(std::vector<std::uint8_t>& out, const unsigned char* extra, int extra_length) {
   if (extra == nullptr || extra_length <= 0) return;
-  out.insert(out.end(), extra, extra + extra_length);
+  // Grown, then copied into, not out.insert(out.end(), extra, extra + extra_length): GCC 12 at -O3
+  // inlines that insert's reallocation into a move of the (empty) tail past the 9-byte header
+  // and warns about it (a known false -Warray-bounds).
+  const std::size_t at = out.size();
+  out.resize(at + static_cast<std::size_t>(extra_length));
+  std::memcpy(out.data() + at, extra, static_cast<std::size_t>(extra_length));
 }
 
 void append_endpoint(std::vector<std::uint8_t>& out, const libusb_endpoint_descriptor& e) {

@@ -95,7 +95,8 @@ void timings(int frames) {
         const auto t1 = std::chrono::steady_clock::now();
         us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       }
-      us.erase(us.begin(), us.begin() + 5);  // warm-up
+      // The warm-up; guarded, since erasing past the end would be undefined (and GCC 12 at -O3 warns).
+      if (us.size() > 5) us.erase(us.begin(), us.begin() + 5);
       std::printf(" %7.0f / %-7.0f  ", test::percentile(us, 0.5), test::percentile(us, 0.99));
     }
     std::printf("\n");
