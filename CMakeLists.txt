@@ -7,7 +7,9 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(RESPGATE_WERROR "Treat warnings as errors" ON)
+# Warnings are errors in the presets (CMakePresets.json) and so in CI, not by default: a site
+# building a release with another compiler version must not fail on a warning that version adds.
+option(RESPGATE_WERROR "Treat warnings as errors (ON in every preset)" OFF)
 option(RESPGATE_BUILD_TESTS "Build the tests" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
