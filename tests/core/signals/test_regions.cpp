@@ -215,7 +215,8 @@ TEST_CASE("regions: a grid layout on the phantom gives rows x cols regions in bo
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) {
       const RegionBox& b = g->regions[static_cast<std::size_t>(4 * r + c)];
-      CHECK(b.name_str() == "r" + std::to_string(r) + "c" + std::to_string(c));
+      // Appended, not "r" + std::to_string(r) + ...: GCC 12 at -O3 warns falsely (-Wrestrict) on that.
+      CHECK(b.name_str() == std::string("r").append(std::to_string(r)).append("c").append(std::to_string(c)));
       if (c > 0) CHECK(b.rho1_min_mm == g->regions[static_cast<std::size_t>(4 * r + c - 1)].rho1_max_mm);  // across
       if (r > 0)
         CHECK(b.rho0_max_mm == g->regions[static_cast<std::size_t>(4 * (r - 1) + c)].rho0_min_mm);  // towards the feet
