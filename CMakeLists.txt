@@ -6,6 +6,8 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Install destinations relative to the prefix (bin, share, etc): see config/ and systemd/.
+include(GNUInstallDirs)
 
 # Warnings are errors in the presets (CMakePresets.json) and so in CI, not by default: a site
 # building a release with another compiler version must not fail on a warning that version adds.
@@ -38,6 +40,7 @@ add_subdirectory(drivers)
 add_subdirectory(ipc)
 add_subdirectory(daemon)
 add_subdirectory(systemd)
+add_subdirectory(config)
 
 if(RESPGATE_BUILD_TESTS)
   enable_testing()

@@ -27,4 +27,4 @@ add_executable(respgate-calibrate
 target_include_directories(respgate-calibrate SYSTEM PRIVATE ${RESPGATE_OPENCV_INCLUDE_DIRS})
 target_link_libraries(respgate-calibrate PRIVATE respgate_drivers respgate_replay respgate_core CLI11::CLI11
   ${RESPGATE_OPENCV_LIBS} respgate_warnings)
-install(TARGETS respgate-calibrate RUNTIME DESTINATION bin)
+install(TARGETS respgate-calibrate RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

@@ -13,4 +13,4 @@ add_executable(respgatectl
   text.cpp
 )
 target_link_libraries(respgatectl PRIVATE respgated_lib respgate_replay respgate_usb_libusb respgate_ipc respgate_core CLI11::CLI11 respgate_warnings)
-install(TARGETS respgatectl RUNTIME DESTINATION bin)
+install(TARGETS respgatectl RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

@@ -28,3 +28,4 @@ target_link_libraries(respgated_lib
 add_executable(respgated main.cpp command_line.cpp service.cpp)
 target_compile_definitions(respgated PRIVATE RESPGATE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(respgated PRIVATE respgated_lib CLI11::CLI11 PkgConfig::SYSTEMD respgate_warnings)
+install(TARGETS respgated RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
