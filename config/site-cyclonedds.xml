@@ -16,7 +16,11 @@
   monitor) has a folder made by scripts/site-pki.sh holding a security.xml that contains only
   the <Security> element; Cyclone merges the two sources:
 
-    CYCLONEDDS_URI=file:///etc/respgate/site-cyclonedds.xml,file:///etc/respgate/ID/security.xml
+    CYCLONEDDS_URI=file:///etc/respgate/cyclonedds.xml,file:///etc/respgate/ID/security.xml
+
+  (`cmake --install` puts this template at <prefix>/etc/respgate/cyclonedds.xml, the name the
+  systemd units read; an edited copy there is never overwritten, the new template goes beside
+  it as cyclonedds.xml.new.)
 
   A host without its security.xml runs unsecured: the production units refuse that.
 
