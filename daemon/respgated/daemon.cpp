@@ -212,6 +212,7 @@ void GatingDaemon::build_options() {
         2 * static_cast<std::int64_t>(cfg_.frame_timeout_periods * static_cast<double>(frame_period_ns_));
   pub.status_period_ns = static_cast<std::int64_t>(cfg_.status_period_ms) * 1'000'000;
   pub.record = recording_on_ ? record_ring_.get() : nullptr;
+  pub.wait_for_recorder = replay_;
   pub.recording_file = recording_path_;
   pub.supervisor = &supervisor_;
 

@@ -30,6 +30,10 @@ std::size_t latency_capacity(std::int64_t frame_period_ns) {
   return static_cast<std::size_t>(2 * kLatencyWindow_ns / std::max<std::int64_t>(frame_period_ns, 1'000'000)) + 64;
 }
 
+// How long a replay's publisher waits for room in the recorder's ring before it counts the
+// decision as not recorded.
+constexpr std::int64_t kRecorderWait_ns = 5'000'000'000;
+
 class Publisher {
  public:
   Publisher(ipc::Participant& participant, SharedState& state, const PublisherOptions& options)
@@ -88,11 +92,25 @@ class Publisher {
     }
     // Recorded whether or not DDS took it: the file says what was decided.
     last_capture_ns_ = r.capture_ns;
+    record(r);
+  }
+
+  // To the recorder; see PublisherOptions::wait_for_recorder. The wait is bounded (a recorder
+  // that failed) and beats the publisher's heartbeat.
+  void record(const FrameResult& r) {
     if (!options_.record) return;
-    if (options_.record->try_push(r))
+    const std::int64_t give_up_ns = monotonic_ns() + kRecorderWait_ns;
+    while (true) {
+      const std::uint32_t seen = state_.publisher_wakeup.epoch();
+      const bool taken = options_.record->try_push(r);
       state_.recorder_wakeup.notify();
-    else
-      state_.decisions_not_recorded.fetch_add(1, std::memory_order_relaxed);
+      if (taken) return;
+      const std::int64_t now_ns = monotonic_ns();
+      if (!options_.wait_for_recorder || now_ns > give_up_ns) break;
+      state_.publisher.beat(now_ns);
+      state_.publisher_wakeup.wait_for(seen, options_.frame_period_ns);
+    }
+    state_.decisions_not_recorded.fetch_add(1, std::memory_order_relaxed);
   }
 
   // A decision made here, not by processing: watchdog or shutdown.

@@ -40,6 +40,10 @@ struct PublisherOptions {
   std::int64_t duplicate_release_ns = 2'000'000'000;
   // Every decision published also goes to the recorder (null: none), which it wakes.
   RecordDecisionRing* record = nullptr;
+  // A replay waits for room in the recorder's ring (the recorder wakes the publisher as it takes
+  // decisions), so that a fast replay's session file holds every decision; live, a full ring
+  // loses the decision (counted): the publisher never waits for the disk.
+  bool wait_for_recorder = false;
   std::string recording_file;  // for DaemonStatus
 };
 

@@ -115,13 +115,16 @@ class Recorder {
   // Moves everything waiting on the rings into memory of our own.
   void drain(std::int64_t now) {
     FrameResult r;
+    bool took = false;
     while (ring_.try_pop(r)) {
+      took = true;
       if (decisions_.size() >= options_.max_pending_decisions) {
         lose_decisions(1, now);
         continue;
       }
       decisions_.push_back({r, now});
     }
+    if (took) state_.publisher_wakeup.notify();  // a replay's publisher may wait for room
     RecordFramePool::Index slot = 0;
     while (frames_ && frames_->take_filled(slot)) frame_slots_.push_back({slot, now});
     // After the decisions: a command applied before frame S is on its ring before S's decision
