@@ -35,6 +35,10 @@ while [ $# -gt 0 ]; do
   esac
 done
 
+# The installed tools start no DDS here (--help, --check-config); should one ever, it stays on
+# loopback.
+export CYCLONEDDS_URI="file://$source_dir/config/cyclonedds-loopback.xml"
+
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 ok() { echo "ok:   $*"; }
