@@ -41,6 +41,12 @@ add_subdirectory(ipc)
 add_subdirectory(daemon)
 add_subdirectory(systemd)
 add_subdirectory(config)
+add_subdirectory(man)
+# The site's DDS Security PKI on a host that has only the package (README "Deploying").
+install(PROGRAMS scripts/site-pki.sh DESTINATION "${CMAKE_INSTALL_BINDIR}" RENAME respgate-site-pki)
+# find_package(respgate) for integrators (respgate::wire), and `cpack -G DEB`.
+include(cmake/package.cmake)
+include(cmake/debian.cmake)
 
 if(RESPGATE_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,6 @@
 # config/: the site configuration templates, installed into <sysconfdir>/respgate/ as the names
 # the systemd units read (respgated.toml, cyclonedds.xml). CMAKE_INSTALL_SYSCONFDIR is "etc"
-# under the prefix by default; the Debian package sets -DCMAKE_INSTALL_SYSCONFDIR=/etc.
+# under the prefix by default, and /etc under the prefix /usr (the Debian package, cmake/debian.cmake).
 #
 # A site edits these files in place, so a reinstall or upgrade must never replace an edited one:
 # when the installed file differs from the template, the template is installed beside it as
@@ -12,6 +12,9 @@ set(_rg_config_destination \"${RESPGATE_CONFIG_DESTINATION}\")")
 install(CODE [[
 if(IS_ABSOLUTE "${_rg_config_destination}")
   set(_rg_config_dir "${_rg_config_destination}")
+elseif(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  # As GNUInstallDirs has it: the prefix /usr keeps its configuration in /etc (the package).
+  set(_rg_config_dir "/${_rg_config_destination}")
 else()
   set(_rg_config_dir "${CMAKE_INSTALL_PREFIX}/${_rg_config_destination}")
 endif()

@@ -8,9 +8,6 @@ add_library(respgate_ipc STATIC
   security.cpp
   qos.cpp
 )
-# The idlc-generated C (type descriptors) is compiled into this library only: respgate_idl
-# is linked PRIVATE (its INTERFACE sources would otherwise be compiled again into every
-# consumer), and only its include directory is passed on for "respgate.h".
-target_link_libraries(respgate_ipc PUBLIC CycloneDDS::ddsc PRIVATE respgate_idl respgate_warnings)
-target_include_directories(respgate_ipc PUBLIC
-  $<TARGET_PROPERTY:respgate_idl,INTERFACE_INCLUDE_DIRECTORIES>)
+# The idlc-generated C (types and descriptors) comes from respgate_wire (idl/), the library the
+# installed package exports as respgate::wire: one copy of it in every program.
+target_link_libraries(respgate_ipc PUBLIC CycloneDDS::ddsc respgate_wire PRIVATE respgate_warnings)

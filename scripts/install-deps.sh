@@ -23,6 +23,8 @@ packages=(
   util-linux                             # tests/: prlimit (a disk that fills mid-session)
   systemd                                # tests/: systemd-analyze verify of the unit
   openssl                                # scripts/site-pki.sh: the site's DDS Security PKI
+  help2man                               # man/: the tools' manual pages from their --help
+  dpkg-dev                               # cpack -G DEB: dpkg-shlibdeps computes the package's Depends
   iproute2 nftables iptables iputils-ping # tests/network: namespaces, veth, bridge; loss, partitions, NFQUEUE delay
 )
 

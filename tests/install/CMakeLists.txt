@@ -18,7 +18,31 @@ add_test(NAME install_tree
     --unitdir "${RESPGATE_SYSTEMD_UNITDIR}"
     --sysusersdir "${RESPGATE_SYSUSERSDIR}"
     --tmpfilesdir "${RESPGATE_TMPFILESDIR}"
-    --udevrulesdir "${RESPGATE_UDEVRULESDIR}")
+    --udevrulesdir "${RESPGATE_UDEVRULESDIR}"
+    --libdir "${CMAKE_INSTALL_LIBDIR}"
+    --includedir "${CMAKE_INSTALL_INCLUDEDIR}"
+    --mandir "${CMAKE_INSTALL_MANDIR}"
+    --build-type "${CMAKE_BUILD_TYPE}")
 set_tests_properties(install_tree PROPERTIES
   TIMEOUT 60
   LABELS "install")
+
+# The .deb (cpack -G DEB): its files, control fields and maintainer scripts (check_deb.sh).
+find_program(RESPGATE_DPKG_DEB dpkg-deb)
+if(RESPGATE_DPKG_DEB)
+  add_test(NAME install_deb
+    COMMAND "${RESPGATE_BASH}" "${CMAKE_CURRENT_SOURCE_DIR}/check_deb.sh"
+      --cpack "${CMAKE_CPACK_COMMAND}" --cmake "${CMAKE_COMMAND}"
+      --build "${CMAKE_BINARY_DIR}" --source "${CMAKE_SOURCE_DIR}" --libdir "${CMAKE_INSTALL_LIBDIR}")
+  set_tests_properties(install_deb PROPERTIES TIMEOUT 300 LABELS "install")
+else()
+  message(STATUS "tests/install: dpkg-deb not found, install_deb not registered")
+endif()
+
+# examples/linac-client built against the installed package and run against respgated
+# (check_linac_client.sh); exit 77 (skipped) when not root.
+add_test(NAME install_linac_client
+  COMMAND "${RESPGATE_BASH}" "${CMAKE_CURRENT_SOURCE_DIR}/check_linac_client.sh"
+    --cmake "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}" --source "${CMAKE_SOURCE_DIR}"
+    --bindir "${CMAKE_INSTALL_BINDIR}")
+set_tests_properties(install_linac_client PROPERTIES TIMEOUT 120 LABELS "install" SKIP_RETURN_CODE 77)

@@ -4,8 +4,10 @@
 # checks the tree:
 #  1. exactly the expected files, every one under ROOT/PREFIX (relative destinations) or, for a
 #     destination configured absolute, under ROOT/that directory; nothing else anywhere in ROOT
-#     (no test tool, no library or header, nothing at an absolute path outside the prefix);
-#  2. the installed tools run (--help);
+#     (no test tool, no library or header but respgate::wire's, nothing at an absolute path
+#     outside the prefix);
+#  2. the installed tools run (--help), respgate-site-pki answers a bare call with its usage,
+#     and each manual page has the sections --help lacks;
 #  3. each unit's ExecStart names PREFIX/BINDIR/<its binary>, which was installed, and the units
 #     are otherwise the source units line for line; the snippets, the udev rule, the IDL and the
 #     cyclonedds.xml template are the source files byte for byte;
@@ -31,6 +33,10 @@ while [ $# -gt 0 ]; do
     --sysusersdir) sysusersdir=$2; shift 2 ;;
     --tmpfilesdir) tmpfilesdir=$2; shift 2 ;;
     --udevrulesdir) udevrulesdir=$2; shift 2 ;;
+    --libdir) libdir=$2; shift 2 ;;
+    --includedir) includedir=$2; shift 2 ;;
+    --mandir) mandir=$2; shift 2 ;;
+    --build-type) build_type=$2; shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -67,8 +73,18 @@ if ! install_once; then
 fi
 ok "cmake --install --prefix $prefix (DESTDIR=$root) in $((($(date +%s%N) - start) / 1000000)) ms"
 
+# The exported targets' per-configuration file is named after the build type (lower case).
+config_suffix=$(echo "${build_type:-noconfig}" | tr '[:upper:]' '[:lower:]')
+cmake_pkg=$(full "$libdir")/cmake/respgate
+man=$(full "$mandir")
 expected=(
-  "$bin/respgated" "$bin/respgate-linac" "$bin/respgatectl" "$bin/respgate-calibrate"
+  "$bin/respgated" "$bin/respgate-linac" "$bin/respgatectl" "$bin/respgate-calibrate" "$bin/respgate-site-pki"
+  "$man/man8/respgated.8.gz" "$man/man8/respgate-linac.8.gz" "$man/man1/respgatectl.1.gz"
+  "$man/man1/respgate-calibrate.1.gz"
+  "$(full "$libdir")/librespgate_wire.a" "$(full "$includedir")/respgate/respgate.h"
+  "$cmake_pkg/respgateConfig.cmake" "$cmake_pkg/respgateConfigVersion.cmake"
+  "$cmake_pkg/respgateTargets.cmake" "$cmake_pkg/respgateTargets-$config_suffix.cmake"
+  "$(full "$datadir")/respgate/idl/respgate-qos.xml"
   "$units/respgated.service" "$units/respgate-linac.service"
   "$(full "$sysusersdir")/respgate.conf" "$(full "$tmpfilesdir")/respgate.conf"
   "$(full "$udevrulesdir")/60-respgate-camera.rules"
@@ -101,6 +117,23 @@ for tool in respgated respgate-linac respgatectl respgate-calibrate; do
   fi
 done
 
+"$root$bin/respgate-site-pki" >"$work/pki.out" 2>&1
+status=$?
+if [ "$status" = 2 ] && grep -q "usage: .*OUTDIR ROOM" "$work/pki.out"; then
+  ok "$bin/respgate-site-pki without arguments: its usage, exit 2"
+else
+  fail "$bin/respgate-site-pki without arguments: exit $status (expected 2 and its usage): $(cat "$work/pki.out")"
+fi
+for page in "${expected[@]}"; do
+  case "$page" in "$man"/man*/*.gz) ;; *) continue ;; esac
+  missing=""
+  for section in NAME SYNOPSIS DESCRIPTION '"EXIT STATUS"' ENVIRONMENT FILES '"SEE ALSO"'; do
+    zcat "$root$page" | grep -q "^\.SH $section\$" || missing="$missing $section"
+  done
+  [ -z "$missing" ] && ok "$page has NAME .. SEE ALSO, EXIT STATUS, ENVIRONMENT and FILES" \
+    || fail "$page lacks the sections$missing"
+done
+
 # --- 3. units and the files installed as they are -------------------------------------------
 for pair in respgated.service:respgated respgate-linac.service:respgate-linac; do
   unit=${pair%%:*}
@@ -131,7 +164,7 @@ same "$source_dir/systemd/respgate.tmpfiles" "$root$(full "$tmpfilesdir")/respga
 same "$camera_rule" "$root$(full "$udevrulesdir")/60-respgate-camera.rules" "the udev rule"
 same "$source_dir/config/site-cyclonedds.xml" "$root$etc/cyclonedds.xml" "etc/respgate/cyclonedds.xml"
 same "$source_dir/config/site-respgated.toml" "$root$etc/respgated.toml" "etc/respgate/respgated.toml"
-for idl in "$source_dir"/idl/*.idl; do
+for idl in "$source_dir"/idl/*.idl "$source_dir/idl/respgate-qos.xml"; do
   same "$idl" "$root$(full "$datadir")/respgate/idl/$(basename "$idl")" "the installed $(basename "$idl")"
 done
 
