@@ -23,9 +23,12 @@ add_test(NAME install_tree
     --includedir "${CMAKE_INSTALL_INCLUDEDIR}"
     --mandir "${CMAKE_INSTALL_MANDIR}"
     --build-type "${CMAKE_BUILD_TYPE}")
+# Every install of this build stages its units in the build tree (systemd/CMakeLists.txt) with
+# its own prefix's ExecStart: the install tests take turns (RESOURCE_LOCK).
 set_tests_properties(install_tree PROPERTIES
   TIMEOUT 60
-  LABELS "install")
+  LABELS "install"
+  RESOURCE_LOCK respgate_install_staging)
 
 # The .deb (cpack -G DEB): its files, control fields and maintainer scripts (check_deb.sh).
 find_program(RESPGATE_DPKG_DEB dpkg-deb)
@@ -34,7 +37,7 @@ if(RESPGATE_DPKG_DEB)
     COMMAND "${RESPGATE_BASH}" "${CMAKE_CURRENT_SOURCE_DIR}/check_deb.sh"
       --cpack "${CMAKE_CPACK_COMMAND}" --cmake "${CMAKE_COMMAND}"
       --build "${CMAKE_BINARY_DIR}" --source "${CMAKE_SOURCE_DIR}" --libdir "${CMAKE_INSTALL_LIBDIR}")
-  set_tests_properties(install_deb PROPERTIES TIMEOUT 300 LABELS "install")
+  set_tests_properties(install_deb PROPERTIES TIMEOUT 300 LABELS "install" RESOURCE_LOCK respgate_install_staging)
 else()
   message(STATUS "tests/install: dpkg-deb not found, install_deb not registered")
 endif()
@@ -45,4 +48,5 @@ add_test(NAME install_linac_client
   COMMAND "${RESPGATE_BASH}" "${CMAKE_CURRENT_SOURCE_DIR}/check_linac_client.sh"
     --cmake "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}" --source "${CMAKE_SOURCE_DIR}"
     --bindir "${CMAKE_INSTALL_BINDIR}")
-set_tests_properties(install_linac_client PROPERTIES TIMEOUT 120 LABELS "install" SKIP_RETURN_CODE 77)
+set_tests_properties(install_linac_client PROPERTIES TIMEOUT 120 LABELS "install" SKIP_RETURN_CODE 77
+  RESOURCE_LOCK respgate_install_staging)
