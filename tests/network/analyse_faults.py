@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Analysis of one run of the multi-host fault test: prints the fault table, exits 1 on a failure.
 
   analyse_faults.py WORKDIR
@@ -35,8 +35,10 @@ import math
 import os
 import re
 import statistics
-import struct
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+import respgate.session  # noqa: E402 (the repository's reader of session files)
 
 TOLERANCE_MM = 0.4        # noise of the surrogate and of the baseline estimate, in surrogate units
                           # (the abdomen plane's rise: about 2 mm peak to peak here)
@@ -103,31 +105,21 @@ def read_linac_decisions(path):
 
 
 def read_session(path):
-    """(frames, truth channel names): per frame seq: t_ns, truth values, SIGNALS dict."""
-    with open(path, "rb") as f:
-        data = f.read()
-    if data[:8] != b"RGREC1\r\n":
+    """(frames, truth channel names): per frame seq: t_ns, truth values, SIGNALS dict. A file
+    whose header is refused gives nothing; damaged records are skipped (python/respgate)."""
+    try:
+        session = respgate.session.open(path)
+    except respgate.session.SessionError:
         return {}, []
-    (hlen,) = struct.unpack_from("<I", data, 8)
-    header = json.loads(data[12:12 + hlen])
-    off = 12 + hlen + 4
     frames = {}
-    while off + 20 <= len(data):
-        sync, kind, _flags, plen, t_ns = struct.unpack_from("<IHHIq", data, off)
-        if sync != 0x43455247 or off + 20 + plen + 4 > len(data):
-            break
-        payload = data[off + 20:off + 20 + plen]
-        if kind == 2:
-            seq, n = struct.unpack_from("<QI", payload)
-            frames.setdefault(seq, {})["truth"] = struct.unpack_from(f"<{n}f", payload, 12)
-            frames[seq]["t_ns"] = t_ns
-        elif kind == 4:
-            s = json.loads(payload)
-            if s.get("has_frame"):
-                frames.setdefault(s["seq"], {})["signals"] = s
-                frames[s["seq"]]["t_ns"] = s["t_ns"]
-        off += 20 + plen + 4
-    return frames, header.get("truth_channels", [])
+    for truth in session.truths():
+        frames.setdefault(truth.seq, {})["truth"] = tuple(float(v) for v in truth.values)
+        frames[truth.seq]["t_ns"] = truth.t_ns
+    for s in session.decisions():
+        if s.get("has_frame"):
+            frames.setdefault(s["seq"], {})["signals"] = s
+            frames[s["seq"]]["t_ns"] = s["t_ns"]
+    return frames, session.truth_channels
 
 
 def truth_checks(session_paths):

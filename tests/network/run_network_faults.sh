@@ -132,4 +132,4 @@ python3 "$here/faults.py" run
 rc=$?
 set -e
 [ $rc -eq 0 ] || { echo "test_network_faults: fault driver failed ($rc)"; tail -n 30 "$work"/*.log >&2; exit 1; }
-python3 "$here/analyse_faults.py" "$work"
+/usr/bin/python3 "$here/analyse_faults.py" "$work"
