@@ -2,8 +2,10 @@
 numpy; Debian python3-matplotlib):
 
 - one panel per region: its displacement (mm) and volume (ml, right axis), and the phantom's
-  truth where the file has it, labelled for what it is: the rise at the region's crest, about
-  twice the region's mean displacement the pipeline measures (drivers/sim/sim_phantom.hpp);
+  truth where the file has it, labelled for what it is: the rise at the region's crest
+  (drivers/sim/sim_phantom.hpp), which is more than the region's mean rise the pipeline
+  measures (the bump falls to 0 at the region's edges), by the least-squares gain the label
+  gives;
 - the gating signal in its unit with the amplitude window in force (where the gate gated on
   amplitude) and the beam-on time shaded;
 - when the gate gated on phase at any time: the phase with the phase window and the beam-on
@@ -24,7 +26,7 @@ HOLD_COLOURS = ("#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#000000", "#e7ba52"
                 "#17becf", "#9edae5")
 WINDOW_COLOUR = "#9467bd"
 TRUTH_COLOUR = "0.45"
-TRUTH_LABEL = "phantom truth: rise at the region's crest (mm), about 2x the region mean"
+TRUTH_LABEL = "phantom truth: rise at the region's crest (mm)"
 PHASE_TRUTH_LABEL = "phantom truth: thorax phase"
 PHASE_LABEL = "phase (cycle fraction,\n0 = end of inhale)"
 UNITS = {"displacement_mm": "mm", "volume_ml": "ml"}
@@ -78,12 +80,28 @@ def _masked(values, keep):
     return out
 
 
+def crest_gain(measured, crest):
+    """The least-squares gain of the crest's rise on the region's measured rise; None with
+    fewer than 10 finite pairs or no variation."""
+    measured, crest = np.asarray(measured, dtype=float), np.asarray(crest, dtype=float)
+    ok = np.isfinite(measured) & np.isfinite(crest)
+    if np.count_nonzero(ok) < 10 or np.ptp(measured[ok]) == 0:
+        return None
+    return float(np.polyfit(measured[ok], crest[ok], 1)[0])
+
+
+def truth_label(measured, crest):
+    gain = crest_gain(measured, crest)
+    return TRUTH_LABEL if gain is None else f"{TRUTH_LABEL}: {gain:.1f} x the region's mean rise here"
+
+
 def _region_panel(ax, t_s, table, name):
     ax.plot(t_s, table[f"{name}.displacement_mm"], color="tab:blue", lw=0.8, label=f"{name} displacement")
     ax.set_ylabel(f"{name}\ndisplacement (mm)", color="tab:blue")
     truth = table.get(f"truth.{name}.displacement_mm")
     if truth is not None and np.any(np.isfinite(truth)):
-        ax.plot(t_s, truth, color=TRUTH_COLOUR, lw=0.7, ls="--", label=TRUTH_LABEL)
+        label = truth_label(table[f"{name}.displacement_mm"], truth)
+        ax.plot(t_s, truth, color=TRUTH_COLOUR, lw=0.7, ls="--", label=label)
     ax.legend(loc="upper right", fontsize=7)
     if f"{name}.volume_ml" in table:
         vol = ax.twinx()

@@ -6,7 +6,7 @@ decisions, signals and events (docs/recording-format.md).
     for frame in s.frames(): frame.depth_mm()  # (height, width) float32, NaN where invalid
     for d in s.decisions(): d["beam_enable"]  # each SIGNALS record as a dict
     table = s.signal_columns()              # the decisions as numpy columns
-    many = respgate.session.open_many([part1, part2])  # rotated files of one session, in order
+    many = respgate.session.open_many(paths)  # one session in several files, by file_index
 
 Every iteration reads the file anew, record by record (at most two records in memory), and
 collects the damage it meets in s.issues (Issue(offset, message, path)); damaged records are
@@ -16,6 +16,7 @@ import builtins
 import collections
 import itertools
 import struct
+import tomllib
 
 import numpy as np
 
@@ -63,25 +64,22 @@ def _truth(payload):
     return seq, np.frombuffer(payload, dtype="<f4", count=n, offset=TRUTH_HEAD_BYTES).astype(np.float32)
 
 
-def _gate_setting(header, key):
-    """gate.<key> of an effective configuration the header may carry (nested or dotted keys)."""
-    for section in ("config", "configuration", "effective_config"):
-        config = header.get(section)
-        if isinstance(config, dict):
-            gate = config.get("gate")
-            if isinstance(gate, dict) and key in gate:
-                return gate[key]
-            if "gate." + key in config:
-                return config["gate." + key]
-    return None
+GATE_DEFAULTS = {"mode": "amplitude", "phase_lower": 0.35, "phase_upper": 0.65}  # respgated's
 
 
 def initial_gate(header):
-    """The gate's mode and phase window at the session's start: the header's configuration when
-    it has one, else respgated's defaults (amplitude; phase window 0.35..0.65)."""
-    defaults = {"mode": "amplitude", "phase_lower": 0.35, "phase_upper": 0.65}
-    return {key: _gate_setting(header, key) if _gate_setting(header, key) is not None else value
-            for key, value in defaults.items()}
+    """The gate's mode and phase window at the session's start: the [gate] table of the
+    header's effective configuration (config_toml) where it sets them, else respgated's
+    defaults."""
+    gate = dict(GATE_DEFAULTS)
+    text = header.get("config_toml")
+    if isinstance(text, str):
+        try:
+            table = tomllib.loads(text).get("gate", {})
+        except tomllib.TOMLDecodeError:
+            table = {}
+        gate.update({k: table[k] for k in gate if k in table})
+    return gate
 
 
 class Session:
@@ -195,20 +193,17 @@ class Session:
     def signals(self, chunk_rows=DEFAULT_CHUNK_ROWS):
         """The decisions as chunks of numpy columns (dicts of arrays, at most chunk_rows rows
         each): signal_row()'s keys."""
-        builder = _columns.ColumnBuilder()
-        for row in self._signal_rows():
-            builder.add(row)
-            if builder.rows >= chunk_rows:
-                yield builder.take()
-        if builder.rows:
-            yield builder.take()
+        return _chunks(self._signal_rows(), chunk_rows)
 
     def signal_columns(self):
         """All decisions as one table of numpy columns (see signal_row)."""
         return _columns.concatenate(self.signals())
 
-    def _signal_rows(self):
-        gate = initial_gate(self.header)
+
+    def _signal_rows(self, gate=None):
+        """The decisions as signal_row()s; gate (updated in place by accepted commands) is the
+        gate at the start, initial_gate(header) when None."""
+        gate = initial_gate(self.header) if gate is None else gate
         channels = self.truth_channels
         truths = collections.OrderedDict()  # the truth of the last few frames, by seq
         for record in self.records():
@@ -233,6 +228,16 @@ class Session:
             value.setdefault("t_ns", record.t_ns)
             truth = truths.get(value.get("seq")) if value.get("has_frame", True) else None
             yield signal_row(value, gate, channels, truth)
+
+
+def _chunks(rows, chunk_rows):
+    builder = _columns.ColumnBuilder()
+    for row in rows:
+        builder.add(row)
+        if builder.rows >= chunk_rows:
+            yield builder.take()
+    if builder.rows:
+        yield builder.take()
 
 
 class _Pending:
@@ -266,20 +271,40 @@ def signal_row(decision, gate, truth_channels=(), truth=None):
     return row
 
 
+def _in_session_order(sessions):
+    """The files of one session in their order: by file_index when every header has one (all
+    with one session_id, none missing), else as given."""
+    if not all("file_index" in s.header for s in sessions):
+        return sessions
+    ids = {s.header.get("session_id") for s in sessions}
+    if len(ids) > 1:
+        raise SessionError(f"open_many: the files belong to {len(ids)} sessions ({', '.join(sorted(map(str, ids)))})")
+    ordered = sorted(sessions, key=lambda s: s.header["file_index"])
+    indices = [s.header["file_index"] for s in ordered]
+    for before, after in zip(ordered, ordered[1:]):
+        if after.header["file_index"] != before.header["file_index"] + 1:
+            raise SessionError(f"open_many: file_index {before.header['file_index'] + 1} of session "
+                               f"{ids.pop()!r} is missing between {before.path} and {after.path} (have {indices})")
+    return ordered
+
+
 class SessionSet:
-    """Consecutive files of one session (a rotated recording, each file with its full header),
-    read as one: the same methods as Session, the files in the order given."""
+    """The files of one session recorded into several (respgated's recording.max_file_minutes:
+    each a full session file), read as one with the same methods as Session: ordered by the
+    headers' file_index (or as given when they have none), the later files' session_start
+    events left out, the gate's settings carried from one file to the next."""
 
     def __init__(self, paths, on_issue=None):
-        self.sessions = [Session(p, on_issue) for p in paths]
-        if not self.sessions:
+        sessions = [Session(p, on_issue) for p in paths]
+        if not sessions:
             raise SessionError("open_many: no session files given")
-        first = self.sessions[0]
-        for s in self.sessions[1:]:
+        first = sessions[0]
+        for s in sessions[1:]:
             if s.camera_size != first.camera_size:
                 raise SessionError(f"{s.path}: camera {s.camera_size[0]}x{s.camera_size[1]} differs from "
                                    f"{first.path}'s {first.camera_size[0]}x{first.camera_size[1]}: not one session")
-        self.header = first.header
+        self.sessions = _in_session_order(sessions)
+        self.header = self.sessions[0].header
         self.headers = [s.header for s in self.sessions]
 
     @property
@@ -297,7 +322,10 @@ class SessionSet:
         return self._chain("records")
 
     def events(self):
-        return self._chain("events")
+        for i, s in enumerate(self.sessions):
+            for event in s.events():
+                if i == 0 or event.get("kind") != "session_start":
+                    yield event
 
     def decisions(self):
         return self._chain("decisions")
@@ -312,7 +340,8 @@ class SessionSet:
         return self._chain("truths")
 
     def signals(self, chunk_rows=DEFAULT_CHUNK_ROWS):
-        return itertools.chain.from_iterable(s.signals(chunk_rows) for s in self.sessions)
+        gate = initial_gate(self.header)
+        return _chunks(itertools.chain.from_iterable(s._signal_rows(gate) for s in self.sessions), chunk_rows)
 
     def signal_columns(self):
         return _columns.concatenate(self.signals())
@@ -326,5 +355,6 @@ def open(path, on_issue=None):  # noqa: A001 (the module's entry point, as io.op
 
 
 def open_many(paths, on_issue=None):
-    """Consecutive files of one session (rotated), in the order given, read as one."""
+    """The files of one session recorded into several, read as one (SessionSet). SessionError
+    when they are of different sessions or cameras, or one is missing."""
     return SessionSet(list(paths), on_issue)

@@ -101,20 +101,25 @@ class SessionFigure(unittest.TestCase, FigureChecks):
         np.testing.assert_allclose(upper.get_ydata(), frames["window_upper"])
         self.assertIsNone(axis_with_ylabel(fig, "phase (cycle"), "amplitude gating drew a phase panel")
 
-    def test_truth_is_labelled_as_the_crest(self):
+    def test_truth_is_labelled_as_the_crest_with_its_gain(self):
         table = self.table("amplitude")
         fig = plot.build_figure(table)
-        abdomen = axis_with_ylabel(fig, "abdomen\ndisplacement (mm)")
-        (truth,) = lines_labelled(abdomen, plot.TRUTH_LABEL)
-        self.assertIn("crest", truth.get_label())
-        # The label's claim, measured: the crest rises about twice as much as the region's mean.
         frames, _ = plot.frame_rows(table)
-        measured, crest = frames["abdomen.displacement_mm"], frames["truth.abdomen.displacement_mm"]
-        ok = np.isfinite(measured) & np.isfinite(crest)
-        gain = np.polyfit(measured[ok], crest[ok], 1)[0]
-        self.assertTrue(1.5 < gain < 3.0, f"crest / region mean gain {gain:.2f}")
+        for region in ("thorax", "abdomen"):
+            ax = axis_with_ylabel(fig, f"{region}\ndisplacement (mm)")
+            (truth,) = [line for line in ax.get_lines() if line.get_label().startswith(plot.TRUTH_LABEL)]
+            measured, crest = frames[f"{region}.displacement_mm"], frames[f"truth.{region}.displacement_mm"]
+            ok = np.isfinite(measured) & np.isfinite(crest)
+            gain = np.polyfit(measured[ok], crest[ok], 1)[0]
+            # The crest rises more than the region's mean: the phantom's bump falls to 0 at its edges.
+            self.assertGreater(gain, 1.2, region)
+            self.assertIn(f"{gain:.1f} x the region's mean rise", truth.get_label())
+            np.testing.assert_array_equal(truth.get_ydata(), crest)
 
     def test_phase_gating_is_drawn_as_phase_with_its_window(self):
+        path = sorted(glob.glob(os.path.join(SESSIONS, "phase", "*.rgrec")))[0]
+        if "config_toml" not in session.open(path).header:
+            self.skipTest("this respgated writes no config_toml: the file does not say it gated on phase")
         table = self.table("phase")
         fig = plot.build_figure(table, title="phase")
         self.check_units(fig)
@@ -149,7 +154,8 @@ class CsvFigure(unittest.TestCase, FigureChecks):
         gating = axis_with_ylabel(fig, "gating signal")
         (lower,) = lines_labelled(gating, "amplitude window")
         np.testing.assert_allclose(lower.get_ydata(), table["window_lower"])
-        self.assertEqual(len(lines_labelled(axis_with_ylabel(fig, "abdomen\ndisplacement"), plot.TRUTH_LABEL)), 1)
+        abdomen = axis_with_ylabel(fig, "abdomen\ndisplacement")
+        self.assertEqual(len([x for x in abdomen.get_lines() if x.get_label().startswith(plot.TRUTH_LABEL)]), 1)
 
 
 class SyntheticFigure(unittest.TestCase):
@@ -179,6 +185,16 @@ class SyntheticFigure(unittest.TestCase):
         (trace,) = lines_labelled(phase, "phase")
         self.assertEqual(int(np.sum(np.isnan(trace.get_ydata()))), 1)
         self.assertEqual(len(beam_on_patches(fig)), 2 * 3)  # three runs, on both signal panels
+
+    def test_phase_session_from_its_configuration(self):
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "p.rgrec")
+            config = '[gate]\nmode = "phase"\nphase_lower = 0.45\nphase_upper = 0.55\n'
+            w.breathing_session(path, frames=80, extra_header={"config_toml": config})
+            fig = plot.build_figure(session.open(path).signal_columns())
+        phase = axis_with_ylabel(fig, "phase (cycle")
+        windows = [line for line in phase.get_lines() if same_colour(line.get_color(), plot.WINDOW_COLOUR)]
+        self.assertEqual([np.nanmax(line.get_ydata()) for line in windows], [0.45, 0.55])
 
     def test_volume_surrogate_is_labelled_in_ml(self):
         with tempfile.TemporaryDirectory() as d:

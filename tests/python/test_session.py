@@ -136,10 +136,12 @@ class Header(Temp):
                                                      struct.pack("<I", zlib.crc32(body))))
 
     def test_unknown_keys_are_kept(self):
-        path = self.write(w.file_header(w.header(config={"gate": {"mode": "phase"}}, version="9.9")))
+        config = '[gate]\nmode = "phase"\nphase_upper = 0.9\n[daemon]\nrealtime = false\n'
+        path = self.write(w.file_header(w.header(config_toml=config, software_version="respgated 9.9")))
         s = session.open(path)
-        self.assertEqual(s.header["version"], "9.9")
-        self.assertEqual(session.initial_gate(s.header)["mode"], "phase")
+        self.assertEqual(s.header["software_version"], "respgated 9.9")
+        self.assertEqual(session.initial_gate(s.header), {"mode": "phase", "phase_lower": 0.35, "phase_upper": 0.9})
+        self.assertEqual(session.initial_gate(w.header(config_toml="[gate\n"))["mode"], "amplitude")
 
 
 class Decisions(Temp):
@@ -201,15 +203,47 @@ class Decisions(Temp):
 
 
 class Rotated(Temp):
-    def test_consecutive_files_read_as_one(self):
+    def files(self, indices, session_id="room1_20261222T050000Z"):
+        paths = []
+        for i in indices:
+            path = self.path(f"part{i}.rgrec")
+            w.breathing_session(path, frames=20, first_seq=1 + 20 * i,
+                                extra_header={"session_id": session_id, "file_index": i})
+            paths.append(path)
+        return paths
+
+    def test_the_files_of_a_session_read_as_one_in_file_index_order(self):
+        paths = self.files([0, 1, 2])
+        many = session.open_many(reversed(paths))
+        self.assertEqual([s.path for s in many.sessions], paths)
+        self.assertEqual([d["seq"] for d in many.decisions()], list(range(1, 61)))
+        self.assertEqual([f.seq for f in many.frames()], list(range(1, 61)))
+        self.assertEqual(len(many.signal_columns()["seq"]), 60)
+        self.assertEqual([e["kind"] for e in many.events()], ["session_start"] + ["session_end"] * 3)
+
+    def test_the_gate_carries_over_to_the_next_file(self):
+        first, second = self.files([0, 1])
+        with open(first, "ab") as f:
+            f.write(w.json_record(w.EVENT, 0, {"kind": "command", "accepted": True,
+                                               "state": {"mode": "phase", "phase_lower": 0.1, "phase_upper": 0.3}}))
+        table = session.open_many([first, second]).signal_columns()
+        self.assertEqual(list(table["mode"]), ["amplitude"] * 20 + ["phase"] * 20)
+
+    def test_a_missing_file_or_another_session_is_refused(self):
+        paths = self.files([0, 2])
+        with self.assertRaises(session.SessionError) as e:
+            session.open_many(paths)
+        self.assertIn("file_index 1", str(e.exception))
+        other = self.files([1], session_id="room1_other")
+        with self.assertRaises(session.SessionError) as e:
+            session.open_many(paths[:1] + other)
+        self.assertIn("2 sessions", str(e.exception))
+
+    def test_files_without_an_index_keep_the_order_given(self):
         a, b = self.path("a.rgrec"), self.path("b.rgrec")
-        w.breathing_session(a, frames=20)
-        w.breathing_session(b, frames=20, first_seq=21)
-        many = session.open_many([a, b])
-        self.assertEqual([d["seq"] for d in many.decisions()], list(range(1, 41)))
-        self.assertEqual([f.seq for f in many.frames()], list(range(1, 41)))
-        self.assertEqual(len(many.signal_columns()["seq"]), 40)
-        self.assertEqual(len(many.headers), 2)
+        w.breathing_session(a, frames=5, first_seq=10)
+        w.breathing_session(b, frames=5, first_seq=1)
+        self.assertEqual([d["seq"] for d in session.open_many([a, b]).decisions()], [10, 11, 12, 13, 14, 1, 2, 3, 4, 5])
 
     def test_files_of_another_camera_are_refused(self):
         a, b = self.path("a.rgrec"), self.path("b.rgrec")
