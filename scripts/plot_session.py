@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """Plots a respgate session file (.rgrec) or a replay CSV (respgatectl replay --csv) to PNG.
 
-    scripts/plot_session.py SESSION.rgrec|REPLAY.csv [-o OUT.png] [--start S] [--seconds S]
+    scripts/plot_session.py SESSION.rgrec [MORE.rgrec ...]|REPLAY.csv [-o OUT.png] [--start S] [--seconds S]
+
+Several session files are the files of one session recorded into several, joined in their
+file_index order.
 
 The figure is python/respgate/plot.py's: one panel per region (displacement in mm, volume in
 ml, the phantom's truth where recorded), the gating signal in its unit with the amplitude
@@ -25,7 +28,7 @@ from respgate.records import SessionError  # noqa: E402
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("input", help="session file (.rgrec) or replay CSV")
+    p.add_argument("input", nargs="+", help="session file(s) (.rgrec) or a replay CSV")
     p.add_argument("-o", "--output", help="PNG to write (default: the input's name with .png)")
     p.add_argument("--start", type=float, default=0.0, help="seconds from the first frame")
     p.add_argument("--seconds", type=float, default=0.0, help="length shown (0: all)")
@@ -33,11 +36,11 @@ def main():
     try:
         table, issues = plot.load_table(a.input)
         for issue in issues:
-            print(f"{a.input}: byte {issue.offset}: {issue.message}", file=sys.stderr)
-        fig = plot.build_figure(table, title=a.input, start_s=a.start, seconds=a.seconds)
+            print(f"{issue.path}: byte {issue.offset}: {issue.message}", file=sys.stderr)
+        fig = plot.build_figure(table, title=" + ".join(a.input), start_s=a.start, seconds=a.seconds)
     except (OSError, SessionError, ValueError) as e:
         sys.exit(f"plot_session.py: {e}")
-    out = a.output or a.input.rsplit(".", 1)[0] + ".png"
+    out = a.output or a.input[0].rsplit(".", 1)[0] + ".png"
     fig.savefig(out, dpi=100)
     print(f"wrote {out}")
 

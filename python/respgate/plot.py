@@ -197,15 +197,17 @@ def build_figure(table, title="", start_s=0.0, seconds=0.0):
     return fig
 
 
-def load_table(path):
-    """(table, issues) of a replay CSV (name ending .csv) or a session file (its damage
-    reports: Issue(offset, message, path))."""
-    if str(path).endswith(".csv"):
+def load_table(paths):
+    """(table, issues) of a replay CSV (a name ending .csv) or of session files (one, or the
+    files of one session recorded into several: session.open_many), with their damage
+    reports (Issue(offset, message, path))."""
+    paths = [paths] if isinstance(paths, str) else list(paths)
+    if len(paths) == 1 and paths[0].endswith(".csv"):
         from .replay_csv import read_replay_csv
-        return read_replay_csv(path), []
+        return read_replay_csv(paths[0]), []
     from . import session
-    s = session.open(path)
+    s = session.open(paths[0]) if len(paths) == 1 else session.open_many(paths)
     table = s.signal_columns()
     if not table:
-        raise ValueError(f"{path}: no SIGNALS records (was it recorded by respgated?)")
+        raise ValueError(f"{', '.join(paths)}: no SIGNALS records (was it recorded by respgated?)")
     return table, s.issues
