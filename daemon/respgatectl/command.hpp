@@ -39,6 +39,8 @@ Command add_set_surrogate_command(CLI::App& parent);
 Command add_reset_baseline_command(CLI::App& parent);
 // replay.cpp: offline replay of a session file, no DDS.
 Command add_replay_command(CLI::App& parent);
+// export.cpp: a session file's signals and beam states as CSV or VXP, no DDS.
+Command add_export_command(CLI::App& parent);
 // devices.cpp: the USB video cameras attached here, no DDS.
 Command add_devices_command(CLI::App& parent);
 

@@ -21,6 +21,7 @@ constexpr AddCommand kCommands[] = {
     respgate::ctl::add_set_phase_window_command, respgate::ctl::add_set_surrogate_command,
     respgate::ctl::add_reset_baseline_command,
     respgate::ctl::add_replay_command,   // offline, no DDS
+    respgate::ctl::add_export_command,   // offline, no DDS
     respgate::ctl::add_devices_command,  // the USB cameras attached here, no DDS
 };
 

@@ -37,12 +37,17 @@ void ReplayCsvWriter::write_header() {
   line_ = "seq,t_ns";
   for (const auto& name : region_names_) line_ += "," + name + ".displacement_mm," + name + ".volume_ml";
   line_ += ",gating_signal,phase,breathing_type,beam_enable,hold_reasons,window_lower,window_upper";
+  line_ += ",gating_region,gating_quantity,gate_mode,phase_lower,phase_upper";
   for (const auto& channel : truth_channels_) line_ += ",truth." + channel;
   line_ += '\n';
   std::fputs(line_.c_str(), out_);
 }
 
-void ReplayCsvWriter::write_row(const FrameResult& r) {
+void ReplayCsvWriter::write_row(const FrameResult& result) { write_row(result, nullptr); }
+
+void ReplayCsvWriter::write_row(const FrameResult& result, const GateConfig& gate) { write_row(result, &gate); }
+
+void ReplayCsvWriter::write_row(const FrameResult& r, const GateConfig* gate) {
   line_ = std::to_string(r.seq);
   line_ += ',';
   line_ += std::to_string(r.capture_ns);
@@ -64,6 +69,22 @@ void ReplayCsvWriter::write_row(const FrameResult& r) {
   put_number(r.window_lower);
   line_ += ',';
   put_number(r.window_upper);
+  // The surrogate: none for the daemon's own holds (no region index).
+  const bool surrogate = r.gating_region_index >= 0;
+  line_ += ',';
+  if (surrogate && static_cast<std::size_t>(r.gating_region_index) < region_names_.size())
+    line_ += region_names_[static_cast<std::size_t>(r.gating_region_index)];
+  line_ += ',';
+  if (surrogate) put(r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm");
+  line_ += ',';
+  if (gate != nullptr) {
+    put(gate->mode == GateMode::kPhase ? "phase," : "amplitude,");
+    put_number(gate->phase_lower);
+    line_ += ',';
+    put_number(gate->phase_upper);
+  } else {
+    line_ += ",,";  // gate_mode, phase_lower, phase_upper unknown
+  }
   for (std::size_t i = 0; i < truth_channels_.size(); ++i) {
     line_ += ',';
     if (static_cast<int>(i) < r.truth_count) put_number(r.truth[i]);

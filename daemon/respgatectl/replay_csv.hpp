@@ -2,7 +2,12 @@
 // The CSV of `respgatectl replay`: one row per frame, columns
 //   seq, t_ns, <region>.displacement_mm, <region>.volume_ml (every region, layout order),
 //   gating_signal, phase, breathing_type, beam_enable, hold_reasons, window_lower, window_upper
-//   (the amplitude window in force), truth.<channel>...
+//   (the amplitude window in force), gating_region, gating_quantity (the surrogate the decision
+//   used: gating_signal's unit is mm for displacement_mm, ml for volume_ml), gate_mode
+//   ("amplitude" or "phase"), phase_lower, phase_upper (the phase window in force),
+//   truth.<channel>...
+// gate_mode, phase_lower and phase_upper need the gate's settings (write_row with a
+// GateConfig); without them their cells are empty.
 // Numbers are written in their shortest exact form (std::to_chars), so equal results give
 // byte-identical files and a reader gets back the very values computed; NaN is "nan", and a
 // region's cells are empty before the session's regions exist.
@@ -10,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/gating/gate.hpp"
 #include "core/pipeline/pipeline.hpp"
 
 namespace respgate::ctl {
@@ -19,8 +25,10 @@ class ReplayCsvWriter {
   ReplayCsvWriter(std::FILE* out, std::vector<std::string> region_names, std::vector<std::string> truth_channels);
   void write_header();
   void write_row(const FrameResult& result);
+  void write_row(const FrameResult& result, const GateConfig& gate);
 
  private:
+  void write_row(const FrameResult& result, const GateConfig* gate);
   void put(const char* text);
   void put_number(double value);
   void put_number(float value);
