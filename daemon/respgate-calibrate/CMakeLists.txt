@@ -25,6 +25,6 @@ add_executable(respgate-calibrate
   session_views.cpp
 )
 target_include_directories(respgate-calibrate SYSTEM PRIVATE ${RESPGATE_OPENCV_INCLUDE_DIRS})
-target_link_libraries(respgate-calibrate PRIVATE respgate_drivers respgate_replay respgate_core CLI11::CLI11
+target_link_libraries(respgate-calibrate PRIVATE respgate_drivers respgate_replay respgate_core respgate_tool_common
   ${RESPGATE_OPENCV_LIBS} respgate_warnings)
 install(TARGETS respgate-calibrate RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

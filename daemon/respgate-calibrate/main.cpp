@@ -29,6 +29,8 @@
 
 #include <CLI/CLI.hpp>
 #include "daemon/common/cli_checks.hpp"
+#include "daemon/common/exit_codes.hpp"
+#include "daemon/common/tool_cli.hpp"
 #include "daemon/respgate-calibrate/optical_command.hpp"
 #include "drivers/calibration/calibration_file.hpp"
 #include "drivers/replay/session_boards.hpp"
@@ -38,7 +40,8 @@ using namespace respgate;
 
 namespace {
 
-constexpr int kExitUsage = 64;  // EX_USAGE
+using exit_code::kRefused;
+using exit_code::kUsage;
 
 // A manifest line: FILE DISTANCE_MM [SHIFT_STRIPES]; '#' starts a comment. A relative FILE is
 // relative to the manifest's folder. false, with error naming the line, on a malformed line.
@@ -104,65 +107,66 @@ int main(int argc, char** argv) {
   app.add_option("--board-distance-mm", board_distances_mm,
                  "The board's distance along the optical axis, mm, once per --session, in their order")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(300.0, 5000.0));
+      ->check(respgate::cli::InRange(300.0, 5000.0));
   app.add_option("--board-shift", board_shifts,
                  "The board's stripe shift, in stripe widths, once per --session (all absent: 0)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(-1000.0, 1000.0));
+      ->check(respgate::cli::InRange(-1000.0, 1000.0));
   app.add_option("--boards", manifest,
                  "A manifest of board sessions instead of --session: one line each, FILE DISTANCE_MM "
                  "[SHIFT_STRIPES] ('#' comments; a relative FILE is relative to the manifest)");
   app.add_option("--stripe-width-mm", stripe_width_mm, "Width of one grey-level stripe of the recorded boards, mm")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(5.0, 2000.0))
+      ->check(respgate::cli::InRange(5.0, 2000.0))
       ->capture_default_str();
   app.add_option("-o,--out", out_path, "Calibration file to write (required without a subcommand)");
   app.add_option("--frames", p.frames_per_board,
                  "Frames averaged per board position (a session: its first N; fewer refuse it)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(1, 10000));
+      ->check(respgate::cli::InRange(1, 10000));
   app.add_option("--distances-mm", p.distances_mm, "Board distances along the optical axis, mm")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(300.0, 5000.0))
+      ->check(respgate::cli::InRange(300.0, 5000.0))
       ->capture_default_str();
   app.add_option("--block", p.build.block_size, "Pixel block size of the LUT")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(1, 256))
+      ->check(respgate::cli::InRange(1, 256))
       ->capture_default_str();
   app.add_option("--intensity-bias-mm", p.camera.intensity_bias_mm,
                  "Simulated intensity bias scale (sim.intensity_bias_mm of the daemon must match)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(0.0, 200.0))
+      ->check(respgate::cli::InRange(0.0, 200.0))
       ->capture_default_str();
   app.add_option("--width", p.camera.width, "Simulated camera width (sim.width)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(32, 1024))
+      ->check(respgate::cli::InRange(32, 1024))
       ->capture_default_str();
   app.add_option("--height", p.camera.height, "Simulated camera height (sim.height)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(32, 1024))
+      ->check(respgate::cli::InRange(32, 1024))
       ->capture_default_str();
   app.add_option("--noise-mm", p.camera.noise_mm_at_ref, "Simulated depth noise (sim.noise_mm)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(0.0, 50.0))
+      ->check(respgate::cli::InRange(0.0, 50.0))
       ->capture_default_str();
   app.add_option("--seed", p.camera.seed, "Simulation seed")->check(respgate::cli::Finite)->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No progress and no report");
   OpticalArgs optical;
   CLI::App* optical_cmd = add_optical_command(app, optical);
   app.require_subcommand(0, 1);
-  CLI11_PARSE(app, argc, argv);
+  respgate::cli::add_tool_conventions(app, "respgate-calibrate");
+  if (const int exit_status = respgate::cli::parse_command_line(app, argc, argv); exit_status >= 0) return exit_status;
 
   if (optical_cmd->parsed()) return run_optical(optical);
   if (out_path.empty()) {
     std::cerr << "respgate-calibrate: --out is required\n";
-    return 64;  // EX_USAGE
+    return kUsage;
   }
   const bool from_sessions = !sessions.empty() || !manifest.empty();
   if (simulate == from_sessions) {
     std::cerr << "respgate-calibrate: give the boards' source: --simulate, or recorded sessions (--session ... or "
                  "--boards MANIFEST)\n";
-    return kExitUsage;
+    return kUsage;
   }
   std::unique_ptr<BoardCaptures> boards;
   if (from_sessions) {
@@ -171,17 +175,17 @@ int main(int argc, char** argv) {
       if (app.count(sim_only) > 0) {
         std::cerr << "respgate-calibrate: " << sim_only
                   << " is for --simulate; a recorded session's camera is the session's\n";
-        return kExitUsage;
+        return kUsage;
       }
     std::vector<BoardSession> list;
     if (!manifest.empty() && !sessions.empty()) {
       std::cerr << "respgate-calibrate: --boards or --session, not both\n";
-      return kExitUsage;
+      return kUsage;
     }
     if (!manifest.empty()) {
       if (std::string error; !read_manifest(manifest, stripe_width_mm, list, error)) {
         std::cerr << "respgate-calibrate: " << error << "\n";
-        return kExitUsage;
+        return kRefused;  // an input file, not the command line
       }
     } else {
       if (board_distances_mm.size() != sessions.size() ||
@@ -189,7 +193,7 @@ int main(int argc, char** argv) {
         std::cerr << "respgate-calibrate: " << sessions.size() << " --session, " << board_distances_mm.size()
                   << " --board-distance-mm and " << board_shifts.size()
                   << " --board-shift: one distance (and one shift, or none at all) per session\n";
-        return kExitUsage;
+        return kUsage;
       }
       for (std::size_t i = 0; i < sessions.size(); ++i)
         list.push_back(
@@ -199,7 +203,7 @@ int main(int argc, char** argv) {
       boards = std::make_unique<SessionBoardCaptures>(std::move(list));
     } catch (const std::exception& e) {
       std::cerr << "respgate-calibrate: " << e.what() << "\n";
-      return 1;
+      return kRefused;
     }
   }
   std::string error;
@@ -216,11 +220,11 @@ int main(int argc, char** argv) {
   if (!quiet) std::fputc('\n', stderr);
   if (!cal) {
     std::cerr << "respgate-calibrate: calibration failed: " << error << "\n";
-    return 1;
+    return kRefused;
   }
   if (!save_distance_calibration(*cal, out_path, error)) {
     std::cerr << "respgate-calibrate: " << out_path << ": " << error << "\n";
-    return 1;
+    return kRefused;
   }
   if (!quiet) {
     std::printf("wrote %s: %dx%d pixels, %dx%d blocks of %d, %d grey levels x %d distances\n", out_path.c_str(),
@@ -237,5 +241,5 @@ int main(int argc, char** argv) {
           b.plane_rms_mm);
     }
   }
-  return 0;
+  return exit_code::kSuccess;
 }

@@ -6,6 +6,7 @@
 
 #include "core/camera/model_difference.hpp"
 #include "daemon/common/cli_checks.hpp"
+#include "daemon/common/exit_codes.hpp"
 #include "daemon/respgate-calibrate/session_views.hpp"
 
 namespace respgate {
@@ -48,19 +49,19 @@ CLI::App* add_optical_command(CLI::App& app, OpticalArgs& a) {
   cmd->add_option("--board", a.board, "Inner corners of the checkerboard, COLSxROWS")->capture_default_str();
   cmd->add_option("--square-mm", a.options.square_mm, "Side of one square, mm")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(1.0, 1000.0))
+      ->check(respgate::cli::InRange(1.0, 1000.0))
       ->capture_default_str();
   cmd->add_option("--max-view-rms-px", a.options.max_view_rms_px, "A view with a larger reprojection error is refused")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(0.01, 100.0))
+      ->check(respgate::cli::InRange(0.01, 100.0))
       ->capture_default_str();
   cmd->add_option("--outlier-factor", a.options.outlier_factor,
                   "A view whose reprojection error is above this times the median (and above 0.2 px) is refused")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(1.0, 100.0))
+      ->check(respgate::cli::InRange(1.0, 100.0))
       ->capture_default_str();
   cmd->add_option("--min-views", a.options.min_views, "Fewer usable views than this: no calibration")
-      ->check(CLI::Range(3, 1000))
+      ->check(respgate::cli::InRange(3, 1000))
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", a.quiet, "Only errors");
   return cmd;
@@ -70,27 +71,27 @@ int run_optical(OpticalArgs& a) {
   if (!parse_board(a.board, a.options.corners_x, a.options.corners_y)) {
     std::cerr << "respgate-calibrate optical: --board \"" << a.board
               << "\" is not COLSxROWS inner corners (2..64 each), e.g. 9x6\n";
-    return 64;  // EX_USAGE
+    return exit_code::kUsage;
   }
   std::string error;
   const std::set<std::uint64_t> frames(a.frames.begin(), a.frames.end());
   const auto session = read_session_views(a.session_path, frames, error);
   if (!session) {
     std::cerr << "respgate-calibrate optical: " << error << "\n";
-    return 1;
+    return exit_code::kRefused;
   }
   const OpticalCalibrationResult r = calibrate_optics(session->views, a.options);
   if (!a.quiet) print_views(r);
   if (!r.calibration) {
     std::cerr << "respgate-calibrate optical: calibration failed: " << r.error << "\n";
-    return 1;
+    return exit_code::kRefused;
   }
   const IntrinsicsCalibration& cal = *r.calibration;
   if (!save_intrinsics_calibration(cal, a.out_path, error)) {
     std::cerr << "respgate-calibrate optical: " << a.out_path << ": " << error << "\n";
-    return 1;
+    return exit_code::kRefused;
   }
-  if (a.quiet) return 0;
+  if (a.quiet) return exit_code::kSuccess;
   std::printf("views: %zu used of %zu, %d calibration round(s), overall reprojection error %.3f px\n",
               cal.views_used.size(), r.views.size(), r.rounds, cal.rms_px);
   std::printf("image coverage: corners in %d of the 3x3 image cells%s\n", r.image_cells_covered,
@@ -109,7 +110,7 @@ int run_optical(OpticalArgs& a) {
         seen.max_distortion_px, all.max_distortion_px, seen.max_ray_px, all.max_ray_px);
   }
   std::printf("wrote %s\n", a.out_path.c_str());
-  return 0;
+  return exit_code::kSuccess;
 }
 
 }  // namespace respgate

@@ -7,11 +7,12 @@
 // its timestamps and how late it came; the permit goes to an InterlockOutput (a log for now).
 // Under systemd (Type=notify): READY once the reader is up, the watchdog fed only while this
 // loop runs and the reader answers.
-//   respgate-linac [--room ID] [--deadline-ms MS] [--clock-tolerance-ms MS] [--duration S]
+//   respgate-linac [--room ID] [--domain N] [--deadline-ms MS] [--clock-tolerance-ms MS] [--duration S]
 //                  [--decision-log FILE] [--require-security [--development-setup]]
 // --decision-log: every decision of the room received, accepted or not (decision_log.hpp).
 // --require-security (the systemd unit): refuse to run without DDS Security, exit 77
-// (ipc::kExitUnsecured), unless --development-setup says explicitly that this is a bench.
+// (exit_code::kUnsecured), unless --development-setup says explicitly that this is a bench.
+// Exit status: daemon/common/exit_codes.hpp (docs/tools.md).
 #include <sys/timex.h>
 
 #include <csignal>
@@ -24,6 +25,9 @@
 
 #include "core/gating/beam_permit.hpp"
 #include "daemon/common/cli_checks.hpp"
+#include "daemon/common/dds_domain.hpp"
+#include "daemon/common/exit_codes.hpp"
+#include "daemon/common/tool_cli.hpp"
 #include "decision_log.hpp"
 #include "drivers/clock.hpp"
 #include "interlock_output.hpp"
@@ -35,6 +39,8 @@
 #include "liveliness_events.hpp"
 
 namespace {
+
+static_assert(respgate::exit_code::kUnsecured == respgate::ipc::kExitUnsecured);
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -109,6 +115,10 @@ int main(int argc, char** argv) {
   std::string room = "room1";
   double deadline_ms = 150.0, duration_s = 0.0;
   app.add_option("--room", room, "treatment room (DDS key room_id)")->capture_default_str();
+  int domain = cli::kDomainNotGiven;
+  app.add_option("--domain", domain, "DDS domain id (default: $RESPGATE_DDS_DOMAIN, else Cyclone's default domain)")
+      ->check(cli::Finite)
+      ->check(cli::InRange(0, 230));
   app.add_option("--deadline-ms", deadline_ms,
                  "a decision older than this holds, also the silence after which the gate must re-qualify "
                  "(default: three 20 Hz frame periods; at most 300)")
@@ -119,11 +129,11 @@ int main(int argc, char** argv) {
   app.add_option("--clock-tolerance-ms", clock_tolerance_ms,
                  "how far a decision may come from this host's future (the daemon's clock ahead) before it is refused")
       ->check(cli::Finite)
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(cli::InRange(0.0, 100.0))
       ->capture_default_str();
   app.add_option("--duration", duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)")
       ->check(cli::Finite)
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegative);
   std::string decision_log_path;
   app.add_option("--decision-log", decision_log_path,
                  "append every decision of the room received, with its receive time and whether it was accepted, "
@@ -132,19 +142,28 @@ int main(int argc, char** argv) {
   app.add_flag("--require-security", require_security, "refuse to run without DDS Security (exit 77)");
   app.add_flag("--development-setup", development_setup,
                "with --require-security: run unsecured all the same, on a development bench (never beside a patient)");
-  CLI11_PARSE(app, argc, argv);
+  cli::add_tool_conventions(app, "respgate-linac");
+  if (const int exit_status = cli::parse_command_line(app, argc, argv); exit_status >= 0) return exit_status;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
+  cli::DomainChoice domain_choice;
   try {
-    ipc::Participant participant(ipc::Partition::room(room));
+    domain_choice = cli::choose_domain(domain, cli::kDomainNotGiven);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "respgate-linac: %s\n", e.what());
+    return exit_code::kConfig;
+  }
+  try {
+    ipc::Participant participant(ipc::Partition::room(room), domain_choice.domain);
+    std::printf("respgate-linac: joined %s\n", cli::describe_domain(participant, domain_choice).c_str());
     const ipc::SecurityState security = ipc::security_state(participant);
     const ipc::SecurityVerdict verdict = ipc::judge_security(security, require_security, development_setup);
     const std::string security_line =
         ipc::security_message(verdict, security, participant.partition(), "--development-setup");
     if (verdict == ipc::SecurityVerdict::kRefused) {
       std::fprintf(stderr, "respgate-linac: %s\n", security_line.c_str());
-      return ipc::kExitUnsecured;
+      return exit_code::kUnsecured;
     }
     std::printf("respgate-linac: %s\n", security_line.c_str());
     const auto qos = ipc::qos::decision_monitor_reader();
@@ -210,7 +229,7 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(decision_log->dropped()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "respgate-linac: %s\n", e.what());
-    return 2;
+    return exit_code::kRefused;  // a failure at run time: DDS, the decision log's file
   }
-  return 0;
+  return exit_code::kSuccess;
 }

@@ -4,6 +4,7 @@ add_executable(respgatectl
   commands.cpp
   devices.cpp
   devices_text.cpp
+  json_output.cpp
   main.cpp
   monitor.cpp
   replay.cpp
@@ -12,5 +13,7 @@ add_executable(respgatectl
   stop_signal.cpp
   text.cpp
 )
-target_link_libraries(respgatectl PRIVATE respgated_lib respgate_replay respgate_usb_libusb respgate_ipc respgate_core CLI11::CLI11 respgate_warnings)
+find_package(nlohmann_json 3 REQUIRED)  # --json (docs/tools.md)
+target_link_libraries(respgatectl PRIVATE respgated_lib respgate_replay respgate_usb_libusb respgate_ipc respgate_core
+  respgate_tool_common nlohmann_json::nlohmann_json respgate_warnings)
 install(TARGETS respgatectl RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

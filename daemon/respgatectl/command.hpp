@@ -8,8 +8,10 @@
 #include <CLI/CLI.hpp>
 
 #include "daemon/common/cli_checks.hpp"
+#include "daemon/common/dds_domain.hpp"
 
 #include <functional>
+#include <stdexcept>
 #include <string>
 
 namespace respgate::ctl {
@@ -17,10 +19,15 @@ namespace respgate::ctl {
 // Options shared by all subcommands (given before the subcommand name).
 struct GlobalOptions {
   std::string room = "room1";
-  dds_domainid_t domain = DDS_DOMAIN_DEFAULT;  // ipc::Participant resolves RESPGATE_DDS_DOMAIN
+  int domain = cli::kDomainNotGiven;  // --domain; else RESPGATE_DDS_DOMAIN (dds_domain.hpp)
 };
 
-// Runs the chosen subcommand; returns the process exit code.
+// A bad configuration found while running a command (RESPGATE_DDS_DOMAIN): exit status 78.
+struct ConfigurationError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Runs the chosen subcommand; returns the process exit status (daemon/common/exit_codes.hpp).
 using RunCommand = std::function<int(const GlobalOptions&)>;
 
 struct Command {

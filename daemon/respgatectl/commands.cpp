@@ -16,6 +16,8 @@
 #include "ipc/topics.hpp"
 #include "ipc/writer.hpp"
 
+#include "daemon/common/exit_codes.hpp"
+
 #include <unistd.h>
 
 #include <chrono>
@@ -31,9 +33,9 @@ namespace respgate::ctl {
 
 namespace {
 
-constexpr int kExitAccepted = 0;
-constexpr int kExitRefused = 1;
-constexpr int kExitNoAnswer = 2;
+constexpr int kExitAccepted = exit_code::kSuccess;
+constexpr int kExitRefused = exit_code::kRefused;
+constexpr int kExitNoAnswer = exit_code::kNoAnswer;
 
 struct CommandOptions {
   std::string issuer;  // empty: respgatectl@<hostname>:<pid>
@@ -142,7 +144,7 @@ Command add_command(CLI::App& parent, const char* name, const char* help, const 
   app->add_option("--issuer", options->issuer, "issuer name (default: respgatectl@<hostname>:<pid>)");
   app->add_option("--timeout", options->timeout_s, "seconds to wait for the daemon's answer")
       ->check(respgate::cli::Finite)
-      ->check(CLI::PositiveNumber)
+      ->check(respgate::cli::Positive)
       ->capture_default_str();
   add_arguments(*app, *options);
   return {app, [options, kind](const GlobalOptions& globals) { return send_command(kind, *options, globals); }};

@@ -1,7 +1,11 @@
 // respgatectl: the operator's and physicist's tool for a running respgated.
 //   respgatectl [--room ID] [--domain N] <command> [command options]
 // Commands live in one file each (see command.hpp); add a new one to kCommands.
+// Exit status: daemon/common/exit_codes.hpp (docs/tools.md).
 #include "command.hpp"
+
+#include "daemon/common/exit_codes.hpp"
+#include "daemon/common/tool_cli.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -33,21 +37,26 @@ int main(int argc, char** argv) {
   app.add_option("--domain", globals.domain,
                  "DDS domain id (default: $RESPGATE_DDS_DOMAIN, else Cyclone's default domain)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(0, 230));
+      ->check(respgate::cli::InRange(0, 230));
   app.require_subcommand(1);
 
   std::vector<respgate::ctl::Command> commands;
   for (AddCommand add : kCommands) commands.push_back(add(app));
 
-  CLI11_PARSE(app, argc, argv);
+  respgate::cli::add_tool_conventions(app, "respgatectl");
+  if (const int exit_status = respgate::cli::parse_command_line(app, argc, argv); exit_status >= 0) return exit_status;
 
+  namespace exit_code = respgate::exit_code;
   try {
     for (const auto& command : commands) {
       if (command.app->parsed()) return command.run(globals);
     }
+  } catch (const respgate::ctl::ConfigurationError& e) {
+    std::cerr << "respgatectl: configuration error: " << e.what() << '\n';
+    return exit_code::kConfig;
   } catch (const std::exception& e) {
     std::cerr << "respgatectl: error: " << e.what() << '\n';
-    return 2;
+    return exit_code::kRefused;
   }
-  return 2;  // unreachable: require_subcommand(1)
+  return exit_code::kUsage;  // unreachable: require_subcommand(1)
 }

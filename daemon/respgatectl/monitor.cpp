@@ -1,7 +1,9 @@
-// respgatectl monitor [--duration S] [--interval-ms N]: live view of one room.
+// respgatectl monitor [--duration S] [--interval-ms N] [--json]: live view of one room.
 // Shows the gate (BEAM ON / HOLD and why), the gating signal against its window, per region
 // displacement and volume, breathing rate, decision rate and latency, and daemon status.
-// On a terminal the view is redrawn in place; otherwise one plain line per interval (logs).
+// On a terminal the view is redrawn in place; otherwise one plain line per interval (logs);
+// --json: one JSON object per line per interval, flushed (fields: docs/tools.md).
+// Exit status: 0 fresh decisions of the room were seen, 2 none (no daemon answered).
 //
 // The view is fail-safe like everything else: a decision that is stale (received, or made,
 // more than 3 decision periods ago) is shown as HOLD, whatever it said. "Made" uses the
@@ -15,10 +17,12 @@
 #include "text.hpp"
 
 #include "core/gating/hold_reasons.hpp"
+#include "daemon/common/exit_codes.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"
 #include "ipc/topics.hpp"
+#include "json_output.hpp"
 
 #include <unistd.h>
 
@@ -50,6 +54,7 @@ constexpr int64_t kStaleUnknownRate_ns = 1 * kNsPerS;
 struct MonitorOptions {
   double duration_s = 0.0;  // 0: until Ctrl-C / SIGTERM
   int interval_ms = 500;
+  bool json = false;
 };
 
 struct RegionRow {
@@ -280,6 +285,62 @@ std::string plain_line(const MonitorState& st, const GlobalOptions& g, int64_t n
   return line;
 }
 
+// ---- JSON view: one object per line per interval ----
+
+nlohmann::json decision_json(const MonitorState& st, int64_t now_ns) {
+  const respgate_v1_GatingDecision& d = *st.decision;
+  const int64_t age_ns = decision_age_ns(st, now_ns);
+  const GateView gate = gate_view(st, age_ns);
+  return {{"beam_on", gate.beam_on},
+          {"gate", gate.text},
+          {"stale", age_ns > stale_after_ns(st)},
+          {"age_ns", age_ns},
+          {"beam_enable", d.beam_enable},
+          {"hold_reasons", hold_reasons_json(d.hold_reasons)},
+          {"hold_reasons_mask", d.hold_reasons},
+          {"decision_seq", d.decision_seq},
+          {"frame_seq", d.frame_seq},
+          {"gating_region", std::string(ipc::bounded_view(d.gating_region))},
+          {"gating_quantity", std::string(ipc::bounded_view(d.gating_quantity))},
+          {"gating_signal", d.gating_signal},
+          {"window_lower", d.window_lower},
+          {"window_upper", d.window_upper},
+          {"window_position", window_position(d)},
+          {"decision_rate_hz", st.decision_rate_hz > 0.0 ? nlohmann::json(st.decision_rate_hz) : nullptr},
+          {"latency_mean_ms", st.interval_decisions > 0 ? nlohmann::json(st.interval_latency_sum_ms /
+                                                                         static_cast<double>(st.interval_decisions))
+                                                        : nullptr},
+          {"latency_max_ms", st.interval_decisions > 0 ? nlohmann::json(st.interval_latency_max_ms) : nullptr}};
+}
+
+nlohmann::json breathing_json(const LatestSample& sample) {
+  nlohmann::json regions = nlohmann::json::array();
+  for (const RegionRow& r : sample.regions)
+    regions.push_back({{"name", r.name},
+                       {"displacement_mm", r.displacement_mm},
+                       {"volume_ml", r.volume_ml},
+                       {"valid_points", r.valid_points},
+                       {"fit_residual_mm", r.fit_residual_mm}});
+  return {{"frame_seq", sample.frame_seq},
+          {"breathing_rate_bpm", sample.breathing_rate_bpm},
+          {"breathing_type", sample.breathing_type},
+          {"alpha", sample.alpha},  // NaN (unknown) is written as null
+          {"regions", regions}};
+}
+
+std::string json_line(const MonitorState& st, const GlobalOptions& g, int64_t now_ns, int64_t started_ns) {
+  nlohmann::json line = {{"time_utc", wall_clock_now()},
+                         {"room_id", g.room},
+                         {"waited_ns", now_ns - started_ns},
+                         {"decision", st.decision ? decision_json(st, now_ns) : nullptr},
+                         {"breathing", st.sample ? breathing_json(*st.sample) : nullptr},
+                         {"daemon", st.status ? status_json(*st.status) : nullptr},
+                         {"writers_alive", st.liveliness.alive_count},
+                         {"writers_not_alive", st.liveliness.not_alive_count},
+                         {"other_rooms", st.other_rooms}};
+  return line.dump();
+}
+
 int run_monitor(const MonitorOptions& options, const GlobalOptions& g) {
   install_stop_handlers();
   ipc::Participant participant = open_participant(g);
@@ -305,7 +366,10 @@ int run_monitor(const MonitorOptions& options, const GlobalOptions& g) {
   const auto draw = [&](int64_t now_ns) {
     update_rate(st);
     st.liveliness = decisions.liveliness_changed();
-    if (terminal) {
+    if (options.json) {
+      std::printf("%s\n", json_line(st, g, now_ns, started_ns).c_str());
+      std::fflush(stdout);
+    } else if (terminal) {
       draw_terminal(terminal_lines(st, g, now_ns, started_ns), previous_lines);
     } else {
       std::printf("%s\n", plain_line(st, g, now_ns, started_ns).c_str());
@@ -341,11 +405,11 @@ int run_monitor(const MonitorOptions& options, const GlobalOptions& g) {
   if (st.decisions_seen == 0) {
     std::fprintf(stderr, "respgatectl monitor: no decisions seen for room %s%s\n", g.room.c_str(),
                  st.old_decisions > 0 ? " (only a stale last decision of a silent daemon)" : "");
-    return 1;
+    return exit_code::kNoAnswer;
   }
   std::fprintf(stderr, "respgatectl monitor: %llu decisions seen for room %s\n",
                static_cast<unsigned long long>(st.decisions_seen), g.room.c_str());
-  return 0;
+  return exit_code::kSuccess;
 }
 
 }  // namespace
@@ -355,12 +419,14 @@ Command add_monitor_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand("monitor", "live view of one room (Ctrl-C to end)");
   app->add_option("--duration", options->duration_s, "seconds to run; 0 runs until Ctrl-C")
       ->check(respgate::cli::Finite)
-      ->check(CLI::NonNegativeNumber)
+      ->check(respgate::cli::NonNegative)
       ->capture_default_str();
   app->add_option("--interval-ms", options->interval_ms, "redraw / print interval")
       ->check(respgate::cli::Finite)
-      ->check(CLI::Range(50, 60'000))
+      ->check(respgate::cli::InRange(50, 60'000))
       ->capture_default_str();
+  app->add_flag("--json", options->json,
+                "one JSON object per line per interval, flushed, instead of the view (fields: docs/tools.md)");
   return {app, [options](const GlobalOptions& globals) { return run_monitor(*options, globals); }};
 }
 

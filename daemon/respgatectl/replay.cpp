@@ -7,6 +7,7 @@
 // arming it started with: the replay starts as the session did and re-applies every command the
 // session accepted before the frame it preceded (--disarmed: never armed, whatever the file
 // says). Problems in the file are reported on stderr with their byte offsets.
+// Exit status: 0 replayed, 78 a bad --config, 1 the file (or the CSV) unusable or no frame.
 #include "command.hpp"
 #include "replay_csv.hpp"
 
@@ -19,6 +20,7 @@
 #include <string>
 
 #include "core/pipeline/pipeline.hpp"
+#include "daemon/common/exit_codes.hpp"
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/recorded_commands.hpp"
 #include "drivers/replay/replay_source.hpp"
@@ -39,7 +41,7 @@ int run_replay(const ReplayCommandOptions& o) {
   ConfigResult loaded = o.config.empty() ? parse_config("", "<built-in>") : load_config_file(o.config);
   if (!loaded.ok()) {
     std::cerr << loaded.describe_errors(o.config.empty() ? "<built-in>" : o.config);
-    return 78;
+    return exit_code::kConfig;
   }
   const DaemonConfig& cfg = loaded.config;
 
@@ -52,7 +54,7 @@ int run_replay(const ReplayCommandOptions& o) {
     for (const ConfigError& error : refused)
       std::cerr << (o.config.empty() ? "<built-in>" : o.config) << ": " << error.key << ": " << error.message << " ("
                 << o.file << ")\n";
-    return 78;
+    return exit_code::kConfig;
   }
   // As respgated's pipeline: camera.intrinsics_file's model, else the file's header's.
   const CameraIntrinsics camera = camera_model(cfg, source.intrinsics());
@@ -62,7 +64,7 @@ int run_replay(const ReplayCommandOptions& o) {
     out.reset(o.csv == "-" ? stdout : std::fopen(o.csv.c_str(), "w"));
     if (!out) {
       std::cerr << "respgatectl replay: cannot write \"" << o.csv << "\"\n";
-      return 1;
+      return exit_code::kRefused;
     }
     if (o.csv == "-") out.get_deleter() = [](std::FILE*) { return 0; };
   }
@@ -104,9 +106,9 @@ int run_replay(const ReplayCommandOptions& o) {
     std::fprintf(stderr, "re-applied %zu of %zu recorded commands\n", commands_applied, recorded.commands.size());
   if (out && std::fflush(out.get()) != 0) {
     std::cerr << "respgatectl replay: writing \"" << o.csv << "\" failed\n";
-    return 1;
+    return exit_code::kRefused;
   }
-  return frames > 0 ? 0 : 1;
+  return frames > 0 ? exit_code::kSuccess : exit_code::kRefused;
 }
 
 }  // namespace
@@ -119,7 +121,7 @@ Command add_replay_command(CLI::App& parent) {
   app->add_option("-c,--config", options->config, "respgated configuration (default: the daemon's defaults)");
   app->add_option("--loops", options->loops, "Play the file this many times, time continuing (0 is refused here)")
       ->check(respgate::cli::Finite)
-      ->check(CLI::PositiveNumber);
+      ->check(respgate::cli::Positive);
   app->add_flag("--disarmed", options->disarmed, "Do not arm the gate (every decision holds with not_armed)");
   return {app, [options](const GlobalOptions&) { return run_replay(*options); }};
 }

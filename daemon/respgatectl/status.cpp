@@ -1,14 +1,19 @@
-// respgatectl status [--timeout S]: the newest DaemonStatus of the room, every field.
+// respgatectl status [--timeout S] [--json]: the newest DaemonStatus of the room, every field,
+// as text or as one JSON object (json_output.hpp). Exit status: 0 printed, 2 no daemon of the
+// room answered within the timeout.
 // DaemonStatus is transient-local, so a running daemon's last status arrives as soon as
 // discovery has matched us (typically well under a second on one host).
 #include "command.hpp"
 #include "dds_participant.hpp"
+#include "json_output.hpp"
 #include "text.hpp"
 
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
 #include "ipc/reader.hpp"
 #include "ipc/topics.hpp"
+
+#include "daemon/common/exit_codes.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -22,6 +27,7 @@ namespace {
 
 struct StatusOptions {
   double timeout_s = 3.0;
+  bool json = false;
 };
 
 void print_status(const respgate_v1_DaemonStatus& s) {
@@ -78,10 +84,13 @@ int run_status(const StatusOptions& options, const GlobalOptions& globals) {
   }
   if (!newest) {
     std::fprintf(stderr, "no respgated answered for room %s within %g s\n", globals.room.c_str(), options.timeout_s);
-    return 1;
+    return exit_code::kNoAnswer;
   }
-  print_status(*newest);
-  return 0;
+  if (options.json)
+    std::printf("%s\n", status_json(*newest).dump().c_str());
+  else
+    print_status(*newest);
+  return exit_code::kSuccess;
 }
 
 }  // namespace
@@ -91,8 +100,9 @@ Command add_status_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand("status", "print the daemon's newest status and exit");
   app->add_option("--timeout", options->timeout_s, "seconds to wait for the daemon's status")
       ->check(respgate::cli::Finite)
-      ->check(CLI::PositiveNumber)
+      ->check(respgate::cli::Positive)
       ->capture_default_str();
+  app->add_flag("--json", options->json, "print the status as one JSON object (fields: docs/tools.md)");
   return {app, [options](const GlobalOptions& globals) { return run_status(*options, globals); }};
 }
 

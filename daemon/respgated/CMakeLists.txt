@@ -26,6 +26,5 @@ target_link_libraries(respgated_lib
   PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
 
 add_executable(respgated main.cpp command_line.cpp service.cpp)
-target_compile_definitions(respgated PRIVATE RESPGATE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(respgated PRIVATE respgated_lib CLI11::CLI11 PkgConfig::SYSTEMD respgate_warnings)
+target_link_libraries(respgated PRIVATE respgated_lib respgate_tool_common PkgConfig::SYSTEMD respgate_warnings)
 install(TARGETS respgated RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 
 #include "daemon/common/cli_checks.hpp"
+#include "daemon/common/dds_domain.hpp"
+#include "daemon/common/tool_cli.hpp"
 #include "daemon/respgated/daemon.hpp"
 
 namespace respgate {
@@ -10,9 +12,13 @@ namespace respgate {
 int parse_command_line(int argc, char** argv, CommandLine& cl) {
   CLI::App app{"respgated: markerless respiratory gating from a Time-of-Flight camera"};
   app.add_option("-c,--config", cl.config_path, "TOML configuration file (default: the built-in configuration)");
+  app.add_option("--domain", cl.domain,
+                 "DDS domain id (default: dds.domain_id, else $RESPGATE_DDS_DOMAIN, else Cyclone's default domain)")
+      ->check(cli::Finite)
+      ->check(cli::InRange(0, 230));
   app.add_option("--duration", cl.duration_s, "Stop after this many seconds (0: run until SIGINT/SIGTERM)")
       ->check(cli::Finite)
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegative);
   app.add_flag("--print-config", cl.print_config, "Print every configuration key with its default and exit");
   app.add_flag("--check-config", cl.check_only, "Validate the configuration and exit");
   app.add_flag("--arm-at-start", cl.arm_at_start, "Start armed (simulated or replayed source only: demos and tests)");
@@ -25,17 +31,13 @@ int parse_command_line(int argc, char** argv, CommandLine& cl) {
                "With --replay: run the live couch re-check too (QA; daemon.replay_couch_check)");
   app.add_option("--replay-loops", cl.replay_loops, "With --replay: play the file this many times (0: for ever)")
       ->check(cli::Finite)
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegative);
   app.add_option("--record-dir", cl.record_dir, "Record the session into this directory (recording.directory)");
   app.add_flag("--skip-duplicate-check", cl.skip_duplicate_check,
                "Tests only: start without looking for another respgated of the room, neither the lock file nor over "
                "DDS (simulated or replayed source only)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  return -1;
+  cli::add_tool_conventions(app, "respgated");
+  return cli::parse_command_line(app, argc, argv);
 }
 
 ConfigResult load_daemon_config(const CommandLine& cl) {
@@ -50,7 +52,7 @@ ConfigResult load_daemon_config(const CommandLine& cl) {
     if (cl.replay_couch_check) c.replay_couch_check = true;
   } else if (cl.replay_fast || cl.replay_loops >= 0 || cl.replay_couch_check) {
     loaded.errors.push_back(
-        {"source.replay_file", "--replay-fast, --replay-loops and --replay-couch-check need --replay FILE"});
+        {"--replay-fast", "--replay-fast, --replay-loops and --replay-couch-check need --replay FILE"});
     return loaded;
   }
   if (!cl.record_dir.empty()) c.recording.directory = cl.record_dir;
@@ -61,8 +63,7 @@ ConfigResult load_daemon_config(const CommandLine& cl) {
   }
   if (cl.arm_at_start) {
     if (!is_test_source(c.source_kind)) {
-      loaded.errors.push_back(
-          {"gate.arm_at_start", "--arm-at-start is allowed only with the simulated or replayed source"});
+      loaded.errors.push_back({"--arm-at-start", "allowed only with the simulated or replayed source"});
       return loaded;
     }
     c.arm_at_start = true;
@@ -70,6 +71,13 @@ ConfigResult load_daemon_config(const CommandLine& cl) {
   if (cl.skip_duplicate_check && !is_test_source(c.source_kind))
     loaded.errors.push_back({"--skip-duplicate-check", "allowed only with the simulated or replayed source"});
   return loaded;
+}
+
+bool only_command_line_errors(const ConfigResult& loaded) {
+  if (loaded.errors.empty()) return false;
+  for (const ConfigError& e : loaded.errors)
+    if (e.key.rfind("--", 0) != 0) return false;
+  return true;
 }
 
 }  // namespace respgate

@@ -17,12 +17,18 @@ struct CommandLine {
   std::string replay_file, record_dir;
   bool replay_fast = false, replay_couch_check = false;
   int replay_loops = -1;  // -1: as configured
+  int domain = -1;        // -1: as configured (daemon/common/dds_domain.hpp: the precedence)
 };
 
-// Parses argv; returns -1 to go on, or the exit status (help, or an error already printed).
+// Parses argv; returns -1 to go on, or the exit status (0 after --help or --version, 64 after
+// a command-line error, already printed).
 int parse_command_line(int argc, char** argv, CommandLine& out);
 
-// The configuration file with the command line's overrides, validated.
+// The configuration file with the command line's overrides, validated. An option refused
+// (alone, or with this configuration) is an error keyed by the option's name ("--arm-at-start").
 ConfigResult load_daemon_config(const CommandLine& cl);
+
+// True when every error is an option's (exit 64, usage), not the configuration's (exit 78).
+bool only_command_line_errors(const ConfigResult& loaded);
 
 }  // namespace respgate

@@ -250,6 +250,10 @@ const std::vector<KeySpec>& key_specs() {
                         "Run the live couch re-check on a replay too (QA of the re-check; its verdicts then depend on "
                         "thread timing, so decisions may differ from the offline replay's)",
                         [](DaemonConfig& c, bool v) { c.replay_couch_check = v; }));
+    // [dds]
+    s.push_back(integer("dds.domain_id", "-1",
+                        "DDS domain to join; -1: RESPGATE_DDS_DOMAIN, else Cyclone's default (--domain overrides it)",
+                        -1, 230, [](DaemonConfig& c, std::int64_t v) { c.dds_domain_id = static_cast<int>(v); }));
     // [source]
     s.push_back(
         choice("source.kind", "sim",

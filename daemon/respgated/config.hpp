@@ -50,6 +50,7 @@ struct RecordingConfig {
 
 struct DaemonConfig {
   std::string room_id = "room1";
+  int dds_domain_id = -1;  // -1: not configured (RESPGATE_DDS_DOMAIN, else Cyclone's default)
   std::string log_level = "info";
   bool realtime = true;  // try SCHED_FIFO + mlockall; run without when refused
   int rt_priority = 70;  // of the acquisition and processing threads (1..80)

@@ -3,7 +3,7 @@
 // frame source and checks the configuration against its camera, builds the gating daemon
 // (daemon.hpp: the loops and what they hand each other), starts it, serves
 // systemd until it is told to stop (service.hpp), and stops it. The computation itself lives
-// in core/.
+// in core/. Exit status: daemon/common/exit_codes.hpp (docs/tools.md).
 #include <csignal>
 #include <future>
 #include <iostream>
@@ -15,6 +15,9 @@
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 
+#include "daemon/common/dds_domain.hpp"
+#include "daemon/common/exit_codes.hpp"
+#include "daemon/common/version.hpp"
 #include "daemon/respgated/command_line.hpp"
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/daemon.hpp"
@@ -24,15 +27,13 @@
 #include "ipc/participant.hpp"
 #include "ipc/security.hpp"
 
-#ifndef RESPGATE_VERSION
-#define RESPGATE_VERSION "0.0.0"
-#endif
-
 namespace {
 
 using namespace respgate;
 
-constexpr int kExitConfig = 78;  // EX_CONFIG: the unit's RestartPreventExitStatus
+using exit_code::kConfig;
+static_assert(exit_code::kRoomServed == kExitRoomServed);
+static_assert(exit_code::kUnsecured == ipc::kExitUnsecured);
 
 void setup_logging(const std::string& level) {
   // Asynchronous: only non-real-time threads log, and even they never wait on the sink.
@@ -64,9 +65,9 @@ sigset_t block_stop_signals() {
 int refuse_configuration(const std::vector<ConfigError>& errors, const std::string& source) {
   for (const ConfigError& error : errors)
     spdlog::critical("{}: {} (source: {}); configuration refused, nothing started (exit code {})", error.key,
-                     error.message, source, kExitConfig);
+                     error.message, source, kConfig);
   spdlog::shutdown();
-  return kExitConfig;
+  return kConfig;
 }
 
 // The room is served already: by a process on this host holding the room's lock file, or by
@@ -119,7 +120,7 @@ std::string describe(const ServingDaemon& other) {
          other.state + ", source: " + other.source + ")";
 }
 
-int run(const CommandLine& cl, DaemonConfig cfg) {
+int run(const CommandLine& cl, DaemonConfig cfg, const cli::DomainChoice& domain) {
   // A fast replay keeps a core busy by design: never under SCHED_FIFO, where it would starve
   // everything else on that core.
   const bool fast_replay_unscheduled =
@@ -138,11 +139,12 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
   // The participant is created on the main (non-real-time) thread: Cyclone's own threads
   // inherit its scheduling. First of all, so that the search for another daemon of the room
   // (discovery takes a while) runs while the daemon is built.
-  ipc::Participant participant(ipc::Partition::room(cfg.room_id));
+  ipc::Participant participant(ipc::Partition::room(cfg.room_id), domain.domain);
+  spdlog::info("room {}: joined {}", cfg.room_id, cli::describe_domain(participant, domain));
   const ipc::SecurityState security = ipc::security_state(participant);
   if (!judge_participant(participant, security, cl.require_security, cfg)) {
     spdlog::shutdown();
-    return ipc::kExitUnsecured;
+    return exit_code::kUnsecured;
   }
   std::future<ServingDaemon> serving;
   if (!cl.skip_duplicate_check)
@@ -154,7 +156,7 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
   if (const std::vector<ConfigError> refused = check_config_for_camera(cfg, source.source->intrinsics());
       !refused.empty())
     return refuse_configuration(refused, source.source->describe());
-  GatingDaemon daemon(cfg, std::move(source), participant, {RESPGATE_VERSION, security.secured});
+  GatingDaemon daemon(cfg, std::move(source), participant, {kVersion, security.secured});
 
   if (!serving.valid())
     spdlog::warn("--skip-duplicate-check: not looking for another respgated of room {} at start (tests only)",
@@ -168,7 +170,7 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
   sd_notify(0, "STOPPING=1");
   daemon.stop();
   daemon.log_totals();
-  return cause == StopCause::kLoopFailed ? 1 : 0;
+  return cause == StopCause::kLoopFailed ? exit_code::kRefused : exit_code::kSuccess;
 }
 
 }  // namespace
@@ -178,21 +180,32 @@ int main(int argc, char** argv) {
   if (const int exit_status = parse_command_line(argc, argv, cl); exit_status >= 0) return exit_status;
   if (cl.print_config) {
     std::cout << default_config_toml();
-    return 0;
+    return exit_code::kSuccess;
   }
   const ConfigResult loaded = load_daemon_config(cl);
   if (!loaded.ok()) {
     std::cerr << loaded.describe_errors(cl.config_path.empty() ? "<built-in>" : cl.config_path);
+    if (only_command_line_errors(loaded)) {
+      std::cerr << "respgated: command line refused; nothing started\n";
+      return exit_code::kUsage;
+    }
     std::cerr << "respgated: configuration refused; nothing started\n";
-    return kExitConfig;
+    return kConfig;
+  }
+  cli::DomainChoice domain;
+  try {
+    domain = cli::choose_domain(cl.domain, loaded.config.dds_domain_id);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "respgated: " << e.what() << "; nothing started\n";
+    return kConfig;
   }
   if (cl.check_only) {
     std::cout << "configuration OK\n";
-    return 0;
+    return exit_code::kSuccess;
   }
-  int status = 1;
+  int status = exit_code::kRefused;  // a failure at run time
   try {
-    status = run(cl, loaded.config);
+    status = run(cl, loaded.config, domain);
   } catch (const std::exception& e) {
     spdlog::critical("fatal: {}", e.what());
   }

@@ -1,6 +1,6 @@
 // `respgatectl devices` (daemon/respgatectl/devices.cpp): run here, on whatever machine runs
-// the tests, it must say plainly that there is no USB bus when there is none (exit 1), and list
-// otherwise (exit 0). Its text for one camera is checked on a real camera's descriptors (the
+// the tests, it must say plainly that there is no USB bus when there is none (exit 2: no camera
+// can be reached), and list otherwise (exit 0). Its text for one camera is checked on a real camera's descriptors (the
 // RealSense D421 dump of tests/drivers/usb/descriptors/).
 #include <sys/wait.h>
 
@@ -39,11 +39,11 @@ CommandResult run_devices_command() {
 TEST_CASE("respgatectl devices says there is no USB bus where there is none, else lists", "[usb][any-machine]") {
   const CommandResult r = run_devices_command();
   if (!usb::usb_bus_present()) {
-    CHECK(r.exit_code == 1);
+    CHECK(r.exit_code == 2);
     CHECK_THAT(r.output, StartsWith("no USB bus on this machine: "));
     CHECK_THAT(r.output, Contains("libusb"));
   } else {
-    CHECK(r.exit_code != 1);
+    CHECK(r.exit_code != 2);
     CHECK_FALSE(r.output.empty());
   }
 }

@@ -8,9 +8,10 @@ respgate_add_test(test_ipc
     test_partitions.cpp
   LIBS respgate_ipc respgate_core)
 
+find_package(nlohmann_json 3 REQUIRED)  # respgatectl's --json
 respgate_add_test(test_respgatectl
   SOURCES test_respgatectl.cpp
-  LIBS respgate_ipc respgate_core)
+  LIBS respgate_ipc respgate_core nlohmann_json::nlohmann_json)
 target_compile_definitions(test_respgatectl PRIVATE
   RESPGATECTL_PATH="$<TARGET_FILE:respgatectl>")
 add_dependencies(test_respgatectl respgatectl)
