@@ -2,8 +2,8 @@
 // The exit status of every respgate tool (respgated, respgatectl, respgate-linac,
 // respgate-calibrate): one meaning per code, the same in all four, listed in each tool's --help
 // (kExitStatusHelp) and in docs/tools.md. Scripts and systemd units rely on these numbers; the
-// codes above 2 are those of sysexits.h, and the systemd unit's RestartPreventExitStatus names
-// 69, 77 and 78 (restarting would not help).
+// codes above 2 are those of sysexits.h, and the systemd units' RestartPreventExitStatus
+// names them (restarting would not help).
 namespace respgate::exit_code {
 
 inline constexpr int kSuccess = 0;
