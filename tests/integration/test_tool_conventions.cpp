@@ -148,6 +148,10 @@ TEST_CASE("a failure at run time, or input that cannot be used, exits 1") {
   CHECK_THAT(linac.err, Contains("/nonexistent-dir/decisions.log"));
   const Run replay = run(test::respgatectl_path() + " replay /dev/null");
   CHECK(replay.exit_status == 1);
+  const Run daemon = run(test::respgated_path() + " --domain " + std::to_string(domain_b()) +
+                         " --replay /dev/null --skip-duplicate-check");
+  CHECK(daemon.exit_status == 1);
+  CHECK_THAT(daemon.err, Contains("not a recording"));
 }
 
 TEST_CASE("the DDS domain: --domain over dds.domain_id over RESPGATE_DDS_DOMAIN over Cyclone's default") {
