@@ -3,7 +3,6 @@
 #include <CLI/CLI.hpp>
 
 #include "daemon/common/cli_checks.hpp"
-#include "daemon/common/dds_domain.hpp"
 #include "daemon/common/tool_cli.hpp"
 #include "daemon/respgated/daemon.hpp"
 
@@ -51,8 +50,10 @@ ConfigResult load_daemon_config(const CommandLine& cl) {
     if (cl.replay_loops >= 0) c.replay_loops = cl.replay_loops;
     if (cl.replay_couch_check) c.replay_couch_check = true;
   } else if (cl.replay_fast || cl.replay_loops >= 0 || cl.replay_couch_check) {
-    loaded.errors.push_back(
-        {"--replay-fast", "--replay-fast, --replay-loops and --replay-couch-check need --replay FILE"});
+    const char* given = cl.replay_fast         ? "--replay-fast"
+                        : cl.replay_loops >= 0 ? "--replay-loops"
+                                               : "--replay-couch-check";
+    loaded.errors.push_back({given, "needs --replay FILE"});
     return loaded;
   }
   if (!cl.record_dir.empty()) c.recording.directory = cl.record_dir;

@@ -17,7 +17,7 @@ struct CommandLine {
   std::string replay_file, record_dir;
   bool replay_fast = false, replay_couch_check = false;
   int replay_loops = -1;  // -1: as configured
-  int domain = -1;        // -1: as configured (daemon/common/dds_domain.hpp: the precedence)
+  int domain = -1;        // -1: not given (cli::kDomainNotGiven; the precedence: dds_domain.hpp)
 };
 
 // Parses argv; returns -1 to go on, or the exit status (0 after --help or --version, 64 after

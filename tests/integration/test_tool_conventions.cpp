@@ -107,7 +107,7 @@ TEST_CASE("every command-line error exits 64, and a range error names the option
       {test::respgatectl_path(), "A subcommand is required"},
       {test::respgatectl_path() + " set-window 1", "UPPER is required"},
       {calibrate_path() + " --simulate", "--out is required"},
-      {test::respgated_path() + " --replay-fast --check-config", "--replay-fast: --replay-fast, --replay-loops and"},
+      {test::respgated_path() + " --replay-fast --check-config", "--replay-fast: needs --replay FILE"},
   };
   for (const Case& c : cases) {
     INFO(c.command);
@@ -128,6 +128,15 @@ TEST_CASE("a bad configuration exits 78") {
   CHECK(replay.exit_status == 78);
   CHECK_THAT(replay.err, Contains("dds.domain_id"));
   std::remove(bad.c_str());
+
+  // An option refused only with this configuration (a clinical source) is a usage error.
+  const std::string uvc = test::temp_path("conv-uvc.toml");
+  test::write_file(uvc, "[source]\nkind = \"uvc\"\n[usb]\ncamera_id = \"1234:5678\"\n");
+  CHECK(run(test::respgated_path() + " --check-config -c " + uvc).exit_status == 0);
+  const Run armed = run(test::respgated_path() + " --check-config --arm-at-start -c " + uvc);
+  CHECK(armed.exit_status == 64);
+  CHECK_THAT(armed.err, Contains("--arm-at-start: allowed only with the simulated or replayed source"));
+  std::remove(uvc.c_str());
 
   for (const std::string& command : {test::respgatectl_path() + " status --timeout 0.2",
                                      linac_path() + " --duration 0.2", test::respgated_path() + " --check-config"}) {
