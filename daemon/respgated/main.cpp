@@ -9,6 +9,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
 #include <spdlog/async.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -115,6 +116,19 @@ bool judge_participant(const ipc::Participant& participant, const ipc::SecurityS
   return true;
 }
 
+// The configured source, or nothing when it is a camera that cannot be reached (absent,
+// unplugged, busy, not streaming what is asked): exit 2, which systemd restarts, so that a
+// camera plugged in later is found. Every other failure propagates (exit 1).
+std::optional<ConfiguredSource> open_source(const DaemonConfig& cfg) {
+  try {
+    return make_source(cfg);
+  } catch (const std::runtime_error& e) {
+    if (cfg.source_kind != SourceKind::kUvc) throw;
+    spdlog::critical("camera not reachable: {}; nothing started (exit code {})", e.what(), exit_code::kNoAnswer);
+    return std::nullopt;
+  }
+}
+
 std::string describe(const ServingDaemon& other) {
   return "another respgated seen over DDS (participant " + other.participant + ", version " + other.version + ", " +
          other.state + ", source: " + other.source + ")";
@@ -152,7 +166,9 @@ int run(const CommandLine& cl, DaemonConfig cfg, const cli::DomainChoice& domain
       return find_serving_daemon(participant, cfg.room_id, std::chrono::milliseconds(cfg.duplicate_check_ms));
     });
 
-  ConfiguredSource source = make_source(cfg);
+  std::optional<ConfiguredSource> opened = open_source(cfg);
+  if (!opened) return exit_code::kNoAnswer;
+  ConfiguredSource source = std::move(*opened);
   if (const std::vector<ConfigError> refused = check_config_for_camera(cfg, source.source->intrinsics());
       !refused.empty())
     return refuse_configuration(refused, source.source->describe());

@@ -185,6 +185,18 @@ TEST_CASE("the DDS domain: --domain over dds.domain_id over RESPGATE_DDS_DOMAIN 
     unsetenv("RESPGATE_DDS_DOMAIN");
 }
 
+TEST_CASE("a camera that cannot be reached exits 2") {
+  const std::string config_path = test::temp_path("conv-camera.toml");
+  test::write_file(config_path,
+                   "[daemon]\nroom_id = \"conv-camera\"\nrealtime = false\nduplicate_check_ms = 200\n"
+                   "[source]\nkind = \"uvc\"\n[usb]\ncamera_id = \"1234:5678\"\n");
+  const Run r = run(test::respgated_path() + " -c " + config_path + " --domain " + std::to_string(domain_b()));
+  CHECK(r.exit_status == 2);
+  CHECK_THAT(r.err, Contains("camera not reachable: "));
+  CHECK_THAT(r.err, Contains("1234:5678"));
+  std::remove(config_path.c_str());
+}
+
 TEST_CASE("no daemon answering exits 2") {
   const std::string ctl = test::respgatectl_path() + " --room conv-nobody --domain " + std::to_string(domain_b());
   for (const std::string& command :
