@@ -23,6 +23,7 @@ packages=(
   util-linux                             # tests/: prlimit (a disk that fills mid-session)
   systemd                                # tests/: systemd-analyze verify of the unit
   openssl                                # scripts/site-pki.sh: the site's DDS Security PKI
+  libssl-dev                             # daemon/: SHA-256 (libcrypto) of the effective configuration
   iproute2 nftables iptables iputils-ping # tests/network: namespaces, veth, bridge; loss, partitions, NFQUEUE delay
 )
 

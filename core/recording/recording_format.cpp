@@ -135,6 +135,25 @@ bool parse_truth_channels(const Json& root, const ReaderLimits& limits, SessionH
   return true;
 }
 
+// The optional keys of what ran and of a session in several files.
+bool parse_run(const Json& root, SessionHeader& h, std::string& error) {
+  if (!get_string(root, "software_version", "software_version", false, h.software_version, error) ||
+      !get_string(root, "config_toml", "config_toml", false, h.config_toml, error) ||
+      !get_string(root, "config_sha256", "config_sha256", false, h.config_sha256, error) ||
+      !get_string(root, "session_id", "session_id", false, h.session_id, error))
+    return false;
+  h.file_index = 0;
+  const Json* index = find_key(root, "file_index");
+  if (index == nullptr) return true;
+  if (!index->is_number_integer() || index->get<std::int64_t>() < 0 ||
+      index->get<std::int64_t>() > std::numeric_limits<int>::max()) {
+    error = "file_index " + json_fields::excerpt(*index) + " is not an integer >= 0";
+    return false;
+  }
+  h.file_index = static_cast<int>(index->get<std::int64_t>());
+  return true;
+}
+
 bool parse_header(const Json& root, const ReaderLimits& limits, SessionHeader& h, std::string& error) {
   if (!root.is_object()) {
     error = "session header is not a JSON object";
@@ -145,7 +164,7 @@ bool parse_header(const Json& root, const ReaderLimits& limits, SessionHeader& h
          get_string(root, "room_id", "room_id", false, h.room_id, error) && parse_source(root, h, error) &&
          parse_camera(root, limits, h, error) &&
          get_double(root, "frame_rate_hz", "frame_rate_hz", true, true, h.frame_rate_hz, error) &&
-         parse_truth_channels(root, limits, h, error);
+         parse_truth_channels(root, limits, h, error) && parse_run(root, h, error);
 }
 
 }  // namespace
@@ -179,6 +198,14 @@ std::optional<std::string> header_to_json(const SessionHeader& header, std::stri
   root["camera"] = std::move(*camera);
   root["frame_rate_hz"] = header.frame_rate_hz;
   root["truth_channels"] = header.truth_channels;
+  // Only when set: the header of a writer without them stays byte for byte as it was.
+  if (!header.software_version.empty()) root["software_version"] = header.software_version;
+  if (!header.config_toml.empty()) root["config_toml"] = header.config_toml;
+  if (!header.config_sha256.empty()) root["config_sha256"] = header.config_sha256;
+  if (!header.session_id.empty()) {
+    root["session_id"] = header.session_id;
+    root["file_index"] = header.file_index;
+  }
   // nlohmann writes doubles in the shortest form that reads back to the same bits; invalid
   // UTF-8 in a string becomes U+FFFD rather than an exception.
   return root.dump(-1, ' ', false, OrderedJson::error_handler_t::replace);

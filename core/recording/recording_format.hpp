@@ -61,6 +61,14 @@ struct SessionHeader {
   std::optional<double> modulation_hz;
   double frame_rate_hz = 20.0;
   std::vector<std::string> truth_channels;
+  // What respgated ran with; each optional (other writers and older files have none: "").
+  std::string software_version;
+  std::string config_toml;    // the effective configuration, TOML (daemon/respgated/effective_config.hpp)
+  std::string config_sha256;  // lower-case hex SHA-256 of config_toml's bytes
+  // A session recorded into several files (recording.max_file_minutes): every file has the
+  // session's id and its place in it, 0, 1, 2 ...; "" : a session of one file.
+  std::string session_id;
+  int file_index = 0;
 };
 
 // The session header as the JSON object the spec lists (keys in a fixed order, so that equal

@@ -8,6 +8,7 @@ add_executable(respgatectl
   monitor.cpp
   replay.cpp
   replay_csv.cpp
+  replay_progress.cpp
   status.cpp
   stop_signal.cpp
   text.cpp

@@ -8,6 +8,7 @@ add_library(respgated_lib STATIC
   config.cpp
   couch_check_loop.cpp
   daemon.cpp
+  effective_config.cpp
   dds_messages.cpp
   duplicate_daemon.cpp
   health_report.cpp
@@ -17,13 +18,15 @@ add_library(respgated_lib STATIC
   publisher_loop.cpp
   realtime.cpp
   recorder_loop.cpp
+  session_retention.cpp
   signals_record.cpp
   supervision.cpp
 )
 find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenSSL REQUIRED)
 target_link_libraries(respgated_lib
   PUBLIC respgate_core respgate_wakeup respgate_drivers respgate_replay respgate_uvc_source respgate_usb_libusb respgate_recording respgate_ipc tomlplusplus::tomlplusplus spdlog::spdlog Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json respgate_warnings)
+  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto respgate_warnings)
 
 add_executable(respgated main.cpp command_line.cpp service.cpp)
 target_compile_definitions(respgated PRIVATE RESPGATE_VERSION="${PROJECT_VERSION}")

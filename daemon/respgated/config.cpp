@@ -339,6 +339,23 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(integer("recording.audit_max_lag_ms", "1000",
                         "A decision not written to the file within this long counts as not recorded", 100, 60'000,
                         [](DaemonConfig& c, std::int64_t v) { c.recording.audit_max_lag_ms = static_cast<int>(v); }));
+    s.push_back(
+        {"recording.max_file_minutes", "60.0",
+         "A new session file (a full header, the next file_index) once the current one is this old, at a record "
+         "boundary: nothing is lost or written twice; 0: one file per run [0, or 0.01 .. 10080]",
+         [](const toml::node& n, DaemonConfig& c) -> std::string {
+           if (!n.is_number()) return "expected a number, got " + type_name(n);
+           const double v = n.is_integer() ? static_cast<double>(n.as_integer()->get()) : n.as_floating_point()->get();
+           if (!std::isfinite(v)) return "expected a finite number, got " + show(v);
+           if (v != 0.0 && (v < 0.01 || v > 10080.0))
+             return "value " + show(v) + " is neither 0 (never) nor inside [0.01, 10080] minutes";
+           c.recording.max_file_minutes = v;
+           return {};
+         }});
+    s.push_back(real("recording.max_total_gb", "0.0",
+                     "When the session files in recording.directory take more than this, the oldest are deleted "
+                     "first (never the current file; a warning is logged); 0: unlimited",
+                     0.0, 1e6, [](DaemonConfig& c, double v) { c.recording.max_total_gb = v; }));
     // [sim]
     s.push_back(integer("sim.width", "200", "Simulated camera width, pixels", 32, 1024,
                         [](DaemonConfig& c, std::int64_t v) { c.sim.width = static_cast<int>(v); }));
@@ -975,6 +992,12 @@ std::vector<std::string> keys_whose_default_differs() {
 }
 
 std::size_t config_key_count() { return key_specs().size(); }
+
+std::vector<std::string> config_keys() {
+  std::vector<std::string> keys;
+  for (const auto& s : key_specs()) keys.push_back(s.key);
+  return keys;
+}
 
 std::string default_config_toml() {
   std::string out = "# respgated configuration: every key with its default. Remove what you do not change.\n";

@@ -40,10 +40,12 @@ struct UsbCameraConfig {
 
 // Where and what respgated records (daemon/respgated/recorder_loop.hpp).
 struct RecordingConfig {
-  std::string directory;        // "" : $STATE_DIRECTORY/sessions under systemd, otherwise no recording
-  bool frames = false;          // also the depth frames (about 160 kB each at 200x200), not only signals
-  bool audit_required = false;  // hold the beam (recording_failed) when decisions cannot be recorded
-  int audit_max_lag_ms = 1000;  // a decision not written within this long counts as not recorded
+  std::string directory;           // "" : $STATE_DIRECTORY/sessions under systemd, otherwise no recording
+  bool frames = false;             // also the depth frames (about 160 kB each at 200x200), not only signals
+  bool audit_required = false;     // hold the beam (recording_failed) when decisions cannot be recorded
+  int audit_max_lag_ms = 1000;     // a decision not written within this long counts as not recorded
+  double max_file_minutes = 60.0;  // a new session file once the current one is this old (0: never)
+  double max_total_gb = 0.0;       // the oldest session files are deleted beyond this (0: unlimited)
 
   bool operator==(const RecordingConfig&) const = default;
 };
@@ -128,6 +130,8 @@ ConfigResult load_config_file(const std::string& path);
 // changes the configuration, i.e. where the two disagree. Empty when they agree (a test).
 std::vector<std::string> keys_whose_default_differs();
 std::size_t config_key_count();
+// Every dotted key of the key table, in its order (the custom regions' array is not one).
+std::vector<std::string> config_keys();
 
 // Every key with its default and documentation, as a TOML file (respgated --print-config).
 std::string default_config_toml();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -66,6 +67,7 @@ recording::SessionHeader session_header(const DaemonConfig& cfg, const FrameSour
   h.source.kind = source_kind_name(cfg.source_kind);
   h.source.model = source.describe();
   h.source.notes = "respgated " + version;
+  h.software_version = "respgated " + version;
   // What the pipeline works with, so that a replay of the file decides as this session did.
   h.camera = camera_model(cfg, source.intrinsics());
   if (cfg.camera_intrinsics) h.source.notes += ", camera intrinsics from " + cfg.intrinsics_file;
@@ -115,6 +117,8 @@ GatingDaemon::GatingDaemon(const DaemonConfig& cfg, ConfiguredSource source, ipc
       replay_(cfg.source_kind == SourceKind::kReplay),
       frame_period_ns_(static_cast<std::int64_t>(1e9 / source_.source->frame_rate_hz())) {
   recorder_options_.header = session_header(cfg_, *source_.source, identity_.version);  // first: it may refuse
+  recorder_options_.header.config_toml = identity_.config_toml;
+  recorder_options_.header.config_sha256 = identity_.config_sha256;
   // The header's camera model: camera.intrinsics_file's or the source's (the size is the
   // source's either way, checked in main()).
   const CameraIntrinsics camera = recorder_options_.header.camera;
@@ -176,12 +180,32 @@ void GatingDaemon::build_recording() {
   }
   std::string error;
   record_sink_ = open_session_file(dir, cfg_.room_id + "_" + utc_text("%Y%m%dT%H%M%SZ"), recording_path_, error);
-  if (record_sink_)
+  if (record_sink_) {
     spdlog::info("recording the session to {} ({})", recording_path_,
                  cfg_.recording.frames ? "frames, signals and decisions" : "signals and decisions");
-  else
+    build_rotation(dir);
+  } else
     spdlog::error("recording: {}{}", error,
                   cfg_.recording.audit_required ? "; audit required: the beam is held (recording_failed)" : "");
+}
+
+// The session's later files are named after its first, with the file's index: in time order
+// when sorted by name ('_' sorts after '.').
+void GatingDaemon::build_rotation(const std::string& dir) {
+  RecorderOptions& rec = recorder_options_;
+  const std::string stem = std::filesystem::path(recording_path_).stem().string();
+  rec.header.session_id = stem;
+  rec.header.file_index = 0;
+  rec.directory = dir;
+  rec.current_path = recording_path_;
+  rec.max_file_ns = static_cast<std::int64_t>(cfg_.recording.max_file_minutes * 60e9);
+  rec.max_total_bytes = static_cast<std::uint64_t>(cfg_.recording.max_total_gb * 1e9);
+  rec.open_next = [dir, stem](int index, recording::SessionHeader& header, std::string& path, std::string& error) {
+    header.created_utc = utc_text("%Y-%m-%dT%H:%M:%SZ");
+    char suffix[16];
+    std::snprintf(suffix, sizeof suffix, "_%06d", index);
+    return open_session_file(dir, stem + suffix, path, error);
+  };
 }
 
 void GatingDaemon::build_options() {

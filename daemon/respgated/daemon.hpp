@@ -60,6 +60,8 @@ std::string recording_directory(const DaemonConfig& cfg);
 struct DaemonIdentity {
   std::string version;   // respgated's build version
   bool secured = false;  // the participant runs with DDS Security
+  // The effective configuration and its SHA-256 (effective_config.hpp), for the session header.
+  std::string config_toml, config_sha256;
 };
 
 class GatingDaemon {
@@ -84,6 +86,7 @@ class GatingDaemon {
 
  private:
   void build_recording();
+  void build_rotation(const std::string& dir);
   void build_options();
   void watch_loops();
   void add_loop(const char* name, LoopThread::Body body);

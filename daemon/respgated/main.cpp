@@ -19,6 +19,7 @@
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/daemon.hpp"
 #include "daemon/respgated/duplicate_daemon.hpp"
+#include "daemon/respgated/effective_config.hpp"
 #include "daemon/respgated/realtime.hpp"
 #include "daemon/respgated/service.hpp"
 #include "ipc/participant.hpp"
@@ -119,7 +120,7 @@ std::string describe(const ServingDaemon& other) {
          other.state + ", source: " + other.source + ")";
 }
 
-int run(const CommandLine& cl, DaemonConfig cfg) {
+int run(const CommandLine& cl, DaemonConfig cfg, const EffectiveConfig& effective) {
   // A fast replay keeps a core busy by design: never under SCHED_FIFO, where it would starve
   // everything else on that core.
   const bool fast_replay_unscheduled =
@@ -127,6 +128,8 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
   if (fast_replay_unscheduled) cfg.realtime = false;
   setup_logging(cfg.log_level);
   if (fast_replay_unscheduled) spdlog::info("fast replay: real-time scheduling not requested");
+  spdlog::info("configuration {}: sha256 {} (respgated {}; respgated --print-config -c FILE prints it)",
+               cl.config_path.empty() ? "<built-in>" : cl.config_path, effective.sha256, RESPGATE_VERSION);
   const sigset_t signals = block_stop_signals();
   if (cfg.realtime) {
     if (std::string error; !lock_memory(error)) spdlog::warn("mlockall refused ({}); memory is not locked", error);
@@ -154,7 +157,8 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
   if (const std::vector<ConfigError> refused = check_config_for_camera(cfg, source.source->intrinsics());
       !refused.empty())
     return refuse_configuration(refused, source.source->describe());
-  GatingDaemon daemon(cfg, std::move(source), participant, {RESPGATE_VERSION, security.secured});
+  GatingDaemon daemon(cfg, std::move(source), participant,
+                      {RESPGATE_VERSION, security.secured, effective.toml, effective.sha256});
 
   if (!serving.valid())
     spdlog::warn("--skip-duplicate-check: not looking for another respgated of room {} at start (tests only)",
@@ -176,7 +180,7 @@ int run(const CommandLine& cl, DaemonConfig cfg) {
 int main(int argc, char** argv) {
   CommandLine cl;
   if (const int exit_status = parse_command_line(argc, argv, cl); exit_status >= 0) return exit_status;
-  if (cl.print_config) {
+  if (cl.print_config && cl.config_path.empty()) {
     std::cout << default_config_toml();
     return 0;
   }
@@ -186,13 +190,23 @@ int main(int argc, char** argv) {
     std::cerr << "respgated: configuration refused; nothing started\n";
     return kExitConfig;
   }
+  std::string why;
+  const std::optional<EffectiveConfig> effective = effective_config_of_file(cl.config_path, loaded.config, why);
+  if (!effective) {
+    std::cerr << "respgated: " << why << "\nrespgated: configuration refused; nothing started\n";
+    return kExitConfig;
+  }
+  if (cl.print_config) {
+    std::cout << effective->toml;
+    return 0;
+  }
   if (cl.check_only) {
     std::cout << "configuration OK\n";
     return 0;
   }
   int status = 1;
   try {
-    status = run(cl, loaded.config);
+    status = run(cl, loaded.config, *effective);
   } catch (const std::exception& e) {
     spdlog::critical("fatal: {}", e.what());
   }

@@ -18,6 +18,7 @@
 #include "core/recording/recording_writer.hpp"
 #include "daemon/respgated/command_record.hpp"
 #include "daemon/respgated/realtime.hpp"
+#include "daemon/respgated/session_retention.hpp"
 #include "daemon/respgated/signals_record.hpp"
 #include "drivers/clock.hpp"
 
@@ -100,11 +101,17 @@ class Recorder {
  public:
   Recorder(RecordSink* sink, RecordDecisionRing& ring, RecordFramePool* frames, SharedState& state,
            const RecorderOptions& options)
-      : sink_(sink), ring_(ring), frames_(frames), state_(state), options_(options) {
+      : sink_(sink),
+        ring_(ring),
+        frames_(frames),
+        state_(state),
+        options_(options),
+        header_(options.header),
+        current_path_(options.current_path) {
     buffer_.reserve(2u << 20);
-    // The header is encoded once: a header the writer refuses leaves the session without a file.
+    // The header is encoded once per file: a header the writer refuses leaves the session without a file.
     std::string error;
-    if (sink_ && !recording::append_file_header(header_bytes_, options_.header, error)) {
+    if (sink_ && !recording::append_file_header(header_bytes_, header_, error)) {
       spdlog::error("recording: the session header cannot be written ({}); nothing is recorded", error);
       sink_ = nullptr;
     }
@@ -150,7 +157,9 @@ class Recorder {
       while (!frame_slots_.empty()) drop_front_frame();
       return;
     }
-    while (compose_batch(now, final_flush)) {
+    while (true) {
+      if (rotation_due(now)) start_next_file(now);
+      if (!compose_batch(now, final_flush)) break;
       std::string error;
       // A batch of refused records only has nothing to write, but is done with all the same.
       if (buffer_.empty()) {
@@ -177,6 +186,15 @@ class Recorder {
       if (!sink_->sync(error)) spdlog::warn("recording: fdatasync failed: {}", error);
       last_sync_ns_ = now;
     }
+  }
+
+  // Retention at start and then every retention period (the current file grows meanwhile).
+  void keep_retention(std::int64_t now) {
+    if (options_.max_total_bytes == 0 ||
+        (last_retention_ns_ != 0 && now - last_retention_ns_ < options_.retention_period_ns))
+      return;
+    last_retention_ns_ = now;
+    static_cast<void>(enforce_retention(options_.directory, options_.max_total_bytes, current_path_));
   }
 
   void update_health(std::int64_t now) {
@@ -251,6 +269,7 @@ class Recorder {
   // After a failed write or a fault, until the retry is due: nothing can be written now.
   [[nodiscard]] bool backing_off(std::int64_t now) const { return failed_ && now < next_retry_ns_; }
   [[nodiscard]] std::size_t waiting() const { return decisions_.size(); }
+  [[nodiscard]] RecordSink* sink() const { return sink_; }
 
  private:
   struct PendingDecision {
@@ -337,6 +356,39 @@ class Recorder {
     reset_batch();
   }
 
+  // A new file once the current one, with something in it, is max_file_ns old; a file that
+  // cannot be opened is logged and tried again after the retry period, the current one goes on.
+  [[nodiscard]] bool rotation_due(std::int64_t now) const {
+    return options_.max_file_ns > 0 && options_.open_next && header_written_ && !failed_ &&
+           now - file_started_ns_ >= options_.max_file_ns;
+  }
+  void start_next_file(std::int64_t now) {
+    recording::SessionHeader next = header_;
+    next.file_index = header_.file_index + 1;
+    std::string path, error;
+    std::unique_ptr<RecordSink> sink = options_.open_next(next.file_index, next, path, error);
+    recording::Bytes next_header;
+    if (sink && !recording::append_file_header(next_header, next, error)) sink.reset();
+    if (!sink) {
+      spdlog::error("recording: cannot start the next session file ({}); the current one goes on, retried in {} ms",
+                    error, options_.retry_period_ns / 1'000'000);
+      file_started_ns_ += options_.retry_period_ns;
+      return;
+    }
+    if (std::string sync_error; !sink_->sync(sync_error)) spdlog::warn("recording: fdatasync failed: {}", sync_error);
+    spdlog::info("recording: continued in {} (file {} of the session; {} was {} min long)", path, next.file_index,
+                 current_path_, static_cast<double>(now - file_started_ns_) / 60e9);
+    owned_sink_ = std::move(sink);  // the previous file is closed here
+    sink_ = owned_sink_.get();
+    header_ = std::move(next);
+    header_bytes_ = std::move(next_header);
+    current_path_ = path;
+    header_written_ = false;  // the next batch begins with the header and session_start
+    file_started_ns_ = now;
+    last_retention_ns_ = 0;  // the new file is the one to keep: retention runs now
+    keep_retention(now);
+  }
+
   // The file's header and the session_start EVENT, before the first batch.
   void append_session_start() {
     buffer_.insert(buffer_.end(), header_bytes_.begin(), header_bytes_.end());
@@ -344,7 +396,8 @@ class Recorder {
     start["kind"] = "session_start";
     start["region_names"] = options_.region_names;
     start["frames_recorded"] = options_.frames;
-    start["armed"] = options_.armed_at_start;  // replays start as the session did
+    // Replays start as the session (or this file of it) did.
+    start["armed"] = header_.file_index == 0 ? options_.armed_at_start : state_.armed.load();
     add_record(recording::RecordType::kEvent, [&](std::string& error) {
       return recording::append_event(buffer_, monotonic_ns(), dump(start), error);
     });
@@ -439,6 +492,11 @@ class Recorder {
   RecordFramePool* frames_;
   SharedState& state_;
   const RecorderOptions& options_;
+  recording::SessionHeader header_;  // of the current file
+  std::string current_path_;
+  std::unique_ptr<RecordSink> owned_sink_;  // every file after the first
+  std::int64_t file_started_ns_ = monotonic_ns();
+  std::int64_t last_retention_ns_ = 0;
   recording::Bytes header_bytes_;
   std::deque<PendingDecision> decisions_;
   std::deque<PendingFrame> frame_slots_;
@@ -472,6 +530,7 @@ void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePo
     try {
       recorder.drain(now);
       recorder.flush(now, false);
+      recorder.keep_retention(now);
       recorder.update_health(now);
     } catch (const std::exception& e) {
       recorder.fault(e, now);
@@ -501,9 +560,9 @@ void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePo
   } catch (const std::exception& e) {
     recorder.fault(e, monotonic_ns());
   }
-  if (sink) {
+  if (RecordSink* last = recorder.sink()) {
     std::string error;
-    if (!sink->sync(error)) spdlog::warn("recording: fdatasync failed: {}", error);
+    if (!last->sync(error)) spdlog::warn("recording: fdatasync failed: {}", error);
   }
 }
 

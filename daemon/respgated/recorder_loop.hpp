@@ -17,6 +17,7 @@
 // With recording.audit_required, processing then holds the beam (recording_failed).
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <stop_token>
 #include <string>
@@ -58,12 +59,26 @@ struct RecorderOptions {
   CommandRecordRing* refused_commands = nullptr;
   WindowLimits limits;
   bool armed_at_start = false;
+  // Rotation (recording.max_file_minutes): once the current file is this old (monotonic), the
+  // next batch starts a new file, with a full header (header.file_index counting up) and a
+  // session_start, so that each file reads and replays on its own; 0: never. open_next opens
+  // file number index of the session and may set the header's created_utc; null: no rotation.
+  std::int64_t max_file_ns = 0;
+  std::function<std::unique_ptr<RecordSink>(int index, recording::SessionHeader& header, std::string& path,
+                                            std::string& error)>
+      open_next;
+  // Retention (recording.max_total_gb, session_retention.hpp): at start, at every new file and
+  // every retention_period_ns, the oldest session files in directory go while they take more
+  // than max_total_bytes (0: unlimited); never current_path, the file being written.
+  std::uint64_t max_total_bytes = 0;
+  std::string directory, current_path;
+  std::int64_t retention_period_ns = 10'000'000'000;
 };
 
 // Runs until stop is requested (after the publisher has stopped: its last decisions are
 // recorded too; the publisher and processing wake it for each decision and frame copy), then writes what is left (a
-// bounded time) and a session_end EVENT, and returns. sink null: the file could not be opened; every decision counts as
-// not recorded.
+// bounded time) and a session_end EVENT (into the last file), and returns. sink null: the file could not be opened;
+// every decision counts as not recorded.
 void run_recorder(RecordSink* sink, RecordDecisionRing& decisions, RecordFramePool* frames, SharedState& state,
                   const RecorderOptions& options, std::stop_token stop);
 

@@ -53,6 +53,8 @@ class ReplaySource final : public FrameSource {
   [[nodiscard]] const std::vector<recording::ReadIssue>& issues() const { return issues_; }
   [[nodiscard]] std::uint64_t frames_delivered() const { return frames_delivered_; }
   [[nodiscard]] int loops_completed() const { return loops_completed_; }
+  // How far the current pass has read into the file, bytes (progress reports).
+  [[nodiscard]] std::uint64_t pass_position_bytes() const { return reader_ ? reader_->position() : 0; }
 
  private:
   void open_pass();

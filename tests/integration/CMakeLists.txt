@@ -6,6 +6,9 @@ add_dependencies(test_end_to_end respgated)
 respgate_add_test(test_daemon_config SOURCES test_daemon_config.cpp
   LIBS respgated_lib respgate_test_sessions TIMEOUT 90)
 add_dependencies(test_daemon_config respgated respgatectl respgate-sim-session)
+respgate_add_test(test_effective_config SOURCES test_effective_config.cpp
+  LIBS respgated_lib respgate_test_sessions TIMEOUT 60)
+add_dependencies(test_effective_config respgated respgatectl respgate-sim-session)
 
 respgate_add_test(test_watchdog SOURCES test_watchdog.cpp
   LIBS respgate_ipc respgate_core TIMEOUT 240 LABELS integration)
@@ -88,3 +91,10 @@ respgate_add_test(test_respgatectl_devices
 add_dependencies(test_respgatectl_devices respgatectl)
 # The acquisition loop on the UVC frame source over a fake transport: unplug and replug.
 respgate_add_test(test_uvc_acquisition SOURCES test_uvc_acquisition.cpp LIBS respgated_lib respgate_uvc_source TIMEOUT 60)
+
+# respgatectl replay's progress line: on a pty, redrawn a few times a second; nothing without one.
+add_test(NAME test_replay_progress
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_progress.py $<TARGET_FILE:respgatectl>
+          $<TARGET_FILE:respgate-sim-session> ${CMAKE_CURRENT_BINARY_DIR}/replay_progress)
+set_tests_properties(test_replay_progress PROPERTIES TIMEOUT 60 LABELS integration
+  ENVIRONMENT "CYCLONEDDS_URI=${RESPGATE_LOOPBACK_URI}")

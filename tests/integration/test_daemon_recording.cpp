@@ -5,9 +5,15 @@
 //   - a disk that fills up mid-session (RLIMIT_FSIZE through prlimit: writes fail with EFBIG):
 //     with recording.audit_required every decision after that holds with recording_failed;
 //     without it the gate goes on (no recording_failed) and the log says what failed;
-//     in both, the file stays readable up to its last whole record.
+//     in both, the file stays readable up to its last whole record;
+//   - rotation (recording.max_file_minutes): a replayed session recorded into several files,
+//     every decision in exactly one of them, in order, each file with a full header and
+//     replaying on its own;
+//   - retention (recording.max_total_gb): the oldest session files deleted first, the current
+//     one kept, a warning logged before the first deletion.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "core/gating/hold_reasons.hpp"
@@ -146,4 +152,107 @@ TEST_CASE("a disk that fills up mid-session holds the beam in audit mode, and on
       CHECK(s.frames > 0);
     }
   }
+}
+
+namespace {
+
+// respgated replaying a phantom session at the recorded pace (no frame is ever dropped: the
+// replay waits for a free slot) into record_dir with extra configuration; the daemon's log.
+std::string record_replay(const std::string& name, double seconds, const std::string& extra_config,
+                          const std::string& record_dir) {
+  const std::string session = test::temp_path(name + "-source.rgrec");
+  REQUIRE(test::make_sim_session(session, seconds, 96, 96));
+  const std::string config_path = test::temp_path(name + ".toml");
+  test::write_file(config_path, "[daemon]\nrealtime = false\n" + extra_config);
+  const std::string log = test::temp_path(name + ".log");
+  const int domain = 100 + static_cast<int>(getpid() % 100);
+  const int status =
+      test::run("RESPGATE_DDS_DOMAIN=" + std::to_string(domain) + " " + test::respgated_path() + " -c " + config_path +
+                " --replay " + session + " --arm-at-start --skip-duplicate-check --record-dir " + record_dir + " >" +
+                log + " 2>&1");
+  const std::string text = test::read_file(log);
+  INFO(text);
+  REQUIRE(status == 0);
+  return text;
+}
+
+}  // namespace
+
+TEST_CASE("rotation: a session in several files loses and repeats no record, and each file stands alone") {
+  const std::string dir = test::temp_path("rec-rotate");
+  std::filesystem::remove_all(dir);
+  // 5 s of frames, a new file every 0.9 s.
+  const std::string log =
+      record_replay("rec-rotate", 5.0, "[recording]\nframes = true\nmax_file_minutes = 0.015\n", dir);
+  INFO(log);
+  std::vector<std::string> files = test::files_in(dir, ".rgrec");
+  std::sort(files.begin(), files.end());  // the names sort in time order
+  REQUIRE(files.size() >= 3);
+  std::vector<std::uint64_t> seqs;
+  std::size_t frames = 0;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    INFO(files[i]);
+    const test::SessionContents s = test::read_session(files[i]);
+    REQUIRE(s.opened);
+    CHECK(s.issues.empty());
+    // A full header: the session's id and this file's place in it, the configuration.
+    CHECK(s.header.file_index == static_cast<int>(i));
+    CHECK(s.header.session_id == std::filesystem::path(files[0]).stem().string());
+    CHECK(!s.header.config_toml.empty());
+    CHECK(s.header.camera.width == 96);
+    REQUIRE(!s.events.empty());
+    CHECK(s.events.front().kind == "session_start");
+    CHECK((s.events.back().kind == "session_end") == (i + 1 == files.size()));  // the last file ends the session
+    for (const auto& d : s.signals)
+      if (d.has_frame) seqs.push_back(d.seq);
+    frames += s.frames;
+  }
+  // Every frame's decision in exactly one file, in order: 1, 2, 3 ... as the source's frames.
+  REQUIRE(seqs.size() == 100);
+  for (std::size_t i = 0; i < seqs.size(); ++i) REQUIRE(seqs[i] == i + 1);
+  CHECK(frames == 100);
+  // A later file replays on its own.
+  const std::string csv = test::temp_path("rec-rotate.csv");
+  REQUIRE(test::run(test::respgatectl_path() + " replay " + files[1] + " --csv " + csv + " 2>/dev/null") == 0);
+  CHECK(test::read_csv(csv).rows.size() == test::read_session(files[1]).frames);
+}
+
+TEST_CASE("retention: beyond recording.max_total_gb the oldest session files go first, never the current one") {
+  const std::string dir = test::temp_path("rec-retain");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // Three older sessions, 30 kB each, oldest first by modification time, and a file that is
+  // no session file (never deleted).
+  const auto now = std::filesystem::file_time_type::clock::now();
+  for (int i = 0; i < 3; ++i) {
+    const std::string path = dir + "/old" + std::to_string(i) + ".rgrec";
+    test::write_file(path, std::string(30'000, 'x'));
+    std::filesystem::last_write_time(path, now - std::chrono::hours(3 - i));
+  }
+  test::write_file(dir + "/notes.txt", std::string(100'000, 'n'));
+  // 40 kB: at the start (the current file nearly empty) the two oldest must go.
+  const std::string log = record_replay("rec-retain", 3.0, "[recording]\nmax_total_gb = 0.00004\n", dir);
+  INFO(log);
+  CHECK_FALSE(std::filesystem::exists(dir + "/old0.rgrec"));
+  CHECK_FALSE(std::filesystem::exists(dir + "/old1.rgrec"));
+  CHECK(std::filesystem::exists(dir + "/notes.txt"));
+  const std::vector<std::string> files = test::files_in(dir, ".rgrec");
+  // The current file is kept, whole, whatever its size.
+  std::vector<std::string> sessions;
+  for (const auto& f : files)
+    if (f.find("/old") == std::string::npos) sessions.push_back(f);
+  REQUIRE(sessions.size() == 1);
+  const test::SessionContents s = test::read_session(sessions[0]);
+  REQUIRE(s.opened);
+  CHECK(s.events.back().kind == "session_end");
+  // The oldest first, and the warning before the first deletion.
+  const std::size_t warning = log.find("more than recording.max_total_gb");
+  const std::size_t first = log.find("deleted the session file " + dir + "/old0.rgrec");
+  const std::size_t second = log.find("deleted the session file " + dir + "/old1.rgrec");
+  REQUIRE(warning != std::string::npos);
+  REQUIRE(first != std::string::npos);
+  REQUIRE(second != std::string::npos);
+  CHECK(warning < first);
+  CHECK(first < second);
+  CHECK(log.find("warning: recording: the session files in " + dir) != std::string::npos);
 }

@@ -7,10 +7,12 @@
 //   - no file at all: unhealthy from the start, every decision counted as not recorded;
 //   - a record the writer refuses is left out and counted, logged once, the rest is written;
 //   - an exception in the recorder's loop is a counted, logged-once fault that fails the
-//     recording until a retry succeeds: the thread lives on and nothing else is lost.
+//     recording until a retry succeeds: the thread lives on and nothing else is lost;
+//   - retention deletes the oldest session files first, never the current one, and warns first.
 #include <catch2/catch.hpp>
 
 #include <atomic>
+#include <filesystem>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -20,6 +22,7 @@
 
 #include "core/recording/recording_reader.hpp"
 #include "daemon/respgated/recorder_loop.hpp"
+#include "daemon/respgated/session_retention.hpp"
 #include "session_files.hpp"
 
 using namespace respgate;
@@ -300,4 +303,45 @@ TEST_CASE("an exception in the recorder loop is a counted fault: the recording f
   CHECK(state.decisions_not_recorded.load() == 0);
   INFO(log.all());
   CHECK(log.count("sink exploded (test) (in the recorder thread)") == 1);  // once, however often it threw
+}
+
+TEST_CASE("retention: the oldest session files go first until the total fits, never the current one") {
+  CapturedLog log;
+  const std::string dir = test::temp_path("retention");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto now = std::filesystem::file_time_type::clock::now();
+  // a (oldest) .. d, 1000 bytes each; the current file c is older than d, and not a session
+  // file's name is never looked at.
+  for (const char* name : {"a", "b", "c", "d"}) {
+    const std::string path = dir + "/" + name + ".rgrec";
+    test::write_file(path, std::string(1000, 'x'));
+    std::filesystem::last_write_time(path, now - std::chrono::minutes(10 * ('e' - name[0])));
+  }
+  test::write_file(dir + "/e.txt", std::string(5000, 'x'));
+
+  SECTION("unlimited: nothing goes") {
+    CHECK(enforce_retention(dir, 0, dir + "/c.rgrec").deleted.empty());
+    CHECK(log.count("deleted") == 0);
+  }
+  SECTION("within the limit: nothing goes") {
+    const RetentionPass pass = enforce_retention(dir, 4000, dir + "/c.rgrec");
+    CHECK(pass.total_bytes == 4000);
+    CHECK(pass.deleted.empty());
+  }
+  SECTION("over it: the oldest first, the current one skipped") {
+    const RetentionPass pass = enforce_retention(dir, 1500, dir + "/c.rgrec");
+    CHECK(pass.deleted == std::vector<std::string>{dir + "/a.rgrec", dir + "/b.rgrec", dir + "/d.rgrec"});
+    CHECK(std::filesystem::exists(dir + "/c.rgrec"));
+    CHECK(std::filesystem::exists(dir + "/e.txt"));
+    CHECK(log.count("warning") >= 1);
+    const std::string all = log.all();
+    CHECK(all.find("more than recording.max_total_gb") < all.find("deleted the session file " + dir + "/a.rgrec"));
+    CHECK(log.count("more than recording.max_total_gb") == 1);  // one warning per pass
+  }
+  SECTION("a limit only the current file exceeds: everything else goes, the current one stays") {
+    const RetentionPass pass = enforce_retention(dir, 10, dir + "/./c.rgrec");
+    CHECK(pass.deleted.size() == 3);
+    CHECK(std::filesystem::exists(dir + "/c.rgrec"));
+  }
 }

@@ -431,3 +431,49 @@ TEST_CASE("recording: reader and writer throughput", "[.bench]") {
   WARN("write (reused vector): " << static_cast<double>(written) / 1e6 / write_s << " MB/s");
   CHECK(n == 1200);
 }
+
+TEST_CASE("recording: what ran (version, configuration, digest) and the file's place in its session round-trip") {
+  SessionHeader h = test_header();
+  h.software_version = "respgated 9.9.9";
+  h.config_toml = "[gate]\nwindow_upper = 2.5\n# \"quoted\" \\ and a tab\t\n";
+  h.config_sha256 = std::string(64, 'a');
+  h.session_id = "room1_20260101T000000Z";
+  h.file_index = 3;
+  std::string error;
+  const std::optional<std::string> json = header_to_json(h, error);
+  REQUIRE(json);
+  const std::optional<SessionHeader> back = header_from_json(*json, ReaderLimits{}, error);
+  INFO(error);
+  REQUIRE(back);
+  CHECK(back->software_version == h.software_version);
+  CHECK(back->config_toml == h.config_toml);
+  CHECK(back->config_sha256 == h.config_sha256);
+  CHECK(back->session_id == h.session_id);
+  CHECK(back->file_index == 3);
+}
+
+TEST_CASE("recording: a header without the new keys reads as before, and writes as before") {
+  const SessionHeader h = test_header();
+  std::string error;
+  const std::optional<std::string> json = header_to_json(h, error);
+  REQUIRE(json);
+  // A writer that sets none of them writes none of them: older headers' bytes are unchanged.
+  for (const char* key : {"software_version", "config_toml", "config_sha256", "session_id", "file_index"}) {
+    INFO(key);
+    CHECK(json->find(std::string("\"") + key + "\"") == std::string::npos);
+  }
+  const std::optional<SessionHeader> back = header_from_json(*json, ReaderLimits{}, error);
+  REQUIRE(back);
+  CHECK(back->config_toml.empty());
+  CHECK(back->session_id.empty());
+  CHECK(back->file_index == 0);
+  // A wrong type is refused, naming the key.
+  std::string bad = *json;
+  bad.insert(1, "\"file_index\":-1,");
+  CHECK_FALSE(header_from_json(bad, ReaderLimits{}, error));
+  CHECK(error.find("file_index") != std::string::npos);
+  bad = *json;
+  bad.insert(1, "\"config_toml\":5,");
+  CHECK_FALSE(header_from_json(bad, ReaderLimits{}, error));
+  CHECK(error.find("config_toml") != std::string::npos);
+}
