@@ -4,6 +4,7 @@
 
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -40,7 +41,11 @@ std::string quoted(const std::string& s) {
 // (so that TOML reads a float).
 std::string real_text(double v) {
   std::array<char, 64> buf{};
-  const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  // Plain decimals where they are short (20000000.0, not 2e+07), the exponent form elsewhere.
+  const double magnitude = std::fabs(v);
+  const bool plain = magnitude == 0.0 || (magnitude >= 1e-6 && magnitude < 1e15);
+  const auto [end, ec] = plain ? std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed)
+                               : std::to_chars(buf.data(), buf.data() + buf.size(), v);
   std::string s(buf.data(), ec == std::errc() ? end : buf.data());
   if (s.find_first_of(".eE") == std::string::npos) s += ".0";
   return s;

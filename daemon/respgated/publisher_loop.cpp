@@ -163,7 +163,8 @@ class Publisher {
     static constexpr const char* kRecordingNames[] = {"off", "ok", "failed"};
     const int recording = std::clamp(state_.recording.load(), 0, 2);
     ipc::copy_bounded(s.recording, kRecordingNames[recording]);
-    ipc::copy_bounded(s.recording_file, options_.recording_file);
+    const std::shared_ptr<const std::string> later_file = state_.recording_file.load();
+    ipc::copy_bounded(s.recording_file, later_file ? *later_file : options_.recording_file);
     s.frames_not_recorded = state_.frames_not_recorded.load();
     s.decisions_not_recorded = state_.decisions_not_recorded.load();
     s.recording_bytes = state_.recording_bytes.load();

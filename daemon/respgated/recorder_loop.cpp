@@ -383,6 +383,7 @@ class Recorder {
     header_ = std::move(next);
     header_bytes_ = std::move(next_header);
     current_path_ = path;
+    state_.recording_file.store(std::make_shared<const std::string>(path));
     header_written_ = false;  // the next batch begins with the header and session_start
     file_started_ns_ = now;
     last_retention_ns_ = 0;  // the new file is the one to keep: retention runs now

@@ -5,6 +5,8 @@
 // every loop stops by its thread's stop token (loop_thread.hpp).
 #include <atomic>
 #include <cstdint>
+#include <memory>
+#include <string>
 
 #include "core/gating/hold_reasons.hpp"
 #include "core/geometry/plane_fit.hpp"
@@ -103,6 +105,10 @@ struct SharedState {
   std::atomic<std::uint64_t> decisions_not_recorded{0};
   std::atomic<std::uint64_t> recording_bytes{0};
   std::atomic<std::uint64_t> recorder_faults{0};  // exceptions caught in the recorder's loop (recorder_loop.hpp)
+  // The session file being written, once the recorder has started another (null: the first):
+  // set by the recorder, read by the publisher for DaemonStatus. Neither is a real-time thread,
+  // so the short internal lock of an atomic shared_ptr is fine here.
+  std::atomic<std::shared_ptr<const std::string>> recording_file;
 };
 
 }  // namespace respgate

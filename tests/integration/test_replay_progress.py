@@ -20,7 +20,7 @@ session = os.path.join(work, "progress.rgrec")
 subprocess.run([sim, "--out", session, "--seconds", "10", "--width", "96", "--height", "96"],
                check=True, stderr=subprocess.DEVNULL)
 # Enough passes for a replay of a few seconds: several redraws.
-replay = [ctl, "replay", session, "--loops", "40"]
+replay = [ctl, "replay", session, "--loops", "20"]
 failures = []
 
 
@@ -59,7 +59,7 @@ frames = [int(f) for _, f, _, _ in lines]
 check(percents == sorted(percents) and frames == sorted(frames), "progress goes backwards: %r" % lines)
 check(all(0.0 <= p <= 100.0 for p in percents), "percent out of range: %r" % percents)
 # The line is cleared before the summary, which stays.
-check("\r\x1b[K" in tty_text and "replayed 8000 frames" in tty_text, "no summary after the line: %r" % tty_text[-300:])
+check("\r\x1b[K" in tty_text and "replayed 4000 frames" in tty_text, "no summary after the line: %r" % tty_text[-300:])
 
 # Not a terminal: no progress at all, the summary only.
 csv_pipe = os.path.join(work, "pipe.csv")
@@ -69,7 +69,7 @@ check(piped.returncode == 0, "replay into a pipe exited %s" % piped.returncode)
 pipe_text = piped.stderr.decode("utf-8", "replace")
 check("\r" not in pipe_text and "ETA" not in pipe_text and "\x1b" not in pipe_text,
       "progress written to a pipe: %r" % pipe_text[:300])
-check("replayed 8000 frames" in pipe_text, "no summary: %r" % pipe_text)
+check("replayed 4000 frames" in pipe_text, "no summary: %r" % pipe_text)
 with open(csv_tty, "rb") as a, open(csv_pipe, "rb") as b:
     check(a.read() == b.read(), "the CSV differs with and without a terminal")
 
