@@ -135,7 +135,9 @@ TEST_CASE("the session header holds the effective configuration; respgatectl rep
   REQUIRE(test::make_sim_session(session, 12.0, 96, 96));
   const std::string config = test::temp_path("eff-run.toml");
   // A window unlike the default's, so that a replay with the defaults would differ.
-  test::write_file(config, "[daemon]\nrealtime = false\n[recording]\nframes = true\n[gate]\nwindow_lower = -0.5\nwindow_upper = 1.5\n");
+  test::write_file(
+      config,
+      "[daemon]\nrealtime = false\n[recording]\nframes = true\n[gate]\nwindow_lower = -0.5\nwindow_upper = 1.5\n");
   const std::string dir = test::temp_path("eff-rec");
   std::filesystem::remove_all(dir);
   const std::string log = test::temp_path("eff-daemon.log");
