@@ -85,6 +85,9 @@ int run_replay(const ReplayCommandOptions& o) {
   ConfigResult loaded = replay_config(o, source.header(), origin);
   if (!loaded.ok()) {
     std::cerr << loaded.describe_errors(origin);
+    // A file of another version, or naming files this machine does not have.
+    if (o.config.empty() && !source.header().config_toml.empty())
+      std::cerr << "respgatectl replay: the session's configuration cannot be used here; give one with --config FILE\n";
     return 78;
   }
   const DaemonConfig& cfg = loaded.config;

@@ -5,7 +5,9 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <fstream>
 
+#include "core/recording/recording_writer.hpp"
 #include "daemon/respgated/config.hpp"
 #include "daemon/respgated/effective_config.hpp"
 #include "daemon_process.hpp"
@@ -36,6 +38,28 @@ EffectiveConfig effective_of(const std::string& text) {
   INFO(error);
   REQUIRE(effective);
   return *effective;
+}
+
+// A copy of session with its header's configuration and digest replaced (the records as they were).
+std::string with_header_config(const std::string& session, const std::string& name, const std::string& toml,
+                               const std::string& sha256) {
+  const std::vector<std::uint8_t> bytes = test::read_bytes(session);
+  const test::SessionContents s = test::read_session(session);
+  REQUIRE(s.opened);
+  recording::SessionHeader header = s.header;
+  header.config_toml = toml;
+  header.config_sha256 = sha256;
+  recording::Bytes out;
+  std::string error;
+  REQUIRE(recording::append_file_header(out, header, error));
+  // The old header: magic (8), length (4), the JSON, its CRC (4).
+  const std::uint32_t old_len =
+      bytes[8] | bytes[9] << 8 | bytes[10] << 16 | static_cast<std::uint32_t>(bytes[11]) << 24;
+  out.insert(out.end(), bytes.begin() + 16 + old_len, bytes.end());
+  const std::string path = test::temp_path(name);
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(out.size()));
+  return path;
 }
 
 }  // namespace
@@ -182,4 +206,36 @@ TEST_CASE("the session header holds the effective configuration; respgatectl rep
     return test::read_file(csv + ".err");
   }();
   CHECK(older.find("replaying with the defaults") != std::string::npos);
+}
+
+TEST_CASE("respgatectl replay refuses a header configuration it cannot use, or whose digest is wrong, saying why") {
+  const std::string session = test::temp_path("eff-bad-source.rgrec");
+  REQUIRE(test::make_sim_session(session, 2.0, 96, 96));
+  const auto replay = [&](const std::string& file, const std::string& extra) {
+    const std::string err = file + ".err";
+    const int status = test::run(test::respgatectl_path() + " replay " + file + " " + extra + " 2>" + err);
+    return std::make_pair(status, test::read_file(err));
+  };
+  const std::string good_toml = "[gate]\nwindow_upper = 2.0\n";
+  SECTION("a key this version does not know") {
+    const std::string toml = "[gate]\nno_such_key = 1\n";
+    const auto [status, err] = replay(with_header_config(session, "eff-unknown.rgrec", toml, sha256_hex(toml)), "");
+    INFO(err);
+    CHECK(status == 78);
+    CHECK(err.find("gate.no_such_key: unknown key") != std::string::npos);
+    CHECK(err.find("give one with --config FILE") != std::string::npos);
+  }
+  SECTION("a digest that is not the configuration's") {
+    const auto [status, err] =
+        replay(with_header_config(session, "eff-digest.rgrec", good_toml, std::string(64, '0')), "");
+    INFO(err);
+    CHECK(status == 78);
+    CHECK(err.find("config_sha256: the header's configuration does not match its digest") != std::string::npos);
+  }
+  SECTION("a good one is used, and --config overrides a bad one") {
+    const std::string good = with_header_config(session, "eff-good.rgrec", good_toml, sha256_hex(good_toml));
+    CHECK(replay(good, "").first == 0);
+    const std::string bad = with_header_config(session, "eff-bad.rgrec", good_toml, std::string(64, '0'));
+    CHECK(replay(bad, "--config /dev/null").first == 0);
+  }
 }
