@@ -345,3 +345,87 @@ TEST_CASE("retention: the oldest session files go first until the total fits, ne
     CHECK(std::filesystem::exists(dir + "/c.rgrec"));
   }
 }
+
+namespace {
+
+// A sink that writes into a TestSink the test keeps (the recorder closes its files as it rotates).
+class ForwardSink final : public RecordSink {
+ public:
+  explicit ForwardSink(std::shared_ptr<TestSink> target) : target_(std::move(target)) {}
+  bool write(const std::uint8_t* data, std::size_t size, std::string& error) override {
+    return target_->write(data, size, error);
+  }
+  bool sync(std::string& error) override { return target_->sync(error); }
+
+ private:
+  std::shared_ptr<TestSink> target_;
+};
+
+}  // namespace
+
+TEST_CASE("rotation: every decision and frame in exactly one file, in order, each file with its own header") {
+  CapturedLog log;
+  SharedState state;
+  auto ring = std::make_unique<RecordDecisionRing>();
+  auto frames = std::make_unique<RecordFramePool>(kWidth, kHeight);
+  TestSink first;
+  std::mutex files_mutex;
+  std::vector<std::shared_ptr<TestSink>> later;  // index 1, 2, ...
+  std::vector<int> indices;
+  int opens = 0;
+  RecorderOptions o = options(true);
+  o.header.session_id = "room1_test";
+  o.max_file_ns = 80'000'000;
+  o.open_next = [&](int index, recording::SessionHeader& header, std::string& path,
+                    std::string& error) -> std::unique_ptr<RecordSink> {
+    const std::lock_guard<std::mutex> lock(files_mutex);
+    if (++opens == 2) {  // one file that cannot be created: the current one goes on
+      error = "Permission denied (test)";
+      return nullptr;
+    }
+    header.created_utc = "2026-01-01T00:00:0" + std::to_string(index) + "Z";
+    path = "file" + std::to_string(index);
+    indices.push_back(index);
+    later.push_back(std::make_shared<TestSink>());
+    return std::make_unique<ForwardSink>(later.back());
+  };
+  std::jthread recorder([&](std::stop_token stop) { run_recorder(&first, *ring, frames.get(), state, o, stop); });
+  constexpr std::uint64_t kCount = 200;
+  for (std::uint64_t seq = 1; seq <= kCount; ++seq) {
+    produce(seq, *ring, frames.get(), state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));
+  }
+  recorder.request_stop();
+  recorder.join();
+
+  REQUIRE(later.size() >= 2);
+  // The indices count up without a gap, whatever failed to open in between.
+  for (std::size_t i = 0; i < indices.size(); ++i) CHECK(indices[i] == static_cast<int>(i) + 1);
+  CHECK(log.count("cannot start the next session file (Permission denied (test))") == 1);
+  std::vector<std::vector<std::uint8_t>> files{first.bytes()};
+  for (const auto& sink : later) files.push_back(sink->bytes());
+  std::vector<std::uint64_t> seqs;
+  std::size_t frames_in_files = 0;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    INFO("file " << i);
+    recording::MemoryByteSource source(files[i]);
+    recording::RecordingReader reader(source);
+    REQUIRE(reader.open());
+    CHECK(reader.header().session_id == "room1_test");
+    CHECK(reader.header().file_index == static_cast<int>(i));
+    const ReadBack back = read_back(files[i]);
+    CHECK(back.issues == 0);
+    CHECK(back.truths == back.frames);
+    seqs.insert(seqs.end(), back.signal_seqs.begin(), back.signal_seqs.end());
+    frames_in_files += back.frames;
+  }
+  REQUIRE(seqs.size() == kCount);
+  for (std::uint64_t i = 0; i < kCount; ++i) REQUIRE(seqs[i] == i + 1);
+  CHECK(frames_in_files == state.frames_recorded.load());
+  CHECK(state.frames_recorded.load() + state.frames_not_recorded.load() == kCount);
+  CHECK(state.decisions_recorded.load() == kCount);
+  // DaemonStatus names the file being written.
+  const std::shared_ptr<const std::string> current = state.recording_file.load();
+  REQUIRE(current);
+  CHECK(*current == "file" + std::to_string(indices.back()));
+}
