@@ -67,6 +67,7 @@ std::string value_text(const toml::node& value, const toml::node& default_value)
 }
 
 // [[regions.custom]] tables, every key (unit defaults to "fraction", as when it is read).
+// Appended in steps, not "literal" + temporary: GCC 12 at -O3 warns falsely (-Wrestrict) there.
 std::string custom_regions_text(const toml::array& regions) {
   std::string out;
   for (const toml::node& item : regions) {
@@ -75,9 +76,11 @@ std::string custom_regions_text(const toml::array& regions) {
     for (const char* key : kCustomRegionKeys) {
       const toml::node* v = region.get(key);
       if (std::string(key) == "name") {
-        out += "name = " + quoted(v ? v->as_string()->get() : std::string()) + "\n";
+        out += "name = ";
+        out += quoted(v ? v->as_string()->get() : std::string()) + "\n";
       } else if (std::string(key) == "unit") {
-        out += "unit = " + quoted(v ? v->as_string()->get() : std::string("fraction")) + "\n";
+        out += "unit = ";
+        out += quoted(v ? v->as_string()->get() : std::string("fraction")) + "\n";
       } else if (v) {
         out += std::string(key) + " = " + real_text(number_of(*v)) + "\n";
       }
@@ -165,7 +168,8 @@ std::optional<EffectiveConfig> effective_config(const std::string& file_text, co
     out.toml = canonical_text(merged, defaults);
     ConfigResult back = parse_config(out.toml, "<effective configuration>");
     if (!back.ok()) {
-      error = "the effective configuration does not read back: " + back.describe_errors("<effective configuration>");
+      error = "the effective configuration does not read back: ";
+      error += back.describe_errors("<effective configuration>");
       return std::nullopt;
     }
     // The distance calibration is loaded again from the same file: compared by its file name.
