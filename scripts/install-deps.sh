@@ -25,6 +25,7 @@ packages=(
   openssl                                # scripts/site-pki.sh: the site's DDS Security PKI
   help2man                               # man/: the tools' manual pages from their --help
   dpkg-dev                               # cpack -G DEB: dpkg-shlibdeps computes the package's Depends
+  libssl-dev                             # daemon/: SHA-256 (libcrypto) of the effective configuration
   iproute2 nftables iptables iputils-ping # tests/network: namespaces, veth, bridge; loss, partitions, NFQUEUE delay
 )
 

@@ -18,7 +18,9 @@ int parse_command_line(int argc, char** argv, CommandLine& cl) {
   app.add_option("--duration", cl.duration_s, "Stop after this many seconds (0: run until SIGINT/SIGTERM)")
       ->check(cli::Finite)
       ->check(cli::NonNegative);
-  app.add_flag("--print-config", cl.print_config, "Print every configuration key with its default and exit");
+  app.add_flag("--print-config", cl.print_config,
+               "Print the configuration as TOML and exit: every key with its default and documentation; with -c "
+               "FILE, the effective configuration (the file's values over the defaults)");
   app.add_flag("--check-config", cl.check_only, "Validate the configuration and exit");
   app.add_flag("--arm-at-start", cl.arm_at_start, "Start armed (simulated or replayed source only: demos and tests)");
   app.add_flag(

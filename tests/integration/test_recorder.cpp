@@ -7,10 +7,12 @@
 //   - no file at all: unhealthy from the start, every decision counted as not recorded;
 //   - a record the writer refuses is left out and counted, logged once, the rest is written;
 //   - an exception in the recorder's loop is a counted, logged-once fault that fails the
-//     recording until a retry succeeds: the thread lives on and nothing else is lost.
+//     recording until a retry succeeds: the thread lives on and nothing else is lost;
+//   - retention deletes the oldest session files first, never the current one, and warns first.
 #include <catch2/catch.hpp>
 
 #include <atomic>
+#include <filesystem>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -20,6 +22,7 @@
 
 #include "core/recording/recording_reader.hpp"
 #include "daemon/respgated/recorder_loop.hpp"
+#include "daemon/respgated/session_retention.hpp"
 #include "session_files.hpp"
 
 using namespace respgate;
@@ -300,4 +303,129 @@ TEST_CASE("an exception in the recorder loop is a counted fault: the recording f
   CHECK(state.decisions_not_recorded.load() == 0);
   INFO(log.all());
   CHECK(log.count("sink exploded (test) (in the recorder thread)") == 1);  // once, however often it threw
+}
+
+TEST_CASE("retention: the oldest session files go first until the total fits, never the current one") {
+  CapturedLog log;
+  const std::string dir = test::temp_path("retention");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto now = std::filesystem::file_time_type::clock::now();
+  // a (oldest) .. d, 1000 bytes each; the current file c is older than d, and not a session
+  // file's name is never looked at.
+  for (const char* name : {"a", "b", "c", "d"}) {
+    const std::string path = dir + "/" + name + ".rgrec";
+    test::write_file(path, std::string(1000, 'x'));
+    std::filesystem::last_write_time(path, now - std::chrono::minutes(10 * ('e' - name[0])));
+  }
+  test::write_file(dir + "/e.txt", std::string(5000, 'x'));
+
+  SECTION("unlimited: nothing goes") {
+    CHECK(enforce_retention(dir, 0, dir + "/c.rgrec").deleted.empty());
+    CHECK(log.count("deleted") == 0);
+  }
+  SECTION("within the limit: nothing goes") {
+    const RetentionPass pass = enforce_retention(dir, 4000, dir + "/c.rgrec");
+    CHECK(pass.total_bytes == 4000);
+    CHECK(pass.deleted.empty());
+  }
+  SECTION("over it: the oldest first, the current one skipped") {
+    const RetentionPass pass = enforce_retention(dir, 1500, dir + "/c.rgrec");
+    CHECK(pass.deleted == std::vector<std::string>{dir + "/a.rgrec", dir + "/b.rgrec", dir + "/d.rgrec"});
+    CHECK(std::filesystem::exists(dir + "/c.rgrec"));
+    CHECK(std::filesystem::exists(dir + "/e.txt"));
+    CHECK(log.count("warning") >= 1);
+    const std::string all = log.all();
+    CHECK(all.find("more than recording.max_total_gb") < all.find("deleted the session file " + dir + "/a.rgrec"));
+    CHECK(log.count("more than recording.max_total_gb") == 1);  // one warning per pass
+  }
+  SECTION("a limit only the current file exceeds: everything else goes, the current one stays") {
+    const RetentionPass pass = enforce_retention(dir, 10, dir + "/./c.rgrec");
+    CHECK(pass.deleted.size() == 3);
+    CHECK(std::filesystem::exists(dir + "/c.rgrec"));
+  }
+}
+
+namespace {
+
+// A sink that writes into a TestSink the test keeps (the recorder closes its files as it rotates).
+class ForwardSink final : public RecordSink {
+ public:
+  explicit ForwardSink(std::shared_ptr<TestSink> target) : target_(std::move(target)) {}
+  bool write(const std::uint8_t* data, std::size_t size, std::string& error) override {
+    return target_->write(data, size, error);
+  }
+  bool sync(std::string& error) override { return target_->sync(error); }
+
+ private:
+  std::shared_ptr<TestSink> target_;
+};
+
+}  // namespace
+
+TEST_CASE("rotation: every decision and frame in exactly one file, in order, each file with its own header") {
+  CapturedLog log;
+  SharedState state;
+  auto ring = std::make_unique<RecordDecisionRing>();
+  auto frames = std::make_unique<RecordFramePool>(kWidth, kHeight);
+  TestSink first;
+  std::mutex files_mutex;
+  std::vector<std::shared_ptr<TestSink>> later;  // index 1, 2, ...
+  std::vector<int> indices;
+  int opens = 0;
+  RecorderOptions o = options(true);
+  o.header.session_id = "room1_test";
+  o.max_file_ns = 80'000'000;
+  o.open_next = [&](int index, recording::SessionHeader& header, std::string& path,
+                    std::string& error) -> std::unique_ptr<RecordSink> {
+    const std::lock_guard<std::mutex> lock(files_mutex);
+    if (++opens == 2) {  // one file that cannot be created: the current one goes on
+      error = "Permission denied (test)";
+      return nullptr;
+    }
+    header.created_utc = "2026-01-01T00:00:0" + std::to_string(index) + "Z";
+    path = "file" + std::to_string(index);
+    indices.push_back(index);
+    later.push_back(std::make_shared<TestSink>());
+    return std::make_unique<ForwardSink>(later.back());
+  };
+  std::jthread recorder([&](std::stop_token stop) { run_recorder(&first, *ring, frames.get(), state, o, stop); });
+  constexpr std::uint64_t kCount = 200;
+  for (std::uint64_t seq = 1; seq <= kCount; ++seq) {
+    produce(seq, *ring, frames.get(), state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));
+  }
+  recorder.request_stop();
+  recorder.join();
+
+  REQUIRE(later.size() >= 2);
+  // The indices count up without a gap, whatever failed to open in between.
+  for (std::size_t i = 0; i < indices.size(); ++i) CHECK(indices[i] == static_cast<int>(i) + 1);
+  CHECK(log.count("cannot start the next session file (Permission denied (test))") == 1);
+  std::vector<std::vector<std::uint8_t>> files{first.bytes()};
+  for (const auto& sink : later) files.push_back(sink->bytes());
+  std::vector<std::uint64_t> seqs;
+  std::size_t frames_in_files = 0;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    INFO("file " << i);
+    recording::MemoryByteSource source(files[i]);
+    recording::RecordingReader reader(source);
+    REQUIRE(reader.open());
+    CHECK(reader.header().session_id == "room1_test");
+    CHECK(reader.header().file_index == static_cast<int>(i));
+    const ReadBack back = read_back(files[i]);
+    CHECK(back.issues == 0);
+    CHECK(back.truths == back.frames);
+    seqs.insert(seqs.end(), back.signal_seqs.begin(), back.signal_seqs.end());
+    frames_in_files += back.frames;
+  }
+  REQUIRE(seqs.size() == kCount);
+  for (std::uint64_t i = 0; i < kCount; ++i) REQUIRE(seqs[i] == i + 1);
+  CHECK(frames_in_files == state.frames_recorded.load());
+  CHECK(state.frames_recorded.load() + state.frames_not_recorded.load() == kCount);
+  CHECK(state.decisions_recorded.load() == kCount);
+  // DaemonStatus names the file being written.
+  const std::shared_ptr<const std::string> current = state.recording_file.load();
+  REQUIRE(current);
+  CHECK(*current == "file" + std::to_string(indices.back()));
 }
