@@ -138,7 +138,7 @@ int run_replay(const ReplayCommandOptions& o) {
     pipeline.process(frame, armed.load(), 0, result);
     ++frames;
     beam_on += result.beam_enable ? 1 : 0;
-    if (out) csv.write_row(result);
+    if (out) csv.write_row(result, pipeline.gate_config());
     progress.update(done_share(source, size_error ? 0 : file_bytes, o.loops), frames);
   }
   progress.finish();

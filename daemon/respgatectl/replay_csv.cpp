@@ -43,11 +43,7 @@ void ReplayCsvWriter::write_header() {
   std::fputs(line_.c_str(), out_);
 }
 
-void ReplayCsvWriter::write_row(const FrameResult& result) { write_row(result, nullptr); }
-
-void ReplayCsvWriter::write_row(const FrameResult& result, const GateConfig& gate) { write_row(result, &gate); }
-
-void ReplayCsvWriter::write_row(const FrameResult& r, const GateConfig* gate) {
+void ReplayCsvWriter::write_row(const FrameResult& r, const GateConfig& gate) {
   line_ = std::to_string(r.seq);
   line_ += ',';
   line_ += std::to_string(r.capture_ns);
@@ -77,14 +73,10 @@ void ReplayCsvWriter::write_row(const FrameResult& r, const GateConfig* gate) {
   line_ += ',';
   if (surrogate) put(r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm");
   line_ += ',';
-  if (gate != nullptr) {
-    put(gate->mode == GateMode::kPhase ? "phase," : "amplitude,");
-    put_number(gate->phase_lower);
-    line_ += ',';
-    put_number(gate->phase_upper);
-  } else {
-    line_ += ",,";  // gate_mode, phase_lower, phase_upper unknown
-  }
+  put(gate.mode == GateMode::kPhase ? "phase," : "amplitude,");
+  put_number(gate.phase_lower);
+  line_ += ',';
+  put_number(gate.phase_upper);
   for (std::size_t i = 0; i < truth_channels_.size(); ++i) {
     line_ += ',';
     if (static_cast<int>(i) < r.truth_count) put_number(r.truth[i]);

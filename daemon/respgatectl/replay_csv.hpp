@@ -6,8 +6,6 @@
 //   used: gating_signal's unit is mm for displacement_mm, ml for volume_ml), gate_mode
 //   ("amplitude" or "phase"), phase_lower, phase_upper (the phase window in force),
 //   truth.<channel>...
-// gate_mode, phase_lower and phase_upper need the gate's settings (write_row with a
-// GateConfig); without them their cells are empty.
 // Numbers are written in their shortest exact form (std::to_chars), so equal results give
 // byte-identical files and a reader gets back the very values computed; NaN is "nan", and a
 // region's cells are empty before the session's regions exist.
@@ -24,11 +22,10 @@ class ReplayCsvWriter {
  public:
   ReplayCsvWriter(std::FILE* out, std::vector<std::string> region_names, std::vector<std::string> truth_channels);
   void write_header();
-  void write_row(const FrameResult& result);
+  // gate: the gate's settings when the row is written (the mode and phase window in force).
   void write_row(const FrameResult& result, const GateConfig& gate);
 
  private:
-  void write_row(const FrameResult& result, const GateConfig* gate);
   void put(const char* text);
   void put_number(double value);
   void put_number(float value);

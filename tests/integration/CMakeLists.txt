@@ -95,7 +95,7 @@ find_package(nlohmann_json 3 REQUIRED)
 respgate_add_test(test_tool_conventions SOURCES test_tool_conventions.cpp
   LIBS respgate_ipc nlohmann_json::nlohmann_json TIMEOUT 90 LABELS integration)
 target_compile_definitions(test_tool_conventions PRIVATE RESPGATE_PROJECT_VERSION="${PROJECT_VERSION}")
-add_dependencies(test_tool_conventions respgated respgatectl respgate-linac respgate-calibrate)
+add_dependencies(test_tool_conventions respgated respgatectl respgate-linac respgate-calibrate respgate-sim-session)
 # The acquisition loop on the UVC frame source over a fake transport: unplug and replug.
 respgate_add_test(test_uvc_acquisition SOURCES test_uvc_acquisition.cpp LIBS respgated_lib respgate_uvc_source TIMEOUT 60)
 

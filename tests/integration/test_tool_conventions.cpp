@@ -124,7 +124,13 @@ TEST_CASE("a bad configuration exits 78") {
   const Run daemon = run(test::respgated_path() + " --check-config -c " + bad);
   CHECK(daemon.exit_status == 78);
   CHECK_THAT(daemon.err, Contains("dds.domain_id: value 400 is outside [-1, 230]"));
-  const Run replay = run(test::respgatectl_path() + " replay /dev/null --config " + bad);
+  // respgatectl replay reads the session's header first: a real (short) session file.
+  const std::string session = test::temp_path("conv-session.rgrec");
+  REQUIRE(run(test::binary_dir() + "/tests/tools/respgate-sim-session --out " + session +
+              " --seconds 0.5 --width 64 --height 48")
+              .exit_status == 0);
+  const Run replay = run(test::respgatectl_path() + " replay " + session + " --config " + bad);
+  std::remove(session.c_str());
   CHECK(replay.exit_status == 78);
   CHECK_THAT(replay.err, Contains("dds.domain_id"));
   std::remove(bad.c_str());

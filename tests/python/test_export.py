@@ -114,8 +114,7 @@ class Export(unittest.TestCase):
 
     def test_csv_of_a_recorded_phase_session_says_so(self):
         path = self.recorded("phase")
-        if "config_toml" not in session.open(path).header:
-            self.skipTest("this respgated writes no config_toml: the file does not say it gated on phase")
+        self.assertIn("config_toml", session.open(path).header, "respgated records its configuration")
         rows = self.phase_rows(path)
         self.assertEqual({r["gate_mode"] for r in rows}, {"phase"})
         self.assertEqual({(r["phase_lower"], r["phase_upper"]) for r in rows}, {("0.4", "0.7")})

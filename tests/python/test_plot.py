@@ -118,8 +118,7 @@ class SessionFigure(unittest.TestCase, FigureChecks):
 
     def test_phase_gating_is_drawn_as_phase_with_its_window(self):
         path = sorted(glob.glob(os.path.join(SESSIONS, "phase", "*.rgrec")))[0]
-        if "config_toml" not in session.open(path).header:
-            self.skipTest("this respgated writes no config_toml: the file does not say it gated on phase")
+        self.assertIn("config_toml", session.open(path).header, "respgated records its configuration")
         table = self.table("phase")
         fig = plot.build_figure(table, title="phase")
         self.check_units(fig)
