@@ -1,6 +1,6 @@
 #pragma once
 // The SIGNALS record of a session file: one published decision and the
-// signals it was made from, as the JSON object ../shared/spec/recording-format.md asks for.
+// signals it was made from, as the JSON object docs/recording-format.md describes.
 // Keys: seq, t_ns, has_frame, beam_enable, hold_reasons (the mask), hold (its names),
 // regions [{name, displacement_mm, volume_ml, valid_points, fit_residual_mm, coverage,
 // energy_mm2}], gating_region, gating_quantity, gating_signal, baseline, window_lower,
