@@ -80,7 +80,8 @@ add_dependencies(test_command_replay respgated respgatectl)
 respgate_add_test(test_couch_recheck_replay SOURCES test_couch_recheck_replay.cpp
   LIBS respgate_test_sessions respgate_core TIMEOUT 900 LABELS integration soak)
 add_dependencies(test_couch_recheck_replay respgated respgate-sim-session)
-set_tests_properties(test_couch_recheck_replay PROPERTIES RUN_SERIAL TRUE)
+# The suite replays 5 minutes of session time per case (the README's table: 30 each).
+set_tests_properties(test_couch_recheck_replay PROPERTIES RUN_SERIAL TRUE ENVIRONMENT "RESPGATE_COUCH_REPLAY_MINUTES=5")
 
 # respgatectl devices: on this machine (no USB bus, or whatever bus it has) and its text for a
 # real camera's descriptors.

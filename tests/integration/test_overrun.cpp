@@ -21,7 +21,10 @@ TEST_CASE("respgated holds with processing_overrun when frames come faster than 
                    "[daemon]\nroom_id = \"overrun\"\n[sim]\nwidth = 640\nheight = 480\nframe_rate_hz = 100.0\n"
                    "[gate]\narm_at_start = true\n");
   ipc::Participant participant(ipc::Partition::room("overrun"), static_cast<dds_domainid_t>(domain));
-  const auto qos = ipc::qos::decision_monitor_reader();
+  // The monitor's QoS with a deep history: the late frames arrive in a burst, which keep-last 1
+  // would merge into its last decision (seen on a loaded host: no late frame counted).
+  auto qos = ipc::qos::decision_monitor_reader();
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 256);
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
   test::ChildProcess daemon({test::respgated_path(), "--config", config},
                             {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("overrun.log"));
@@ -60,7 +63,10 @@ TEST_CASE("processing_overrun is released once processing has caught up") {
                    "5.0\nhang_duration_s = 0.5\n"
                    "[gate]\narm_at_start = true\n");
   ipc::Participant participant(ipc::Partition::room("overrun2"), static_cast<dds_domainid_t>(domain));
-  const auto qos = ipc::qos::decision_monitor_reader();
+  // The monitor's QoS with a deep history: the late frames arrive in a burst, which keep-last 1
+  // would merge into its last decision (seen on a loaded host: no late frame counted).
+  auto qos = ipc::qos::decision_monitor_reader();
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 256);
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, qos.get());
   test::ChildProcess daemon({test::respgated_path(), "--config", config},
                             {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("overrun2.log"));
