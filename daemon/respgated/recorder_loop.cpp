@@ -194,7 +194,20 @@ class Recorder {
         (last_retention_ns_ != 0 && now - last_retention_ns_ < options_.retention_period_ns))
       return;
     last_retention_ns_ = now;
-    static_cast<void>(enforce_retention(options_.directory, options_.max_total_bytes, current_path_));
+    const RetentionPass pass = enforce_retention(options_.directory, options_.max_total_bytes, current_path_);
+    warn_near_retention_limit(pass);
+  }
+
+  // A warning once the session files pass 90 % of recording.max_total_gb, before retention has
+  // to delete anything (again after they fell below it): time for someone to archive them.
+  void warn_near_retention_limit(const RetentionPass& pass) {
+    const bool near = static_cast<double>(pass.total_bytes) > 0.9 * static_cast<double>(options_.max_total_bytes);
+    if (near && !near_retention_limit_ && pass.deleted.empty())
+      spdlog::warn(
+          "recording: the session files in {} take {} bytes, over 90 % of recording.max_total_gb ({} bytes): the "
+          "oldest will be deleted once they exceed it; archive them now to keep them",
+          options_.directory, pass.total_bytes, options_.max_total_bytes);
+    near_retention_limit_ = near;
   }
 
   void update_health(std::int64_t now) {
@@ -498,6 +511,7 @@ class Recorder {
   std::unique_ptr<RecordSink> owned_sink_;  // every file after the first
   std::int64_t file_started_ns_ = monotonic_ns();
   std::int64_t last_retention_ns_ = 0;
+  bool near_retention_limit_ = false;
   recording::Bytes header_bytes_;
   std::deque<PendingDecision> decisions_;
   std::deque<PendingFrame> frame_slots_;

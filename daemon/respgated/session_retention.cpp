@@ -50,6 +50,12 @@ RetentionPass enforce_retention(const std::string& directory, std::uint64_t max_
   std::uint64_t total = pass.total_bytes;
   std::error_code ec;
   const std::filesystem::path current = std::filesystem::weakly_canonical(current_path, ec);
+  if (ec) {  // without the current file's identity nothing can be deleted safely
+    pass.errors.push_back("cannot resolve the current file \"" + current_path + "\": " + ec.message() +
+                          "; nothing deleted");
+    for (const std::string& error : pass.errors) spdlog::error("recording: retention: {}", error);
+    return pass;
+  }
   for (const SessionFile& f : files) {
     if (total <= max_total_bytes) break;
     std::error_code same_ec;

@@ -10,7 +10,7 @@
 //     every decision in exactly one of them, in order, each file with a full header and
 //     replaying on its own;
 //   - retention (recording.max_total_gb): the oldest session files deleted first, the current
-//     one kept, a warning logged before the first deletion.
+//     one kept, a warning logged before the first deletion; a warning over 90 % of the limit.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -255,4 +255,18 @@ TEST_CASE("retention: beyond recording.max_total_gb the oldest session files go 
   CHECK(warning < first);
   CHECK(first < second);
   CHECK(log.find("warning: recording: the session files in " + dir) != std::string::npos);
+}
+
+TEST_CASE("retention: over 90 % of recording.max_total_gb warns, and deletes nothing yet") {
+  const std::string dir = test::temp_path("rec-near");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  for (int i = 0; i < 2; ++i) test::write_file(dir + "/old" + std::to_string(i) + ".rgrec", std::string(30'000, 'x'));
+  // 65 kB: the two older sessions take 92 % of it at the start.
+  const std::string log = record_replay("rec-near", 1.0, "[recording]\nmax_total_gb = 0.000065\n", dir);
+  INFO(log);
+  CHECK(log.find("over 90 % of recording.max_total_gb") != std::string::npos);
+  CHECK(log.find("deleted the session file") == std::string::npos);
+  CHECK(std::filesystem::exists(dir + "/old0.rgrec"));
+  CHECK(std::filesystem::exists(dir + "/old1.rgrec"));
 }
