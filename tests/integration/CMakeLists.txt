@@ -81,7 +81,8 @@ respgate_add_test(test_couch_recheck_replay SOURCES test_couch_recheck_replay.cp
   LIBS respgate_test_sessions respgate_core TIMEOUT 900 LABELS integration soak)
 add_dependencies(test_couch_recheck_replay respgated respgate-sim-session)
 # The suite replays 5 minutes of session time per case (the README's table: 30 each).
-set_tests_properties(test_couch_recheck_replay PROPERTIES RUN_SERIAL TRUE ENVIRONMENT "RESPGATE_COUCH_REPLAY_MINUTES=5")
+set_tests_properties(test_couch_recheck_replay PROPERTIES RUN_SERIAL TRUE)
+set_property(TEST test_couch_recheck_replay APPEND PROPERTY ENVIRONMENT "RESPGATE_COUCH_REPLAY_MINUTES=5")
 
 # respgatectl devices: on this machine (no USB bus, or whatever bus it has) and its text for a
 # real camera's descriptors.
