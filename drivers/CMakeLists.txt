@@ -12,6 +12,9 @@ add_library(respgate_drivers STATIC
   sim/sim_random.cpp
   sim/sim_calibration.cpp
   sim/sim_checkerboard.cpp
+  sim/breathing_waveform.cpp
+  sim/synthetic_breathing.cpp
+  sim/breathing_trace_file.cpp
   calibration/calibration_file.cpp
   calibration/intrinsics_file.cpp
   calibration/board_captures.cpp

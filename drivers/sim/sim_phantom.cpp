@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -97,6 +98,12 @@ void validate(const PhantomConfig& c) {
   require(c.abdomen_amplitude_mm >= 0.0 && c.abdomen_amplitude_mm <= 50.0, "abdomen_amplitude_mm out of range");
   require(std::abs(c.abdomen_lag_s) <= 2.0, "abdomen_lag_s out of range");
   require(c.cycle_variation >= 0.0 && c.cycle_variation <= 0.3, "cycle_variation out of range");
+  if (c.waveform) {
+    const std::string problem = c.waveform->problem();
+    require(problem.empty(), problem.c_str());
+    const double peak = c.waveform->max_rise() * std::max(c.thorax_amplitude_mm, c.abdomen_amplitude_mm);
+    require(peak <= 60.0, "waveform: rise times amplitude exceeds 60 mm");
+  }
   require(c.noise_mm_at_ref >= 0.0 && c.noise_mm_at_ref <= 100.0, "noise_mm_at_ref out of range");
   require(c.flying_pixel_share >= 0.0 && c.flying_pixel_share <= 1.0, "flying_pixel_share out of range");
   require(c.dropout_share >= 0.0 && c.dropout_share < 1.0, "dropout_share out of range");
@@ -117,7 +124,8 @@ void validate(const PhantomConfig& c) {
 double max_rise_mm(const PhantomConfig& c, double amplitude_mm) {
   const double a =
       c.switch_breathing_after_s >= 0.0 ? std::max(c.thorax_amplitude_mm, c.abdomen_amplitude_mm) : amplitude_mm;
-  return a * sim::BreathingCycles::max_rise(c.cycle_variation) + (c.cough_at_s >= 0.0 ? c.cough_mm : 0.0);
+  const double breathing_max = c.waveform ? c.waveform->max_rise() : sim::BreathingCycles::max_rise(c.cycle_variation);
+  return a * breathing_max + (c.cough_at_s >= 0.0 ? c.cough_mm : 0.0);
 }
 
 PhantomConfig validated(const PhantomConfig& c) {
@@ -236,6 +244,11 @@ struct SimPhantom::Impl {
            bias_pattern_mm[i];
   }
   [[nodiscard]] std::uint32_t flying_partner(int u, int v) const;
+  // The built-in cycles, or the configured waveform (phase unknown: NaN).
+  [[nodiscard]] sim::BreathingSample breathing_at(sim::BreathingCycles& cycles, double t_s) const {
+    if (!cfg.waveform) return cycles.sample(t_s);
+    return {cfg.waveform->at(t_s), std::numeric_limits<double>::quiet_NaN()};
+  }
   [[nodiscard]] double session_since_first_s(std::uint64_t seq) const {
     return static_cast<double>(seq - 1) / cfg.frame_rate_hz;
   }
@@ -507,8 +520,8 @@ bool SimPhantom::Impl::garbage_at(std::uint64_t seq) const {
 
 void SimPhantom::Impl::render_scene(std::uint64_t seq, Frame& out) {
   const double t_s = static_cast<double>(seq) / cfg.frame_rate_hz;
-  const sim::BreathingSample thorax = thorax_cycles.sample(t_s);
-  const sim::BreathingSample abdomen = abdomen_cycles.sample(t_s - cfg.abdomen_lag_s);
+  const sim::BreathingSample thorax = breathing_at(thorax_cycles, t_s);
+  const sim::BreathingSample abdomen = breathing_at(abdomen_cycles, t_s - cfg.abdomen_lag_s);
   const bool switched = cfg.switch_breathing_after_s >= 0.0 && t_s >= cfg.switch_breathing_after_s;
   const double cough = cough_mm_at(t_s);
   const double thorax_mm = (switched ? cfg.abdomen_amplitude_mm : cfg.thorax_amplitude_mm) * thorax.rise + cough;

@@ -41,8 +41,12 @@
 //   4 phase                    thorax breathing phase in [0, 1), 0 = end of inhale (4-D CT)
 // Breathing follows Lujan's model, rise = A * cos^4(pi * phase), with per-cycle random
 // period and amplitude (cycle_variation); the abdomen follows the same cycles delayed by
-// abdomen_lag_s. Session time of frame seq is seq / frame_rate_hz, so paced and unpaced
-// runs give the same frames; frame seq is a pure function of (config, seq).
+// abdomen_lag_s. With a waveform (PhantomConfig::waveform, drivers/sim/breathing_waveform.hpp)
+// the phantom plays it instead, at session time: thorax rise = thorax_amplitude_mm * w(t),
+// abdomen rise = abdomen_amplitude_mm * w(t - abdomen_lag_s); rate_bpm and cycle_variation
+// are then unused and the phase channel is NaN (a waveform has no known phase). Events
+// (cough, breathing switch, couch shift) still apply on top. Session time of frame seq is seq / frame_rate_hz, so paced
+// and unpaced runs give the same frames; frame seq is a pure function of (config, seq).
 //
 // Raw samples, intensity bias, board (what the ToF decode and the distance calibration are tested on):
 // - raw_phase: each pixel's correlation samples c_k = B + A cos(phi + k pi/2) (u16, clipped at
@@ -76,6 +80,7 @@
 
 #include "core/camera/raw_phase_frame.hpp"
 #include "drivers/frame_source.hpp"
+#include "drivers/sim/breathing_waveform.hpp"
 
 namespace respgate {
 
@@ -95,6 +100,9 @@ struct PhantomConfig {
   double abdomen_amplitude_mm = 8.0;  // same for the abdomen
   double abdomen_lag_s = 0.2;         // abdomen lags the chest by this much (negative: leads)
   double cycle_variation = 0.05;      // relative random variation of period/amplitude per cycle
+  // Optional: play this waveform instead of the built-in cycles (see the top of this file).
+  // Shared and immutable so that copies of a configuration stay cheap.
+  std::shared_ptr<const BreathingWaveform> waveform;
   // noise
   double noise_mm_at_ref = 6.0;     // depth noise sigma at the couch amplitude under the camera
   double flying_pixel_share = 0.3;  // share of depth-edge pixels that become "flying" (mixed depth)
