@@ -9,3 +9,8 @@ target_link_libraries(respgate-eval-prediction PRIVATE respgate_drivers respgate
 # Duty cycle and residual motion inside the gate, on a regular phantom session.
 add_executable(respgate-eval-gating eval_gating.cpp)
 target_link_libraries(respgate-eval-gating PRIVATE respgate_drivers respgate_core respgate_warnings)
+
+# Gating availability: beam-on share against the achievable share, on recorded traces played by
+# the phantom and a synthetic grid of amplitudes, rates and dwells (not a CTest test: minutes).
+add_executable(respgate-eval-availability eval_availability.cpp)
+target_link_libraries(respgate-eval-availability PRIVATE respgate_drivers respgate_core respgate_warnings)

@@ -1,0 +1,366 @@
+// respgate-eval-availability: gating availability, what the gate does today. The full pipeline
+// and gate (default configuration: amplitude gating on the abdomen's displacement, window
+// -1 .. +2.5 mm above the end-exhale baseline) run on the phantom breathing (a) every trace
+// under DATA_DIR (extmarker/*.csv, rpm/*.vxp, at their own size in mm) and (b) a synthetic
+// grid: amplitudes x rates x dwell at end-exhale / end-inhale (8 % cycle-to-cycle variation).
+// Per run: the share of time the beam is on; the achievable share (frames whose truth lies
+// in the window); their ratio (availability); false enables (beam on while the truth lies
+// outside the window by more than the tolerance); the share of frames held for each reason;
+// the surrogate's gain against the truth. Then availability by amplitude and over traces.
+//
+// The truth: the abdomen's MEAN rise over its half of the torso's footprint (X in [-270, 30],
+// |Y| <= 180), from the phantom's crest truth times the body's fixed mean-to-crest ratio
+// (drivers/sim/phantom_body.hpp: the rise is the crest times a fixed bump shape, so the
+// volume grows linearly with it). Its end-exhale level: the 5th percentile of the truth
+// within 15 s either side of the frame. The breathing's regularity is not judged from the
+// truth: every frame counts as regular, so on a trace with irregular stretches the achievable
+// share is an upper bound. The runs inject no events (coughs, shifts).
+//   respgate-eval-availability [options]  (--help lists them)
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/pipeline/pipeline.hpp"
+#include "drivers/sim/breathing_trace_file.hpp"
+#include "drivers/sim/phantom_body.hpp"
+#include "drivers/sim/sim_phantom.hpp"
+#include "drivers/sim/synthetic_breathing.hpp"
+
+using namespace respgate;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: respgate-eval-availability [--data DIR] [--no-traces] [--no-synthetic]\n"
+    "         [--amplitudes MM,...] [--rates BPM,...] [--dwell exhale|inhale|both]\n"
+    "         [--seconds S] [--trace-seconds S] [--size WxH] [--tolerance-mm MM] [--seed N]\n"
+    "  --data DIR        traces under DIR/extmarker/*.csv and DIR/rpm/*.vxp (none without it)\n"
+    "  --amplitudes      synthetic crest amplitudes, mm (default 1,1.5,3,5,10,20)\n"
+    "  --rates           synthetic rates per minute (default 6,10,15,20,25)\n"
+    "  --dwell           synthetic dwell (default both)\n"
+    "  --seconds         length of each synthetic run (default 90)\n"
+    "  --trace-seconds   at most this much of each trace (default 0: all of it)\n"
+    "  --size            phantom image size (default 120x100)\n"
+    "  --tolerance-mm    false enable: truth beyond the window by more than this (default 1)\n";
+
+struct Options {
+  std::filesystem::path data_dir;
+  bool traces = true, synthetic = true;
+  std::vector<double> amplitudes_mm{1, 1.5, 3, 5, 10, 20};
+  std::vector<double> rates_bpm{6, 10, 15, 20, 25};
+  std::vector<BreathingDwell> dwells{BreathingDwell::kEndExhale, BreathingDwell::kEndInhale};
+  double seconds = 90.0, trace_seconds = 0.0;
+  int width = 120, height = 100;
+  double tolerance_mm = 1.0;
+  std::uint64_t seed = 1;
+};
+
+[[noreturn]] void usage_error(const std::string& what) {
+  std::fprintf(stderr, "respgate-eval-availability: %s\n%s", what.c_str(), kUsage);
+  std::exit(64);
+}
+
+double parse_positive(const std::string& option, const std::string& text) {
+  std::size_t used = 0;
+  double x = 0.0;
+  try {
+    x = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(x) || x < 0.0)
+    usage_error(option + ": \"" + text + "\" is not a number >= 0");
+  return x;
+}
+
+std::vector<double> parse_list(const std::string& option, const std::string& text) {
+  std::vector<double> out;
+  std::istringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) out.push_back(parse_positive(option, item));
+  if (out.empty()) usage_error(option + ": empty list");
+  return out;
+}
+
+Options parse_options(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help") {
+      std::printf("%s", kUsage);
+      std::exit(0);
+    } else if (a == "--data") {
+      o.data_dir = value();
+    } else if (a == "--no-traces") {
+      o.traces = false;
+    } else if (a == "--no-synthetic") {
+      o.synthetic = false;
+    } else if (a == "--amplitudes") {
+      o.amplitudes_mm = parse_list(a, value());
+    } else if (a == "--rates") {
+      o.rates_bpm = parse_list(a, value());
+    } else if (a == "--dwell") {
+      const std::string d = value();
+      if (d == "exhale")
+        o.dwells = {BreathingDwell::kEndExhale};
+      else if (d == "inhale")
+        o.dwells = {BreathingDwell::kEndInhale};
+      else if (d != "both")
+        usage_error("--dwell: \"" + d + "\" is not exhale, inhale or both");
+    } else if (a == "--seconds") {
+      o.seconds = parse_positive(a, value());
+    } else if (a == "--trace-seconds") {
+      o.trace_seconds = parse_positive(a, value());
+    } else if (a == "--size") {
+      const std::string s = value();
+      if (std::sscanf(s.c_str(), "%dx%d", &o.width, &o.height) != 2) usage_error("--size: \"" + s + "\" is not WxH");
+    } else if (a == "--tolerance-mm") {
+      o.tolerance_mm = parse_positive(a, value());
+    } else if (a == "--seed") {
+      o.seed = static_cast<std::uint64_t>(parse_positive(a, value()));
+    } else {
+      usage_error("unknown option " + a);
+    }
+  }
+  return o;
+}
+
+// Mean rise of the abdominal half's footprint per mm of crest rise.
+double abdomen_mean_per_crest() {
+  const sim::PhantomBody body;
+  const double length_mm = PhantomScene::torso_mid_x_mm - PhantomScene::torso_bottom_x_mm;
+  const double area_mm2 = length_mm * 2.0 * PhantomScene::torso_half_width_mm;
+  return (body.abdomen_volume_ml(1.0) - body.abdomen_volume_ml(0.0)) * 1000.0 / area_mm2;
+}
+
+struct Series {
+  std::vector<bool> beam;
+  std::vector<HoldMask> holds;
+  std::vector<double> truth_mm;      // the abdomen's mean rise
+  std::vector<double> surrogate_mm;  // the gate's region displacement, NaN when unknown
+};
+
+Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, double seconds, const Options& o,
+                    const PipelineConfig& config) {
+  PhantomConfig pc;
+  pc.realtime_pacing = false;
+  pc.width = o.width;
+  pc.height = o.height;
+  pc.waveform = waveform;
+  pc.abdomen_amplitude_mm = 1.0;  // the waveform is in mm: the abdomen plays it at its size
+  pc.thorax_amplitude_mm = 0.5;   // the chest half of it, as the default phantom (4 / 8 mm)
+  pc.seed = o.seed;
+  SimPhantom phantom(pc);
+  Pipeline pipeline(phantom.intrinsics(), config);
+  Frame frame;
+  frame.resize(pc.width, pc.height);
+  FrameResult r;
+  const double mean_per_crest = abdomen_mean_per_crest();
+  Series s;
+  const int frames = static_cast<int>(seconds * pc.frame_rate_hz);
+  for (int k = 0; k < frames; ++k) {
+    if (phantom.read(frame, std::chrono::milliseconds(100)) != ReadStatus::kFrame)
+      throw std::runtime_error("the phantom delivered no frame");
+    frame.capture_ns = static_cast<std::int64_t>(static_cast<double>(frame.seq) / pc.frame_rate_hz * 1e9);
+    pipeline.process(frame, true, 0, r);
+    s.beam.push_back(r.beam_enable);
+    s.holds.push_back(r.hold_reasons);
+    s.truth_mm.push_back(frame.truth[1] * mean_per_crest);
+    const int region = r.gating_region_index >= 0 ? r.gating_region_index : config.gate.region_index;
+    s.surrogate_mm.push_back(region < r.region_count ? r.regions[static_cast<std::size_t>(region)].displacement_mm
+                                                     : std::nan(""));
+  }
+  return s;
+}
+
+// The truth's own end-exhale level around each frame: a low percentile of its neighbourhood.
+std::vector<double> end_exhale_levels(const std::vector<double>& truth, double frame_rate_hz) {
+  constexpr double kHalfWindow_s = 15.0, kPercentile = 0.05;
+  const auto half = static_cast<std::ptrdiff_t>(kHalfWindow_s * frame_rate_hz);
+  const auto n = static_cast<std::ptrdiff_t>(truth.size());
+  std::vector<double> level(truth.size()), window;
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    window.assign(truth.begin() + std::max<std::ptrdiff_t>(0, i - half),
+                  truth.begin() + std::min<std::ptrdiff_t>(n, i + half + 1));
+    const auto k = static_cast<std::ptrdiff_t>(kPercentile * static_cast<double>(window.size() - 1));
+    std::nth_element(window.begin(), window.begin() + k, window.end());
+    level[static_cast<std::size_t>(i)] = window[static_cast<std::size_t>(k)];
+  }
+  return level;
+}
+
+struct RunResult {
+  std::string name;
+  double amplitude_mm = std::nan("");  // synthetic runs only
+  double seconds = 0.0;
+  double beam_on = 0.0, achievable = 0.0;
+  int false_enables = 0;
+  double learning = 0.0, irregular = 0.0, out_of_window = 0.0, other = 0.0;
+  double gain = 0.0;  // least-squares slope of the surrogate on the truth
+  [[nodiscard]] double availability() const { return achievable > 0.0 ? beam_on / achievable : std::nan(""); }
+};
+
+double surrogate_gain(const Series& s) {
+  double st = 0, ss = 0, stt = 0, sts = 0, n = 0;
+  for (std::size_t i = 0; i < s.truth_mm.size(); ++i) {
+    if (!std::isfinite(s.surrogate_mm[i])) continue;
+    st += s.truth_mm[i], ss += s.surrogate_mm[i], stt += s.truth_mm[i] * s.truth_mm[i];
+    sts += s.truth_mm[i] * s.surrogate_mm[i], n += 1;
+  }
+  const double var = stt - st * st / n;
+  return n > 2 && var > 0 ? (sts - st * ss / n) / var : std::nan("");
+}
+
+RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, double frame_rate_hz) {
+  RunResult r;
+  const std::vector<double> level = end_exhale_levels(s.truth_mm, frame_rate_hz);
+  const double n = static_cast<double>(s.beam.size());
+  constexpr HoldMask kNamed = kHoldLearning | kHoldIrregular | kHoldOutOfWindow;
+  for (std::size_t i = 0; i < s.beam.size(); ++i) {
+    const double rel = s.truth_mm[i] - level[i];
+    const bool in = rel >= gate.window_lower && rel <= gate.window_upper;
+    const bool far_out = rel < gate.window_lower - o.tolerance_mm || rel > gate.window_upper + o.tolerance_mm;
+    r.beam_on += s.beam[i];
+    r.achievable += in;
+    r.false_enables += s.beam[i] && far_out;
+    r.learning += (s.holds[i] & kHoldLearning) != 0;
+    r.irregular += (s.holds[i] & kHoldIrregular) != 0;
+    r.out_of_window += (s.holds[i] & kHoldOutOfWindow) != 0;
+    r.other += (s.holds[i] & ~kNamed) != 0;
+  }
+  for (double* x : {&r.beam_on, &r.achievable, &r.learning, &r.irregular, &r.out_of_window, &r.other}) *x /= n;
+  r.seconds = n / frame_rate_hz;
+  r.gain = surrogate_gain(s);
+  return r;
+}
+
+void print_header() {
+  std::printf(
+      "| run | s | beam on | achievable | availability | false enables | learning | irregular | out of window | "
+      "other holds | surrogate gain |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+}
+
+void print_row(const RunResult& r) {
+  std::printf("| %s | %.0f | %.1f%% | %.1f%% | %.0f%% | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.2f |\n",
+              r.name.c_str(), r.seconds, 100 * r.beam_on, 100 * r.achievable, 100 * r.availability(),
+              r.false_enables, 100 * r.learning, 100 * r.irregular, 100 * r.out_of_window, 100 * r.other, r.gain);
+  std::fflush(stdout);
+}
+
+RunResult run_one(const std::string& name, const std::shared_ptr<const BreathingWaveform>& waveform, double seconds,
+                  const Options& o) {
+  const PipelineConfig config;  // the default: amplitude gating, window -1 .. +2.5 mm
+  const Series s = run_pipeline(waveform, seconds, o, config);
+  RunResult r = evaluate(s, config.gate, o, PhantomConfig{}.frame_rate_hz);
+  r.name = name;
+  return r;
+}
+
+std::vector<std::filesystem::path> trace_files(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> files;
+  for (const char* sub : {"extmarker", "rpm"}) {
+    if (!std::filesystem::is_directory(dir / sub)) continue;
+    for (const auto& e : std::filesystem::directory_iterator(dir / sub))
+      if (e.path().extension() == ".csv" || e.path().extension() == ".vxp") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::vector<RunResult> run_traces(const Options& o) {
+  std::vector<RunResult> results;
+  const auto files = trace_files(o.data_dir);
+  if (files.empty()) std::fprintf(stderr, "no traces under %s (extmarker/*.csv, rpm/*.vxp)\n", o.data_dir.c_str());
+  for (const auto& f : files) {
+    auto w = std::make_shared<const BreathingWaveform>(read_breathing_trace(f));
+    const double seconds = o.trace_seconds > 0.0 ? std::min(o.trace_seconds, w->duration_s()) : w->duration_s();
+    results.push_back(run_one(f.parent_path().filename().string() + "/" + f.filename().string(), w, seconds, o));
+    print_row(results.back());
+  }
+  return results;
+}
+
+std::vector<RunResult> run_synthetic(const Options& o) {
+  std::vector<RunResult> results;
+  for (const BreathingDwell dwell : o.dwells)
+    for (const double a : o.amplitudes_mm)
+      for (const double rate : o.rates_bpm) {
+        SyntheticBreathing p;
+        p.amplitude_mm = a;
+        p.rate_bpm = rate;
+        p.dwell = dwell;
+        p.variation = 0.08;
+        p.seed = o.seed;
+        p.duration_s = o.seconds;
+        auto w = std::make_shared<const BreathingWaveform>(synthetic_waveform(p));
+        char name[96];
+        std::snprintf(name, sizeof name, "%g mm, %g/min, dwell end-%s", a, rate,
+                      dwell == BreathingDwell::kEndExhale ? "exhale" : "inhale");
+        results.push_back(run_one(name, w, o.seconds, o));
+        results.back().amplitude_mm = a;
+        print_row(results.back());
+      }
+  return results;
+}
+
+void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces) {
+  std::printf("\nSummary: availability = beam on / achievable\n\n| runs | mean | min | false enables |\n|---|---|---|---|\n");
+  std::map<double, std::vector<const RunResult*>> by_amplitude;
+  for (const auto& r : synthetic) by_amplitude[r.amplitude_mm].push_back(&r);
+  const auto line = [](const std::string& name, const std::vector<const RunResult*>& rs) {
+    double sum = 0, low = 1e9;
+    int fe = 0, n = 0;
+    for (const auto* r : rs) {
+      fe += r->false_enables;
+      if (!std::isfinite(r->availability())) continue;
+      sum += r->availability(), low = std::min(low, r->availability()), ++n;
+    }
+    if (n == 0)
+      std::printf("| %s | n/a | n/a | %d |\n", name.c_str(), fe);
+    else
+      std::printf("| %s | %.0f%% | %.0f%% | %d |\n", name.c_str(), 100 * sum / n, 100 * low, fe);
+  };
+  for (const auto& [a, rs] : by_amplitude) {
+    char name[64];
+    std::snprintf(name, sizeof name, "synthetic %g mm (%zu runs)", a, rs.size());
+    line(name, rs);
+  }
+  if (!traces.empty()) {
+    std::vector<const RunResult*> rs;
+    for (const auto& r : traces) rs.push_back(&r);
+    line("traces (" + std::to_string(rs.size()) + ", no events injected)", rs);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
+  std::printf(
+      "respgate-eval-availability: default configuration (amplitude gating on the abdomen's displacement, window "
+      "%g .. %g mm above the end-exhale baseline), phantom %dx%d at 20 Hz; truth = the abdomen's mean rise, "
+      "false enable = beam on with the truth more than %g mm outside the window\n\n",
+      GateConfig{}.window_lower, GateConfig{}.window_upper, o.width, o.height, o.tolerance_mm);
+  print_header();
+  try {
+    std::vector<RunResult> traces, synthetic;
+    if (o.traces && !o.data_dir.empty()) traces = run_traces(o);
+    if (o.synthetic) synthetic = run_synthetic(o);
+    print_summary(synthetic, traces);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "respgate-eval-availability: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
