@@ -87,7 +87,7 @@ TEST_CASE("the phantom rejects an unusable waveform, naming it") {
   w->rise = {0.0, -1.0};
   CHECK_THROWS_WITH(SimPhantom(c), Catch::Contains(">= 0"));
   w->rise = {0.0, 100.0};
-  CHECK_THROWS_WITH(SimPhantom(c), Catch::Contains("exceeds 60 mm"));
+  CHECK_THROWS_WITH(SimPhantom(c), Catch::Contains("exceeds 80 mm"));
 }
 
 TEST_CASE("waveform playback interpolates linearly and holds at both ends") {

@@ -12,5 +12,5 @@ target_link_libraries(respgate-eval-gating PRIVATE respgate_drivers respgate_cor
 
 # Gating availability: beam-on share against the achievable share, on recorded traces played by
 # the phantom and a synthetic grid of amplitudes, rates and dwells (not a CTest test: minutes).
-add_executable(respgate-eval-availability eval_availability.cpp)
+add_executable(respgate-eval-availability eval_availability.cpp availability_truth.cpp)
 target_link_libraries(respgate-eval-availability PRIVATE respgate_drivers respgate_core respgate_warnings)

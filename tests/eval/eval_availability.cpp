@@ -3,18 +3,18 @@
 // -1 .. +2.5 mm above the end-exhale baseline) run on the phantom breathing (a) every trace
 // under DATA_DIR (extmarker/*.csv, rpm/*.vxp, at their own size in mm) and (b) a synthetic
 // grid: amplitudes x rates x dwell at end-exhale / end-inhale (8 % cycle-to-cycle variation).
+// Each waveform is played as the abdomen's mean rise (below), so its amplitude is the
+// surrogate's: a 1.5 mm waveform moves the abdominal crest by about 3.8 mm.
 // Per run: the share of time the beam is on; the achievable share (frames whose truth lies
-// in the window); their ratio (availability); false enables (beam on while the truth lies
-// outside the window by more than the tolerance); the share of frames held for each reason;
-// the surrogate's gain against the truth. Then availability by amplitude and over traces.
+// in the window and whose breathing is regular); their ratio (availability); false enables (beam on while the truth
+// lies outside the window by more than the tolerance); the share of frames held for each reason; the surrogate's gain
+// against the truth. Then availability by amplitude and over traces.
 //
 // The truth: the abdomen's MEAN rise over its half of the torso's footprint (X in [-270, 30],
 // |Y| <= 180), from the phantom's crest truth times the body's fixed mean-to-crest ratio
 // (drivers/sim/phantom_body.hpp: the rise is the crest times a fixed bump shape, so the
-// volume grows linearly with it). Its end-exhale level: the 5th percentile of the truth
-// within 15 s either side of the frame. The breathing's regularity is not judged from the
-// truth: every frame counts as regular, so on a trace with irregular stretches the achievable
-// share is an upper bound. The runs inject no events (coughs, shifts).
+// volume grows linearly with it). Its end-exhale level and its regularity:
+// tests/eval/availability_truth.hpp. The runs inject no events (coughs, shifts).
 //   respgate-eval-availability [options]  (--help lists them)
 #include <algorithm>
 #include <cmath>
@@ -33,6 +33,7 @@
 #include "drivers/sim/phantom_body.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 #include "drivers/sim/synthetic_breathing.hpp"
+#include "tests/eval/availability_truth.hpp"
 
 using namespace respgate;
 
@@ -49,7 +50,8 @@ constexpr const char* kUsage =
     "  --seconds         length of each synthetic run (default 90)\n"
     "  --trace-seconds   at most this much of each trace (default 0: all of it)\n"
     "  --size            phantom image size (default 120x100)\n"
-    "  --tolerance-mm    false enable: truth beyond the window by more than this (default 1)\n";
+    "  --tolerance-mm    false enable: truth beyond the window by more than the hysteresis\n"
+    "                    plus this (default 1)\n";
 
 struct Options {
   std::filesystem::path data_dir;
@@ -158,15 +160,17 @@ Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, do
   pc.width = o.width;
   pc.height = o.height;
   pc.waveform = waveform;
-  pc.abdomen_amplitude_mm = 1.0;  // the waveform is in mm: the abdomen plays it at its size
-  pc.thorax_amplitude_mm = 0.5;   // the chest half of it, as the default phantom (4 / 8 mm)
+  // The waveform is the surrogate's trace: the abdomen's mean rise follows it in mm (its crest
+  // rises 1 / mean_per_crest times as much), the chest half as much, as in the default phantom.
+  const double mean_per_crest = abdomen_mean_per_crest();
+  pc.abdomen_amplitude_mm = 1.0 / mean_per_crest;
+  pc.thorax_amplitude_mm = 0.5 / mean_per_crest;
   pc.seed = o.seed;
   SimPhantom phantom(pc);
   Pipeline pipeline(phantom.intrinsics(), config);
   Frame frame;
   frame.resize(pc.width, pc.height);
   FrameResult r;
-  const double mean_per_crest = abdomen_mean_per_crest();
   Series s;
   const int frames = static_cast<int>(seconds * pc.frame_rate_hz);
   for (int k = 0; k < frames; ++k) {
@@ -184,30 +188,18 @@ Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, do
   return s;
 }
 
-// The truth's own end-exhale level around each frame: a low percentile of its neighbourhood.
-std::vector<double> end_exhale_levels(const std::vector<double>& truth, double frame_rate_hz) {
-  constexpr double kHalfWindow_s = 15.0, kPercentile = 0.05;
-  const auto half = static_cast<std::ptrdiff_t>(kHalfWindow_s * frame_rate_hz);
-  const auto n = static_cast<std::ptrdiff_t>(truth.size());
-  std::vector<double> level(truth.size()), window;
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    window.assign(truth.begin() + std::max<std::ptrdiff_t>(0, i - half),
-                  truth.begin() + std::min<std::ptrdiff_t>(n, i + half + 1));
-    const auto k = static_cast<std::ptrdiff_t>(kPercentile * static_cast<double>(window.size() - 1));
-    std::nth_element(window.begin(), window.begin() + k, window.end());
-    level[static_cast<std::size_t>(i)] = window[static_cast<std::size_t>(k)];
-  }
-  return level;
-}
-
 struct RunResult {
   std::string name;
   double amplitude_mm = std::nan("");  // synthetic runs only
   double seconds = 0.0;
   double beam_on = 0.0, achievable = 0.0;
   int false_enables = 0;
+  double regular = 0.0;  // share of frames whose truth breathes regularly
   double learning = 0.0, irregular = 0.0, out_of_window = 0.0, other = 0.0;
   double gain = 0.0;  // least-squares slope of the surrogate on the truth
+  // The same ratio over the frames after the gate first stopped learning (NaN if it never did):
+  // what the periodicity filter and the window cost, without the learning time.
+  double availability_after_learning = std::nan("");
   [[nodiscard]] double availability() const { return achievable > 0.0 ? beam_on / achievable : std::nan(""); }
 };
 
@@ -222,24 +214,45 @@ double surrogate_gain(const Series& s) {
   return n > 2 && var > 0 ? (sts - st * ss / n) / var : std::nan("");
 }
 
+bool achievable_at(const Series& s, const eval::TruthJudgement& j, const GateConfig& gate, std::size_t i) {
+  const double rel = s.truth_mm[i] - j.end_exhale_level[i];
+  return j.regular[i] && rel >= gate.window_lower && rel <= gate.window_upper;
+}
+
+double availability_after_learning(const Series& s, const eval::TruthJudgement& j, const GateConfig& gate) {
+  std::size_t i = 0;
+  while (i < s.holds.size() && (s.holds[i] & kHoldLearning) == 0) ++i;  // the first frames: no geometry yet
+  while (i < s.holds.size() && (s.holds[i] & kHoldLearning) != 0) ++i;
+  double on = 0, achievable = 0;
+  for (; i < s.holds.size(); ++i) {
+    on += s.beam[i];
+    achievable += achievable_at(s, j, gate, i);
+  }
+  return achievable > 0 ? on / achievable : std::nan("");
+}
+
 RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, double frame_rate_hz) {
   RunResult r;
-  const std::vector<double> level = end_exhale_levels(s.truth_mm, frame_rate_hz);
+  const eval::TruthJudgement j = eval::judge_truth(s.truth_mm, frame_rate_hz);
   const double n = static_cast<double>(s.beam.size());
   constexpr HoldMask kNamed = kHoldLearning | kHoldIrregular | kHoldOutOfWindow;
   for (std::size_t i = 0; i < s.beam.size(); ++i) {
-    const double rel = s.truth_mm[i] - level[i];
-    const bool in = rel >= gate.window_lower && rel <= gate.window_upper;
-    const bool far_out = rel < gate.window_lower - o.tolerance_mm || rel > gate.window_upper + o.tolerance_mm;
+    const double rel = s.truth_mm[i] - j.end_exhale_level[i];
+    // The gate may legitimately stay on up to the hysteresis beyond an edge.
+    const double margin_mm = gate.hysteresis + o.tolerance_mm;
+    const bool far_out = rel < gate.window_lower - margin_mm || rel > gate.window_upper + margin_mm;
     r.beam_on += s.beam[i];
-    r.achievable += in;
+    r.achievable += achievable_at(s, j, gate, i);
+    r.regular += j.regular[i];
     r.false_enables += s.beam[i] && far_out;
     r.learning += (s.holds[i] & kHoldLearning) != 0;
     r.irregular += (s.holds[i] & kHoldIrregular) != 0;
     r.out_of_window += (s.holds[i] & kHoldOutOfWindow) != 0;
     r.other += (s.holds[i] & ~kNamed) != 0;
   }
-  for (double* x : {&r.beam_on, &r.achievable, &r.learning, &r.irregular, &r.out_of_window, &r.other}) *x /= n;
+  for (double* x : {&r.beam_on, &r.achievable, &r.regular, &r.learning, &r.irregular, &r.out_of_window, &r.other})
+    *x /= n;
+  r.availability_after_learning = availability_after_learning(s, j, gate);
   r.seconds = n / frame_rate_hz;
   r.gain = surrogate_gain(s);
   return r;
@@ -247,14 +260,17 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
 
 void print_header() {
   std::printf(
-      "| run | s | beam on | achievable | availability | false enables | learning | irregular | out of window | "
-      "other holds | surrogate gain |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "| run | s | truth regular | beam on | achievable | availability | after learning | false enables | learning | "
+      "irregular | out of window | other holds | surrogate gain |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 void print_row(const RunResult& r) {
-  std::printf("| %s | %.0f | %.1f%% | %.1f%% | %.0f%% | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.2f |\n",
-              r.name.c_str(), r.seconds, 100 * r.beam_on, 100 * r.achievable, 100 * r.availability(),
-              r.false_enables, 100 * r.learning, 100 * r.irregular, 100 * r.out_of_window, 100 * r.other, r.gain);
+  std::printf(
+      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.2f |\n",
+      r.name.c_str(), r.seconds, 100 * r.regular, 100 * r.beam_on, 100 * r.achievable, 100 * r.availability(),
+      100 * r.availability_after_learning, r.false_enables, 100 * r.learning, 100 * r.irregular, 100 * r.out_of_window,
+      100 * r.other, r.gain);
   std::fflush(stdout);
 }
 
@@ -314,32 +330,52 @@ std::vector<RunResult> run_synthetic(const Options& o) {
   return results;
 }
 
+struct Spread {
+  double mean = std::nan(""), min = std::nan("");
+};
+
+Spread spread(const std::vector<double>& xs) {
+  Spread sp;
+  double sum = 0;
+  int n = 0;
+  for (const double x : xs) {
+    if (!std::isfinite(x)) continue;
+    sum += x, ++n;
+    sp.min = n == 1 ? x : std::min(sp.min, x);
+  }
+  if (n > 0) sp.mean = sum / n;
+  return sp;
+}
+
+void print_summary_line(const std::string& name, const std::vector<const RunResult*>& rs) {
+  std::vector<double> all, after;
+  int false_enables = 0;
+  for (const auto* r : rs) {
+    all.push_back(r->availability());
+    after.push_back(r->availability_after_learning);
+    false_enables += r->false_enables;
+  }
+  const Spread a = spread(all), b = spread(after);
+  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d |\n", name.c_str(), 100 * a.mean, 100 * a.min,
+              100 * b.mean, 100 * b.min, false_enables);
+}
+
 void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces) {
-  std::printf("\nSummary: availability = beam on / achievable\n\n| runs | mean | min | false enables |\n|---|---|---|---|\n");
+  std::printf(
+      "\nSummary: availability = beam on / achievable (nan: nothing achievable or never out of learning)\n\n"
+      "| runs | mean | min | mean after learning | min after learning | false enables |\n"
+      "|---|---|---|---|---|---|\n");
   std::map<double, std::vector<const RunResult*>> by_amplitude;
   for (const auto& r : synthetic) by_amplitude[r.amplitude_mm].push_back(&r);
-  const auto line = [](const std::string& name, const std::vector<const RunResult*>& rs) {
-    double sum = 0, low = 1e9;
-    int fe = 0, n = 0;
-    for (const auto* r : rs) {
-      fe += r->false_enables;
-      if (!std::isfinite(r->availability())) continue;
-      sum += r->availability(), low = std::min(low, r->availability()), ++n;
-    }
-    if (n == 0)
-      std::printf("| %s | n/a | n/a | %d |\n", name.c_str(), fe);
-    else
-      std::printf("| %s | %.0f%% | %.0f%% | %d |\n", name.c_str(), 100 * sum / n, 100 * low, fe);
-  };
   for (const auto& [a, rs] : by_amplitude) {
     char name[64];
     std::snprintf(name, sizeof name, "synthetic %g mm (%zu runs)", a, rs.size());
-    line(name, rs);
+    print_summary_line(name, rs);
   }
   if (!traces.empty()) {
     std::vector<const RunResult*> rs;
     for (const auto& r : traces) rs.push_back(&r);
-    line("traces (" + std::to_string(rs.size()) + ", no events injected)", rs);
+    print_summary_line("traces (" + std::to_string(rs.size()) + ", no events injected)", rs);
   }
 }
 
@@ -350,8 +386,8 @@ int main(int argc, char** argv) {
   std::printf(
       "respgate-eval-availability: default configuration (amplitude gating on the abdomen's displacement, window "
       "%g .. %g mm above the end-exhale baseline), phantom %dx%d at 20 Hz; truth = the abdomen's mean rise, "
-      "false enable = beam on with the truth more than %g mm outside the window\n\n",
-      GateConfig{}.window_lower, GateConfig{}.window_upper, o.width, o.height, o.tolerance_mm);
+      "false enable = beam on with the truth more than %g mm (hysteresis) + %g mm outside the window\n\n",
+      GateConfig{}.window_lower, GateConfig{}.window_upper, o.width, o.height, GateConfig{}.hysteresis, o.tolerance_mm);
   print_header();
   try {
     std::vector<RunResult> traces, synthetic;
