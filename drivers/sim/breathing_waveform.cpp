@@ -30,8 +30,7 @@ std::string BreathingWaveform::problem() const {
   return {};
 }
 
-BreathingWaveform resample_waveform(const std::vector<double>& t_s, const std::vector<double>& value,
-                                    double period_s) {
+BreathingWaveform resample_waveform(const std::vector<double>& t_s, const std::vector<double>& value, double period_s) {
   if (!(period_s > 0.0)) throw std::invalid_argument("resample_waveform: period must be > 0");
   if (t_s.size() != value.size()) throw std::invalid_argument("resample_waveform: times and values differ in length");
   if (t_s.size() < 2) throw std::invalid_argument("resample_waveform: fewer than two samples");

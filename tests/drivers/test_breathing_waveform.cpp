@@ -34,8 +34,8 @@ PhantomConfig small_config() {
 }
 
 std::filesystem::path temp_file(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("respgate-test-waveform-" + std::to_string(getpid()) + "-" + name);
+  const auto path =
+      std::filesystem::temp_directory_path() / ("respgate-test-waveform-" + std::to_string(getpid()) + "-" + name);
   std::ofstream(path) << text;
   return path;
 }
@@ -105,9 +105,9 @@ TEST_CASE("waveform playback interpolates linearly and holds at both ends") {
 TEST_CASE("resampling interpolates onto the grid and puts the minimum at 0") {
   const BreathingWaveform w = resample_waveform({10.0, 10.3, 11.0}, {5.0, 8.0, 1.0}, 0.1);
   REQUIRE(w.rise.size() == 11);
-  CHECK(w.rise[0] == Approx(4.0));           // 5 - min 1
-  CHECK(w.rise[1] == Approx(5.0));           // 6 - 1
-  CHECK(w.rise[3] == Approx(7.0));           // the sample at 10.3
+  CHECK(w.rise[0] == Approx(4.0));  // 5 - min 1
+  CHECK(w.rise[1] == Approx(5.0));  // 6 - 1
+  CHECK(w.rise[3] == Approx(7.0));  // the sample at 10.3
   CHECK(w.rise[10] == Approx(0.0).margin(1e-9));
   CHECK_THROWS_WITH(resample_waveform({0.0, 0.0}, {1.0, 2.0}, 0.1), Catch::Contains("do not increase"));
   CHECK_THROWS_WITH(resample_waveform({0.0}, {1.0}, 0.1), Catch::Contains("fewer than two"));
@@ -128,7 +128,7 @@ TEST_CASE("synthetic breathing: the dwell at end-exhale or end-inhale, amplitude
   CHECK(share_of(exhale, 8.0, 10.0) < 0.25);
   CHECK(share_of(inhale, 8.0, 10.0) > 0.4);  // its mirror near full inhale
   CHECK(share_of(inhale, 0.0, 2.0) < 0.25);
-  CHECK(exhale.at(0.0) == Approx(10.0));    // phase 0 = end of inhale
+  CHECK(exhale.at(0.0) == Approx(10.0));              // phase 0 = end of inhale
   CHECK(exhale.at(2.5) == Approx(0.0).margin(1e-9));  // half of the 5 s period
   CHECK(exhale.at(5.0) == Approx(10.0));
 

@@ -6,9 +6,11 @@
 // Each waveform is played as the abdomen's mean rise (below), so its amplitude is the
 // surrogate's: a 1.5 mm waveform moves the abdominal crest by about 3.8 mm.
 // Per run: the share of time the beam is on; the achievable share (frames whose truth lies
-// in the window and whose breathing is regular); their ratio (availability); false enables (beam on while the truth
-// lies outside the window by more than the tolerance); the share of frames held for each reason; the surrogate's gain
-// against the truth. Then availability by amplitude and over traces.
+// in the window and whose breathing is regular); their ratio (availability), also over the
+// frames after the gate first stopped learning; false enables (beam on while the truth lies
+// outside the window by more than the hysteresis plus the tolerance; again with the truth put
+// in the surrogate's units by its least-squares gain, as test_gating_safety does); the share
+// of frames held for each reason; that gain. Then availability by amplitude and over traces.
 //
 // The truth: the abdomen's MEAN rise over its half of the torso's footprint (X in [-270, 30],
 // |Y| <= 180), from the phantom's crest truth times the body's fixed mean-to-crest ratio
@@ -194,7 +196,8 @@ struct RunResult {
   double seconds = 0.0;
   double beam_on = 0.0, achievable = 0.0;
   int false_enables = 0;
-  double regular = 0.0;  // share of frames whose truth breathes regularly
+  int false_enables_fitted = 0;  // the same with the truth in the surrogate's units (times gain)
+  double regular = 0.0;          // share of frames whose truth breathes regularly
   double learning = 0.0, irregular = 0.0, out_of_window = 0.0, other = 0.0;
   double gain = 0.0;  // least-squares slope of the surrogate on the truth
   // The same ratio over the frames after the gate first stopped learning (NaN if it never did):
@@ -234,17 +237,21 @@ double availability_after_learning(const Series& s, const eval::TruthJudgement& 
 RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, double frame_rate_hz) {
   RunResult r;
   const eval::TruthJudgement j = eval::judge_truth(s.truth_mm, frame_rate_hz);
+  r.gain = surrogate_gain(s);
   const double n = static_cast<double>(s.beam.size());
   constexpr HoldMask kNamed = kHoldLearning | kHoldIrregular | kHoldOutOfWindow;
   for (std::size_t i = 0; i < s.beam.size(); ++i) {
     const double rel = s.truth_mm[i] - j.end_exhale_level[i];
     // The gate may legitimately stay on up to the hysteresis beyond an edge.
     const double margin_mm = gate.hysteresis + o.tolerance_mm;
-    const bool far_out = rel < gate.window_lower - margin_mm || rel > gate.window_upper + margin_mm;
+    const auto far_out = [&](double x) {
+      return x < gate.window_lower - margin_mm || x > gate.window_upper + margin_mm;
+    };
     r.beam_on += s.beam[i];
     r.achievable += achievable_at(s, j, gate, i);
     r.regular += j.regular[i];
-    r.false_enables += s.beam[i] && far_out;
+    r.false_enables += s.beam[i] && far_out(rel);
+    r.false_enables_fitted += s.beam[i] && std::isfinite(r.gain) && far_out(r.gain * rel);
     r.learning += (s.holds[i] & kHoldLearning) != 0;
     r.irregular += (s.holds[i] & kHoldIrregular) != 0;
     r.out_of_window += (s.holds[i] & kHoldOutOfWindow) != 0;
@@ -254,23 +261,23 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
     *x /= n;
   r.availability_after_learning = availability_after_learning(s, j, gate);
   r.seconds = n / frame_rate_hz;
-  r.gain = surrogate_gain(s);
   return r;
 }
 
 void print_header() {
   std::printf(
-      "| run | s | truth regular | beam on | achievable | availability | after learning | false enables | learning | "
-      "irregular | out of window | other holds | surrogate gain |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "| run | s | truth regular | beam on | achievable | availability | after learning | false enables | "
+      "false enables, truth x gain | learning | irregular | out of window | other holds | surrogate gain |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 void print_row(const RunResult& r) {
   std::printf(
-      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.2f |\n",
+      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %d | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.2f "
+      "|\n",
       r.name.c_str(), r.seconds, 100 * r.regular, 100 * r.beam_on, 100 * r.achievable, 100 * r.availability(),
-      100 * r.availability_after_learning, r.false_enables, 100 * r.learning, 100 * r.irregular, 100 * r.out_of_window,
-      100 * r.other, r.gain);
+      100 * r.availability_after_learning, r.false_enables, r.false_enables_fitted, 100 * r.learning, 100 * r.irregular,
+      100 * r.out_of_window, 100 * r.other, r.gain);
   std::fflush(stdout);
 }
 
@@ -349,22 +356,23 @@ Spread spread(const std::vector<double>& xs) {
 
 void print_summary_line(const std::string& name, const std::vector<const RunResult*>& rs) {
   std::vector<double> all, after;
-  int false_enables = 0;
+  int false_enables = 0, fitted = 0;
   for (const auto* r : rs) {
     all.push_back(r->availability());
     after.push_back(r->availability_after_learning);
     false_enables += r->false_enables;
+    fitted += r->false_enables_fitted;
   }
   const Spread a = spread(all), b = spread(after);
-  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d |\n", name.c_str(), 100 * a.mean, 100 * a.min,
-              100 * b.mean, 100 * b.min, false_enables);
+  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d |\n", name.c_str(), 100 * a.mean, 100 * a.min,
+              100 * b.mean, 100 * b.min, false_enables, fitted);
 }
 
 void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces) {
   std::printf(
       "\nSummary: availability = beam on / achievable (nan: nothing achievable or never out of learning)\n\n"
-      "| runs | mean | min | mean after learning | min after learning | false enables |\n"
-      "|---|---|---|---|---|---|\n");
+      "| runs | mean | min | mean after learning | min after learning | false enables | false enables, truth x gain |\n"
+      "|---|---|---|---|---|---|---|\n");
   std::map<double, std::vector<const RunResult*>> by_amplitude;
   for (const auto& r : synthetic) by_amplitude[r.amplitude_mm].push_back(&r);
   for (const auto& [a, rs] : by_amplitude) {
