@@ -14,3 +14,5 @@ target_link_libraries(respgate-eval-gating PRIVATE respgate_drivers respgate_cor
 # the phantom and a synthetic grid of amplitudes, rates and dwells (not a CTest test: minutes).
 add_executable(respgate-eval-availability eval_availability.cpp availability_truth.cpp)
 target_link_libraries(respgate-eval-availability PRIVATE respgate_drivers respgate_core respgate_warnings)
+respgate_add_test(test_availability_truth SOURCES test_availability_truth.cpp availability_truth.cpp
+  LIBS respgate_drivers TIMEOUT 30)
