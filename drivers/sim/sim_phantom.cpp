@@ -102,7 +102,7 @@ void validate(const PhantomConfig& c) {
     const std::string problem = c.waveform->problem();
     require(problem.empty(), problem.c_str());
     const double peak = c.waveform->max_rise() * std::max(c.thorax_amplitude_mm, c.abdomen_amplitude_mm);
-    require(peak <= 80.0, "waveform: rise times amplitude exceeds 80 mm");
+    require(peak <= 150.0, "waveform: rise times amplitude exceeds 150 mm");
   }
   require(c.noise_mm_at_ref >= 0.0 && c.noise_mm_at_ref <= 100.0, "noise_mm_at_ref out of range");
   require(c.flying_pixel_share >= 0.0 && c.flying_pixel_share <= 1.0, "flying_pixel_share out of range");

@@ -86,8 +86,8 @@ TEST_CASE("the phantom rejects an unusable waveform, naming it") {
   CHECK_THROWS_WITH(SimPhantom(c), Catch::Contains("waveform: no samples"));
   w->rise = {0.0, -1.0};
   CHECK_THROWS_WITH(SimPhantom(c), Catch::Contains(">= 0"));
-  w->rise = {0.0, 100.0};
-  CHECK_THROWS_WITH(SimPhantom(c), Catch::Contains("exceeds 80 mm"));
+  w->rise = {0.0, 200.0};
+  CHECK_THROWS_WITH(SimPhantom(c), Catch::Contains("exceeds 150 mm"));
 }
 
 TEST_CASE("waveform playback interpolates linearly and holds at both ends") {
