@@ -31,12 +31,20 @@ double parse_number(const std::filesystem::path& path, std::string s, std::size_
   return x;
 }
 
-double variance(const std::vector<double>& v) {
-  double m = 0.0, s = 0.0;
-  for (const double x : v) m += x;
-  m /= static_cast<double>(v.size());
-  for (const double x : v) s += (x - m) * (x - m);
-  return s;
+// Variance about the moving mean of +-5 s: breathing motion, not slow drift.
+double breathing_variance(const std::vector<double>& t_s, const std::vector<double>& v) {
+  constexpr double kHalfWindow_s = 5.0;
+  std::vector<double> prefix(v.size() + 1, 0.0);
+  for (std::size_t i = 0; i < v.size(); ++i) prefix[i + 1] = prefix[i] + v[i];
+  double sum = 0.0;
+  std::size_t lo = 0, hi = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    while (t_s[lo] < t_s[i] - kHalfWindow_s) ++lo;
+    while (hi < v.size() && t_s[hi] <= t_s[i] + kHalfWindow_s) ++hi;
+    const double mean = (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo);
+    sum += (v[i] - mean) * (v[i] - mean);
+  }
+  return sum;
 }
 
 // Inhale up: the median (the exhale dwell) nearer the minimum than the maximum.
@@ -69,7 +77,7 @@ RawTrace read_marker_csv(const std::filesystem::path& path, std::istream& in) {
   if (raw.t_s.size() < 2) fail(path, "fewer than two samples");
   int best = 0;
   for (int a = 1; a < 3; ++a)
-    if (variance(axis[a]) > variance(axis[best])) best = a;
+    if (breathing_variance(raw.t_s, axis[a]) > breathing_variance(raw.t_s, axis[best])) best = a;
   raw.value_mm = axis[best];
   orient_exhale_down(raw.value_mm);
   return raw;

@@ -1,7 +1,8 @@
 #pragma once
 // Recorded breathing traces as phantom waveforms (mm, min 0, resampled by linear interpolation):
 // - external-marker CSV (`"Frame";"Timestamp";"x";"y";"z"`, `;` separators, decimal commas,
-//   Timestamp in ms): the axis with the largest variance.
+//   Timestamp in ms): the axis with the most breathing motion (the largest variance about
+//   its moving mean over 10 s, so that slow drift does not count).
 // - Varian RPM VXP 1.6 (`[Data]`, then rows amplitude(cm),phase,timestamp(ms),...): the
 //   amplitude, cm -> mm.
 // Rows whose time does not increase (a stray row at t = 0 ends some marker files) are

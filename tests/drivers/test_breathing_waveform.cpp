@@ -167,6 +167,22 @@ TEST_CASE("an external-marker CSV becomes a waveform of its most moving axis, ex
   CHECK(w.rise[20] == Approx(0.0));  // exhale dwell: 0
 }
 
+TEST_CASE("the marker axis chosen is the one that breathes, not the one that drifts") {
+  std::string csv = "\"Frame\";\"Timestamp\";\"x\";\"y\";\"z\"\n";
+  for (int k = 0; k < 600; ++k) {  // 60 s at 10 Hz: x drifts by 30 mm, z breathes by 4 mm
+    const double x = -490.0 + 0.05 * k;
+    const double z = 60.0 + ((k % 40) < 10 ? 4.0 : 0.0);
+    csv +=
+        std::to_string(k) + ";" + std::to_string(100 * k) + ";" + std::to_string(x) + ";0;" + std::to_string(z) + "\n";
+  }
+  const auto path = temp_file("drift.csv", csv);
+  const BreathingWaveform w = read_breathing_trace(path, 0.1);
+  std::filesystem::remove(path);
+  CHECK(w.max_rise() == Approx(4.0));  // x would have given 30 mm
+  CHECK(w.rise[5] == Approx(4.0));
+  CHECK(w.rise[20] == Approx(0.0));
+}
+
 TEST_CASE("a VXP trace becomes a waveform in mm") {
   std::string vxp = "[Header]\r\nVersion=1.6\r\n[Data]\r\n";
   for (int k = 0; k < 50; ++k) {
