@@ -9,8 +9,9 @@
 // in the window and whose breathing is regular); their ratio (availability), also over the
 // frames after the gate first stopped learning; false enables (beam on while the truth lies
 // outside the window by more than the hysteresis plus the tolerance; again with the truth put
-// in the surrogate's units by its least-squares gain, as test_gating_safety does); the share
-// of frames held for each reason; that gain. Then availability by amplitude and over traces.
+// in the surrogate's units by its least-squares gain, as test_gating_safety does, and so the
+// achievable share and availability too); the share of frames held for each reason; that gain. Then availability by
+// amplitude and over traces.
 //
 // The truth: the abdomen's MEAN rise over its half of the torso's footprint (X in [-270, 30],
 // |Y| <= 180), from the phantom's crest truth times the body's fixed mean-to-crest ratio
@@ -195,6 +196,7 @@ struct RunResult {
   double amplitude_mm = std::nan("");  // synthetic runs only
   double seconds = 0.0;
   double beam_on = 0.0, achievable = 0.0;
+  double achievable_fitted = 0.0;  // with the truth in the surrogate's units (times gain)
   int false_enables = 0;
   int false_enables_fitted = 0;  // the same with the truth in the surrogate's units (times gain)
   double regular = 0.0;          // share of frames whose truth breathes regularly
@@ -204,6 +206,9 @@ struct RunResult {
   // what the periodicity filter and the window cost, without the learning time.
   double availability_after_learning = std::nan("");
   [[nodiscard]] double availability() const { return achievable > 0.0 ? beam_on / achievable : std::nan(""); }
+  [[nodiscard]] double availability_fitted() const {
+    return achievable_fitted > 0.0 ? beam_on / achievable_fitted : std::nan("");
+  }
 };
 
 double surrogate_gain(const Series& s) {
@@ -249,6 +254,7 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
     };
     r.beam_on += s.beam[i];
     r.achievable += achievable_at(s, j, gate, i);
+    r.achievable_fitted += j.regular[i] && r.gain * rel >= gate.window_lower && r.gain * rel <= gate.window_upper;
     r.regular += j.regular[i];
     r.false_enables += s.beam[i] && far_out(rel);
     r.false_enables_fitted += s.beam[i] && std::isfinite(r.gain) && far_out(r.gain * rel);
@@ -257,7 +263,8 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
     r.out_of_window += (s.holds[i] & kHoldOutOfWindow) != 0;
     r.other += (s.holds[i] & ~kNamed) != 0;
   }
-  for (double* x : {&r.beam_on, &r.achievable, &r.regular, &r.learning, &r.irregular, &r.out_of_window, &r.other})
+  for (double* x : {&r.beam_on, &r.achievable, &r.achievable_fitted, &r.regular, &r.learning, &r.irregular,
+                    &r.out_of_window, &r.other})
     *x /= n;
   r.availability_after_learning = availability_after_learning(s, j, gate);
   r.seconds = n / frame_rate_hz;
@@ -266,18 +273,20 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
 
 void print_header() {
   std::printf(
-      "| run | s | truth regular | beam on | achievable | availability | after learning | false enables | "
+      "| run | s | truth regular | beam on | achievable | availability | after learning | availability, truth x gain | "
+      "false enables | "
       "false enables, truth x gain | learning | irregular | out of window | other holds | surrogate gain |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 void print_row(const RunResult& r) {
   std::printf(
-      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %d | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.2f "
+      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% "
+      "| %.2f "
       "|\n",
       r.name.c_str(), r.seconds, 100 * r.regular, 100 * r.beam_on, 100 * r.achievable, 100 * r.availability(),
-      100 * r.availability_after_learning, r.false_enables, r.false_enables_fitted, 100 * r.learning, 100 * r.irregular,
-      100 * r.out_of_window, 100 * r.other, r.gain);
+      100 * r.availability_after_learning, 100 * r.availability_fitted(), r.false_enables, r.false_enables_fitted,
+      100 * r.learning, 100 * r.irregular, 100 * r.out_of_window, 100 * r.other, r.gain);
   std::fflush(stdout);
 }
 
@@ -355,24 +364,26 @@ Spread spread(const std::vector<double>& xs) {
 }
 
 void print_summary_line(const std::string& name, const std::vector<const RunResult*>& rs) {
-  std::vector<double> all, after;
+  std::vector<double> all, after, fitted_all;
   int false_enables = 0, fitted = 0;
   for (const auto* r : rs) {
     all.push_back(r->availability());
     after.push_back(r->availability_after_learning);
+    fitted_all.push_back(r->availability_fitted());
     false_enables += r->false_enables;
     fitted += r->false_enables_fitted;
   }
-  const Spread a = spread(all), b = spread(after);
-  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d |\n", name.c_str(), 100 * a.mean, 100 * a.min,
-              100 * b.mean, 100 * b.min, false_enables, fitted);
+  const Spread a = spread(all), b = spread(after), c = spread(fitted_all);
+  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d |\n", name.c_str(), 100 * a.mean,
+              100 * a.min, 100 * b.mean, 100 * b.min, 100 * c.mean, 100 * c.min, false_enables, fitted);
 }
 
 void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces) {
   std::printf(
       "\nSummary: availability = beam on / achievable (nan: nothing achievable or never out of learning)\n\n"
-      "| runs | mean | min | mean after learning | min after learning | false enables | false enables, truth x gain |\n"
-      "|---|---|---|---|---|---|---|\n");
+      "| runs | mean | min | mean after learning | min after learning | mean, truth x gain | min, truth x gain | "
+      "false enables | false enables, truth x gain |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
   std::map<double, std::vector<const RunResult*>> by_amplitude;
   for (const auto& r : synthetic) by_amplitude[r.amplitude_mm].push_back(&r);
   for (const auto& [a, rs] : by_amplitude) {
