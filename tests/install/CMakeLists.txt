@@ -50,3 +50,10 @@ add_test(NAME install_linac_client
     --bindir "${CMAKE_INSTALL_BINDIR}")
 set_tests_properties(install_linac_client PROPERTIES TIMEOUT 120 LABELS "install" SKIP_RETURN_CODE 77
   RESOURCE_LOCK respgate_install_staging)
+
+# Builds outside the presets: a plain configure leaves warnings as warnings, every preset makes
+# them errors, and a stage that GCC 12 once warned about at -O3 builds at Release with -Werror.
+add_test(NAME build_types
+  COMMAND "${RESPGATE_BASH}" "${CMAKE_CURRENT_SOURCE_DIR}/check_build_types.sh"
+    --source "${CMAKE_SOURCE_DIR}" --cmake "${CMAKE_COMMAND}")
+set_tests_properties(build_types PROPERTIES TIMEOUT 600 LABELS "install")
