@@ -20,6 +20,7 @@
 // tests/eval/availability_truth.hpp. The runs inject no events (coughs, shifts).
 //   respgate-eval-availability [options]  (--help lists them)
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -46,6 +47,7 @@ constexpr const char* kUsage =
     "usage: respgate-eval-availability [--data DIR] [--no-traces] [--no-synthetic]\n"
     "         [--amplitudes MM,...] [--rates BPM,...] [--dwell exhale|inhale|both]\n"
     "         [--seconds S] [--trace-seconds S] [--size WxH] [--tolerance-mm MM] [--seed N]\n"
+    "         [--series DIR]\n"
     "  --data DIR        traces under DIR/extmarker/*.csv and DIR/rpm/*.vxp (none without it)\n"
     "  --amplitudes      synthetic crest amplitudes, mm (default 1,1.5,3,5,10,20)\n"
     "  --rates           synthetic rates per minute (default 6,10,15,20,25)\n"
@@ -54,10 +56,13 @@ constexpr const char* kUsage =
     "  --trace-seconds   at most this much of each trace (default 0: all of it)\n"
     "  --size            phantom image size (default 120x100)\n"
     "  --tolerance-mm    false enable: truth beyond the window by more than the hysteresis\n"
-    "                    plus this (default 1)\n";
+    "                    plus this (default 1)\n"
+    "  --series DIR      keep each run's surrogate series in DIR; a run whose series is there\n"
+    "                    runs only the gate on it (the pipeline's surrogate does not depend on\n"
+    "                    the gate: tuning the gate takes seconds instead of minutes)\n";
 
 struct Options {
-  std::filesystem::path data_dir;
+  std::filesystem::path data_dir, series_dir;
   bool traces = true, synthetic = true;
   std::vector<double> amplitudes_mm{1, 1.5, 3, 5, 10, 20};
   std::vector<double> rates_bpm{6, 10, 15, 20, 25};
@@ -132,6 +137,8 @@ Options parse_options(int argc, char** argv) {
       if (std::sscanf(s.c_str(), "%dx%d", &o.width, &o.height) != 2) usage_error("--size: \"" + s + "\" is not WxH");
     } else if (a == "--tolerance-mm") {
       o.tolerance_mm = parse_positive(a, value());
+    } else if (a == "--series") {
+      o.series_dir = value();
     } else if (a == "--seed") {
       o.seed = static_cast<std::uint64_t>(parse_positive(a, value()));
     } else {
@@ -154,7 +161,15 @@ struct Series {
   std::vector<HoldMask> holds;
   std::vector<double> truth_mm;      // the abdomen's mean rise
   std::vector<double> surrogate_mm;  // the gate's region displacement, NaN when unknown
+  // What the gate was given besides the surrogate, to run it again on its own.
+  std::vector<std::int64_t> t_ns;
+  std::vector<std::uint32_t> region_points;
+  std::vector<HoldMask> upstream;
 };
+
+// The reasons the gate itself decides; the others come from the pipeline before it.
+constexpr HoldMask kGateReasons = kHoldNotArmed | kHoldOutOfWindow | kHoldLearning | kHoldLowQuality | kHoldIrregular |
+                                  kHoldBaselineDrift | kHoldRequalifying;
 
 Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, double seconds, const Options& o,
                     const PipelineConfig& config) {
@@ -185,10 +200,68 @@ Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, do
     s.holds.push_back(r.hold_reasons);
     s.truth_mm.push_back(frame.truth[1] * mean_per_crest);
     const int region = r.gating_region_index >= 0 ? r.gating_region_index : config.gate.region_index;
-    s.surrogate_mm.push_back(region < r.region_count ? r.regions[static_cast<std::size_t>(region)].displacement_mm
-                                                     : std::nan(""));
+    const bool known = r.has_frame && region < r.region_count;
+    const auto index = static_cast<std::size_t>(region);
+    s.surrogate_mm.push_back(known ? r.regions[index].displacement_mm : std::nan(""));
+    s.t_ns.push_back(frame.capture_ns);
+    s.region_points.push_back(known ? r.regions[index].valid_points : 0u);
+    s.upstream.push_back(r.hold_reasons & ~kGateReasons);
   }
   return s;
+}
+
+// The gate alone on a series the pipeline made (as Pipeline::decide() feeds it, armed).
+void run_gate(const GateConfig& config, Series& s) {
+  Gate gate(config);
+  for (std::size_t i = 0; i < s.t_ns.size(); ++i) {
+    GateInput in;
+    in.t_ns = s.t_ns[i];
+    in.signal = s.surrogate_mm[i];
+    in.region_points = s.region_points[i];
+    in.upstream = s.upstream[i];
+    in.armed = true;
+    const GateOutput g = gate.update(in);
+    s.beam[i] = g.beam_enable;
+    s.holds[i] = g.hold_reasons;
+  }
+}
+
+// Named after everything that makes the series: the run, its length, the image size, the seed.
+std::filesystem::path series_path(const Options& o, const std::string& name, double seconds) {
+  char tail[96];
+  std::snprintf(tail, sizeof tail, "-%gs-%dx%d-seed%llu.series", seconds, o.width, o.height,
+                static_cast<unsigned long long>(o.seed));
+  std::string file;
+  for (const char c : name) file += std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' ? c : '_';
+  return o.series_dir / (file + tail);
+}
+
+void save_series(const std::filesystem::path& path, const Series& s) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+  for (std::size_t i = 0; i < s.t_ns.size(); ++i)
+    std::fprintf(f, "%lld %.17g %.17g %u %u\n", static_cast<long long>(s.t_ns[i]), s.truth_mm[i], s.surrogate_mm[i],
+                 s.region_points[i], s.upstream[i]);
+  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path.string());
+}
+
+bool load_series(const std::filesystem::path& path, Series& s) {
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) return false;
+  long long t = 0;
+  double truth = 0, surrogate = 0;
+  unsigned points = 0, upstream = 0;
+  while (std::fscanf(f, "%lld %lg %lg %u %u", &t, &truth, &surrogate, &points, &upstream) == 5) {
+    s.t_ns.push_back(t);
+    s.truth_mm.push_back(truth);
+    s.surrogate_mm.push_back(surrogate);
+    s.region_points.push_back(points);
+    s.upstream.push_back(upstream);
+  }
+  std::fclose(f);
+  s.beam.assign(s.t_ns.size(), false);
+  s.holds.assign(s.t_ns.size(), 0);
+  return !s.t_ns.empty();
 }
 
 struct RunResult {
@@ -293,7 +366,14 @@ void print_row(const RunResult& r) {
 RunResult run_one(const std::string& name, const std::shared_ptr<const BreathingWaveform>& waveform, double seconds,
                   const Options& o) {
   const PipelineConfig config;  // the default: amplitude gating, window -1 .. +2.5 mm
-  const Series s = run_pipeline(waveform, seconds, o, config);
+  Series s;
+  const bool cached = !o.series_dir.empty() && load_series(series_path(o, name, seconds), s);
+  if (cached) {
+    run_gate(config.gate, s);
+  } else {
+    s = run_pipeline(waveform, seconds, o, config);
+    if (!o.series_dir.empty()) save_series(series_path(o, name, seconds), s);
+  }
   RunResult r = evaluate(s, config.gate, o, PhantomConfig{}.frame_rate_hz);
   r.name = name;
   return r;
