@@ -21,9 +21,14 @@ double CycleDetector::median_period_s() const { return median_of(periods_, count
 double CycleDetector::median_amplitude() const { return median_of(amplitudes_, count_); }
 double CycleDetector::median_exhale_end() const { return median_of(exhale_ends_, count_); }
 
+double CycleDetector::min_amplitude() const {
+  return std::max(params_.min_amplitude, params_.noise_amplitude_sigmas * noise_.sigma());
+}
+
 double CycleDetector::hysteresis() const {
-  const double amplitude = count_ > 0 ? median_amplitude() : params_.min_amplitude;
-  return params_.hysteresis_share * std::max(amplitude, params_.min_amplitude);
+  const double amplitude = count_ > 0 ? median_amplitude() : 0.0;
+  return std::max(params_.hysteresis_share * std::max(amplitude, min_amplitude()),
+                  params_.noise_hysteresis_sigmas * noise_.sigma());
 }
 
 double CycleDetector::rate_bpm() const {
@@ -43,10 +48,80 @@ void CycleDetector::restart() {
   rising_ = false;
   peak_ns_ = -1;
   have_trough_ = false;
+  rise_ns_ = previous_rise_ns_ = -1;
+  history_.clear();
+  noise_.restart();
+}
+
+// The last time, before the running maximum, that the signal rose through level: linear
+// between the samples either side (the maximum's own time if the history does not reach back).
+std::int64_t CycleDetector::rise_through_ns(double level) const {
+  std::size_t k = 0;
+  while (k < history_.size() && history_.newest(k).t_ns > extreme_ns_) ++k;
+  for (; k + 1 < history_.size(); ++k) {
+    const TimedSample& above = history_.newest(k);
+    const TimedSample& below = history_.newest(k + 1);
+    if (below.value < level && above.value >= level) {
+      const double f = (level - below.value) / (above.value - below.value);
+      return below.t_ns + static_cast<std::int64_t>(f * static_cast<double>(above.t_ns - below.t_ns));
+    }
+  }
+  return extreme_ns_;
+}
+
+// The middle between the first and the last sample at or above level since the end of exhale
+// (the running maximum's own time when the history does not reach back).
+std::int64_t CycleDetector::plateau_middle_ns(double level) const {
+  std::int64_t first_ns = -1, last_ns = -1;
+  for (std::size_t k = 0; k < history_.size(); ++k) {
+    const TimedSample& s = history_.newest(k);
+    if (have_trough_ && s.t_ns <= trough_ns_) break;
+    if (s.value < level) continue;
+    if (last_ns < 0) last_ns = s.t_ns;
+    first_ns = s.t_ns;
+  }
+  return first_ns < 0 ? extreme_ns_ : first_ns + (last_ns - first_ns) / 2;
+}
+
+// The running maximum is an end of inhale (the signal fell the hysteresis below it at t_ns).
+bool CycleDetector::confirm_inhale_end(double value, std::int64_t t_ns) {
+  const double swing = have_trough_ ? extreme_ - trough_value_ : 0.0;
+  const bool breath = have_trough_ && swing >= min_amplitude();
+  bool completed = false;
+  const std::int64_t middle_ns = plateau_middle_ns(extreme_ - 0.5 * hysteresis());
+  if (breath) {
+    const std::int64_t rise_ns = rise_through_ns(trough_value_ + 0.5 * swing);
+    if (rise_ns_ >= 0) {
+      const double period_s = static_cast<double>(rise_ns - rise_ns_) * 1e-9;
+      if (period_s >= params_.min_period_s) {
+        last_ = {middle_ns, rise_ns, extreme_, trough_value_, period_s, swing};
+        periods_[count_ % kRecentCycles] = period_s;
+        amplitudes_[count_ % kRecentCycles] = swing;
+        exhale_ends_[count_ % kRecentCycles] = trough_value_;
+        ++count_;
+        completed = true;
+      }
+    }
+    previous_rise_ns_ = rise_ns_;
+    rise_ns_ = rise_ns;
+  }
+  if (breath || !have_trough_) {
+    peak_value_ = extreme_;
+    peak_ns_ = middle_ns;
+  }
+  rising_ = false;
+  extreme_ = value;
+  extreme_ns_ = t_ns;
+  return completed;
 }
 
 bool CycleDetector::update(std::int64_t t_ns, double value) {
-  if (!std::isfinite(value)) return false;
+  if (!std::isfinite(value)) {
+    noise_.restart();
+    return false;
+  }
+  history_.push(t_ns, value);
+  noise_.add(value);
   if (!started_) {
     started_ = true;
     extreme_ = value;
@@ -60,29 +135,7 @@ bool CycleDetector::update(std::int64_t t_ns, double value) {
       return false;
     }
     if (extreme_ - value < hysteresis()) return false;
-    // An end of inhale at extreme_ns_.
-    const double swing = have_trough_ ? extreme_ - trough_value_ : 0.0;
-    const bool breath = have_trough_ && swing >= params_.min_amplitude;
-    bool completed = false;
-    if (breath && peak_ns_ >= 0) {
-      const double period_s = static_cast<double>(extreme_ns_ - peak_ns_) * 1e-9;
-      if (period_s >= params_.min_period_s) {
-        last_ = {extreme_ns_, extreme_, trough_value_, period_s, swing};
-        periods_[count_ % kHistory] = period_s;
-        amplitudes_[count_ % kHistory] = swing;
-        exhale_ends_[count_ % kHistory] = trough_value_;
-        ++count_;
-        completed = true;
-      }
-    }
-    if (breath || !have_trough_) {
-      peak_value_ = extreme_;
-      peak_ns_ = extreme_ns_;
-    }
-    rising_ = false;
-    extreme_ = value;
-    extreme_ns_ = t_ns;
-    return completed;
+    return confirm_inhale_end(value, t_ns);
   }
   if (value <= extreme_) {
     extreme_ = value;
@@ -91,6 +144,7 @@ bool CycleDetector::update(std::int64_t t_ns, double value) {
   }
   if (value - extreme_ < hysteresis()) return false;
   trough_value_ = extreme_;  // an end of exhale
+  trough_ns_ = extreme_ns_;
   have_trough_ = true;
   rising_ = true;
   extreme_ = value;

@@ -1,5 +1,6 @@
 #include "core/gating/gate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -16,7 +17,6 @@ void Gate::reset_baseline() { have_reference_ = false; }
 void Gate::requalify() {
   requalifying_ = true;
   cycles_.restart();
-  periodicity_.restart();
   predictor_.reset();  // its samples end before the stall
   inside_ = false;
 }
@@ -46,6 +46,25 @@ bool Gate::set_surrogate(int region_index, GatingQuantity quantity) {
   config_.quantity = quantity;
   reset();
   return true;
+}
+
+// An irregular episode ends the run; each cycle completed outside one joins it.
+void Gate::follow_baseline(bool completed, Regularity regularity) {
+  if (regularity == Regularity::kIrregular) {
+    run_cycles_ = 0;
+    return;
+  }
+  if (!completed) return;
+  run_exhale_ends_[run_cycles_ % run_exhale_ends_.size()] = cycles_.last_cycle().exhale_end_value;
+  ++run_cycles_;
+}
+
+double Gate::baseline() const {
+  const std::size_t n = std::min(run_cycles_, run_exhale_ends_.size());
+  if (n == 0) return cycles_.median_exhale_end();
+  std::array<double, CycleDetector::kRecentCycles> sorted = run_exhale_ends_;
+  std::sort(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n));
+  return n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
 }
 
 bool Gate::in_window(double relative, double amplitude) {
@@ -80,7 +99,7 @@ GateOutput Gate::update(const GateInput& in) {
     if (state_ == State::kIrregular) out.hold_reasons |= kHoldIrregular;
     inside_ = false;
     out.relative_signal = out.phase = out.predicted = kNaN;
-    out.baseline = cycles_.median_exhale_end();
+    out.baseline = baseline();
     out.rate_bpm = cycles_.rate_bpm();
     return out;
   }
@@ -88,6 +107,7 @@ GateOutput Gate::update(const GateInput& in) {
   const bool completed = cycles_.update(in.t_ns, in.signal);
   const Regularity regularity = periodicity_.update(cycles_, completed, in.t_ns, in.signal);
   predictor_.add(in.t_ns, in.signal);
+  follow_baseline(completed, regularity);
   state_ = regularity == Regularity::kRegular
                ? State::kTracking
                : (regularity == Regularity::kIrregular ? State::kIrregular : State::kLearning);
@@ -98,7 +118,7 @@ GateOutput Gate::update(const GateInput& in) {
   }
   out.qualified = state_ == State::kTracking && !requalifying_;
   out.cycle_completed = out.qualified && completed;
-  out.baseline = cycles_.median_exhale_end();
+  out.baseline = baseline();
   out.phase = cycles_.phase(in.t_ns);
   out.rate_bpm = cycles_.rate_bpm();
   out.predicted = config_.prediction_horizon_s > 0.0 ? predictor_.predict(config_.prediction_horizon_s) : in.signal;

@@ -23,14 +23,18 @@
 // or too few points), learning, irregular, baseline drift, out of window. The beam is enabled
 // only when the mask is empty.
 //
-// Baseline: the median of the recent ends of exhale. The reference baseline is fixed when
-// tracking starts (and by reset_baseline()); a baseline that drifts from it by more than
-// max_baseline_drift holds (the patient has moved).
+// Baseline: the median of the ends of exhale of the current run of regular breathing (the
+// cycles since the periodicity filter last found it irregular, at most the detector's recent
+// cycles): after a cough, a shift or a change of breathing, cycles from before it are no
+// guide to where end of exhale lies now. The reference baseline is fixed when tracking starts
+// (and by reset_baseline()); a baseline that drifts from it by more than max_baseline_drift
+// holds (the patient has moved).
 // Amplitude gating: the (predicted) signal relative to the baseline must lie in the window,
 // in signal units or in percent of the recent amplitude; entering needs the window shrunk by
 // the hysteresis, leaving needs it widened by the hysteresis, so noise at an edge does not
 // chatter the beam. Phase gating: the phase (0 = end of inhale, as in 4-D CT) must lie in
 // [phase_lower, phase_upper] (a window across 1 -> 0 is allowed with lower > upper).
+#include <array>
 #include <cstdint>
 
 #include "core/gating/breathing_cycles.hpp"
@@ -107,10 +111,14 @@ class Gate {
   // A new surrogate: the gate forgets everything and learns its cycles anew (reset()).
   bool set_surrogate(int region_index, GatingQuantity quantity);
   [[nodiscard]] State state() const { return state_; }
+  // Why the periodicity filter last judged the breathing irregular (diagnostics).
+  [[nodiscard]] IrregularCause irregular_cause() const { return periodicity_.last_irregular_cause(); }
   [[nodiscard]] const GateConfig& config() const { return config_; }
 
  private:
   bool in_window(double relative, double amplitude);
+  void follow_baseline(bool completed, Regularity regularity);
+  [[nodiscard]] double baseline() const;
   bool in_phase_window(double phase) const;
 
   GateConfig config_;
@@ -121,6 +129,9 @@ class Gate {
   bool have_reference_ = false;
   double reference_baseline_ = 0.0;
   bool inside_ = false;  // hysteresis state of the window test
+  // Ends of exhale of the cycles completed since the breathing was last irregular.
+  std::array<double, CycleDetector::kRecentCycles> run_exhale_ends_{};
+  std::size_t run_cycles_ = 0;
   bool requalifying_ = false;
 };
 

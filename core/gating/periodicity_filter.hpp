@@ -1,13 +1,20 @@
 #pragma once
 // The periodicity filter (as in the Varian RPM): holds the beam as soon as breathing turns
 // irregular and releases it only after regular breathing is established again.
-//   - a completed cycle whose period or amplitude departs from the reference by more than the
-//     configured share is irregular; the reference is the first completed cycle, then follows
-//     each regular cycle as an exponential average (0.7 old + 0.3 new), never an odd one;
+//   - the reference is the first completed cycle, then follows each regular cycle as an
+//     exponential average (0.7 old + 0.3 new), never an odd one;
 //   - a sample far outside the expected course of the cycle (beyond the last ends of inhale
-//     and exhale, or away from every value of the previous cycle within +-10% of a reference
-//     period of the same phase, by more than outlier_share of the reference amplitude: a
-//     cough, a movement) is irregular at once, in the same frame;
+//     and exhale, or away from every value the previous cycle took around the same phase, by
+//     more than the outlier margin: a cough, a movement) is irregular at once, in the same
+//     frame. The same phase is the same time after the cycle's rise (CycleDetector: the rise
+//     through the middle of the breath, sharply timed) as in the previous cycle, within
+//     phase_tolerance of a period plus phase_drift of the time since the rise: regular
+//     breathing stretches and shrinks a little from cycle to cycle, and the further into the
+//     cycle, the more the phases drift apart. The margin is outlier_share of the reference
+//     amplitude, and at least noise_outlier_sigmas of the signal's measured noise;
+//   - a completed cycle whose period or amplitude departs from the reference by more than the
+//     configured share (the amplitude: or noise_deviation_sigmas of the noise, if more) is
+//     irregular;
 //   - no end of inhale for longer than max_period_factor reference periods is irregular (apnoea,
 //     breath hold that was not planned);
 //   - after anything irregular, required_regular_cycles regular cycles release the hold; if
@@ -28,11 +35,26 @@ struct PeriodicityParams {
   double outlier_share = 0.5;            // of the median amplitude, beyond the cycle's extremes
   double max_period_factor = 2.0;        // an end of inhale overdue by this many periods
   int required_regular_cycles = 3;
+  double noise_outlier_sigmas = 6.0;    // the outlier margin, at least, in noise sigmas
+  double noise_deviation_sigmas = 4.0;  // a cycle's amplitude may depart this much at least
+  double phase_tolerance = 0.1;         // of the reference period, around the same phase
+  double phase_drift = 0.05;            // of the time since the cycle's rise, on top
 
   bool operator==(const PeriodicityParams&) const = default;
 };
 
 enum class Regularity { kLearning, kRegular, kIrregular };
+
+// Why the filter last judged the breathing irregular.
+enum class IrregularCause {
+  kNone,
+  kBeyondExtremes,  // a sample beyond the last ends of inhale or exhale by the outlier margin
+  kOffCourse,       // a sample away from the previous cycle at the same phase
+  kOverdue,         // no end of inhale for max_period_factor periods
+  kOddPeriod,       // a completed cycle's period
+  kOddAmplitude,    // a completed cycle's amplitude
+};
+const char* irregular_cause_name(IrregularCause cause);
 
 class PeriodicityFilter {
  public:
@@ -42,13 +64,18 @@ class PeriodicityFilter {
   Regularity update(const CycleDetector& cycles, bool completed, std::int64_t t_ns, double value);
   [[nodiscard]] int regular_in_a_row() const { return regular_in_a_row_; }
   [[nodiscard]] bool ever_regular() const { return ever_regular_; }
+  [[nodiscard]] IrregularCause last_irregular_cause() const { return cause_; }
   void reset() { *this = PeriodicityFilter(params_); }
-  // After a stall: the samples before it are no guide to the course of the next cycle (they
-  // are forgotten); the reference period and amplitude and the regularity state are kept.
-  void restart() { history_count_ = 0; }
 
  private:
+  bool beyond_extremes(const CycleDetector& cycles, double value, double margin) const;
+  bool off_course(const CycleDetector& cycles, std::int64_t t_ns, double value, double margin) const;
+  bool regular_cycle(const BreathingCycle& c, double noise_sigma) const;
+  void judge_cycle(const CycleDetector& cycles);
+  void mark_irregular(IrregularCause cause);
+
   PeriodicityParams params_;
+  IrregularCause cause_ = IrregularCause::kNone;
   int regular_in_a_row_ = 0;
   bool ever_regular_ = false;
   bool irregular_ = false;
@@ -57,15 +84,7 @@ class PeriodicityFilter {
   static constexpr std::size_t kRecent = 8;  // >= required_regular_cycles
   std::array<double, kRecent> recent_periods_{}, recent_amplitudes_{};
   std::size_t recent_count_ = 0;
-  bool recent_agree() const;
-  // Recent samples, to compare a sample with the same phase of the previous cycle.
-  struct Sample {
-    std::int64_t t_ns;
-    double value;
-  };
-  static constexpr std::size_t kHistory = 1024;  // > the longest period (20 s) at 40 Hz
-  std::array<Sample, kHistory> history_{};
-  std::size_t history_count_ = 0;
+  bool recent_agree(double noise_sigma) const;
 };
 
 }  // namespace respgate

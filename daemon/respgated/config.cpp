@@ -605,8 +605,16 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(real("gate.prediction_horizon_ms", "0.0",
                      "Decide on the surrogate predicted this far ahead: the LINAC's beam-on delay (0: no prediction)",
                      0.0, 500.0, [](DaemonConfig& c, double v) { c.pipeline.gate.prediction_horizon_s = v * 1e-3; }));
-    s.push_back(real("gate.min_cycle_amplitude", "1.0", "Smaller swings are not breaths (signal units)", 0.01, 1000.0,
-                     [](DaemonConfig& c, double v) { c.pipeline.gate.cycles.min_amplitude = v; }));
+    s.push_back(
+        real("gate.min_cycle_amplitude", "0.3",
+             "Smaller swings are not breaths, whatever the noise (signal units; see gate.noise_amplitude_sigmas)", 0.01,
+             1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.cycles.min_amplitude = v; }));
+    s.push_back(real("gate.noise_amplitude_sigmas", "10.0",
+                     "A breath must swing at least this many standard deviations of the surrogate's measured noise",
+                     2.0, 100.0, [](DaemonConfig& c, double v) { c.pipeline.gate.cycles.noise_amplitude_sigmas = v; }));
+    s.push_back(real("gate.noise_hysteresis_sigmas", "6.0",
+                     "Extrema are confirmed by a fall or rise of at least this many noise standard deviations", 2.0,
+                     100.0, [](DaemonConfig& c, double v) { c.pipeline.gate.cycles.noise_hysteresis_sigmas = v; }));
     s.push_back(integer("gate.required_regular_cycles", "3",
                         "Regular cycles needed before the beam may be on, at the start and after irregular breathing",
                         1, 20, [](DaemonConfig& c, std::int64_t v) {
@@ -622,6 +630,19 @@ const std::vector<KeySpec>& key_specs() {
         real("gate.outlier_share", "0.5",
              "A sample this share of the amplitude off the cycle's expected course is irregular at once (a cough)", 0.1,
              5.0, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.outlier_share = v; }));
+    s.push_back(real("gate.outlier_noise_sigmas", "6.0",
+                     "The outlier margin is at least this many standard deviations of the surrogate's noise", 2.0,
+                     100.0, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.noise_outlier_sigmas = v; }));
+    s.push_back(
+        real("gate.amplitude_noise_sigmas", "4.0",
+             "A cycle's amplitude may depart from the reference by this many noise standard deviations at least", 0.0,
+             100.0, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.noise_deviation_sigmas = v; }));
+    s.push_back(real("gate.phase_tolerance", "0.1",
+                     "A sample is compared with the previous cycle within this share of a period around the same phase",
+                     0.0, 0.5, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.phase_tolerance = v; }));
+    s.push_back(real("gate.phase_drift", "0.05",
+                     "... widened by this share of the time since the cycle's rise (cycles stretch and shrink)", 0.0,
+                     0.5, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.phase_drift = v; }));
     s.push_back(integer(
         "gate.min_region_points", "200", "Fewer valid points in the gating region hold (low_quality)", 3, 1'000'000,
         [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));
