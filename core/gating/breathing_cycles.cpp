@@ -83,6 +83,15 @@ std::int64_t CycleDetector::plateau_middle_ns(double level) const {
   return first_ns < 0 ? extreme_ns_ : first_ns + (last_ns - first_ns) / 2;
 }
 
+// The first maximum, before any confirmed end of exhale: if the samples before it rose by a
+// breath, their rise times the first cycle (so the first cycle completes at the second end
+// of inhale, not the third).
+void CycleDetector::time_first_rise() {
+  double lowest = extreme_;
+  for (std::size_t k = 0; k < history_.size(); ++k) lowest = std::min(lowest, history_.newest(k).value);
+  if (extreme_ - lowest >= min_amplitude()) rise_ns_ = rise_through_ns(lowest + 0.5 * (extreme_ - lowest));
+}
+
 // The running maximum is an end of inhale (the signal fell the hysteresis below it at t_ns).
 bool CycleDetector::confirm_inhale_end(double value, std::int64_t t_ns) {
   const double swing = have_trough_ ? extreme_ - trough_value_ : 0.0;
@@ -104,6 +113,8 @@ bool CycleDetector::confirm_inhale_end(double value, std::int64_t t_ns) {
     }
     previous_rise_ns_ = rise_ns_;
     rise_ns_ = rise_ns;
+  } else if (!have_trough_) {
+    time_first_rise();
   }
   if (breath || !have_trough_) {
     peak_value_ = extreme_;

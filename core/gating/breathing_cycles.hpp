@@ -93,6 +93,7 @@ class CycleDetector {
 
  private:
   bool confirm_inhale_end(double value, std::int64_t t_ns);
+  void time_first_rise();
   std::int64_t rise_through_ns(double level) const;
   std::int64_t plateau_middle_ns(double level) const;
 

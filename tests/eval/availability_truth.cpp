@@ -12,6 +12,7 @@ constexpr double kLowPercentile = 0.05, kHighPercentile = 0.95;
 constexpr double kRiseShare = 0.6, kFallShare = 0.4;
 constexpr double kMaxDeviation = 0.3;
 constexpr std::ptrdiff_t kNeighbourCycles = 5;
+constexpr double kBaselineMemory_s = 30.0;
 
 double percentile(std::vector<double>& xs, double p) {
   const auto k = static_cast<std::ptrdiff_t>(p * static_cast<double>(xs.size() - 1));
@@ -47,6 +48,23 @@ std::vector<Cycle> find_cycles(const std::vector<double>& truth, const std::vect
   return cycles;
 }
 
+// Per frame, the median of the lowest values of the truth's cycles that ended in the last
+// kBaselineMemory_s (where none has, the level stays as it is): the end of exhale as a gate
+// sees it, from what has been, on the noise-free truth.
+void follow_recent_exhale_ends(const std::vector<double>& truth, const std::vector<Cycle>& cycles, double frame_rate_hz,
+                               std::vector<double>& level) {
+  const auto memory = static_cast<std::size_t>(kBaselineMemory_s * frame_rate_hz);
+  std::vector<double> recent;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    recent.clear();
+    for (const Cycle& c : cycles)
+      if (c.end <= i && c.end + memory > i)
+        recent.push_back(*std::min_element(truth.begin() + static_cast<std::ptrdiff_t>(c.begin),
+                                           truth.begin() + static_cast<std::ptrdiff_t>(c.end)));
+    if (!recent.empty()) level[i] = median(recent);
+  }
+}
+
 bool within(double x, double reference) { return std::abs(x / reference - 1.0) <= kMaxDeviation; }
 
 }  // namespace
@@ -65,6 +83,8 @@ TruthJudgement judge_truth(const std::vector<double>& truth, double frame_rate_h
     high[static_cast<std::size_t>(i)] = percentile(window, kHighPercentile);
   }
   const std::vector<Cycle> cycles = find_cycles(truth, j.end_exhale_level, high, frame_rate_hz);
+  for (const Cycle& c : cycles) j.cycle_starts.push_back(c.begin);
+  follow_recent_exhale_ends(truth, cycles, frame_rate_hz, j.end_exhale_level);
   const auto count = static_cast<std::ptrdiff_t>(cycles.size());
   for (std::ptrdiff_t k = 0; k < count; ++k) {
     std::vector<double> periods, peaks;

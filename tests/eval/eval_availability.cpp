@@ -20,6 +20,7 @@
 // tests/eval/availability_truth.hpp. The runs inject no events (coughs, shifts).
 //   respgate-eval-availability [options]  (--help lists them)
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -47,28 +48,31 @@ constexpr const char* kUsage =
     "usage: respgate-eval-availability [--data DIR] [--no-traces] [--no-synthetic]\n"
     "         [--amplitudes MM,...] [--rates BPM,...] [--dwell exhale|inhale|both]\n"
     "         [--seconds S] [--trace-seconds S] [--size WxH] [--tolerance-mm MM] [--seed N]\n"
-    "         [--series DIR]\n"
+    "         [--series DIR] [--frames-of RUN --frames-csv FILE]\n"
     "  --data DIR        traces under DIR/extmarker/*.csv and DIR/rpm/*.vxp (none without it)\n"
     "  --amplitudes      synthetic crest amplitudes, mm (default 1,1.5,3,5,10,20)\n"
     "  --rates           synthetic rates per minute (default 6,10,15,20,25)\n"
     "  --dwell           synthetic dwell (default both)\n"
     "  --seconds         length of each synthetic run (default 90)\n"
     "  --trace-seconds   at most this much of each trace (default 0: all of it)\n"
-    "  --size            phantom image size (default 120x100)\n"
+    "  --size            phantom image size (default 176x144, the SwissRanger 4000)\n"
     "  --tolerance-mm    false enable: truth beyond the window by more than the hysteresis\n"
     "                    plus this (default 1)\n"
     "  --series DIR      keep each run's surrogate series in DIR; a run whose series is there\n"
     "                    runs only the gate on it (the pipeline's surrogate does not depend on\n"
-    "                    the gate: tuning the gate takes seconds instead of minutes)\n";
+    "                    the gate: tuning the gate takes seconds instead of minutes)\n"
+    "  --frames-of RUN   write the frames of the run whose name contains RUN to --frames-csv:\n"
+    "                    t_s, truth_mm, surrogate_mm, beam, hold reasons, irregular cause\n";
 
 struct Options {
-  std::filesystem::path data_dir, series_dir;
+  std::filesystem::path data_dir, series_dir, frames_csv;
+  std::string frames_of;
   bool traces = true, synthetic = true;
   std::vector<double> amplitudes_mm{1, 1.5, 3, 5, 10, 20};
   std::vector<double> rates_bpm{6, 10, 15, 20, 25};
   std::vector<BreathingDwell> dwells{BreathingDwell::kEndExhale, BreathingDwell::kEndInhale};
   double seconds = 90.0, trace_seconds = 0.0;
-  int width = 120, height = 100;
+  int width = 176, height = 144;
   double tolerance_mm = 1.0;
   std::uint64_t seed = 1;
 };
@@ -137,6 +141,10 @@ Options parse_options(int argc, char** argv) {
       if (std::sscanf(s.c_str(), "%dx%d", &o.width, &o.height) != 2) usage_error("--size: \"" + s + "\" is not WxH");
     } else if (a == "--tolerance-mm") {
       o.tolerance_mm = parse_positive(a, value());
+    } else if (a == "--frames-of") {
+      o.frames_of = value();
+    } else if (a == "--frames-csv") {
+      o.frames_csv = value();
     } else if (a == "--series") {
       o.series_dir = value();
     } else if (a == "--seed") {
@@ -165,6 +173,7 @@ struct Series {
   std::vector<std::int64_t> t_ns;
   std::vector<std::uint32_t> region_points;
   std::vector<HoldMask> upstream;
+  std::vector<IrregularCause> cause;  // the filter's, on frames held irregular (run_gate)
 };
 
 // The reasons the gate itself decides; the others come from the pipeline before it.
@@ -213,6 +222,7 @@ Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, do
 // The gate alone on a series the pipeline made (as Pipeline::decide() feeds it, armed).
 void run_gate(const GateConfig& config, Series& s) {
   Gate gate(config);
+  s.cause.assign(s.t_ns.size(), IrregularCause::kNone);
   for (std::size_t i = 0; i < s.t_ns.size(); ++i) {
     GateInput in;
     in.t_ns = s.t_ns[i];
@@ -223,6 +233,7 @@ void run_gate(const GateConfig& config, Series& s) {
     const GateOutput g = gate.update(in);
     s.beam[i] = g.beam_enable;
     s.holds[i] = g.hold_reasons;
+    if (g.hold_reasons & kHoldIrregular) s.cause[i] = gate.irregular_cause();
   }
 }
 
@@ -274,10 +285,18 @@ struct RunResult {
   int false_enables_fitted = 0;  // the same with the truth in the surrogate's units (times gain)
   double regular = 0.0;          // share of frames whose truth breathes regularly
   double learning = 0.0, irregular = 0.0, out_of_window = 0.0, other = 0.0;
-  double gain = 0.0;  // least-squares slope of the surrogate on the truth
+  std::array<double, 6> irregular_by_cause{};  // share of frames, by IrregularCause
+  double gain = 0.0;                           // least-squares slope of the surrogate on the truth
   // The same ratio over the frames after the gate first stopped learning (NaN if it never did):
   // what the periodicity filter and the window cost, without the learning time.
   double availability_after_learning = std::nan("");
+  // With the truth times gain, from the end of the learning any gate needs: the start of the
+  // truth's (required_regular_cycles + 1)-th cycle, when a gate that needs that many complete
+  // regular cycles could be tracking at the earliest.
+  double beam_on_settled = 0.0, achievable_settled = 0.0;
+  [[nodiscard]] double availability_settled() const {
+    return achievable_settled > 0.0 ? beam_on_settled / achievable_settled : std::nan("");
+  }
   [[nodiscard]] double availability() const { return achievable > 0.0 ? beam_on / achievable : std::nan(""); }
   [[nodiscard]] double availability_fitted() const {
     return achievable_fitted > 0.0 ? beam_on / achievable_fitted : std::nan("");
@@ -318,6 +337,9 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
   r.gain = surrogate_gain(s);
   const double n = static_cast<double>(s.beam.size());
   constexpr HoldMask kNamed = kHoldLearning | kHoldIrregular | kHoldOutOfWindow;
+  const auto learning_cycles = static_cast<std::size_t>(gate.periodicity.required_regular_cycles);
+  const std::size_t settled_from =
+      j.cycle_starts.size() > learning_cycles ? j.cycle_starts[learning_cycles] : s.beam.size();
   for (std::size_t i = 0; i < s.beam.size(); ++i) {
     const double rel = s.truth_mm[i] - j.end_exhale_level[i];
     // The gate may legitimately stay on up to the hysteresis beyond an edge.
@@ -327,7 +349,13 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
     };
     r.beam_on += s.beam[i];
     r.achievable += achievable_at(s, j, gate, i);
-    r.achievable_fitted += j.regular[i] && r.gain * rel >= gate.window_lower && r.gain * rel <= gate.window_upper;
+    const bool achievable_fitted =
+        j.regular[i] && r.gain * rel >= gate.window_lower && r.gain * rel <= gate.window_upper;
+    r.achievable_fitted += achievable_fitted;
+    if (i >= settled_from) {
+      r.beam_on_settled += s.beam[i];
+      r.achievable_settled += achievable_fitted;
+    }
     r.regular += j.regular[i];
     r.false_enables += s.beam[i] && far_out(rel);
     r.false_enables_fitted += s.beam[i] && std::isfinite(r.gain) && far_out(r.gain * rel);
@@ -335,10 +363,12 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
     r.irregular += (s.holds[i] & kHoldIrregular) != 0;
     r.out_of_window += (s.holds[i] & kHoldOutOfWindow) != 0;
     r.other += (s.holds[i] & ~kNamed) != 0;
+    if (s.holds[i] & kHoldIrregular) r.irregular_by_cause[static_cast<std::size_t>(s.cause[i])] += 1;
   }
   for (double* x : {&r.beam_on, &r.achievable, &r.achievable_fitted, &r.regular, &r.learning, &r.irregular,
                     &r.out_of_window, &r.other})
     *x /= n;
+  for (double& x : r.irregular_by_cause) x /= n;
   r.availability_after_learning = availability_after_learning(s, j, gate);
   r.seconds = n / frame_rate_hz;
   return r;
@@ -346,21 +376,45 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
 
 void print_header() {
   std::printf(
-      "| run | s | truth regular | beam on | achievable | availability | after learning | availability, truth x gain | "
-      "false enables | "
-      "false enables, truth x gain | learning | irregular | out of window | other holds | surrogate gain |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "| run | s | truth regular | beam on | achievable | availability | after the learning cycles | "
+      "false enables | availability, truth in mm | false enables, truth in mm | learning | irregular | "
+      "out of window | other holds | surrogate gain | irregular by cause |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+}
+
+// "off_course 12.0%, odd_period 3.1%": the causes that held at least 0.05 % of the frames.
+std::string causes_text(const RunResult& r) {
+  std::string text;
+  for (std::size_t c = 1; c < r.irregular_by_cause.size(); ++c) {
+    if (r.irregular_by_cause[c] < 0.0005) continue;
+    char item[64];
+    std::snprintf(item, sizeof item, "%s%s %.1f%%", text.empty() ? "" : ", ",
+                  irregular_cause_name(static_cast<IrregularCause>(c)), 100 * r.irregular_by_cause[c]);
+    text += item;
+  }
+  return text.empty() ? "-" : text;
 }
 
 void print_row(const RunResult& r) {
   std::printf(
-      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% "
-      "| %.2f "
-      "|\n",
-      r.name.c_str(), r.seconds, 100 * r.regular, 100 * r.beam_on, 100 * r.achievable, 100 * r.availability(),
-      100 * r.availability_after_learning, 100 * r.availability_fitted(), r.false_enables, r.false_enables_fitted,
-      100 * r.learning, 100 * r.irregular, 100 * r.out_of_window, 100 * r.other, r.gain);
+      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %d | %.0f%% | %d | %.1f%% | %.1f%% | %.1f%% | "
+      "%.1f%% | %.2f | %s |\n",
+      r.name.c_str(), r.seconds, 100 * r.regular, 100 * r.beam_on, 100 * r.achievable_fitted,
+      100 * r.availability_fitted(), 100 * r.availability_settled(), r.false_enables_fitted, 100 * r.availability(),
+      r.false_enables, 100 * r.learning, 100 * r.irregular, 100 * r.out_of_window, 100 * r.other, r.gain,
+      causes_text(r).c_str());
   std::fflush(stdout);
+}
+
+void write_frames(const std::filesystem::path& path, const Series& s) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+  std::fprintf(f, "t_s,truth_mm,surrogate_mm,beam,hold_reasons,irregular_cause\n");
+  for (std::size_t i = 0; i < s.t_ns.size(); ++i)
+    std::fprintf(f, "%.3f,%.4f,%.4f,%d,%s,%s\n", static_cast<double>(s.t_ns[i]) * 1e-9, s.truth_mm[i],
+                 s.surrogate_mm[i], s.beam[i] ? 1 : 0, describe_hold_reasons(s.holds[i]).c_str(),
+                 irregular_cause_name(s.cause[i]));
+  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path.string());
 }
 
 RunResult run_one(const std::string& name, const std::shared_ptr<const BreathingWaveform>& waveform, double seconds,
@@ -368,12 +422,15 @@ RunResult run_one(const std::string& name, const std::shared_ptr<const Breathing
   const PipelineConfig config;  // the default: amplitude gating, window -1 .. +2.5 mm
   Series s;
   const bool cached = !o.series_dir.empty() && load_series(series_path(o, name, seconds), s);
-  if (cached) {
-    run_gate(config.gate, s);
-  } else {
+  if (!cached) {
     s = run_pipeline(waveform, seconds, o, config);
     if (!o.series_dir.empty()) save_series(series_path(o, name, seconds), s);
   }
+  // The gate again on what the pipeline gave it, for the causes of its holds: the same decisions.
+  const std::vector<bool> pipeline_beam = s.beam;
+  run_gate(config.gate, s);
+  if (!cached && s.beam != pipeline_beam) throw std::runtime_error(name + ": the gate alone decided otherwise");
+  if (!o.frames_of.empty() && name.find(o.frames_of) != std::string::npos) write_frames(o.frames_csv, s);
   RunResult r = evaluate(s, config.gate, o, PhantomConfig{}.frame_rate_hz);
   r.name = name;
   return r;
@@ -444,26 +501,27 @@ Spread spread(const std::vector<double>& xs) {
 }
 
 void print_summary_line(const std::string& name, const std::vector<const RunResult*>& rs) {
-  std::vector<double> all, after, fitted_all;
-  int false_enables = 0, fitted = 0;
+  std::vector<double> settled, whole;
+  int false_enables = 0, false_enables_mm = 0;
   for (const auto* r : rs) {
-    all.push_back(r->availability());
-    after.push_back(r->availability_after_learning);
-    fitted_all.push_back(r->availability_fitted());
-    false_enables += r->false_enables;
-    fitted += r->false_enables_fitted;
+    settled.push_back(r->availability_settled());
+    whole.push_back(r->availability_fitted());
+    false_enables += r->false_enables_fitted;
+    false_enables_mm += r->false_enables;
   }
-  const Spread a = spread(all), b = spread(after), c = spread(fitted_all);
-  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d |\n", name.c_str(), 100 * a.mean,
-              100 * a.min, 100 * b.mean, 100 * b.min, 100 * c.mean, 100 * c.min, false_enables, fitted);
+  const Spread a = spread(settled), b = spread(whole);
+  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d |\n", name.c_str(), 100 * a.mean, 100 * a.min,
+              100 * b.mean, 100 * b.min, false_enables, false_enables_mm);
 }
 
 void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces) {
   std::printf(
-      "\nSummary: availability = beam on / achievable (nan: nothing achievable or never out of learning)\n\n"
-      "| runs | mean | min | mean after learning | min after learning | mean, truth x gain | min, truth x gain | "
-      "false enables | false enables, truth x gain |\n"
-      "|---|---|---|---|---|---|---|---|---|\n");
+      "\nSummary: availability = beam on / achievable, the truth in the surrogate's units (times the gain); after "
+      "the learning cycles = from the start of the truth's %d-th cycle (nan: nothing achievable)\n\n"
+      "| runs | after the learning cycles: mean | min | whole run: mean | min | false enables | "
+      "false enables, truth in mm |\n"
+      "|---|---|---|---|---|---|---|\n",
+      GateConfig{}.periodicity.required_regular_cycles + 1);
   std::map<double, std::vector<const RunResult*>> by_amplitude;
   for (const auto& r : synthetic) by_amplitude[r.amplitude_mm].push_back(&r);
   for (const auto& [a, rs] : by_amplitude) {
