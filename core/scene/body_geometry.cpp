@@ -148,13 +148,35 @@ std::string validate_layout(const RegionLayout& layout) {
   return {};
 }
 
+// The spacing of neighbouring pixels on the patient: the median distance between points that
+// follow each other in the cloud (pixel order, so mostly neighbours in a row).
+double BodySegmenter::point_spacing_mm() {
+  spacing_.clear();
+  for (std::size_t i = 0; i + 1 < patient_.size(); ++i) {
+    const double d = (patient_[i + 1].head<2>() - patient_[i].head<2>()).norm();
+    if (d < kNeighbourMaxMm) spacing_.push_back(d);
+  }
+  if (spacing_.empty()) return 0.0;
+  std::nth_element(spacing_.begin(), spacing_.begin() + static_cast<std::ptrdiff_t>(spacing_.size() / 2),
+                   spacing_.end());
+  return spacing_[spacing_.size() / 2];
+}
+
 std::pair<double, double> BodySegmenter::torso_run(double r0_min, double r0_max, const std::vector<double>& along) {
   // The longest run of profile bins whose summed height (a cross-section proxy) is at least
-  // torso_profile_share of the largest bin's.
-  const auto bins = static_cast<std::size_t>(std::ceil((r0_max - r0_min) / params_.profile_bin_mm)) + 1;
+  // torso_profile_share of the largest bin's. A bin must span enough pixel rows that their
+  // count does not swing from bin to bin: one row in one bin and two in the next halve the
+  // proxy and split the torso, as happened below about 160x120 pixels. Bins of profile_bin_mm
+  // that hold fewer than kMinRowsPerBin rows widen to kRowsPerWideBin rows (3 or 4 rows a
+  // bin: a swing of at most 3:4, above torso_profile_share); the threshold keeps the bins of
+  // the cameras that were fine as they were.
+  const double spacing_mm = point_spacing_mm();
+  const double bin_mm =
+      spacing_mm * kMinRowsPerBin > params_.profile_bin_mm ? kRowsPerWideBin * spacing_mm : params_.profile_bin_mm;
+  const auto bins = static_cast<std::size_t>(std::ceil((r0_max - r0_min) / bin_mm)) + 1;
   profile_.assign(bins, 0.0);
   for (std::size_t i = 0; i < patient_.size(); ++i)
-    profile_[static_cast<std::size_t>((along[i] - r0_min) / params_.profile_bin_mm)] += patient_[i].z();
+    profile_[static_cast<std::size_t>((along[i] - r0_min) / bin_mm)] += patient_[i].z();
   const double peak = *std::max_element(profile_.begin(), profile_.end());
   std::size_t best_start = 0, best_len = 0;
   for (std::size_t i = 0; i < bins;) {
@@ -170,8 +192,8 @@ std::pair<double, double> BodySegmenter::torso_run(double r0_min, double r0_max,
     }
     i = j;
   }
-  const double lo = r0_min + static_cast<double>(best_start) * params_.profile_bin_mm;
-  return {lo, lo + static_cast<double>(best_len) * params_.profile_bin_mm};
+  const double lo = r0_min + static_cast<double>(best_start) * bin_mm;
+  return {lo, lo + static_cast<double>(best_len) * bin_mm};
 }
 
 int BodySegmenter::head_side_along(const Eigen::Vector2d& mean, const Eigen::Vector2d& axis) {

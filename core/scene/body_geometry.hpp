@@ -133,6 +133,10 @@ class BodySegmenter {
   std::vector<Eigen::Vector2i> pixels_;
   std::vector<double> scratch_;
   std::vector<double> profile_;
+  std::vector<double> spacing_;  // point_spacing_mm()'s scratch
+  static constexpr double kMinRowsPerBin = 1.8, kRowsPerWideBin = 3.0;
+  static constexpr double kNeighbourMaxMm = 50.0;  // farther: the next row or another body part
+  double point_spacing_mm();
   std::vector<double> along_;  // position of each patient point along the body axis
 
   // [lo, hi) of the torso along the axis, given each point's position on it.

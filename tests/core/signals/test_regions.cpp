@@ -484,3 +484,28 @@ TEST_CASE("regions: process() allocates nothing with a 4 x 4 grid and the analys
   CHECK(s.result.region_count == 16);
 #endif
 }
+
+TEST_CASE("regions: the whole torso is found at every camera size from 120x100 on") {
+  // Below about 160x120 pixels the profile's 10 mm bins held one pixel row or two in turn, the
+  // torso split at a bin of one row and both halves lay in the chest: the bins widen there.
+  const double torso_mm = PhantomScene::torso_top_x_mm - PhantomScene::torso_bottom_x_mm;
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{
+           {120, 100}, {128, 96}, {140, 110}, {150, 120}, {160, 120}, {176, 144}, {200, 200}, {320, 240}}) {
+    PhantomConfig pc;
+    pc.realtime_pacing = false;
+    pc.width = w;
+    pc.height = h;
+    SimPhantom phantom(pc);
+    Pipeline pipeline(phantom.intrinsics(), PipelineConfig{});
+    Frame frame;
+    frame.resize(w, h);
+    FrameResult r;
+    for (int k = 0; k < 5 && !pipeline.geometry(); ++k) {
+      REQUIRE(phantom.read(frame, std::chrono::milliseconds(100)) == ReadStatus::kFrame);
+      pipeline.process(frame, true, 0, r);
+    }
+    INFO(w << "x" << h);
+    REQUIRE(pipeline.geometry().has_value());
+    CHECK(pipeline.geometry()->torso_length_mm == Approx(torso_mm).margin(30.0));
+  }
+}
