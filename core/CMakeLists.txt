@@ -69,13 +69,13 @@ respgate_stage(signals
 # The per-frame hot loops: -O3 vectorises them; without -ffast-math the results are the same.
 set_source_files_properties(signals/region_signals.cpp signals/region_volume.cpp signals/displacement_field.cpp
                             signals/pixel_model.cpp PROPERTIES COMPILE_OPTIONS "-O3")
-# Gating: cycles, periodicity, prediction, the gate, hold reasons, window limits, the LINAC's
-# beam permit, qualification and stalls.
+# Gating: cycles, periodicity, prediction, the gate, breath hold, hold reasons, window limits,
+# the LINAC's beam permit, qualification and stalls.
 respgate_stage(gating
-  SOURCES breathing_cycles.cpp periodicity_filter.cpp signal_predictor.cpp gate.cpp hold_reasons.cpp
-          window_limits.cpp beam_permit.cpp
-  HEADERS breathing_cycles.hpp periodicity_filter.hpp signal_predictor.hpp gate.hpp hold_reasons.hpp
-          window_limits.hpp beam_permit.hpp qualification.hpp stall_detector.hpp)
+  SOURCES breathing_cycles.cpp periodicity_filter.cpp signal_predictor.cpp gate.cpp gate_breath_hold.cpp
+          breath_hold.cpp hold_reasons.cpp window_limits.cpp beam_permit.cpp
+  HEADERS breathing_cycles.hpp periodicity_filter.hpp signal_predictor.hpp gate.hpp breath_hold.hpp
+          hold_reasons.hpp window_limits.hpp beam_permit.hpp qualification.hpp stall_detector.hpp)
 # One frame through every stage: filters, couch, regions, signals, gate.
 respgate_stage(pipeline
   SOURCES pipeline.cpp

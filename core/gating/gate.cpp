@@ -9,7 +9,12 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }
 
-void Gate::reset() { *this = Gate(config_); }
+void Gate::reset() {
+  BreathHoldGate breath_hold = breath_hold_;  // a pending reference request outlives a reset
+  *this = Gate(config_);
+  breath_hold_ = breath_hold;
+  breath_hold_.reset();
+}
 
 void Gate::reset_baseline() { have_reference_ = false; }
 
@@ -19,6 +24,7 @@ void Gate::requalify() {
   periodicity_.restart();
   predictor_.reset();  // its samples end before the stall
   inside_ = false;
+  breath_hold_.resettle();
 }
 
 // Parameter setters.
@@ -74,6 +80,10 @@ GateOutput Gate::update(const GateInput& in) {
   if (requalifying_) out.hold_reasons |= kHoldRequalifying;
   const bool usable = std::isfinite(in.signal) && in.region_points >= config_.min_region_points &&
                       (in.upstream & (kHoldNoFreshFrame | kHoldCameraFault | kHoldNoCouch | kHoldNoPatient)) == 0;
+  if (config_.mode == GateMode::kBreathHold) {
+    update_breath_hold(in, usable, out);
+    return out;
+  }
   if (!usable) {
     out.hold_reasons |= kHoldLowQuality | kHoldOutOfWindow;
     if (state_ != State::kTracking) out.hold_reasons |= kHoldLearning;

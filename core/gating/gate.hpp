@@ -31,8 +31,15 @@
 // the hysteresis, leaving needs it widened by the hysteresis, so noise at an edge does not
 // chatter the beam. Phase gating: the phase (0 = end of inhale, as in 4-D CT) must lie in
 // [phase_lower, phase_upper] (a window across 1 -> 0 is allowed with lower > upper).
+// Breath-hold gating (core/gating/breath_hold.hpp): the level relative to the reference
+// baseline (learned in free breathing: until then it holds with no_baseline) must be settled
+// in the target band; learning and irregular breathing do not hold in this mode (a breath hold
+// is no regular cycle), the baseline drift, upstream reasons and arming do. Qualified means
+// settled in the band; after a stall it holds (requalifying) until a hold has settled again
+// on fresh frames.
 #include <cstdint>
 
+#include "core/gating/breath_hold.hpp"
 #include "core/gating/breathing_cycles.hpp"
 #include "core/gating/hold_reasons.hpp"
 #include "core/gating/periodicity_filter.hpp"
@@ -40,7 +47,7 @@
 
 namespace respgate {
 
-enum class GateMode { kAmplitude, kPhase };
+enum class GateMode { kAmplitude, kPhase, kBreathHold };
 enum class GatingQuantity { kDisplacement, kVolume };
 enum class WindowUnit { kSignal, kPercentOfAmplitude };
 
@@ -60,6 +67,7 @@ struct GateConfig {
   std::uint32_t min_region_points = 200;
   CycleDetectorParams cycles;
   PeriodicityParams periodicity;
+  BreathHoldParams breath_hold;
 
   bool operator==(const GateConfig&) const = default;
 };
@@ -82,13 +90,15 @@ struct GateOutput {
   double predicted = 0.0;        // the surrogate predicted prediction_horizon_s ahead
   bool qualified = false;        // see requalify() above
   bool cycle_completed = false;  // this frame completed a breathing cycle while qualified
+  BreathHoldOutput breath_hold;  // breath-hold mode only (default otherwise)
 };
 
 class Gate {
  public:
   enum class State { kLearning, kIrregular, kTracking };
 
-  explicit Gate(const GateConfig& config) : config_(config), cycles_(config.cycles), periodicity_(config.periodicity) {}
+  explicit Gate(const GateConfig& config)
+      : config_(config), cycles_(config.cycles), periodicity_(config.periodicity), breath_hold_(config.breath_hold) {}
   GateOutput update(const GateInput& in);
   void reset();           // forget everything: learning again
   void reset_baseline();  // the next baseline becomes the reference (after a couch shift)
@@ -104,6 +114,13 @@ class Gate {
   // Phase window in 0..1, lower != upper (lower > upper: across end of inhale); switches to
   // phase gating.
   bool set_phase_window(double lower, double upper);
+  // Breath-hold band relative to the baseline, lower < upper, finite; switches to breath-hold
+  // gating; the level must settle in the new band again.
+  bool set_breath_hold_band(double lower, double upper);
+  // The next stable hold (or the current one) sets the band (BreathHoldGate::request_reference);
+  // switches to breath-hold gating. A reset() keeps the request.
+  void request_breath_hold_reference(const BreathHoldBandBounds& bounds);
+  [[nodiscard]] const BreathHoldGate& breath_hold() const { return breath_hold_; }
   // A new surrogate: the gate forgets everything and learns its cycles anew (reset()).
   bool set_surrogate(int region_index, GatingQuantity quantity);
   [[nodiscard]] State state() const { return state_; }
@@ -112,10 +129,12 @@ class Gate {
  private:
   bool in_window(double relative, double amplitude);
   bool in_phase_window(double phase) const;
+  void update_breath_hold(const GateInput& in, bool usable, GateOutput& out);
 
   GateConfig config_;
   CycleDetector cycles_;
   PeriodicityFilter periodicity_;
+  BreathHoldGate breath_hold_;
   SignalPredictor predictor_;
   State state_ = State::kLearning;
   bool have_reference_ = false;

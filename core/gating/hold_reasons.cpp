@@ -6,7 +6,8 @@ namespace {
 constexpr const char* kNames[] = {
     "not_armed",   "no_fresh_frame", "no_couch",           "no_patient",       "out_of_window",    "learning",
     "low_quality", "camera_fault",   "frame_gap",          "watchdog",         "shutting_down",    "couch_moved",
-    "irregular",   "baseline_drift", "processing_overrun", "recording_failed", "duplicate_daemon", "requalifying"};
+    "irregular",   "baseline_drift", "processing_overrun", "recording_failed", "duplicate_daemon", "requalifying",
+    "no_baseline", "settling",       "hold_time_exceeded", "taking_reference"};
 }
 
 std::string describe_hold_reasons(HoldMask mask) {

@@ -29,9 +29,14 @@ enum HoldReason : HoldMask {
   kHoldDuplicateDaemon = 1u << 16,  // another respgated writes decisions for this room
   kHoldRequalifying = 1u << 17,     // a stall longer than the frame timeout: held until the gate has
                                     // seen a complete regular breathing cycle on fresh frames
+  // Breath-hold gating (core/gating/breath_hold.hpp):
+  kHoldNoBaseline = 1u << 18,        // the free-breathing end-exhale baseline is not learned yet
+  kHoldSettling = 1u << 19,          // in the band, not yet stable there for the settling time
+  kHoldHoldTimeExceeded = 1u << 20,  // the hold lasted longer than the maximum: breathe out first
+  kHoldTakingReference = 1u << 21,   // a reference hold is awaited to set the target band
 };
 
-inline constexpr HoldMask kAllKnownHoldReasons = (1u << 18) - 1;
+inline constexpr HoldMask kAllKnownHoldReasons = (1u << 22) - 1;
 
 // "not_armed|out_of_window"; "none" for an empty mask; unknown bits as "bit<n>".
 std::string describe_hold_reasons(HoldMask mask);

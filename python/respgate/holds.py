@@ -5,6 +5,7 @@ HOLD_NAMES = (
     "not_armed", "no_fresh_frame", "no_couch", "no_patient", "out_of_window", "learning", "low_quality",
     "camera_fault", "frame_gap", "watchdog", "shutting_down", "couch_moved", "irregular", "baseline_drift",
     "processing_overrun", "recording_failed", "duplicate_daemon", "requalifying",
+    "no_baseline", "settling", "hold_time_exceeded", "taking_reference",
 )
 
 

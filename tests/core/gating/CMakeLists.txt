@@ -3,3 +3,4 @@ respgate_add_test(test_breathing_cycles SOURCES test_breathing_cycles.cpp LIBS r
 respgate_add_test(test_gate SOURCES test_gate.cpp LIBS respgate_gating)
 # A long randomised run through pipeline and gate (about a minute; not in the sanitizer run).
 respgate_add_test(test_gating_safety SOURCES test_gating_safety.cpp LIBS respgate_drivers respgate_pipeline TIMEOUT 300)
+respgate_add_test(test_breath_hold SOURCES test_breath_hold.cpp LIBS respgate_gating)
