@@ -15,8 +15,15 @@
 //   at most 50 % wide (0 % is end of exhale, 100 % end of inhale).
 // - phase windows: at most 0.5 of the cycle wide (a window across end of inhale counts its
 //   width through 1 -> 0).
+// - breath-hold bands (gate.mode = "breath_hold", relative to the free-breathing end-exhale
+//   baseline), chosen: displacement +3 .. +30 mm, at most 8 mm wide; volume +180 .. +1800 ml,
+//   at most 480 ml wide (the displacement limits at 60 ml per mm, as above). A band lower than
+//   +3 mm lies within ordinary free breathing, so it would not demand a deep-inspiration hold;
+//   a deep inspiration lifts the chest surface by one to a few centimetres; a band much wider
+//   than the usual few mm either side of the target no longer keeps the hold reproducible.
 #include <string>
 
+#include "core/gating/breath_hold.hpp"
 #include "core/gating/gate.hpp"
 
 namespace respgate {
@@ -26,6 +33,8 @@ struct WindowLimits {
   double min_ml = -300.0, max_ml = 600.0, max_width_ml = 400.0;
   double min_percent = -20.0, max_percent = 100.0, max_width_percent = 50.0;
   double phase_max_width = 0.5;
+  double breath_hold_min_mm = 3.0, breath_hold_max_mm = 30.0, breath_hold_max_width_mm = 8.0;
+  double breath_hold_min_ml = 180.0, breath_hold_max_ml = 1800.0, breath_hold_max_width_ml = 480.0;
 
   bool operator==(const WindowLimits&) const = default;
 };
@@ -43,6 +52,12 @@ enum class WindowLimit : unsigned char {
   kMaxPercent,
   kMaxWidthPercent,
   kPhaseMaxWidth,
+  kBreathHoldMinMm,
+  kBreathHoldMaxMm,
+  kBreathHoldMaxWidthMm,
+  kBreathHoldMinMl,
+  kBreathHoldMaxMl,
+  kBreathHoldMaxWidthMl,
 };
 
 // The amplitude window [lower, upper] for a surrogate of this quantity in this unit. Assumes
@@ -51,6 +66,11 @@ WindowLimit check_amplitude_window_limits(double lower, double upper, GatingQuan
                                           const WindowLimits& limits);
 // The phase window (both edges in 0..1, lower != upper; lower > upper: across end of inhale).
 WindowLimit check_phase_window_limits(double lower, double upper, const WindowLimits& limits);
+// A breath-hold band (finite, lower < upper, checked before) for a surrogate of this quantity.
+WindowLimit check_breath_hold_band_limits(double lower, double upper, GatingQuantity quantity,
+                                          const WindowLimits& limits);
+// The same limits as bounds for a band a reference hold sets (BreathHoldGate::request_reference).
+BreathHoldBandBounds breath_hold_band_bounds(GatingQuantity quantity, const WindowLimits& limits);
 // Width of a phase window, through 1 -> 0 when lower > upper.
 double phase_window_width(double lower, double upper);
 

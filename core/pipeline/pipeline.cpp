@@ -216,6 +216,21 @@ void Pipeline::reset_baseline() {
   relearn_on_arm_ = true;
 }
 
+bool Pipeline::set_breath_hold_window(double lower, double upper) {
+  if (!gate_.set_breath_hold_band(lower, upper)) return false;
+  config_.gate = gate_.config();
+  relearn_on_arm_ = true;
+  return true;
+}
+
+bool Pipeline::request_breath_hold_reference(double min_lower, double max_upper) {
+  if (!std::isfinite(min_lower) || !std::isfinite(max_upper) || !(min_lower < max_upper)) return false;
+  gate_.request_breath_hold_reference(BreathHoldBandBounds{min_lower, max_upper, max_upper - min_lower});
+  config_.gate = gate_.config();
+  relearn_on_arm_ = true;
+  return true;
+}
+
 void Pipeline::choose_surrogate_automatically() {
   if (!config_.auto_surrogate || !geometry_ || last_beam_enable_) return;  // never under an enabled beam
   const BreathingAnalysisResult& a = analysis_.result();
@@ -258,8 +273,15 @@ void Pipeline::decide(std::int64_t t_ns, bool armed, HoldMask reasons, FrameResu
   out.hold_reasons = g.hold_reasons;
   out.gating_signal = g.relative_signal;
   out.baseline = g.baseline;
-  out.window_lower = config_.gate.window_lower;
-  out.window_upper = config_.gate.window_upper;
+  const GateConfig& gate = gate_.config();  // a reference hold may have set the breath-hold band
+  const bool breath_hold = gate.mode == GateMode::kBreathHold;
+  out.window_lower = breath_hold ? gate.breath_hold.lower : config_.gate.window_lower;
+  out.window_upper = breath_hold ? gate.breath_hold.upper : config_.gate.window_upper;
+  out.gate_mode = gate.mode;
+  out.breath_hold = g.breath_hold;
+  out.breath_holds = gate_.breath_hold().holds();
+  out.last_hold_s = gate_.breath_hold().last_hold_s();
+  out.total_hold_s = gate_.breath_hold().total_hold_s();
   // Before the geometry, a region still known only by name is unresolved (-1).
   out.gating_region_index =
       geometry_ || config_.gate_region_name.empty() ? (geometry_ ? gate_region_index_ : config_.gate.region_index) : -1;

@@ -79,6 +79,13 @@ struct FrameResult {
   // them into GatingDecision.qualified_since_seq (core/gating/qualification.hpp).
   bool qualified = false;
   bool cycle_completed = false;
+  // The gate's mode, and in breath-hold mode its state and the coaching values (window_lower,
+  // window_upper are then the breath-hold band, gating_signal the level relative to the baseline).
+  GateMode gate_mode = GateMode::kAmplitude;
+  BreathHoldOutput breath_hold;
+  std::uint32_t breath_holds = 0;  // holds counted (settled) since the gate last reset
+  double last_hold_s = 0.0;        // duration of the last counted hold that has ended
+  double total_hold_s = 0.0;       // durations of all counted holds that have ended
 };
 
 // Optional per-stage timing of process() for benchmarks (Pipeline::
@@ -116,7 +123,12 @@ class Pipeline {
   // is established (the index then replaces gate_region_name).
   bool set_surrogate(int region_index, GatingQuantity quantity);
   void reset_baseline();
-  // After any of the four above, the next decision that is armed when the one before was not
+  // Breath-hold gating: the band (Gate::set_breath_hold_band), or a reference hold that sets it
+  // within [min_lower, max_upper] (Gate::request_breath_hold_reference).
+  bool set_breath_hold_window(double lower, double upper);
+  bool request_breath_hold_reference(double min_lower, double max_upper);
+  [[nodiscard]] bool breath_hold_reference_pending() const { return gate_.breath_hold().reference_pending(); }
+  // After any of the six above, the next decision that is armed when the one before was not
   // starts the gate's learning anew (cycles, baseline): a changed gate enables only after it
   // has seen regular breathing on its new parameters since it was armed.
   [[nodiscard]] bool relearn_on_arm() const { return relearn_on_arm_; }
