@@ -14,6 +14,7 @@ add_library(respgate_drivers STATIC
   sim/sim_checkerboard.cpp
   sim/breathing_waveform.cpp
   sim/synthetic_breathing.cpp
+  sim/breath_hold_session.cpp
   sim/breathing_trace_file.cpp
   calibration/calibration_file.cpp
   calibration/intrinsics_file.cpp
