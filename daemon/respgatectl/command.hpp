@@ -44,6 +44,8 @@ Command add_set_window_command(CLI::App& parent);
 Command add_set_phase_window_command(CLI::App& parent);
 Command add_set_surrogate_command(CLI::App& parent);
 Command add_reset_baseline_command(CLI::App& parent);
+Command add_set_breath_hold_window_command(CLI::App& parent);
+Command add_set_breath_hold_reference_command(CLI::App& parent);
 // replay.cpp: offline replay of a session file, no DDS.
 Command add_replay_command(CLI::App& parent);
 // export.cpp: a session file's signals and beam states as CSV or VXP, no DDS.

@@ -2,7 +2,8 @@
 // respgated and waits for its CommandAck; disarm goes on the Disarm topic (idl/respgate.idl:
 // no flood of commands can hold it up).
 //   arm | disarm | set-window LOWER UPPER | set-phase-window LOWER UPPER |
-//   set-surrogate REGION [--quantity displacement_mm|volume_ml] | reset-baseline
+//   set-surrogate REGION [--quantity displacement_mm|volume_ml] | reset-baseline |
+//   set-breath-hold-window LOWER UPPER | set-breath-hold-reference
 //   options of each: --issuer NAME (default respgatectl@<hostname>:<pid>), --timeout S (3)
 // Prints "accepted" (and the daemon's state after it) or "refused: <reason>".
 // Exit codes: 0 accepted, 1 refused, 2 no answer ("no respgated answered for room X").
@@ -132,6 +133,8 @@ int send_command(const char* kind, const CommandOptions& options, const GlobalOp
               ack->window_upper, ack->phase_lower, ack->phase_upper,
               std::string(ipc::bounded_view(ack->gating_region)).c_str(),
               std::string(ipc::bounded_view(ack->gating_quantity)).c_str());
+  std::printf("  breath-hold band [%g, %g]%s\n", ack->breath_hold_lower, ack->breath_hold_upper,
+              ack->breath_hold_reference_pending ? ", waiting for the reference hold" : "");
   return kExitAccepted;
 }
 
@@ -197,6 +200,20 @@ Command add_reset_baseline_command(CLI::App& parent) {
       parent, "reset-baseline",
       "the next end-exhale baseline becomes the reference (only while disarmed; the gate learns anew when armed again)",
       "reset_baseline", no_arguments);
+}
+
+Command add_set_breath_hold_window_command(CLI::App& parent) {
+  return add_command(parent, "set-breath-hold-window",
+                     "breath-hold gating with this band, relative to the free-breathing end-exhale baseline (only "
+                     "while disarmed, within the clinical limits)",
+                     "set_breath_hold_window", window_arguments);
+}
+
+Command add_set_breath_hold_reference_command(CLI::App& parent) {
+  return add_command(parent, "set-breath-hold-reference",
+                     "breath-hold gating: the next stable hold (or the current one) sets the band to its mean level "
+                     "+- gate.breath_hold_reference_half_width (only while disarmed)",
+                     "set_breath_hold_reference", no_arguments);
 }
 
 }  // namespace respgate::ctl

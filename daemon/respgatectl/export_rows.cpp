@@ -109,7 +109,7 @@ GateSettings gate_settings_from_header(const std::string& header_json, std::stri
     return gate;
   }
   const GateConfig& g = config.config.pipeline.gate;
-  gate.mode = g.mode == GateMode::kPhase ? "phase" : "amplitude";
+  gate.mode = g.mode == GateMode::kPhase ? "phase" : (g.mode == GateMode::kBreathHold ? "breath_hold" : "amplitude");
   gate.phase_lower = g.phase_lower;
   gate.phase_upper = g.phase_upper;
   return gate;

@@ -123,7 +123,11 @@ json status_json(const respgate_v1_DaemonStatus& s) {
           {"recording_file", str(bounded_view(s.recording_file))},
           {"recording_bytes", s.recording_bytes},
           {"frames_not_recorded", s.frames_not_recorded},
-          {"decisions_not_recorded", s.decisions_not_recorded}};
+          {"decisions_not_recorded", s.decisions_not_recorded},
+          {"gate_mode", str(bounded_view(s.gate_mode))},
+          {"breath_holds", s.breath_holds},
+          {"last_hold_s", s.last_hold_s},
+          {"breath_hold_total_s", s.breath_hold_total_s}};
 }
 
 json devices_json(const usb::UsbEnumeration& e) {

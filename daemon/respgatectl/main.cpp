@@ -23,7 +23,8 @@ constexpr AddCommand kCommands[] = {
     // The operator commands (DDS Command, answered by a CommandAck).
     respgate::ctl::add_arm_command, respgate::ctl::add_disarm_command, respgate::ctl::add_set_window_command,
     respgate::ctl::add_set_phase_window_command, respgate::ctl::add_set_surrogate_command,
-    respgate::ctl::add_reset_baseline_command,
+    respgate::ctl::add_reset_baseline_command, respgate::ctl::add_set_breath_hold_window_command,
+    respgate::ctl::add_set_breath_hold_reference_command,
     respgate::ctl::add_replay_command,   // offline, no DDS
     respgate::ctl::add_export_command,   // offline, no DDS
     respgate::ctl::add_devices_command,  // the USB cameras attached here, no DDS

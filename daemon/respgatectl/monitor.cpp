@@ -176,6 +176,22 @@ const char* window_position(const respgate_v1_GatingDecision& d) {
   return "inside window";
 }
 
+bool breath_hold_mode(const respgate_v1_GatingDecision& d) { return ipc::bounded_view(d.gate_mode) == "breath_hold"; }
+
+// The coaching a patient display shows in breath-hold mode: state, level against the band,
+// time in the hold and time left.
+std::string breath_hold_text(const respgate_v1_GatingDecision& d) {
+  std::string text = strf(
+      "%s, level %+.2f in band [%+.2f, %+.2f]", std::string(ipc::bounded_view(d.breath_hold_state)).c_str(),
+      static_cast<double>(d.gating_signal), static_cast<double>(d.window_lower), static_cast<double>(d.window_upper));
+  if (d.breath_holding)
+    text +=
+        strf(", hold %.1f s, %.1f s left", static_cast<double>(d.hold_time_s), static_cast<double>(d.hold_time_left_s));
+  text += strf(", %u holds (last %.1f s)", d.breath_holds, static_cast<double>(d.last_hold_s));
+  if (d.breath_hold_reference_pending) text += ", waiting for the reference hold";
+  return text;
+}
+
 std::string no_daemon_line(const MonitorState& st, const GlobalOptions& g, int64_t waited_ns) {
   std::string line =
       strf("no daemon seen for room %s (waiting %.1f s)", g.room.c_str(), static_cast<double>(waited_ns) / 1e9);
@@ -221,6 +237,7 @@ std::vector<std::string> terminal_lines(const MonitorState& st, const GlobalOpti
                        std::string(ipc::bounded_view(d.gating_region)).c_str(),
                        std::string(ipc::bounded_view(d.gating_quantity)).c_str(), static_cast<double>(d.gating_signal),
                        static_cast<double>(d.window_lower), static_cast<double>(d.window_upper), window_position(d)));
+  if (breath_hold_mode(d)) lines.push_back("breath hold " + breath_hold_text(d));
   lines.push_back(strf("decisions   %s, %s, seq %llu, frame %llu", rate_text(st).c_str(), latency_text(st).c_str(),
                        static_cast<unsigned long long>(d.decision_seq), static_cast<unsigned long long>(d.frame_seq)));
   lines.push_back(strf("writers     %d alive, %d not alive (decision topic, all rooms)", st.liveliness.alive_count,
@@ -274,6 +291,7 @@ std::string plain_line(const MonitorState& st, const GlobalOptions& g, int64_t n
                std::string(ipc::bounded_view(d.gating_quantity)).c_str(), static_cast<double>(d.gating_signal),
                static_cast<double>(d.window_lower), static_cast<double>(d.window_upper), rate_text(st).c_str(),
                latency_text(st).c_str());
+  if (breath_hold_mode(d)) line += " | breath hold " + breath_hold_text(d);
   if (st.sample) {
     line += strf(" | %.1f /min", static_cast<double>(st.sample->breathing_rate_bpm));
     for (const RegionRow& r : st.sample->regions) {
@@ -291,26 +309,37 @@ nlohmann::json decision_json(const MonitorState& st, int64_t now_ns) {
   const respgate_v1_GatingDecision& d = *st.decision;
   const int64_t age_ns = decision_age_ns(st, now_ns);
   const GateView gate = gate_view(st, age_ns);
-  return {{"beam_on", gate.beam_on},
-          {"gate", gate.text},
-          {"stale", age_ns > stale_after_ns(st)},
-          {"age_ns", age_ns},
-          {"beam_enable", d.beam_enable},
-          {"hold_reasons", hold_reasons_json(d.hold_reasons)},
-          {"hold_reasons_mask", d.hold_reasons},
-          {"decision_seq", d.decision_seq},
-          {"frame_seq", d.frame_seq},
-          {"gating_region", std::string(ipc::bounded_view(d.gating_region))},
-          {"gating_quantity", std::string(ipc::bounded_view(d.gating_quantity))},
-          {"gating_signal", d.gating_signal},
-          {"window_lower", d.window_lower},
-          {"window_upper", d.window_upper},
-          {"window_position", window_position(d)},
-          {"decision_rate_hz", st.decision_rate_hz > 0.0 ? nlohmann::json(st.decision_rate_hz) : nullptr},
-          {"latency_mean_ms", st.interval_decisions > 0 ? nlohmann::json(st.interval_latency_sum_ms /
-                                                                         static_cast<double>(st.interval_decisions))
-                                                        : nullptr},
-          {"latency_max_ms", st.interval_decisions > 0 ? nlohmann::json(st.interval_latency_max_ms) : nullptr}};
+  nlohmann::json j = {
+      {"beam_on", gate.beam_on},
+      {"gate", gate.text},
+      {"stale", age_ns > stale_after_ns(st)},
+      {"age_ns", age_ns},
+      {"beam_enable", d.beam_enable},
+      {"hold_reasons", hold_reasons_json(d.hold_reasons)},
+      {"hold_reasons_mask", d.hold_reasons},
+      {"decision_seq", d.decision_seq},
+      {"frame_seq", d.frame_seq},
+      {"gating_region", std::string(ipc::bounded_view(d.gating_region))},
+      {"gating_quantity", std::string(ipc::bounded_view(d.gating_quantity))},
+      {"gating_signal", d.gating_signal},
+      {"window_lower", d.window_lower},
+      {"window_upper", d.window_upper},
+      {"window_position", window_position(d)},
+      {"decision_rate_hz", st.decision_rate_hz > 0.0 ? nlohmann::json(st.decision_rate_hz) : nullptr},
+      {"latency_mean_ms", st.interval_decisions > 0
+                              ? nlohmann::json(st.interval_latency_sum_ms / static_cast<double>(st.interval_decisions))
+                              : nullptr},
+      {"latency_max_ms", st.interval_decisions > 0 ? nlohmann::json(st.interval_latency_max_ms) : nullptr},
+      {"gate_mode", std::string(ipc::bounded_view(d.gate_mode))}};
+  if (breath_hold_mode(d))
+    j["breath_hold"] = {{"state", std::string(ipc::bounded_view(d.breath_hold_state))},
+                        {"holding", d.breath_holding},
+                        {"hold_time_s", d.hold_time_s},
+                        {"hold_time_left_s", d.hold_time_left_s},
+                        {"holds", d.breath_holds},
+                        {"last_hold_s", d.last_hold_s},
+                        {"reference_pending", d.breath_hold_reference_pending}};
+  return j;
 }
 
 nlohmann::json breathing_json(const LatestSample& sample) {

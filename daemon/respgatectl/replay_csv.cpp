@@ -33,12 +33,36 @@ void ReplayCsvWriter::put_number(float value) {
   line_.append(text, r.ptr);
 }
 
+const char* ReplayCsvWriter::gate_mode_text(GateMode mode) {
+  switch (mode) {
+    case GateMode::kAmplitude: return "amplitude";
+    case GateMode::kPhase: return "phase";
+    case GateMode::kBreathHold: return "breath_hold";
+  }
+  return "amplitude";
+}
+
+// The breath-hold columns: empty state and zeros outside breath-hold mode (the daemon's own
+// holds carry the mode of the decision before them).
+void ReplayCsvWriter::write_breath_hold(const FrameResult& r) {
+  const bool breath_hold = r.gate_mode == GateMode::kBreathHold;
+  line_ += ',';
+  if (breath_hold && r.gating_region_index >= 0) put(breath_hold_state_name(r.breath_hold.state));
+  line_ += ',';
+  put_number(r.breath_hold.hold_s);
+  line_ += ',';
+  put_number(r.breath_hold.time_left_s);
+  line_ += ',';
+  line_ += std::to_string(r.breath_holds);
+}
+
 void ReplayCsvWriter::write_header() {
   line_ = "seq,t_ns";
   for (const auto& name : region_names_) line_ += "," + name + ".displacement_mm," + name + ".volume_ml";
   line_ += ",gating_signal,phase,breathing_type,beam_enable,hold_reasons,window_lower,window_upper";
   line_ += ",gating_region,gating_quantity,gate_mode,phase_lower,phase_upper";
   for (const auto& channel : truth_channels_) line_ += ",truth." + channel;
+  line_ += ",breath_hold_state,hold_time_s,hold_time_left_s,breath_holds";
   line_ += '\n';
   std::fputs(line_.c_str(), out_);
 }
@@ -73,7 +97,8 @@ void ReplayCsvWriter::write_row(const FrameResult& r, const GateConfig& gate) {
   line_ += ',';
   if (surrogate) put(r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm");
   line_ += ',';
-  put(gate.mode == GateMode::kPhase ? "phase," : "amplitude,");
+  put(gate_mode_text(gate.mode));
+  line_ += ',';
   put_number(gate.phase_lower);
   line_ += ',';
   put_number(gate.phase_upper);
@@ -81,6 +106,7 @@ void ReplayCsvWriter::write_row(const FrameResult& r, const GateConfig& gate) {
     line_ += ',';
     if (static_cast<int>(i) < r.truth_count) put_number(r.truth[i]);
   }
+  write_breath_hold(r);
   line_ += '\n';
   std::fputs(line_.c_str(), out_);
 }

@@ -4,8 +4,10 @@
 //   gating_signal, phase, breathing_type, beam_enable, hold_reasons, window_lower, window_upper
 //   (the amplitude window in force), gating_region, gating_quantity (the surrogate the decision
 //   used: gating_signal's unit is mm for displacement_mm, ml for volume_ml), gate_mode
-//   ("amplitude" or "phase"), phase_lower, phase_upper (the phase window in force),
-//   truth.<channel>...
+//   ("amplitude", "phase" or "breath_hold"), phase_lower, phase_upper (the phase window in
+//   force), truth.<channel>..., then breath_hold_state (breath-hold mode; empty otherwise),
+//   hold_time_s, hold_time_left_s, breath_holds (0 outside breath-hold mode). In breath-hold
+//   mode window_lower, window_upper are the breath-hold band.
 // Numbers are written in their shortest exact form (std::to_chars), so equal results give
 // byte-identical files and a reader gets back the very values computed; NaN is "nan", and a
 // region's cells are empty before the session's regions exist.
@@ -26,6 +28,8 @@ class ReplayCsvWriter {
   void write_row(const FrameResult& result, const GateConfig& gate);
 
  private:
+  static const char* gate_mode_text(GateMode mode);
+  void write_breath_hold(const FrameResult& r);
   void put(const char* text);
   void put_number(double value);
   void put_number(float value);

@@ -38,6 +38,10 @@ void print_status(const respgate_v1_DaemonStatus& s) {
   std::printf("  state                %s\n", str(bounded_view(s.state)).c_str());
   std::printf("  armed                %s\n", s.armed ? "yes" : "no");
   std::printf("  hold reasons         %s\n", format_hold_reasons(s.hold_reasons).c_str());
+  std::printf("  gate mode            %s\n", str(bounded_view(s.gate_mode)).c_str());
+  if (bounded_view(s.gate_mode) == "breath_hold")
+    std::printf("  breath holds         %u settled, last %.1f s, ended holds total %.1f s\n", s.breath_holds,
+                static_cast<double>(s.last_hold_s), static_cast<double>(s.breath_hold_total_s));
   std::printf("  source               %s\n", str(bounded_view(s.source)).c_str());
   std::printf("  version              %s\n", str(bounded_view(s.version)).c_str());
   std::printf("  wire version         %u%s\n", static_cast<unsigned>(s.wire_version),

@@ -274,6 +274,9 @@ class CommandServer {
     a.phase_upper = last_state_.phase_upper;
     ipc::copy_bounded(a.gating_region, region_name(last_state_.region_index));
     ipc::copy_bounded(a.gating_quantity, gating_quantity_name(last_state_.quantity));
+    a.breath_hold_lower = last_state_.breath_hold_lower;
+    a.breath_hold_upper = last_state_.breath_hold_upper;
+    a.breath_hold_reference_pending = last_state_.breath_hold_reference_pending;
     q.have_participant =
         participant_of(p.from_disarm_topic ? disarms_.get() : reader_.get(), p.publication, q.participant);
     q.deadline_ns = monotonic_ns() + kAckReaderWait_ns;

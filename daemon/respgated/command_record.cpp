@@ -45,7 +45,8 @@ std::string command_record_json(const CommandRecord& r, const std::vector<std::s
   j["command_id"] = r.command_id;
   j["command"] = std::string(r.kind);
   const std::string kind = r.kind;
-  if (kind == "set_amplitude_window" || kind == "set_phase_window") {
+  if (kind == "set_amplitude_window" || kind == "set_phase_window" || kind == "set_breath_hold_window" ||
+      (kind == "set_breath_hold_reference" && r.by_processing)) {
     j["lower"] = r.lower;
     j["upper"] = r.upper;
   } else if (kind == "set_surrogate") {
@@ -79,6 +80,9 @@ std::string command_record_json(const CommandRecord& r, const std::vector<std::s
   s["phase_upper"] = r.state.phase_upper;
   s["gating_region"] = region_name(r.state.region_index, region_names);
   s["gating_quantity"] = gating_quantity_name(r.state.quantity);
+  s["breath_hold_lower"] = r.state.breath_hold_lower;
+  s["breath_hold_upper"] = r.state.breath_hold_upper;
+  s["breath_hold_reference_pending"] = r.state.breath_hold_reference_pending;
   j["state"] = std::move(s);
   return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }

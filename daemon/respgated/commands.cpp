@@ -25,6 +25,8 @@ constexpr KindName kKinds[] = {
     {CommandKind::kSetPhaseWindow, "set_phase_window"},
     {CommandKind::kSetSurrogate, "set_surrogate"},
     {CommandKind::kResetBaseline, "reset_baseline"},
+    {CommandKind::kSetBreathHoldWindow, "set_breath_hold_window"},
+    {CommandKind::kSetBreathHoldReference, "set_breath_hold_reference"},
 };
 
 std::string show(double v) {
@@ -54,6 +56,16 @@ std::string check_amplitude_window(double lower, double upper, const CommandCont
   return {};
 }
 
+std::string check_breath_hold_window(double lower, double upper) {
+  if (!std::isfinite(lower) || !std::isfinite(upper))
+    return "breath-hold band edges must be finite numbers (got NaN or infinity)";
+  if (std::abs(lower) > kMaxWindowMagnitude * 10.0 || std::abs(upper) > kMaxWindowMagnitude * 10.0)
+    return "breath-hold band edges must lie within +-" + show(kMaxWindowMagnitude * 10.0) + ", got [" + show(lower) +
+           ", " + show(upper) + "]";
+  if (!(lower < upper)) return "band lower (" + show(lower) + ") must be below upper (" + show(upper) + ")";
+  return {};
+}
+
 std::string check_phase_window(double lower, double upper) {
   if (!std::isfinite(lower) || !std::isfinite(upper))
     return "phase window edges must be finite numbers (got NaN or infinity)";
@@ -80,7 +92,14 @@ bool command_kind_from_name(std::string_view name, CommandKind& kind) {
   return false;
 }
 
-const char* gate_mode_name(GateMode mode) { return mode == GateMode::kPhase ? "phase" : "amplitude"; }
+const char* gate_mode_name(GateMode mode) {
+  switch (mode) {
+    case GateMode::kAmplitude: return "amplitude";
+    case GateMode::kPhase: return "phase";
+    case GateMode::kBreathHold: return "breath_hold";
+  }
+  return "amplitude";
+}
 
 const char* gating_quantity_name(GatingQuantity q) {
   return q == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
@@ -101,7 +120,13 @@ std::string command_refusal_reason(const GateCommand& command, const CommandOutc
       return "window [" + show(command.lower) + ", " + show(command.upper) + "]: " + limit;
     case CommandKind::kSetPhaseWindow:
       return "phase window [" + show(command.lower) + ", " + show(command.upper) + "]: " + limit;
+    case CommandKind::kSetBreathHoldWindow:
+      return "breath-hold band [" + show(command.lower) + ", " + show(command.upper) + "]: " + limit;
     case CommandKind::kSetSurrogate:
+      if (outcome.state.mode == GateMode::kBreathHold)
+        return "the breath-hold band [" + show(outcome.state.breath_hold_lower) + ", " +
+               show(outcome.state.breath_hold_upper) + "] is " + limit + " for " +
+               gating_quantity_name(command.quantity) + ": set a band within it first";
       return "the window [" + show(outcome.state.window_lower) + ", " + show(outcome.state.window_upper) + "] is " +
              limit + " for " + gating_quantity_name(command.quantity) + ": set a window within it first";
     default: return limit;
@@ -150,7 +175,7 @@ bool CommandIdHistory::insert(const std::string& issuer, std::uint64_t id) {
 
 std::string describe_command(const respgate_v1_Command& c) {
   const std::string kind(ipc::bounded_view(c.kind));
-  if (kind == "set_amplitude_window" || kind == "set_phase_window")
+  if (kind == "set_amplitude_window" || kind == "set_phase_window" || kind == "set_breath_hold_window")
     return kind + " [" + show(c.lower) + ", " + show(c.upper) + "]";
   if (kind == "set_surrogate")
     return kind + " " + quoted(ipc::bounded_view(c.region)) + " " + quoted(ipc::bounded_view(c.quantity));
@@ -216,13 +241,15 @@ Validation validate_command(const respgate_v1_Command& c, const CommandContext& 
   const std::string_view kind = ipc::bounded_view(c.kind);
   if (!command_kind_from_name(kind, v.command.kind)) {
     v.reason = "unknown command kind " + quoted(kind.substr(0, 31)) +
-               " (arm, disarm, set_amplitude_window, set_phase_window, set_surrogate, reset_baseline)";
+               " (one of COMMAND_* in idl/respgate.idl: arm, disarm, set_amplitude_window, ...)";
     return v;
   }
   switch (v.command.kind) {
     case CommandKind::kArm:
     case CommandKind::kDisarm:
-    case CommandKind::kResetBaseline: break;
+    case CommandKind::kResetBaseline:
+    case CommandKind::kSetBreathHoldReference: break;
+    case CommandKind::kSetBreathHoldWindow: v.reason = check_breath_hold_window(c.lower, c.upper); break;
     case CommandKind::kSetAmplitudeWindow: v.reason = check_amplitude_window(c.lower, c.upper, context); break;
     case CommandKind::kSetPhaseWindow: v.reason = check_phase_window(c.lower, c.upper); break;
     case CommandKind::kSetSurrogate: {
@@ -263,7 +290,20 @@ GateStateSnapshot snapshot_gate_state(const Pipeline& pipeline, bool armed) {
   s.phase_upper = g.phase_upper;
   s.region_index = g.region_index;
   s.quantity = g.quantity;
+  s.breath_hold_lower = g.breath_hold.lower;
+  s.breath_hold_upper = g.breath_hold.upper;
+  s.breath_hold_reference_pending = pipeline.breath_hold_reference_pending();
   return s;
+}
+
+GateCommand prepare_gate_command(const GateCommand& command, const Pipeline& pipeline, const WindowLimits& limits) {
+  GateCommand c = command;
+  if (c.kind == CommandKind::kSetBreathHoldReference) {
+    const BreathHoldBandBounds b = breath_hold_band_bounds(pipeline.gate_config().quantity, limits);
+    c.lower = b.min_lower;
+    c.upper = b.max_upper;
+  }
+  return c;
 }
 
 bool change_gate(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand& command) {
@@ -274,6 +314,9 @@ bool change_gate(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand
     case CommandKind::kSetPhaseWindow: return pipeline.set_phase_window(command.lower, command.upper);
     case CommandKind::kSetSurrogate: return pipeline.set_surrogate(command.region_index, command.quantity);
     case CommandKind::kResetBaseline: pipeline.reset_baseline(); return true;
+    case CommandKind::kSetBreathHoldWindow: return pipeline.set_breath_hold_window(command.lower, command.upper);
+    case CommandKind::kSetBreathHoldReference:
+      return pipeline.request_breath_hold_reference(command.lower, command.upper);
   }
   return false;
 }
@@ -287,7 +330,11 @@ WindowLimit limit_broken(const Pipeline& pipeline, const GateCommand& command, c
     case CommandKind::kSetAmplitudeWindow:
       return check_amplitude_window_limits(command.lower, command.upper, g.quantity, g.window_unit, limits);
     case CommandKind::kSetPhaseWindow: return check_phase_window_limits(command.lower, command.upper, limits);
-    case CommandKind::kSetSurrogate:  // the window stays: it must suit the new quantity too
+    case CommandKind::kSetBreathHoldWindow:
+      return check_breath_hold_band_limits(command.lower, command.upper, g.quantity, limits);
+    case CommandKind::kSetSurrogate:  // the window (or band) stays: it must suit the new quantity too
+      if (g.mode == GateMode::kBreathHold)
+        return check_breath_hold_band_limits(g.breath_hold.lower, g.breath_hold.upper, command.quantity, limits);
       return check_amplitude_window_limits(g.window_lower, g.window_upper, command.quantity, g.window_unit, limits);
     default: return WindowLimit::kNone;
   }
@@ -295,8 +342,9 @@ WindowLimit limit_broken(const Pipeline& pipeline, const GateCommand& command, c
 
 }  // namespace
 
-CommandOutcome apply_gate_command(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand& command,
+CommandOutcome apply_gate_command(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand& given,
                                   const WindowLimits& limits, std::int64_t now_ns) {
+  const GateCommand command = prepare_gate_command(given, pipeline, limits);
   CommandOutcome out;
   out.token = command.token;
   const bool parameter = command.kind != CommandKind::kArm && command.kind != CommandKind::kDisarm;

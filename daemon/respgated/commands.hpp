@@ -34,14 +34,16 @@ enum class CommandKind : std::uint8_t {
   kSetAmplitudeWindow,
   kSetPhaseWindow,
   kSetSurrogate,
-  kResetBaseline
+  kResetBaseline,
+  kSetBreathHoldWindow,
+  kSetBreathHoldReference
 };
 
 // The wire name ("arm", "set_amplitude_window", ...).
 const char* command_kind_name(CommandKind kind);
 // The kind of a wire name; false when it is none.
 bool command_kind_from_name(std::string_view name, CommandKind& kind);
-const char* gate_mode_name(GateMode mode);           // "amplitude", "phase"
+const char* gate_mode_name(GateMode mode);           // "amplitude", "phase", "breath_hold"
 const char* gating_quantity_name(GatingQuantity q);  // "displacement_mm", "volume_ml"
 
 inline constexpr std::size_t kIssuerCapacity = 64;  // Command.issuer: string<63>
@@ -51,6 +53,8 @@ struct GateCommand {
   std::uint64_t token = 0;     // chosen by the command thread, echoed in the outcome
   std::int64_t queued_ns = 0;  // monotonic; processing refuses commands older than kCommandExpiry_ns
   CommandKind kind = CommandKind::kArm;
+  // Window edges; set_breath_hold_reference: the clinical bounds of the band the reference hold
+  // may set (prepare_gate_command() fills them from the limits for the live surrogate).
   double lower = 0.0, upper = 0.0;
   int region_index = 0;
   GatingQuantity quantity = GatingQuantity::kDisplacement;
@@ -67,6 +71,8 @@ struct GateStateSnapshot {
   double phase_lower = 0.0, phase_upper = 0.0;
   int region_index = 0;
   GatingQuantity quantity = GatingQuantity::kDisplacement;
+  double breath_hold_lower = 0.0, breath_hold_upper = 0.0;  // the breath-hold band
+  bool breath_hold_reference_pending = false;
 };
 
 enum class ApplyRefusal : std::uint8_t { kNone, kArmed, kOutsideLimits, kInvalidForSession, kExpired };
@@ -175,6 +181,9 @@ std::string describe_command(const respgate_v1_Command& c);
 // disarmed, and windows only within limits. now_ns: monotonic.
 CommandOutcome apply_gate_command(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand& command,
                                   const WindowLimits& limits, std::int64_t now_ns);
+// set_breath_hold_reference with the bounds (lower, upper) of the band for the live surrogate;
+// any other command unchanged. No allocation.
+GateCommand prepare_gate_command(const GateCommand& command, const Pipeline& pipeline, const WindowLimits& limits);
 // The change itself, without any check: also what a replay uses to re-apply a command that
 // the recorded session accepted. False when the pipeline refused the values.
 bool change_gate(Pipeline& pipeline, std::atomic<bool>& armed, const GateCommand& command);

@@ -13,6 +13,7 @@
 
 #include "drivers/calibration/calibration_file.hpp"
 #include "drivers/calibration/intrinsics_file.hpp"
+#include "drivers/sim/breath_hold_session.hpp"
 #include "drivers/usb/uvc_descriptors.hpp"
 
 namespace respgate {
@@ -193,6 +194,45 @@ HeadDirection parse_head(const std::string& s) {
   if (s == "image_left") return HeadDirection::kImageLeft;
   if (s == "image_right") return HeadDirection::kImageRight;
   return HeadDirection::kImageTop;
+}
+
+// The DIBH session played so that the abdomen's displacement follows its levels in mm.
+std::shared_ptr<const BreathingWaveform> breath_hold_phantom(const DaemonConfig& c) {
+  BreathHoldSession session;
+  session.free_breathing_s = c.sim_breath_hold_start_s;
+  session.rate_bpm = c.sim.rate_bpm;
+  return std::make_shared<const BreathingWaveform>(breath_hold_phantom_waveform(session, c.sim.abdomen_amplitude_mm));
+}
+
+GateMode gate_mode_from_name(const std::string& v) {
+  if (v == "phase") return GateMode::kPhase;
+  return v == "breath_hold" ? GateMode::kBreathHold : GateMode::kAmplitude;
+}
+
+// Breath-hold gating (core/gating/breath_hold.hpp). The band's default, +8 .. +12 mm, is chosen
+// (a deep inspiration of about 1 cm on the surface, +-2 mm); 25 s is the upper end of the
+// 20-25 s that DIBH holds typically last; settling, tolerance and half-width are chosen.
+void add_breath_hold_keys(std::vector<KeySpec>& s) {
+  s.push_back(real("gate.breath_hold_lower", "8.0",
+                   "Breath-hold band, lower edge, relative to the free-breathing end-exhale baseline (mm or ml)",
+                   -1000.0, 10000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.breath_hold.lower = v; }));
+  s.push_back(real("gate.breath_hold_upper", "12.0", "Breath-hold band, upper edge (mm or ml)", -1000.0, 10000.0,
+                   [](DaemonConfig& c, double v) { c.pipeline.gate.breath_hold.upper = v; }));
+  s.push_back(real("gate.breath_hold_settling_s", "2.0",
+                   "The level must stay in the band and within the stability tolerance this long before the beam", 0.5,
+                   10.0, [](DaemonConfig& c, double v) { c.pipeline.gate.breath_hold.settling_s = v; }));
+  s.push_back(
+      real("gate.breath_hold_stability_tolerance", "1.0",
+           "Largest spread (max - min) of the level while it settles (mm or ml); more starts the settling again", 0.05,
+           1000.0, [](DaemonConfig& c, double v) { c.pipeline.gate.breath_hold.stability_tolerance = v; }));
+  s.push_back(real("gate.breath_hold_max_hold_s", "25.0",
+                   "Longest hold, from entering the band; beyond it holds (hold_time_exceeded) until the level left "
+                   "the band",
+                   5.0, 60.0, [](DaemonConfig& c, double v) { c.pipeline.gate.breath_hold.max_hold_s = v; }));
+  s.push_back(real("gate.breath_hold_reference_half_width", "2.0",
+                   "set_breath_hold_reference: the band becomes the reference hold's mean level +- this (mm or ml)",
+                   0.1, 500.0,
+                   [](DaemonConfig& c, double v) { c.pipeline.gate.breath_hold.reference_half_width = v; }));
 }
 
 const std::vector<KeySpec>& key_specs() {
@@ -377,6 +417,14 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, double v) { c.sim.thorax_amplitude_mm = v; }));
     s.push_back(real("sim.abdomen_amplitude_mm", "8.0", "Peak-to-peak rise of the abdomen", 0.0, 40.0,
                      [](DaemonConfig& c, double v) { c.sim.abdomen_amplitude_mm = v; }));
+    s.push_back(
+        choice("sim.breathing", "cycles",
+               "The phantom's breathing: its own cycles, or \"breath_hold\": a DIBH session (free breathing, "
+               "three 20 s holds at +10 mm, one drifting out of the band, one of 35 s) on the abdomen's displacement",
+               {"cycles", "breath_hold"}, [](DaemonConfig& c, const std::string& v) { c.sim_breathing = v; }));
+    s.push_back(real("sim.breath_hold_start_s", "40.0",
+                     "sim.breathing = \"breath_hold\": free breathing (at sim.rate_bpm) before the first hold", 0.0,
+                     600.0, [](DaemonConfig& c, double v) { c.sim_breath_hold_start_s = v; }));
     s.push_back(real("sim.cycle_variation", "0.05", "Relative cycle-to-cycle variation of period and amplitude", 0.0,
                      0.3, [](DaemonConfig& c, double v) { c.sim.cycle_variation = v; }));
     s.push_back(real("sim.noise_mm", "6.0", "Depth noise sigma on the couch under the camera (falls with amplitude)",
@@ -579,10 +627,12 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(real("gate.window_upper", "2.5",
                      "Upper edge of the beam window, relative to the end-exhale baseline (mm or ml)", -1000.0, 1000.0,
                      [](DaemonConfig& c, double v) { c.pipeline.gate.window_upper = v; }));
-    s.push_back(choice("gate.mode", "amplitude", "Amplitude (displacement) gating or phase gating",
-                       {"amplitude", "phase"}, [](DaemonConfig& c, const std::string& v) {
-                         c.pipeline.gate.mode = v == "phase" ? GateMode::kPhase : GateMode::kAmplitude;
-                       }));
+    s.push_back(choice("gate.mode", "amplitude",
+                       "Amplitude (displacement) gating, phase gating, or breath-hold gating (DIBH: the beam while the "
+                       "surrogate holds settled in the breath-hold band)",
+                       {"amplitude", "phase", "breath_hold"},
+                       [](DaemonConfig& c, const std::string& v) { c.pipeline.gate.mode = gate_mode_from_name(v); }));
+    add_breath_hold_keys(s);
     s.push_back(choice("gate.window_unit", "signal",
                        "Unit of the amplitude window: the signal's own (mm or ml) or percent of the recent amplitude",
                        {"signal", "percent"}, [](DaemonConfig& c, const std::string& v) {
@@ -652,6 +702,20 @@ const std::vector<KeySpec>& key_specs() {
                      [](DaemonConfig& c, double v) { c.limits.max_width_percent = v; }));
     s.push_back(real("limits.phase_max_width", "0.5", "Widest phase window, share of the cycle", 0.05, 1.0,
                      [](DaemonConfig& c, double v) { c.limits.phase_max_width = v; }));
+    s.push_back(real("limits.breath_hold_min_mm", "3.0",
+                     "Lowest lower edge of a breath-hold band (mm above the end-exhale baseline)", 0.0, 100.0,
+                     [](DaemonConfig& c, double v) { c.limits.breath_hold_min_mm = v; }));
+    s.push_back(real("limits.breath_hold_max_mm", "30.0",
+                     "Highest upper edge of a breath-hold band (mm above the end-exhale baseline)", 0.0, 200.0,
+                     [](DaemonConfig& c, double v) { c.limits.breath_hold_max_mm = v; }));
+    s.push_back(real("limits.breath_hold_max_width_mm", "8.0", "Widest breath-hold band, mm", 0.1, 100.0,
+                     [](DaemonConfig& c, double v) { c.limits.breath_hold_max_width_mm = v; }));
+    s.push_back(real("limits.breath_hold_min_ml", "180.0", "Lowest lower edge of a breath-hold band in volume (ml)",
+                     0.0, 10000.0, [](DaemonConfig& c, double v) { c.limits.breath_hold_min_ml = v; }));
+    s.push_back(real("limits.breath_hold_max_ml", "1800.0", "Highest upper edge of a breath-hold band in volume (ml)",
+                     0.0, 20000.0, [](DaemonConfig& c, double v) { c.limits.breath_hold_max_ml = v; }));
+    s.push_back(real("limits.breath_hold_max_width_ml", "480.0", "Widest breath-hold band in volume, ml", 1.0, 10000.0,
+                     [](DaemonConfig& c, double v) { c.limits.breath_hold_max_width_ml = v; }));
     // [commands]
     s.push_back(
         real("commands.rate_per_s", "10.0",
@@ -801,6 +865,25 @@ void walk(const toml::table& table, const std::string& prefix, DaemonConfig& con
   }
 }
 
+// The configured breath-hold band in breath-hold mode: lower < upper, within the clinical
+// limits. In the other modes it is not used until a command sets a band (checked then) or a
+// reference hold does (within the limits).
+void check_breath_hold_band(const DaemonConfig& c, std::vector<ConfigError>& errors) {
+  if (c.pipeline.gate.mode != GateMode::kBreathHold) return;
+  const BreathHoldParams& b = c.pipeline.gate.breath_hold;
+  if (!(b.lower < b.upper)) {
+    errors.push_back({"gate.breath_hold_upper",
+                      "must be greater than gate.breath_hold_lower (" + show(b.lower) + "), got " + show(b.upper)});
+    return;
+  }
+  const WindowLimit l = check_breath_hold_band_limits(b.lower, b.upper, c.pipeline.gate.quantity, c.limits);
+  if (l != WindowLimit::kNone)
+    errors.push_back(
+        {l == WindowLimit::kBreathHoldMinMm || l == WindowLimit::kBreathHoldMinMl ? "gate.breath_hold_lower"
+                                                                                  : "gate.breath_hold_upper",
+         "breath-hold band [" + show(b.lower) + ", " + show(b.upper) + "] is " + describe_window_limit(l, c.limits)});
+}
+
 void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
   if (c.pipeline.gate.phase_lower == c.pipeline.gate.phase_upper)
     errors.push_back({"gate.phase_upper", "must differ from gate.phase_lower (an empty phase window)"});
@@ -827,6 +910,7 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
                                                 show(c.pipeline.gate.phase_upper) + "] is " +
                                                 describe_window_limit(l, c.limits)});
   }
+  check_breath_hold_band(c, errors);
   if (c.arm_at_start && !is_test_source(c.source_kind))
     errors.push_back(
         {"gate.arm_at_start",
@@ -891,6 +975,7 @@ void check_consistency(DaemonConfig& c, std::vector<ConfigError>& errors) {
     }
   }
   c.sim.depth_unit_mm = 0.25f;
+  if (c.sim_breathing == "breath_hold") c.sim.waveform = breath_hold_phantom(c);
   // Keys that only make sense together (each is range-checked on its own above).
   if (const std::string why = c.pipeline.filters.check(); !why.empty()) errors.push_back({"filters", why});
   // The calibration and the intrinsics file must be for the camera's image size: the

@@ -66,7 +66,11 @@ struct DaemonConfig {
   bool replay_couch_check = false;       // run the live re-check on a replay too (QA; timing-dependent)
   SourceKind source_kind = SourceKind::kSim;
   PhantomConfig sim;
-  UsbCameraConfig usb;  // source.kind = "uvc"
+  // sim.breathing: "cycles" (the phantom's own) or "breath_hold" (a DIBH session,
+  // drivers/sim/breath_hold_session.hpp, set into sim.waveform once the keys are read).
+  std::string sim_breathing = "cycles";
+  double sim_breath_hold_start_s = 40.0;  // sim.breath_hold_start_s: free breathing before the first hold
+  UsbCameraConfig usb;                    // source.kind = "uvc"
   PipelineConfig pipeline;
   std::string calibration_file;  // pipeline.calibration_file; loaded into pipeline.calibration
   // camera.intrinsics_file (respgate-calibrate optical), loaded into camera_intrinsics; unset:

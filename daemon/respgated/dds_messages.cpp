@@ -1,5 +1,6 @@
 #include "daemon/respgated/dds_messages.hpp"
 
+#include "daemon/respgated/commands.hpp"
 #include "ipc/topics.hpp"
 
 namespace respgate {
@@ -21,6 +22,15 @@ respgate_v1_GatingDecision to_decision(const FrameResult& r, const DecisionConte
   d.gating_signal = static_cast<float>(r.gating_signal);
   d.window_lower = static_cast<float>(r.window_lower);
   d.window_upper = static_cast<float>(r.window_upper);
+  ipc::copy_bounded(d.gate_mode, gate_mode_name(r.gate_mode));
+  const bool breath_hold = r.gate_mode == GateMode::kBreathHold;
+  ipc::copy_bounded(d.breath_hold_state, breath_hold ? breath_hold_state_name(r.breath_hold.state) : "");
+  d.breath_holding = breath_hold && r.breath_hold.holding;
+  d.hold_time_s = static_cast<float>(r.breath_hold.hold_s);
+  d.hold_time_left_s = static_cast<float>(r.breath_hold.time_left_s);
+  d.breath_holds = r.breath_holds;
+  d.last_hold_s = static_cast<float>(r.last_hold_s);
+  d.breath_hold_reference_pending = r.breath_hold.reference_pending;
   return d;
 }
 

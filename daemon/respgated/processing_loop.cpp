@@ -88,7 +88,8 @@ void run_processing(std::stop_token stop, Pipeline& pipeline, DaemonFramePool& p
     }
     unstamped_count = 0;
   };
-  const auto apply_one = [&](const GateCommand& command, std::int64_t now_ns) {
+  const auto apply_one = [&](const GateCommand& received, std::int64_t now_ns) {
+    const GateCommand command = prepare_gate_command(received, pipeline, options.limits);  // as recorded
     const CommandOutcome outcome = apply_gate_command(pipeline, state.armed, command, options.limits, now_ns);
     // Cannot fail: the command thread never has more commands outstanding than the ring holds.
     static_cast<void>(commands.outcomes.try_push(outcome));

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdio>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "core/gating/qualification.hpp"
+#include "daemon/respgated/commands.hpp"
 #include "daemon/respgated/dds_messages.hpp"
 #include "daemon/respgated/duplicate_daemon.hpp"
 #include "daemon/respgated/health_report.hpp"
@@ -70,6 +73,12 @@ class Publisher {
       gating_region_ = options_.region_names[static_cast<std::size_t>(r.gating_region_index)];
       gating_quantity_ = r.gating_quantity == GatingQuantity::kVolume ? "volume_ml" : "displacement_mm";
     }
+    if (r.gating_region_index >= 0) {  // a pipeline result: the gate's mode and breath-hold counts
+      gate_mode_ = r.gate_mode;
+      breath_holds_ = r.breath_holds;
+      last_hold_s_ = r.last_hold_s;
+      total_hold_s_ = r.total_hold_s;
+    }
     DecisionContext ctx{options_.room_id, gating_region_, gating_quantity_, ++decision_seq_, now_ns, utc_ns()};
     ctx.qualified_since_seq = qualification_.update(ctx.decision_seq, r.qualified, r.cycle_completed);
     const respgate_v1_GatingDecision d = to_decision(r, ctx);
@@ -121,6 +130,10 @@ class Publisher {
     r.has_frame = false;
     r.hold_reasons = reasons;
     r.beam_enable = false;
+    r.gate_mode = gate_mode_;
+    r.breath_holds = breath_holds_;
+    r.last_hold_s = last_hold_s_;
+    r.total_hold_s = total_hold_s_;
     publish(r, now_ns);
   }
 
@@ -170,6 +183,10 @@ class Publisher {
     s.recording_bytes = state_.recording_bytes.load();
     s.commands_rate_limited = state_.commands_rate_limited.load();
     s.capture_to_publish_p99_us = static_cast<float>(latency_.p99_ns(now_ns)) * 1e-3f;
+    ipc::copy_bounded(s.gate_mode, gate_mode_name(gate_mode_));
+    s.breath_holds = breath_holds_;
+    s.last_hold_s = static_cast<float>(last_hold_s_);
+    s.breath_hold_total_s = static_cast<float>(total_hold_s_);
     try {
       status_.write(s);
     } catch (const ipc::DdsError& e) {
@@ -188,6 +205,21 @@ class Publisher {
                 d.frame_seq, d.beam_enable ? "BEAM ON" : "HOLD", describe_hold_reasons(d.hold_reasons));
   }
 
+  GateMode gate_mode_ = GateMode::kAmplitude;  // of the newest pipeline result
+  std::uint32_t breath_holds_ = 0;
+  double last_hold_s_ = 0.0, total_hold_s_ = 0.0;
+
+ public:
+  // The breath-hold summary for the log at the end ("" in other modes).
+  [[nodiscard]] std::string breath_hold_summary() const {
+    if (gate_mode_ != GateMode::kBreathHold) return {};
+    char text[160];
+    std::snprintf(text, sizeof text, "breath-hold gating: %u holds settled, last %.1f s, ended holds total %.1f s",
+                  breath_holds_, last_hold_s_, total_hold_s_);
+    return text;
+  }
+
+ private:
   SharedState& state_;
   const PublisherOptions& options_;
   ipc::QosPtr decision_qos_, sample_qos_, status_qos_;
@@ -276,6 +308,7 @@ void run_publisher(std::stop_token stop, ipc::Participant& participant, ResultRi
   while (results.try_pop(r)) pub.publish(r, monotonic_ns());
   pub.publish_hold(kHoldShuttingDown | kHoldNotArmed, monotonic_ns());
   pub.publish_status(monotonic_ns(), "stopping");
+  if (const std::string summary = pub.breath_hold_summary(); !summary.empty()) spdlog::info("{}", summary);
 }
 
 }  // namespace respgate

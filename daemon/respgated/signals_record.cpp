@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/gating/hold_reasons.hpp"
+#include "daemon/respgated/commands.hpp"
 
 namespace respgate {
 
@@ -41,6 +42,16 @@ std::string signals_record_json(const FrameResult& r, const std::vector<std::str
   j["phase"] = r.phase;
   j["alpha"] = r.breathing.alpha;
   j["breathing_type"] = breathing_type_name(r.breathing.type);
+  j["gate_mode"] = gate_mode_name(r.gate_mode);
+  if (r.gate_mode == GateMode::kBreathHold) {
+    j["breath_hold_state"] = breath_hold_state_name(r.breath_hold.state);
+    j["breath_holding"] = r.breath_hold.holding;
+    j["hold_time_s"] = r.breath_hold.hold_s;
+    j["hold_time_left_s"] = r.breath_hold.time_left_s;
+    j["breath_holds"] = r.breath_holds;
+    j["last_hold_s"] = r.last_hold_s;
+    j["breath_hold_reference_pending"] = r.breath_hold.reference_pending;
+  }
   return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 

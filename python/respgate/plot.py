@@ -20,10 +20,11 @@ from .holds import HOLD_NAMES
 
 BEAM_ON_COLOUR = "#2ca02c"
 BEAM_ON_ALPHA = 0.25
-# tab20 without its two greens (beam on), the olive pair replaced: one colour per hold bit.
+# tab20 without its two greens (beam on), the olive pair replaced, then four of tab20b for the
+# breath-hold bits: one colour per hold bit.
 HOLD_COLOURS = ("#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#000000", "#e7ba52", "#d62728", "#ff9896",
                 "#9467bd", "#c5b0d5", "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7",
-                "#17becf", "#9edae5")
+                "#17becf", "#9edae5", "#393b79", "#843c39", "#7b4173", "#8c6d31")
 WINDOW_COLOUR = "#9467bd"
 TRUTH_COLOUR = "0.45"
 TRUTH_LABEL = "phantom truth: rise at the region's crest (mm)"

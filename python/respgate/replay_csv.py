@@ -6,8 +6,8 @@ import numpy as np
 
 from .columns import ColumnBuilder, concatenate
 
-_INTEGER_COLUMNS = ("seq", "t_ns", "hold_reasons")
-_TEXT_COLUMNS = ("breathing_type", "gating_region", "gating_quantity", "gate_mode")
+_INTEGER_COLUMNS = ("seq", "t_ns", "hold_reasons", "breath_holds")
+_TEXT_COLUMNS = ("breathing_type", "gating_region", "gating_quantity", "gate_mode", "breath_hold_state")
 _RENAMED = {"gate_mode": "mode"}  # the CSV's name -> the session table's
 
 

@@ -250,6 +250,8 @@ class _Pending:
 _SIGNAL_KEYS = ("seq", "t_ns", "has_frame", "beam_enable", "hold_reasons", "gating_region", "gating_quantity",
                 "gating_signal", "baseline", "window_lower", "window_upper", "breathing_rate_bpm", "phase", "alpha",
                 "breathing_type")
+# Breath-hold mode only (respgated writes them when gate_mode is "breath_hold").
+_BREATH_HOLD_KEYS = ("breath_hold_state", "hold_time_s", "hold_time_left_s", "breath_holds")
 _REGION_KEYS = ("displacement_mm", "volume_ml", "valid_points", "fit_residual_mm", "coverage", "energy_mm2")
 
 
@@ -266,6 +268,11 @@ def signal_row(decision, gate, truth_channels=(), truth=None):
             for key in _REGION_KEYS:
                 row[f"{region['name']}.{key}"] = region.get(key)
     row.update(gate)
+    if isinstance(decision.get("gate_mode"), str):
+        row["mode"] = decision["gate_mode"]  # the mode the decision was made in
+    for key in _BREATH_HOLD_KEYS:
+        if key in decision:
+            row[key] = decision[key]
     for i, channel in enumerate(truth_channels):
         row[f"truth.{channel}"] = float(truth[i]) if truth is not None and i < len(truth) else None
     return row

@@ -15,6 +15,17 @@ SignalRecord parse_signal_record(std::string_view text) {
   s.hold_reasons = j.at("hold_reasons").get<std::uint32_t>();
   const auto& g = j.at("gating_signal");
   s.gating_signal = g.is_null() ? std::numeric_limits<double>::quiet_NaN() : g.get<double>();  // NaN is written as null
+  s.gate_mode = j.value("gate_mode", "");
+  s.breath_hold_state = j.value("breath_hold_state", "");
+  s.hold_time_s = j.value("hold_time_s", 0.0);
+  s.hold_time_left_s = j.value("hold_time_left_s", 0.0);
+  s.breath_holds = j.value("breath_holds", 0u);
+  const auto number = [&](const char* key) {
+    const auto it = j.find(key);
+    return it == j.end() || it->is_null() ? std::numeric_limits<double>::quiet_NaN() : it->get<double>();
+  };
+  s.window_lower = number("window_lower");
+  s.window_upper = number("window_upper");
   return s;
 }
 

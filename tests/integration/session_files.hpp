@@ -55,7 +55,12 @@ struct SignalRecord {
   bool has_frame = false;
   bool beam_enable = false;
   std::uint32_t hold_reasons = 0;
-  double gating_signal = 0.0;  // NaN for null
+  double gating_signal = 0.0;     // NaN for null
+  std::string gate_mode;          // "" in files written before it
+  std::string breath_hold_state;  // breath-hold mode only
+  double hold_time_s = 0.0, hold_time_left_s = 0.0;
+  std::uint32_t breath_holds = 0;
+  double window_lower = 0.0, window_upper = 0.0;
 };
 // An EVENT record: its kind and its numeric fields (session_end's counters).
 struct EventRecord {

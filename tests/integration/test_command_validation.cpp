@@ -325,3 +325,67 @@ TEST_CASE("the per-issuer rate limit: a burst, then the rate; other issuers unaf
   for (std::size_t i = 0; i < IssuerRateLimiter::kMaxIssuers + 100; ++i) limiter.allow("issuer" + std::to_string(i), t);
   CHECK(limiter.issuers() == IssuerRateLimiter::kMaxIssuers);
 }
+
+TEST_CASE("breath-hold commands: validated, refused while armed and outside the clinical limits") {
+  CommandContext ctx;
+  ctx.region_names = {"thorax", "abdomen"};
+  CommandIdHistory h;
+  CHECK(validate_command(command("set_breath_hold_window", 1, 8.0, 12.0), ctx, h).valid);
+  CHECK(validate_command(command("set_breath_hold_reference", 2), ctx, h).valid);
+  CHECK(validate_command(command("set_breath_hold_window", 3, 12.0, 8.0), ctx, h).reason.find("below upper") !=
+        std::string::npos);
+  CHECK(validate_command(command("set_breath_hold_window", 4, kNaN, 8.0), ctx, h).reason.find("finite") !=
+        std::string::npos);
+
+  GateUnderTest g;
+  REQUIRE(g.apply(CommandKind::kArm).refusal == ApplyRefusal::kNone);
+  for (const CommandKind kind : {CommandKind::kSetBreathHoldWindow, CommandKind::kSetBreathHoldReference}) {
+    const CommandOutcome o = g.apply(kind, 9.0, 13.0);
+    CHECK(o.refusal == ApplyRefusal::kArmed);
+    CHECK_FALSE(o.state.breath_hold_reference_pending);
+  }
+  CHECK(g.pipeline.gate_config().mode == GateMode::kAmplitude);
+  CHECK(g.pipeline.gate_config().breath_hold.lower == 8.0);
+  CHECK_FALSE(g.pipeline.breath_hold_reference_pending());
+
+  REQUIRE(g.apply(CommandKind::kDisarm).refusal == ApplyRefusal::kNone);
+  // Outside the limits (defaults +3 .. +30 mm, at most 8 mm wide): refused, naming the limit.
+  {
+    GateCommand c;
+    c.kind = CommandKind::kSetBreathHoldWindow;
+    c.lower = 1.0;
+    c.upper = 6.0;
+    const CommandOutcome o = apply_gate_command(g.pipeline, g.armed, c, g.limits, 0);
+    CHECK(o.refusal == ApplyRefusal::kOutsideLimits);
+    CHECK(command_refusal_reason(c, o, g.limits) ==
+          "breath-hold band [1, 6]: below the clinical limit limits.breath_hold_min_mm = 3");
+  }
+  CHECK(g.apply(CommandKind::kSetBreathHoldWindow, 25.0, 35.0).limit == WindowLimit::kBreathHoldMaxMm);
+  CHECK(g.apply(CommandKind::kSetBreathHoldWindow, 5.0, 14.0).limit == WindowLimit::kBreathHoldMaxWidthMm);
+  CHECK(g.pipeline.gate_config().mode == GateMode::kAmplitude);
+  CHECK_FALSE(g.pipeline.relearn_on_arm());
+  // Within them: applied, and the gate switches to breath-hold gating.
+  const CommandOutcome set = g.apply(CommandKind::kSetBreathHoldWindow, 9.0, 13.0);
+  CHECK(set.refusal == ApplyRefusal::kNone);
+  CHECK(set.state.mode == GateMode::kBreathHold);
+  CHECK(set.state.breath_hold_lower == 9.0);
+  CHECK(set.state.breath_hold_upper == 13.0);
+  CHECK(g.pipeline.relearn_on_arm());
+  // The reference: its bounds are the limits for the live surrogate.
+  GateCommand reference;
+  reference.kind = CommandKind::kSetBreathHoldReference;
+  const GateCommand prepared = prepare_gate_command(reference, g.pipeline, g.limits);
+  CHECK(prepared.lower == 3.0);
+  CHECK(prepared.upper == 30.0);
+  const CommandOutcome o = apply_gate_command(g.pipeline, g.armed, reference, g.limits, 0);
+  CHECK(o.refusal == ApplyRefusal::kNone);
+  CHECK(o.state.breath_hold_reference_pending);
+  // Armed before the reference hold: the request outlives the relearning on arm.
+  REQUIRE(g.apply(CommandKind::kArm).refusal == ApplyRefusal::kNone);
+  FrameResult r;
+  g.pipeline.process_missing_frame(1'000'000, true, 0, r);
+  CHECK_FALSE(g.pipeline.relearn_on_arm());
+  CHECK(g.pipeline.breath_hold_reference_pending());
+  CHECK((r.hold_reasons & (kHoldTakingReference | kHoldNoBaseline)) == (kHoldTakingReference | kHoldNoBaseline));
+  CHECK(r.gate_mode == GateMode::kBreathHold);
+}

@@ -450,3 +450,33 @@ TEST_CASE(
     CHECK(log.find("nothing started") != std::string::npos);
   }
 }
+
+TEST_CASE("config: breath-hold gating keys, their band within the clinical limits, the phantom's breath-hold session") {
+  const ConfigResult d = parse_config("[gate]\nmode = \"breath_hold\"\n", "t");
+  REQUIRE(d.ok());
+  const BreathHoldParams& b = d.config.pipeline.gate.breath_hold;
+  CHECK(d.config.pipeline.gate.mode == GateMode::kBreathHold);
+  CHECK(b.lower == 8.0);
+  CHECK(b.upper == 12.0);
+  CHECK(b.settling_s == 2.0);
+  CHECK(b.stability_tolerance == 1.0);
+  CHECK(b.max_hold_s == 25.0);
+  CHECK(b.reference_half_width == 2.0);
+  CHECK(first_error("[gate]\nmode = \"breath_hold\"\nbreath_hold_lower = 1.0\nbreath_hold_upper = 5.0\n") ==
+        "gate.breath_hold_lower: breath-hold band [1, 5] is below the clinical limit limits.breath_hold_min_mm = 3");
+  CHECK(first_error("[gate]\nmode = \"breath_hold\"\nbreath_hold_lower = 10.0\nbreath_hold_upper = 9.0\n") ==
+        "gate.breath_hold_upper: must be greater than gate.breath_hold_lower (10), got 9");
+  CHECK(first_error("[gate]\nbreath_hold_max_hold_s = 120.0\n")
+            .rfind("gate.breath_hold_max_hold_s: value 120 is outside", 0) == 0);
+  // In volume, the band has the volume limits.
+  CHECK(first_error("[gate]\nmode = \"breath_hold\"\nquantity = \"volume_ml\"\n") ==
+        "gate.breath_hold_lower: breath-hold band [8, 12] is below the clinical limit limits.breath_hold_min_ml = 180");
+  CHECK(first_error("[gate]\nmode = \"breath_hold\"\nquantity = \"volume_ml\"\nbreath_hold_lower = 500.0\n"
+                    "breath_hold_upper = 700.0\n") == "accepted");
+  // The phantom plays the breath-hold session when asked to.
+  CHECK_FALSE(d.config.sim.waveform);
+  const ConfigResult s = parse_config("[sim]\nbreathing = \"breath_hold\"\nbreath_hold_start_s = 12.0\n", "t");
+  REQUIRE(s.ok());
+  REQUIRE(s.config.sim.waveform);
+  CHECK(s.config.sim.waveform->duration_s() > 150.0);
+}

@@ -21,7 +21,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "..", "python"))
 
 import session_writer as w  # noqa: E402
 from respgate import plot, session  # noqa: E402
-from respgate.holds import HOLD_NAMES  # noqa: E402
+from respgate.holds import HOLD_NAMES, hold_names  # noqa: E402
 from respgate.replay_csv import read_replay_csv  # noqa: E402
 
 SESSIONS = os.environ.get("RESPGATE_PY_SESSIONS", "")
@@ -155,6 +155,32 @@ class CsvFigure(unittest.TestCase, FigureChecks):
         np.testing.assert_allclose(lower.get_ydata(), table["window_lower"])
         abdomen = axis_with_ylabel(fig, "abdomen\ndisplacement")
         self.assertEqual(len([x for x in abdomen.get_lines() if x.get_label().startswith(plot.TRUTH_LABEL)]), 1)
+
+
+class BreathHoldCsv(unittest.TestCase):
+    def test_breath_hold_columns_are_read_with_their_types_and_drawn(self):
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "b.csv")
+            with open(path, "w") as f:
+                f.write("seq,t_ns,abdomen.displacement_mm,abdomen.volume_ml,gating_signal,phase,breathing_type,"
+                        "beam_enable,hold_reasons,window_lower,window_upper,gating_region,gating_quantity,gate_mode,"
+                        "phase_lower,phase_upper,breath_hold_state,hold_time_s,hold_time_left_s,breath_holds\n")
+                for k in range(80):
+                    level = 10.0 if k >= 20 else 0.0
+                    state = "in_window" if k >= 60 else ("settling" if k >= 20 else "free_breathing")
+                    holds = 1 if k >= 60 else 0
+                    reasons = 0 if k >= 60 else (0x80000 if k >= 20 else 0x10)
+                    hold_s = (k - 20) * 0.05 if k >= 20 else 0.0
+                    f.write(f"{k},{k * 50_000_000},{level},{level},{level},nan,unknown,{int(reasons == 0)},{reasons},"
+                            f"8,12,abdomen,displacement_mm,breath_hold,0.35,0.65,{state},{hold_s},"
+                            f"{max(0.0, 25.0 - hold_s) if k >= 20 else 0.0},{holds}\n")
+            table = read_replay_csv(path)
+        self.assertEqual(list(table["breath_hold_state"][[0, 30, 70]]), ["free_breathing", "settling", "in_window"])
+        self.assertEqual(table["breath_holds"].dtype, np.int64)
+        self.assertEqual(set(table["mode"]), {"breath_hold"})
+        self.assertAlmostEqual(float(table["hold_time_left_s"][40]), 24.0)
+        self.assertIn("settling", hold_names(0x80000))
+        plot.build_figure(table)  # draws, the breath-hold hold bits included
 
 
 class SyntheticFigure(unittest.TestCase):
