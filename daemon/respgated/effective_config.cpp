@@ -175,6 +175,10 @@ std::optional<EffectiveConfig> effective_config(const std::string& file_text, co
     // The distance calibration is loaded again from the same file: compared by its file name.
     if (back.config.calibration_file == applied.calibration_file)
       back.config.pipeline.calibration = applied.pipeline.calibration;
+    // The phantom's breath-hold waveform is made from the sim.* keys again: compared by them.
+    if (back.config.sim_breathing == applied.sim_breathing &&
+        (back.config.sim.waveform != nullptr) == (applied.sim.waveform != nullptr))
+      back.config.sim.waveform = applied.sim.waveform;
     if (!(back.config == applied)) {
       error = "the effective configuration reads back to another configuration (did " + origin +
               " change while it was read?)";
