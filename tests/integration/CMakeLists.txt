@@ -75,6 +75,9 @@ set_tests_properties(test_command_flood PROPERTIES RUN_SERIAL TRUE)
 respgate_add_test(test_command_replay SOURCES test_command_replay.cpp
   LIBS respgate_ipc respgate_test_sessions respgate_core TIMEOUT 240 LABELS integration)
 add_dependencies(test_command_replay respgated respgatectl)
+respgate_add_test(test_breath_hold_replay SOURCES test_breath_hold_replay.cpp
+  LIBS respgate_ipc respgate_test_sessions respgate_core TIMEOUT 300 LABELS integration)
+add_dependencies(test_breath_hold_replay respgated respgatectl)
 # The live couch re-check on long fast replays of a static and a breathing phantom, 160x160 and
 # 200x200 (RESPGATE_COUCH_REPLAY_MINUTES): no couch holds. Both cores busy: alone.
 respgate_add_test(test_couch_recheck_replay SOURCES test_couch_recheck_replay.cpp
