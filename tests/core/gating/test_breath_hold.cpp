@@ -7,7 +7,9 @@
 #include <cmath>
 #include <vector>
 
+#include "core/gating/beam_permit.hpp"
 #include "core/gating/gate.hpp"
+#include "core/gating/qualification.hpp"
 #include "tests/support/allocation_counter.hpp"
 
 using namespace respgate;
@@ -264,6 +266,53 @@ TEST_CASE("breath hold: a reference outside the bounds is not taken; free breath
   CHECK(r.gate.breath_hold().reference_pending());
   CHECK((r.out.hold_reasons & kHoldTakingReference) != 0);
   CHECK(r.gate.config().breath_hold.lower == 8.0);
+}
+
+TEST_CASE("breath hold: after a silent link mid-hold the LINAC's permit waits for the next settled hold") {
+  // The gate's decisions through the qualification tracker to the LINAC side's beam permit,
+  // as respgated and respgate-linac pass them; the link is silent for 0.5 s during a hold.
+  Run r;
+  r.learn();
+  QualificationTracker tracker;
+  BeamPermit permit;
+  std::uint64_t seq = 0;
+  const auto deliver = [&](bool link_up) {
+    ++seq;
+    const std::uint64_t since = tracker.update(seq, r.out.qualified, r.out.cycle_completed);
+    const std::int64_t t_ns = static_cast<std::int64_t>((r.k - 1) * 1e9 / kRateHz);
+    if (link_up) permit.on_decision({1, seq, since, r.out.beam_enable, r.out.hold_reasons, t_ns, 0});
+    return permit.permit(t_ns);
+  };
+  int on_before = 0;
+  r.inhale_to(10.0);
+  for (int j = 0; j < 4 * 20; ++j) {
+    r.step(10.0);
+    on_before += deliver(true) ? 1 : 0;
+  }
+  REQUIRE(on_before > 0);  // the permit followed the settled hold
+  for (int j = 0; j < 10; ++j) {
+    r.step(10.0);
+    REQUIRE(r.out.beam_enable);  // the daemon still enables, but nothing reaches the LINAC:
+    const bool on = deliver(false);
+    if (j >= 3) CHECK_FALSE(on);  // off from its deadline (150 ms, three frames) on
+  }
+  // Back: the gate never stopped qualifying in this hold, but the permit needs a hold that
+  // settled after the silence.
+  for (int j = 0; j < 10 * 20; ++j) {
+    r.step(10.0);
+    CHECK_FALSE(deliver(true));
+  }
+  CHECK(permit.off_reason(static_cast<std::int64_t>((r.k - 1) * 1e9 / kRateHz)) == PermitOffReason::kRequalifying);
+  r.step(0.0);
+  deliver(true);
+  r.breathe_for(8.0);
+  r.inhale_to(10.0);
+  int on_after = 0;
+  for (int j = 0; j < 4 * 20; ++j) {
+    r.step(10.0);
+    on_after += deliver(true) ? 1 : 0;
+  }
+  CHECK(on_after > 0);
 }
 
 TEST_CASE("breath hold: the gate allocates nothing") {
