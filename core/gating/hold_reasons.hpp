@@ -29,6 +29,7 @@ enum HoldReason : HoldMask {
   kHoldDuplicateDaemon = 1u << 16,  // another respgated writes decisions for this room
   kHoldRequalifying = 1u << 17,     // a stall longer than the frame timeout: held until the gate has
                                     // seen a complete regular breathing cycle on fresh frames
+                                    // (breath hold: until a hold has settled on fresh frames)
   // Breath-hold gating (core/gating/breath_hold.hpp):
   kHoldNoBaseline = 1u << 18,        // the free-breathing end-exhale baseline is not learned yet
   kHoldSettling = 1u << 19,          // in the band, not yet stable there for the settling time
