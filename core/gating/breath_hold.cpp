@@ -147,8 +147,9 @@ BreathHoldOutput BreathHoldGate::update(std::int64_t t_ns, double level, bool ba
   return o;
 }
 
-BreathHoldOutput BreathHoldGate::unusable(std::int64_t t_ns) {
+BreathHoldOutput BreathHoldGate::unusable(std::int64_t t_ns, bool baseline_known) {
   resettle();
+  if (!baseline_known) return output(t_ns, BreathHoldState::kNoBaseline);
   if (!holding_) return output(t_ns, BreathHoldState::kFreeBreathing);
   if (seconds(t_ns - hold_start_ns_) > params_.max_hold_s) exceeded_ = true;
   return output(t_ns, exceeded_ ? BreathHoldState::kHoldExceeded : BreathHoldState::kSettling);

@@ -77,7 +77,7 @@ class BreathHoldGate {
   // A usable sample: level relative to the baseline; baseline_known false holds (no_baseline).
   BreathHoldOutput update(std::int64_t t_ns, double level, bool baseline_known);
   // A sample without a usable level: holds, and the hold must settle again.
-  BreathHoldOutput unusable(std::int64_t t_ns);
+  BreathHoldOutput unusable(std::int64_t t_ns, bool baseline_known);
   // After a stall: the hold in progress must settle again on fresh samples.
   void resettle();
   // Band relative to the baseline: finite, lower < upper. False changes nothing.

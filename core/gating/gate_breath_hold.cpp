@@ -21,9 +21,8 @@ void Gate::request_breath_hold_reference(const BreathHoldBandBounds& bounds) {
 
 void Gate::update_breath_hold(const GateInput& in, bool usable, GateOutput& out) {
   if (!usable) {
-    out.breath_hold = breath_hold_.unusable(in.t_ns);
+    out.breath_hold = breath_hold_.unusable(in.t_ns, have_reference_);
     out.hold_reasons |= kHoldLowQuality | kHoldOutOfWindow | out.breath_hold.hold_reasons;
-    if (!have_reference_) out.hold_reasons |= kHoldNoBaseline;
     out.relative_signal = out.phase = out.predicted = std::numeric_limits<double>::quiet_NaN();
     out.baseline = have_reference_ ? reference_baseline_ : cycles_.median_exhale_end();
     out.rate_bpm = cycles_.rate_bpm();

@@ -82,6 +82,9 @@ TEST_CASE("breath hold: never enabled before the free-breathing baseline is know
     REQUIRE((r.out.hold_reasons & kHoldNoBaseline) != 0);
     REQUIRE(r.out.breath_hold.state == BreathHoldState::kNoBaseline);
   }
+  r.step(std::nan(""));  // nor without a usable sample
+  CHECK(r.out.breath_hold.state == BreathHoldState::kNoBaseline);
+  CHECK((r.out.hold_reasons & (kHoldNoBaseline | kHoldLowQuality)) == (kHoldNoBaseline | kHoldLowQuality));
   CHECK(describe_hold_reasons(kHoldNoBaseline) == "no_baseline");
 }
 
