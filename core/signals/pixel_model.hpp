@@ -21,6 +21,9 @@ struct PixelModel {
   float noise_var = 0;                    // of the displacement, mm^2
   float resid_var = 0;                    // of the residual to the region's displacement, mm^2
   float last_resid = 0;
+  // Its inverse-variance weight (weight_of), kept with the variance it follows: the scan, the
+  // outlier pass and the field each need it for every pixel of every frame, a division each.
+  float weight = 0;
   std::uint32_t last_frame = 0;  // frame of the last update
   std::uint16_t count = 0;       // updates of the reference (0: none yet)
   std::uint16_t diff_count = 0;  // updates of noise_var
@@ -53,10 +56,14 @@ struct PixelLearning {
   return n >= l.memory_frames ? l.beta_min : 1.0f / static_cast<float>(n);
 }
 
-// Inverse-variance weight of the pixel's displacement; 0 while its noise is unknown.
-[[nodiscard]] inline float weight_of(const PixelModel& m) {
-  return m.diff_count >= kMinVarianceSamples ? 1.0f / std::max(m.noise_var, kMinNoiseVar_mm2) : 0.0f;
+// Inverse-variance weight of a displacement with this noise variance after diff_count
+// updates; 0 while its noise is unknown.
+[[nodiscard]] inline float noise_weight(std::uint16_t diff_count, float noise_var) {
+  return diff_count >= kMinVarianceSamples ? 1.0f / std::max(noise_var, kMinNoiseVar_mm2) : 0.0f;
 }
+
+// The pixel's weight: noise_weight of its variance, as learn_inlier last set it.
+[[nodiscard]] inline float weight_of(const PixelModel& m) { return m.weight; }
 
 // Squared residual beyond which the pixel's displacement is an outlier: outlier_sigmas of its
 // own residual while that is known, else a depth step as large as an occluding edge.
@@ -87,6 +94,7 @@ inline void learn_inlier(PixelModel& m, float resid_mm, int region, const PixelL
     const float r2 =
         m.diff_count > kMinVarianceSamples ? std::min(resid_mm * resid_mm, l.k2 * m.resid_var) : resid_mm * resid_mm;
     m.resid_var += beta_v * (r2 - m.resid_var);
+    m.weight = noise_weight(m.diff_count, m.noise_var);
   }
   m.last_resid = resid_mm;
   m.last_frame = l.frame;

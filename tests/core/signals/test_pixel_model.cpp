@@ -44,6 +44,8 @@ TEST_CASE("pixel model: reference, noise variance and weight learn from inlier s
     const float distance_mm = 999.0f + noise(rng);
     const float resid = (m.ref_mm - distance_mm) * m.up;  // its displacement; the region's is 0
     learn_inlier(m, resid, 0, learning_at(f));
+    // The kept weight follows every update of the variance it is made from.
+    REQUIRE(weight_of(m) == noise_weight(m.diff_count, m.noise_var));
   }
   // The reference moved towards the samples (running mean over about 32 frames).
   CHECK(m.ref_mm == Approx(999.0).margin(0.6));
@@ -76,6 +78,7 @@ TEST_CASE("pixel model: 8 outliers in a row relearn the reference from the sampl
   CHECK(m.ray_z == 1.0f);
   CHECK(m.up == 1.0f);
   CHECK(m.diff_count == 0);
+  CHECK(weight_of(m) == 0.0f);  // its noise unknown again
 }
 
 TEST_CASE("pixel model: a running mean's share is max(1 / n, beta_min), also where it skips the division") {
