@@ -736,7 +736,6 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
       sleep_until_ns(give_up_ns);
       return ReadStatus::kTimeout;
     }
-    sleep_until_ns(s.next_due_ns);
     scheduled_ns = s.next_due_ns;
     s.next_due_ns += s.period_ns;
   }
@@ -748,7 +747,11 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
   out.depth_unit_mm = s.cfg.depth_unit_mm;
   s.raw.seq = seq;
   s.raw.capture_ns = out.capture_ns;
+  // Rendered ahead of its slot and handed over at it, as a camera hands over a frame complete
+  // when its exposure ends: the time from capture_ns to the frame's use is the consumer's own,
+  // not the rendering's. The content depends on seq only, not on when it is rendered.
   s.render_scene(seq, out);
+  if (s.cfg.realtime_pacing) sleep_until_ns(scheduled_ns);
   return ReadStatus::kFrame;
 }
 

@@ -165,8 +165,10 @@ class SimPhantom final : public FrameSource {
   [[nodiscard]] float depth_unit_mm() const override;
   [[nodiscard]] const std::vector<std::string>& truth_channels() const override;
   [[nodiscard]] std::string describe() const override;
-  // Blocks until the next frame is due (with realtime_pacing) and renders it into out
-  // without allocating. kFault if out is not sized to intrinsics(); kTimeout if the next
+  // Renders the next frame into out without allocating and, with realtime_pacing, blocks
+  // until it is due: the frame is rendered ahead of its slot and handed over at it, so that
+  // capture_ns to the frame's use is the consumer's time alone, as with a camera, whose frame
+  // is complete when its exposure ends. kFault if out is not sized to intrinsics(); kTimeout if the next
   // frame is not due within the timeout (no frame is lost), or for ever after a stop fault.
   // Pacing: the first frame comes at once, then an absolute schedule next += period (no
   // drift); behind by more than 1 s (a stall), the schedule restarts instead of bursting.

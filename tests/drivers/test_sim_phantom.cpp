@@ -17,6 +17,7 @@
 #include <catch2/catch.hpp>
 
 #include "core/camera/ray_table.hpp"
+#include "drivers/clock.hpp"
 #include "drivers/sim/sim_phantom.hpp"
 
 #include "tests/support/allocation_counter.hpp"
@@ -137,6 +138,37 @@ TEST_CASE("paced frames arrive at the configured rate", "[sim][timing]") {
   CHECK(mean_interval_ms > 45.0);
   CHECK(mean_interval_ms < 80.0);  // loose: a busy VM may oversleep, the schedule does not drift
   CHECK(elapsed_ms > 10 * 50.0 * 0.95);
+}
+
+TEST_CASE("a paced frame is rendered ahead and handed over at its slot", "[sim][timing]") {
+  // Large frames, so that rendering one takes far longer than waking from a sleep.
+  PhantomConfig c;
+  c.width = c.height = 480;
+  c.frame_rate_hz = 5.0;
+  PhantomConfig unpaced = c;
+  unpaced.realtime_pacing = false;
+  SimPhantom timing(unpaced);
+  Frame f = make_frame(timing);
+  std::vector<double> render_ms;
+  for (int k = 0; k < 5; ++k) {
+    const std::int64_t t0 = monotonic_ns();
+    read_ok(timing, f);
+    render_ms.push_back(static_cast<double>(monotonic_ns() - t0) * 1e-6);
+  }
+  const std::vector<std::uint16_t> depth_5 = f.depth;  // frame 5, unpaced
+  SimPhantom src(c);
+  read_ok(src, f);  // the first frame comes at once, rendered after its slot
+  std::vector<double> handover_ms;
+  for (int k = 0; k < 5; ++k) {
+    read_ok(src, f);
+    handover_ms.push_back(static_cast<double>(monotonic_ns() - f.capture_ns) * 1e-6);
+    if (f.seq == 5) CHECK(f.depth == depth_5);  // rendered ahead, the same frame
+  }
+  const double render = test::percentile(render_ms, 0.5), handover = test::percentile(handover_ms, 0.5);
+  INFO("render " << render << " ms, capture to hand-over " << handover << " ms");
+  REQUIRE(render > 2.0);   // else the comparison below says nothing
+  CHECK(handover >= 0.0);  // never before its slot
+  CHECK(handover < 0.5 * render);
 }
 
 TEST_CASE("a timeout shorter than the period returns kTimeout and loses no frame", "[sim][timing]") {
