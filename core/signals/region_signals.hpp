@@ -86,9 +86,10 @@
 //     field's window sums, the model vertices, the triangles with exact clipping;
 //  5. smoothing (publish, core/signals/signal_smoother.hpp): the adaptive smoother, coverage, residual,
 //     the plane's distance.
-// Cost: about 1 ms per frame at 200x200 and 9-10 ms at 640x480 on one core of the 2-core VM
-// (README, "Processing time per stage"); it grows with the pixels near the regions, so with
-// the camera's resolution. The per-pixel work is kept in the order of operations of the first
+// Cost: about 1.3 ms per frame at 200x200 and 2.8 ms at 640x480 (binned 2x2 before the
+// filters) on one core of the 2-core VM (README, "Processing time per stage"); it grows with
+// the pixels near the regions (about 15,000 of the 40,000 at 200x200), so with the camera's
+// resolution. The per-pixel work is kept in the order of operations of the first
 // version (sums in the same order, the same float expressions): a change of speed must leave
 // the replay CSVs byte-identical (tests/bench/check_replay_identical.sh).
 // All buffers are sized on the first frame of a camera size; compute() then allocates nothing.
