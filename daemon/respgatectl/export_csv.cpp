@@ -26,7 +26,8 @@ std::int64_t first_frame_ns(const ExportTable& table) {
 std::string header_line(const ExportTable& table) {
   std::string line =
       "seq,t_ns,time_s,has_frame,beam_enable,hold_reasons,hold,gate_mode,gating_region,gating_quantity,gating_unit,"
-      "gating_signal,baseline,window_lower,window_upper,phase,phase_lower,phase_upper,breathing_rate_bpm";
+      "gating_signal,baseline,window_lower,window_upper,phase,phase_lower,phase_upper,breathing_rate_bpm,"
+      "breath_hold_state,hold_time_s,hold_time_left_s,breath_holds";
   for (const std::string& name : table.region_names) line += "," + name + ".displacement_mm," + name + ".volume_ml";
   return line + '\n';
 }
@@ -40,6 +41,11 @@ std::string row_line(const ExportRow& r, std::int64_t origin_ns) {
           r.gating_quantity + ',' + unit_of(r.gating_quantity);
   for (const double value : {r.gating_signal, r.baseline, r.window_lower, r.window_upper, r.phase, r.gate.phase_lower,
                              r.gate.phase_upper, r.breathing_rate_bpm}) {
+    line += ',';
+    append_number(line, value);
+  }
+  line += ',' + r.breath_hold_state;
+  for (const double value : {r.hold_time_s, r.hold_time_left_s, r.breath_holds}) {
     line += ',';
     append_number(line, value);
   }

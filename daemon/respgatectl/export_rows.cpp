@@ -78,6 +78,10 @@ ExportRow row_of(const Json& s, std::int64_t record_t_ns, const GateSettings& ga
   row.window_upper = number_or_nan(s, "window_upper");
   row.phase = number_or_nan(s, "phase");
   row.breathing_rate_bpm = number_or_nan(s, "breathing_rate_bpm");
+  row.breath_hold_state = string_or_empty(s, "breath_hold_state");
+  row.hold_time_s = number_or_nan(s, "hold_time_s");
+  row.hold_time_left_s = number_or_nan(s, "hold_time_left_s");
+  row.breath_holds = number_or_nan(s, "breath_holds");
   row.gate = gate;
   row.region_values.assign(2 * region_names.size(), kNaN);
   if (const auto regions = s.find("regions"); regions != s.end() && regions->is_array()) {

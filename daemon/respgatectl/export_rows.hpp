@@ -31,6 +31,9 @@ struct ExportRow {
   double window_lower = 0.0, window_upper = 0.0;
   double phase = 0.0;  // NaN while unknown
   double breathing_rate_bpm = 0.0;
+  // Breath-hold mode only ("" and NaN otherwise): the state, the time in the hold and left.
+  std::string breath_hold_state;
+  double hold_time_s = 0.0, hold_time_left_s = 0.0, breath_holds = 0.0;
   GateSettings gate;
   std::vector<double> region_values;  // displacement_mm, volume_ml per region of ExportTable
 };

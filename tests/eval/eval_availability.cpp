@@ -174,6 +174,7 @@ struct Series {
   std::vector<std::uint32_t> region_points;
   std::vector<HoldMask> upstream;
   std::vector<IrregularCause> cause;  // the filter's, on frames held irregular (run_gate)
+  std::vector<double> gate_baseline;  // the gate's end-exhale baseline per frame (run_gate)
 };
 
 // The reasons the gate itself decides; the others come from the pipeline before it.
@@ -223,6 +224,7 @@ Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, do
 void run_gate(const GateConfig& config, Series& s) {
   Gate gate(config);
   s.cause.assign(s.t_ns.size(), IrregularCause::kNone);
+  s.gate_baseline.assign(s.t_ns.size(), std::nan(""));
   for (std::size_t i = 0; i < s.t_ns.size(); ++i) {
     GateInput in;
     in.t_ns = s.t_ns[i];
@@ -234,6 +236,7 @@ void run_gate(const GateConfig& config, Series& s) {
     s.beam[i] = g.beam_enable;
     s.holds[i] = g.hold_reasons;
     if (g.hold_reasons & kHoldIrregular) s.cause[i] = gate.irregular_cause();
+    s.gate_baseline[i] = g.baseline;
   }
 }
 
@@ -283,7 +286,10 @@ struct RunResult {
   double achievable_fitted = 0.0;  // with the truth in the surrogate's units (times gain)
   int false_enables = 0;
   int false_enables_fitted = 0;  // the same with the truth in the surrogate's units (times gain)
-  double regular = 0.0;          // share of frames whose truth breathes regularly
+  // The truth mapped onto the surrogate (gain and offset) against the gate's own baseline:
+  // what the measurement got wrong, whatever the end-exhale level is taken to be.
+  int false_enables_gate_baseline = 0;
+  double regular = 0.0;  // share of frames whose truth breathes regularly
   double learning = 0.0, irregular = 0.0, out_of_window = 0.0, other = 0.0;
   std::array<double, 6> irregular_by_cause{};  // share of frames, by IrregularCause
   double gain = 0.0;                           // least-squares slope of the surrogate on the truth
@@ -303,7 +309,11 @@ struct RunResult {
   }
 };
 
-double surrogate_gain(const Series& s) {
+struct SurrogateFit {
+  double gain = std::nan(""), offset = std::nan("");  // surrogate = gain * truth + offset
+};
+
+SurrogateFit fit_surrogate(const Series& s) {
   double st = 0, ss = 0, stt = 0, sts = 0, n = 0;
   for (std::size_t i = 0; i < s.truth_mm.size(); ++i) {
     if (!std::isfinite(s.surrogate_mm[i])) continue;
@@ -311,7 +321,12 @@ double surrogate_gain(const Series& s) {
     sts += s.truth_mm[i] * s.surrogate_mm[i], n += 1;
   }
   const double var = stt - st * st / n;
-  return n > 2 && var > 0 ? (sts - st * ss / n) / var : std::nan("");
+  SurrogateFit fit;
+  if (n > 2 && var > 0) {
+    fit.gain = (sts - st * ss / n) / var;
+    fit.offset = (ss - fit.gain * st) / n;
+  }
+  return fit;
 }
 
 bool achievable_at(const Series& s, const eval::TruthJudgement& j, const GateConfig& gate, std::size_t i) {
@@ -334,7 +349,8 @@ double availability_after_learning(const Series& s, const eval::TruthJudgement& 
 RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, double frame_rate_hz) {
   RunResult r;
   const eval::TruthJudgement j = eval::judge_truth(s.truth_mm, frame_rate_hz);
-  r.gain = surrogate_gain(s);
+  const SurrogateFit fit = fit_surrogate(s);
+  r.gain = fit.gain;
   const double n = static_cast<double>(s.beam.size());
   constexpr HoldMask kNamed = kHoldLearning | kHoldIrregular | kHoldOutOfWindow;
   const auto learning_cycles = static_cast<std::size_t>(gate.periodicity.required_regular_cycles);
@@ -359,6 +375,8 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
     r.regular += j.regular[i];
     r.false_enables += s.beam[i] && far_out(rel);
     r.false_enables_fitted += s.beam[i] && std::isfinite(r.gain) && far_out(r.gain * rel);
+    r.false_enables_gate_baseline +=
+        s.beam[i] && std::isfinite(r.gain) && far_out(fit.gain * s.truth_mm[i] + fit.offset - s.gate_baseline[i]);
     r.learning += (s.holds[i] & kHoldLearning) != 0;
     r.irregular += (s.holds[i] & kHoldIrregular) != 0;
     r.out_of_window += (s.holds[i] & kHoldOutOfWindow) != 0;
@@ -377,9 +395,10 @@ RunResult evaluate(const Series& s, const GateConfig& gate, const Options& o, do
 void print_header() {
   std::printf(
       "| run | s | truth regular | beam on | achievable | availability | after the learning cycles | "
-      "false enables | availability, truth in mm | false enables, truth in mm | learning | irregular | "
-      "out of window | other holds | surrogate gain | irregular by cause |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "false enables | false enables against the gate's baseline | availability, truth in mm | "
+      "false enables, truth in mm | learning | irregular | out of window | other holds | surrogate gain | "
+      "irregular by cause |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 // "off_course 12.0%, odd_period 3.1%": the causes that held at least 0.05 % of the frames.
@@ -397,12 +416,12 @@ std::string causes_text(const RunResult& r) {
 
 void print_row(const RunResult& r) {
   std::printf(
-      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %d | %.0f%% | %d | %.1f%% | %.1f%% | %.1f%% | "
+      "| %s | %.0f | %.0f%% | %.1f%% | %.1f%% | %.0f%% | %.0f%% | %d | %d | %.0f%% | %d | %.1f%% | %.1f%% | %.1f%% | "
       "%.1f%% | %.2f | %s |\n",
       r.name.c_str(), r.seconds, 100 * r.regular, 100 * r.beam_on, 100 * r.achievable_fitted,
-      100 * r.availability_fitted(), 100 * r.availability_settled(), r.false_enables_fitted, 100 * r.availability(),
-      r.false_enables, 100 * r.learning, 100 * r.irregular, 100 * r.out_of_window, 100 * r.other, r.gain,
-      causes_text(r).c_str());
+      100 * r.availability_fitted(), 100 * r.availability_settled(), r.false_enables_fitted,
+      r.false_enables_gate_baseline, 100 * r.availability(), r.false_enables, 100 * r.learning, 100 * r.irregular,
+      100 * r.out_of_window, 100 * r.other, r.gain, causes_text(r).c_str());
   std::fflush(stdout);
 }
 
@@ -502,16 +521,17 @@ Spread spread(const std::vector<double>& xs) {
 
 void print_summary_line(const std::string& name, const std::vector<const RunResult*>& rs) {
   std::vector<double> settled, whole;
-  int false_enables = 0, false_enables_mm = 0;
+  int false_enables = 0, false_enables_mm = 0, false_enables_gate = 0;
   for (const auto* r : rs) {
+    false_enables_gate += r->false_enables_gate_baseline;
     settled.push_back(r->availability_settled());
     whole.push_back(r->availability_fitted());
     false_enables += r->false_enables_fitted;
     false_enables_mm += r->false_enables;
   }
   const Spread a = spread(settled), b = spread(whole);
-  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d |\n", name.c_str(), 100 * a.mean, 100 * a.min,
-              100 * b.mean, 100 * b.min, false_enables, false_enables_mm);
+  std::printf("| %s | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %d | %d | %d |\n", name.c_str(), 100 * a.mean, 100 * a.min,
+              100 * b.mean, 100 * b.min, false_enables, false_enables_gate, false_enables_mm);
 }
 
 void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces) {
@@ -519,8 +539,8 @@ void print_summary(const std::vector<RunResult>& synthetic, const std::vector<Ru
       "\nSummary: availability = beam on / achievable, the truth in the surrogate's units (times the gain); after "
       "the learning cycles = from the start of the truth's %d-th cycle (nan: nothing achievable)\n\n"
       "| runs | after the learning cycles: mean | min | whole run: mean | min | false enables | "
-      "false enables, truth in mm |\n"
-      "|---|---|---|---|---|---|---|\n",
+      "false enables against the gate's baseline | false enables, truth in mm |\n"
+      "|---|---|---|---|---|---|---|---|\n",
       GateConfig{}.periodicity.required_regular_cycles + 1);
   std::map<double, std::vector<const RunResult*>> by_amplitude;
   for (const auto& r : synthetic) by_amplitude[r.amplitude_mm].push_back(&r);

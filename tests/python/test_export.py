@@ -26,7 +26,8 @@ RESPGATECTL = os.path.join(BUILD, "daemon", "respgatectl", "respgatectl")
 
 CSV_COLUMNS = ["seq", "t_ns", "time_s", "has_frame", "beam_enable", "hold_reasons", "hold", "gate_mode",
                "gating_region", "gating_quantity", "gating_unit", "gating_signal", "baseline", "window_lower",
-               "window_upper", "phase", "phase_lower", "phase_upper", "breathing_rate_bpm"]
+               "window_upper", "phase", "phase_lower", "phase_upper", "breathing_rate_bpm", "breath_hold_state",
+               "hold_time_s", "hold_time_left_s", "breath_holds"]
 VXP_HEADER_KEYS = ["CRC", "Version", "Data_layout", "Patient_ID", "Date", "Total_study_time", "Samples_per_second",
                    "Scale_factor"]
 
