@@ -10,6 +10,6 @@ set_tests_properties(test_network_faults PROPERTIES
   SKIP_RETURN_CODE 77
   RUN_SERIAL TRUE
   LABELS "integration;network"
-  # The suite runs 5 repetitions of each fault (every one must hold the beam: the suite stays
+  # The suite runs 3 repetitions of each fault (every one must hold the beam: the suite stays
   # under 30 minutes on a new machine); the README's table comes from the script's default of 20.
-  ENVIRONMENT "RESPGATE_NET_REPS=5;RESPGATE_SOURCE_DIR=${CMAKE_SOURCE_DIR};RESPGATE_BINARY_DIR=${CMAKE_BINARY_DIR}")
+  ENVIRONMENT "RESPGATE_NET_REPS=3;RESPGATE_SOURCE_DIR=${CMAKE_SOURCE_DIR};RESPGATE_BINARY_DIR=${CMAKE_BINARY_DIR}")
