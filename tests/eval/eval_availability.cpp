@@ -3,8 +3,10 @@
 // -1 .. +2.5 mm above the end-exhale baseline) run on the phantom breathing (a) every trace
 // under DATA_DIR (extmarker/*.csv, rpm/*.vxp, at their own size in mm) and (b) a synthetic
 // grid: amplitudes x rates x dwell at end-exhale / end-inhale (8 % cycle-to-cycle variation).
-// Each waveform is played as the abdomen's mean rise (below), so its amplitude is the
-// surrogate's: a 1.5 mm waveform moves the abdominal crest by about 3.8 mm.
+// A synthetic waveform is played as the abdomen's mean rise (below): a 1.5 mm waveform moves
+// the abdominal crest by about 3.8 mm. A recorded trace is played on the crest (--traces-as):
+// an external marker sits where the abdomen moves most, and a trace played as the mean rise
+// would drive the crest 2.5 times as far, beyond the range where the surrogate is linear.
 // Per run: the share of time the beam is on; the achievable share (frames whose truth lies
 // in the window and whose breathing is regular); their ratio (availability), also over the
 // frames after the gate first stopped learning; false enables (beam on while the truth lies
@@ -48,7 +50,7 @@ constexpr const char* kUsage =
     "usage: respgate-eval-availability [--data DIR] [--no-traces] [--no-synthetic]\n"
     "         [--amplitudes MM,...] [--rates BPM,...] [--dwell exhale|inhale|both]\n"
     "         [--seconds S] [--trace-seconds S] [--size WxH] [--tolerance-mm MM] [--seed N]\n"
-    "         [--series DIR] [--frames-of RUN --frames-csv FILE]\n"
+    "         [--series DIR] [--frames-of RUN --frames-csv FILE] [--traces-as crest|mean]\n"
     "  --data DIR        traces under DIR/extmarker/*.csv and DIR/rpm/*.vxp (none without it)\n"
     "  --amplitudes      synthetic crest amplitudes, mm (default 1,1.5,3,5,10,20)\n"
     "  --rates           synthetic rates per minute (default 6,10,15,20,25)\n"
@@ -61,12 +63,14 @@ constexpr const char* kUsage =
     "  --series DIR      keep each run's surrogate series in DIR; a run whose series is there\n"
     "                    runs only the gate on it (the pipeline's surrogate does not depend on\n"
     "                    the gate: tuning the gate takes seconds instead of minutes)\n"
+    "  --traces-as       play each trace as the abdomen's crest (default) or its mean rise\n"
     "  --frames-of RUN   write the frames of the run whose name contains RUN to --frames-csv:\n"
     "                    t_s, truth_mm, surrogate_mm, beam, hold reasons, irregular cause\n";
 
 struct Options {
   std::filesystem::path data_dir, series_dir, frames_csv;
   std::string frames_of;
+  bool traces_on_crest = true;
   bool traces = true, synthetic = true;
   std::vector<double> amplitudes_mm{1, 1.5, 3, 5, 10, 20};
   std::vector<double> rates_bpm{6, 10, 15, 20, 25};
@@ -141,6 +145,10 @@ Options parse_options(int argc, char** argv) {
       if (std::sscanf(s.c_str(), "%dx%d", &o.width, &o.height) != 2) usage_error("--size: \"" + s + "\" is not WxH");
     } else if (a == "--tolerance-mm") {
       o.tolerance_mm = parse_positive(a, value());
+    } else if (a == "--traces-as") {
+      const std::string v = value();
+      if (v != "crest" && v != "mean") usage_error("--traces-as: \"" + v + "\" is not crest or mean");
+      o.traces_on_crest = v == "crest";
     } else if (a == "--frames-of") {
       o.frames_of = value();
     } else if (a == "--frames-csv") {
@@ -181,18 +189,18 @@ struct Series {
 constexpr HoldMask kGateReasons = kHoldNotArmed | kHoldOutOfWindow | kHoldLearning | kHoldLowQuality | kHoldIrregular |
                                   kHoldBaselineDrift | kHoldRequalifying;
 
-Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, double seconds, const Options& o,
-                    const PipelineConfig& config) {
+Series run_pipeline(const std::shared_ptr<const BreathingWaveform>& waveform, bool on_crest, double seconds,
+                    const Options& o, const PipelineConfig& config) {
   PhantomConfig pc;
   pc.realtime_pacing = false;
   pc.width = o.width;
   pc.height = o.height;
   pc.waveform = waveform;
-  // The waveform is the surrogate's trace: the abdomen's mean rise follows it in mm (its crest
-  // rises 1 / mean_per_crest times as much), the chest half as much, as in the default phantom.
+  // The waveform is the abdominal crest's rise in mm, or its mean rise (the crest then rises
+  // 1 / mean_per_crest times as much); the chest moves half as much, as in the default phantom.
   const double mean_per_crest = abdomen_mean_per_crest();
-  pc.abdomen_amplitude_mm = 1.0 / mean_per_crest;
-  pc.thorax_amplitude_mm = 0.5 / mean_per_crest;
+  pc.abdomen_amplitude_mm = on_crest ? 1.0 : 1.0 / mean_per_crest;
+  pc.thorax_amplitude_mm = 0.5 * pc.abdomen_amplitude_mm;
   pc.seed = o.seed;
   SimPhantom phantom(pc);
   Pipeline pipeline(phantom.intrinsics(), config);
@@ -436,14 +444,15 @@ void write_frames(const std::filesystem::path& path, const Series& s) {
   if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path.string());
 }
 
-RunResult run_one(const std::string& name, const std::shared_ptr<const BreathingWaveform>& waveform, double seconds,
-                  const Options& o) {
+RunResult run_one(const std::string& name, const std::shared_ptr<const BreathingWaveform>& waveform, bool on_crest,
+                  double seconds, const Options& o) {
   const PipelineConfig config;  // the default: amplitude gating, window -1 .. +2.5 mm
   Series s;
-  const bool cached = !o.series_dir.empty() && load_series(series_path(o, name, seconds), s);
+  const std::string series_name = on_crest ? name + " on the crest" : name;
+  const bool cached = !o.series_dir.empty() && load_series(series_path(o, series_name, seconds), s);
   if (!cached) {
-    s = run_pipeline(waveform, seconds, o, config);
-    if (!o.series_dir.empty()) save_series(series_path(o, name, seconds), s);
+    s = run_pipeline(waveform, on_crest, seconds, o, config);
+    if (!o.series_dir.empty()) save_series(series_path(o, series_name, seconds), s);
   }
   // The gate again on what the pipeline gave it, for the causes of its holds: the same decisions.
   const std::vector<bool> pipeline_beam = s.beam;
@@ -473,7 +482,8 @@ std::vector<RunResult> run_traces(const Options& o) {
   for (const auto& f : files) {
     auto w = std::make_shared<const BreathingWaveform>(read_breathing_trace(f));
     const double seconds = o.trace_seconds > 0.0 ? std::min(o.trace_seconds, w->duration_s()) : w->duration_s();
-    results.push_back(run_one(f.parent_path().filename().string() + "/" + f.filename().string(), w, seconds, o));
+    results.push_back(
+        run_one(f.parent_path().filename().string() + "/" + f.filename().string(), w, o.traces_on_crest, seconds, o));
     print_row(results.back());
   }
   return results;
@@ -495,7 +505,7 @@ std::vector<RunResult> run_synthetic(const Options& o) {
         char name[96];
         std::snprintf(name, sizeof name, "%g mm, %g/min, dwell end-%s", a, rate,
                       dwell == BreathingDwell::kEndExhale ? "exhale" : "inhale");
-        results.push_back(run_one(name, w, o.seconds, o));
+        results.push_back(run_one(name, w, false, o.seconds, o));
         results.back().amplitude_mm = a;
         print_row(results.back());
       }
@@ -562,9 +572,11 @@ int main(int argc, char** argv) {
   const Options o = parse_options(argc, argv);
   std::printf(
       "respgate-eval-availability: default configuration (amplitude gating on the abdomen's displacement, window "
-      "%g .. %g mm above the end-exhale baseline), phantom %dx%d at 20 Hz; truth = the abdomen's mean rise, "
-      "false enable = beam on with the truth more than %g mm (hysteresis) + %g mm outside the window\n\n",
-      GateConfig{}.window_lower, GateConfig{}.window_upper, o.width, o.height, GateConfig{}.hysteresis, o.tolerance_mm);
+      "%g .. %g mm above the end-exhale baseline), phantom %dx%d at 20 Hz; traces played as the abdomen's %s, "
+      "synthetic waveforms as its mean rise; truth = the abdomen's mean rise, false enable = beam on with the "
+      "truth more than %g mm (hysteresis) + %g mm outside the window\n\n",
+      GateConfig{}.window_lower, GateConfig{}.window_upper, o.width, o.height,
+      o.traces_on_crest ? "crest" : "mean rise", GateConfig{}.hysteresis, o.tolerance_mm);
   print_header();
   try {
     std::vector<RunResult> traces, synthetic;
