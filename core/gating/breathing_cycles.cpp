@@ -4,22 +4,13 @@
 #include <cmath>
 #include <limits>
 
+#include "core/gating/recent_median.hpp"
+
 namespace respgate {
 
-namespace {
-template <std::size_t N>
-double median_of(const std::array<double, N>& values, std::size_t count) {
-  const std::size_t n = std::min(count, N);
-  if (n == 0) return 0.0;
-  std::array<double, N> sorted = values;
-  std::sort(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n));
-  return n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
-}
-}  // namespace
-
-double CycleDetector::median_period_s() const { return median_of(periods_, count_); }
-double CycleDetector::median_amplitude() const { return median_of(amplitudes_, count_); }
-double CycleDetector::median_exhale_end() const { return median_of(exhale_ends_, count_); }
+double CycleDetector::median_period_s() const { return recent_median(periods_, count_); }
+double CycleDetector::median_amplitude() const { return recent_median(amplitudes_, count_); }
+double CycleDetector::median_exhale_end() const { return recent_median(exhale_ends_, count_); }
 
 double CycleDetector::min_amplitude() const {
   return std::max(params_.min_amplitude, params_.noise_amplitude_sigmas * noise_.sigma());

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/gating/recent_median.hpp"
+
 namespace respgate {
 
 namespace {
@@ -66,11 +68,7 @@ void Gate::follow_baseline(bool completed, Regularity regularity) {
 }
 
 double Gate::baseline() const {
-  const std::size_t n = std::min(run_cycles_, run_exhale_ends_.size());
-  if (n == 0) return cycles_.median_exhale_end();
-  std::array<double, CycleDetector::kRecentCycles> sorted = run_exhale_ends_;
-  std::sort(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n));
-  return n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
+  return run_cycles_ == 0 ? cycles_.median_exhale_end() : recent_median(run_exhale_ends_, run_cycles_);
 }
 
 bool Gate::in_window(double relative, double amplitude) {

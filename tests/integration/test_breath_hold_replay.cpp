@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 
+#include "command_operator.hpp"
 #include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
@@ -46,32 +47,6 @@ seed = 5
 mode = "breath_hold"
 required_regular_cycles = 2
 )";
-
-struct Operator {
-  ipc::Participant participant;
-  ipc::Writer<respgate_v1_Command> commands{participant, ipc::qos::command_writer().get()};
-  ipc::Reader<respgate_v1_CommandAck> acks{participant, ipc::qos::command_ack_reader().get()};
-  std::uint64_t id = 0;
-  explicit Operator(int domain) : participant(ipc::Partition::room("bhold"), static_cast<dds_domainid_t>(domain)) {}
-
-  std::optional<respgate_v1_CommandAck> send(const char* kind, double lower = 0, double upper = 0) {
-    respgate_v1_Command c{};
-    ipc::copy_bounded(c.room_id, "bhold");
-    ipc::copy_bounded(c.issuer, "bhold-test");
-    c.command_id = ++id;
-    ipc::copy_bounded(c.kind, kind);
-    c.lower = lower;
-    c.upper = upper;
-    commands.write(c);
-    std::optional<respgate_v1_CommandAck> ack;
-    const std::int64_t end = now_ns() + 5'000'000'000;
-    while (!ack && now_ns() < end)
-      acks.take_each(std::chrono::milliseconds(10), [&](const respgate_v1_CommandAck& a, const dds_sample_info_t&) {
-        if (a.command_id == c.command_id && ipc::bounded_view(a.issuer) == "bhold-test") ack = a;
-      });
-    return ack;
-  }
-};
 
 void pause_until(std::int64_t start_ns, double session_s) {
   const std::int64_t until = start_ns + static_cast<std::int64_t>(session_s * 1e9);
@@ -138,7 +113,7 @@ TEST_CASE("a breath-hold session with its band and reference commands replays de
   test::ChildProcess daemon({test::respgated_path(), "--config", config_path, "--record-dir", record_dir},
                             {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("bhold.log"));
   REQUIRE(daemon.started());
-  Operator op(domain);
+  test::CommandOperator op("bhold", "bhold-test", domain);
   const std::int64_t match_end = now_ns() + 20'000'000'000;
   while ((op.commands.matched_subscriptions() == 0 || op.acks.matched_publications() == 0) && now_ns() < match_end)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "command_operator.hpp"
 #include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
@@ -45,35 +46,6 @@ window_lower = -1.0
 window_upper = 4.0
 required_regular_cycles = 2
 )";
-
-struct Operator {
-  ipc::Participant participant;
-  ipc::Writer<respgate_v1_Command> commands{participant, ipc::qos::command_writer().get()};
-  ipc::Reader<respgate_v1_CommandAck> acks{participant, ipc::qos::command_ack_reader().get()};
-  std::uint64_t id = 0;
-  explicit Operator(int domain) : participant(ipc::Partition::room("creplay"), static_cast<dds_domainid_t>(domain)) {}
-
-  std::optional<respgate_v1_CommandAck> send(const char* kind, double lower = 0, double upper = 0,
-                                             const char* region = "", const char* quantity = "") {
-    respgate_v1_Command c{};
-    ipc::copy_bounded(c.room_id, "creplay");
-    ipc::copy_bounded(c.issuer, "replay-test");
-    c.command_id = ++id;
-    ipc::copy_bounded(c.kind, kind);
-    c.lower = lower;
-    c.upper = upper;
-    ipc::copy_bounded(c.region, region);
-    ipc::copy_bounded(c.quantity, quantity);
-    commands.write(c);
-    std::optional<respgate_v1_CommandAck> ack;
-    const std::int64_t end = now_ns() + 5'000'000'000;
-    while (!ack && now_ns() < end)
-      acks.take_each(std::chrono::milliseconds(10), [&](const respgate_v1_CommandAck& a, const dds_sample_info_t&) {
-        if (a.command_id == c.command_id && ipc::bounded_view(a.issuer) == "replay-test") ack = a;
-      });
-    return ack;
-  }
-};
 
 void pause_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
@@ -132,7 +104,7 @@ TEST_CASE("a session whose window and surrogate were changed by command replays 
   test::ChildProcess daemon({test::respgated_path(), "--config", config_path, "--record-dir", record_dir},
                             {"RESPGATE_DDS_DOMAIN=" + std::to_string(domain)}, test::temp_path("creplay.log"));
   REQUIRE(daemon.started());
-  Operator op(domain);
+  test::CommandOperator op("creplay", "replay-test", domain);
   const std::int64_t match_end = now_ns() + 20'000'000'000;
   while ((op.commands.matched_subscriptions() == 0 || op.acks.matched_publications() == 0) && now_ns() < match_end)
     pause_s(0.01);
