@@ -16,7 +16,7 @@ RESPGATE_RING_ITEMS=1000000 TSAN_OPTIONS="halt_on_error=1" "$repo_root/build/tsa
 TSAN_OPTIONS="halt_on_error=1" "$repo_root/build/tsan/tests/drivers/usb/test_uvc_frame_source"
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer: the pure computation (core), the phantom, the USB descriptor parser and probe/commit"
-asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_region_signal_parts test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_shallow_and_odd_breathing test_breath_hold test_beam_permit test_uvc_descriptors test_uvc_descriptors_cameras test_usb_configuration_bytes test_uvc_probe_commit)
+asan_tests=(test_ray_table test_couch_detection test_couch_recheck test_region_signals test_region_signal_parts test_sim_phantom test_filters test_tof test_gate test_breathing_cycles test_shallow_and_odd_breathing test_breath_to_breath_variation test_breath_hold test_beam_permit test_uvc_descriptors test_uvc_descriptors_cameras test_usb_configuration_bytes test_uvc_probe_commit)
 build_preset asan "${asan_tests[@]}"
 (cd "$repo_root/build/asan" && ctest -R "^($(IFS='|'; echo "${asan_tests[*]}"))\$" -j "$jobs" --output-on-failure)
 echo "== libFuzzer (clang, ASan+UBSan): the recording reader 30 s, the UVC payload parser and assembler 20 s, the UVC descriptor parser and the probe/commit decoder 10 s each"

@@ -39,7 +39,7 @@ void CycleDetector::restart() {
   rising_ = false;
   peak_ns_ = -1;
   have_trough_ = false;
-  rise_ns_ = previous_rise_ns_ = -1;
+  rise_ns_ = previous_rise_ns_ = earlier_rise_ns_ = current_rise_ns_ = -1;
   history_.clear();
   noise_.restart();
 }
@@ -102,6 +102,7 @@ bool CycleDetector::confirm_inhale_end(double value, std::int64_t t_ns) {
         completed = true;
       }
     }
+    earlier_rise_ns_ = previous_rise_ns_;
     previous_rise_ns_ = rise_ns_;
     rise_ns_ = rise_ns;
   } else if (!have_trough_) {
@@ -112,9 +113,25 @@ bool CycleDetector::confirm_inhale_end(double value, std::int64_t t_ns) {
     peak_ns_ = middle_ns;
   }
   rising_ = false;
+  current_rise_ns_ = -1;
   extreme_ = value;
   extreme_ns_ = t_ns;
   return completed;
+}
+
+// While a breath rises: the first crossing of its end of exhale plus half the median breath,
+// linear between this sample and the one before.
+void CycleDetector::time_current_rise(std::int64_t t_ns, double value) {
+  if (current_rise_ns_ >= 0 || !have_trough_ || count_ == 0 || history_.size() < 2) return;
+  const double level = trough_value_ + 0.5 * median_amplitude();
+  if (value < level) return;
+  const TimedSample& before = history_.newest(1);
+  if (before.value >= level) {
+    current_rise_ns_ = t_ns;
+    return;
+  }
+  const double f = (level - before.value) / (value - before.value);
+  current_rise_ns_ = before.t_ns + static_cast<std::int64_t>(f * static_cast<double>(t_ns - before.t_ns));
 }
 
 bool CycleDetector::update(std::int64_t t_ns, double value) {
@@ -131,6 +148,7 @@ bool CycleDetector::update(std::int64_t t_ns, double value) {
     return false;
   }
   if (rising_) {
+    time_current_rise(t_ns, value);
     if (value >= extreme_) {
       extreme_ = value;
       extreme_ns_ = t_ns;
@@ -149,6 +167,8 @@ bool CycleDetector::update(std::int64_t t_ns, double value) {
   trough_ns_ = extreme_ns_;
   have_trough_ = true;
   rising_ = true;
+  current_rise_ns_ = -1;
+  time_current_rise(t_ns, value);
   extreme_ = value;
   extreme_ns_ = t_ns;
   return false;

@@ -81,9 +81,15 @@ class CycleDetector {
   [[nodiscard]] double last_exhale_end() const { return trough_value_; }
   [[nodiscard]] bool rising() const { return rising_; }
   [[nodiscard]] std::int64_t last_inhale_end_ns() const { return peak_ns_; }
-  // The rises of the last two breaths (see BreathingCycle::rise_ns; -1 while unknown).
+  // The rises of the last three breaths (see BreathingCycle::rise_ns; -1 while unknown).
   [[nodiscard]] std::int64_t last_rise_ns() const { return rise_ns_; }
   [[nodiscard]] std::int64_t previous_rise_ns() const { return previous_rise_ns_; }
+  [[nodiscard]] std::int64_t earlier_rise_ns() const { return earlier_rise_ns_; }
+  // The breath in progress, before its end of inhale is confirmed: when it rose through the
+  // middle of a median breath above its end of exhale (-1 until it has). It anchors the
+  // breath's phase as soon as the breath begins, so that a breath which comes early is
+  // compared with the previous one at the same phase, not with its exhale.
+  [[nodiscard]] std::int64_t current_rise_ns() const { return current_rise_ns_; }
   // Standard deviation of the signal's noise (signal units), and the thresholds built on it.
   [[nodiscard]] double noise_sigma() const { return noise_.sigma(); }
   [[nodiscard]] double hysteresis() const;
@@ -96,6 +102,7 @@ class CycleDetector {
   void time_first_rise();
   std::int64_t rise_through_ns(double level) const;
   std::int64_t plateau_middle_ns(double level) const;
+  void time_current_rise(std::int64_t t_ns, double value);
 
   CycleDetectorParams params_;
   bool started_ = false;
@@ -106,7 +113,7 @@ class CycleDetector {
   std::int64_t peak_ns_ = -1;
   bool have_trough_ = false;
   std::int64_t trough_ns_ = -1;
-  std::int64_t rise_ns_ = -1, previous_rise_ns_ = -1;
+  std::int64_t rise_ns_ = -1, previous_rise_ns_ = -1, earlier_rise_ns_ = -1, current_rise_ns_ = -1;
   BreathingCycle last_{};
   std::array<double, kRecentCycles> periods_{}, amplitudes_{}, exhale_ends_{};
   std::size_t count_ = 0;

@@ -693,6 +693,18 @@ const std::vector<KeySpec>& key_specs() {
     s.push_back(real("gate.phase_drift", "0.05",
                      "... widened by this share of the time since the cycle's rise (cycles stretch and shrink)", 0.0,
                      0.5, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.phase_drift = v; }));
+    s.push_back(real("gate.steepness_factor", "2.0",
+                     "A sample that moved more than this many times the steepest move of a regular breath is "
+                     "irregular at once (a cough, a jolt)",
+                     1.2, 20.0, [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.steepness_factor = v; }));
+    s.push_back(real("gate.steep_span_s", "0.25", "... the time over which a move is measured (seconds)", 0.05, 2.0,
+                     [](DaemonConfig& c, double v) { c.pipeline.gate.periodicity.steep_span_s = v; }));
+    s.push_back(integer("gate.cycles_after_odd_cycle", "1",
+                        "Regular cycles that release the hold after one odd cycle (period or amplitude) in an "
+                        "established pattern; anything else needs gate.required_regular_cycles",
+                        1, 20, [](DaemonConfig& c, std::int64_t v) {
+                          c.pipeline.gate.periodicity.cycles_after_odd_cycle = static_cast<int>(v);
+                        }));
     s.push_back(integer(
         "gate.min_region_points", "200", "Fewer valid points in the gating region hold (low_quality)", 3, 1'000'000,
         [](DaemonConfig& c, std::int64_t v) { c.pipeline.gate.min_region_points = static_cast<std::uint32_t>(v); }));

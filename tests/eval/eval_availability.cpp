@@ -299,7 +299,7 @@ struct RunResult {
   int false_enables_gate_baseline = 0;
   double regular = 0.0;  // share of frames whose truth breathes regularly
   double learning = 0.0, irregular = 0.0, out_of_window = 0.0, other = 0.0;
-  std::array<double, 6> irregular_by_cause{};  // share of frames, by IrregularCause
+  std::array<double, 7> irregular_by_cause{};  // share of frames, by IrregularCause
   double gain = 0.0;                           // least-squares slope of the surrogate on the truth
   // The same ratio over the frames after the gate first stopped learning (NaN if it never did):
   // what the periodicity filter and the window cost, without the learning time.
