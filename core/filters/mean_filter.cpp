@@ -146,6 +146,10 @@ __attribute__((target("avx2"))) void MeanFilter::divide_row_avx2(const std::uint
     const __m128i q16 = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
     _mm_storeu_si128(reinterpret_cast<__m128i*>(out + u), q16);
   }
+  // The upper halves of the AVX registers are dirty: clear them before the SSE code runs,
+  // which would otherwise pay a transition penalty on every instruction (the whole pipeline
+  // after the filters ran at half speed).
+  _mm256_zeroupper();
   divide_row(centre, out, u);  // the row's last pixels
 }
 #endif

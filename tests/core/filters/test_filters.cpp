@@ -513,3 +513,40 @@ TEST_CASE("filters: apply() does not allocate, for every filter and the pipeline
 #endif
   }
 }
+
+namespace {
+// Whether the upper halves of the AVX registers are in use (XINUSE bit 2, XGETBV with ECX = 1):
+// left dirty, every later SSE instruction pays a transition penalty. -1: not readable here.
+int avx_upper_state_in_use() {
+#if defined(__x86_64__)
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  __asm__("cpuid" : "=a"(eax), "=b"(ebx), "=c"(ecx), "=d"(edx) : "a"(0xD), "c"(1));
+  if ((eax & 0x4u) == 0 || !__builtin_cpu_supports("avx2")) return -1;  // no XGETBV with ECX = 1, or no AVX2 path
+  unsigned lo = 0, hi = 0;
+  __asm__ volatile("xgetbv" : "=a"(lo), "=d"(hi) : "c"(1));
+  return (lo >> 2) & 1u;
+#else
+  return -1;
+#endif
+}
+}  // namespace
+
+TEST_CASE("filters: the AVX2 paths leave the upper register halves clean for the code after them") {
+  if (avx_upper_state_in_use() < 0) {
+    WARN("skipped: this CPU has no AVX2 path or cannot report the AVX state");
+    return;
+  }
+  Frame f = constant_frame(37, 11, 1000.0);
+  MeanFilter mean(MeanFilterParams{}, 37, 11, MeanFilterVectors::kWidest);
+  TemporalVarianceFilter variance(TemporalVarianceParams{}, 37, 11, VarianceVectors::kWidest);
+  for (int k = 0; k < 4; ++k) {
+    const bool ok = variance.apply(f);
+    const int after_variance = avx_upper_state_in_use();
+    const bool ok_mean = mean.apply(f);
+    const int after_mean = avx_upper_state_in_use();
+    REQUIRE(ok);
+    REQUIRE(ok_mean);
+    CHECK(after_variance == 0);
+    CHECK(after_mean == 0);
+  }
+}
