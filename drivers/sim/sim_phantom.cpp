@@ -749,7 +749,11 @@ ReadStatus SimPhantom::read(Frame& out, std::chrono::nanoseconds timeout) {
   s.raw.capture_ns = out.capture_ns;
   // Rendered ahead of its slot and handed over at it, as a camera hands over a frame complete
   // when its exposure ends: the time from capture_ns to the frame's use is the consumer's own,
-  // not the rendering's. The content depends on seq only, not on when it is rendered.
+  // not the rendering's. Rendered in the second half of the period before the slot, not at
+  // once: a camera costs the host nothing while the frame before is processed, and a render
+  // then would compete with that processing for the cores. The content depends on seq only,
+  // not on when it is rendered.
+  if (s.cfg.realtime_pacing) sleep_until_ns(scheduled_ns - s.period_ns / 2);
   s.render_scene(seq, out);
   if (s.cfg.realtime_pacing) sleep_until_ns(scheduled_ns);
   return ReadStatus::kFrame;

@@ -166,7 +166,8 @@ class SimPhantom final : public FrameSource {
   [[nodiscard]] const std::vector<std::string>& truth_channels() const override;
   [[nodiscard]] std::string describe() const override;
   // Renders the next frame into out without allocating and, with realtime_pacing, blocks
-  // until it is due: the frame is rendered ahead of its slot and handed over at it, so that
+  // until it is due: the frame is rendered ahead of its slot, in the second half of the period
+  // before it (not while the frame before is being processed), and handed over at it, so that
   // capture_ns to the frame's use is the consumer's time alone, as with a camera, whose frame
   // is complete when its exposure ends. kFault if out is not sized to intrinsics(); kTimeout if the next
   // frame is not due within the timeout (no frame is lost), or for ever after a stop fault.
