@@ -3,7 +3,11 @@
 // this host, and prints for every decision made on a frame:
 //   capture -> written:  the frame's capture time to the publisher's decision_ns, stamped
 //                        just before the sample is written to DDS;
-//   capture -> received: the frame's capture time to the moment this subscriber takes it;
+//   capture -> heard:    the frame's capture time to the moment a listener of this
+//                        subscriber sees it, on Cyclone's receive thread (a client that
+//                        acts in the listener, as a LINAC interface may);
+//   capture -> received: the frame's capture time to the moment this subscriber's own
+//                        thread takes it from a waitset (one wake-up more);
 // as a histogram with p50, p99 and max; then the daemon's own figure (DaemonStatus
 // capture_to_publish_p99_us: capture to after the write returned, p99 of the last minute).
 // Not a test: timings on a shared host are noisy; this prints figures, it asserts nothing.
@@ -11,6 +15,7 @@
 // (README, "Latency").
 //   bench_decision_latency [frames_per_rate=10000] [rates_hz=20,100] [width=200] [height=200]
 #include <algorithm>
+#include <atomic>
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
@@ -33,10 +38,36 @@ namespace {
 constexpr int kWarmupFrames = 40;  // the first frames see the participant's discovery
 
 struct Run {
-  std::vector<std::int64_t> written_ns, received_ns;
+  std::vector<std::int64_t> written_ns, heard_ns, received_ns;
   float daemon_p99_us = 0.0f;
   float processing_p50_us = 0.0f, processing_max_us = 0.0f;  // of the last status: the pipeline's share
 };
+
+// What the listener saw, written on Cyclone's receive thread and read after the run.
+struct HeardLog {
+  std::vector<std::int64_t> capture_to_heard_ns;  // sized before the reader exists
+  std::atomic<std::size_t> count{0};
+  std::uint64_t last_frame_seq = 0;
+  int seen = 0;
+};
+
+void on_decision_heard(dds_entity_t reader, void* arg) {
+  auto& log = *static_cast<HeardLog*>(arg);
+  const std::int64_t now = test::now_ns();
+  void* samples[8] = {};
+  dds_sample_info_t infos[8];
+  const dds_return_t n = dds_take(reader, samples, infos, 8, 8);
+  for (dds_return_t i = 0; i < n; ++i) {
+    const auto& d = *static_cast<const respgate_v1_GatingDecision*>(samples[i]);
+    if (!infos[i].valid_data || d.frame_seq == log.last_frame_seq) continue;
+    log.last_frame_seq = d.frame_seq;
+    const std::size_t k = log.count.load(std::memory_order_relaxed);
+    if (++log.seen <= kWarmupFrames || k >= log.capture_to_heard_ns.size()) continue;
+    log.capture_to_heard_ns[k] = now - d.capture_ns;
+    log.count.store(k + 1, std::memory_order_release);
+  }
+  if (n > 0) dds_return_loan(reader, samples, n);
+}
 
 std::int64_t percentile_ns(std::vector<std::int64_t> v, double q) {
   if (v.empty()) return 0;
@@ -86,6 +117,13 @@ Run measure(double rate_hz, int frames, int width, int height, int domain) {
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz));
   ipc::Reader<respgate_v1_GatingDecision> decisions(participant, ipc::qos::decision_reader(period).get());
   ipc::Reader<respgate_v1_DaemonStatus> statuses(participant, ipc::qos::status_reader().get());
+  HeardLog heard;
+  heard.capture_to_heard_ns.assign(static_cast<std::size_t>(frames), 0);
+  dds_listener_t* listener = dds_create_listener(&heard);
+  dds_lset_data_available(listener, on_decision_heard);
+  ipc::Reader<respgate_v1_GatingDecision> heard_decisions(participant, ipc::qos::decision_reader(period).get(),
+                                                          listener);
+  dds_delete_listener(listener);  // the reader keeps its own copy
   const std::string log_path = test::temp_path("latency.log");
   test::ChildProcess daemon(
       {test::respgated_path(), "--config", config_path, "--arm-at-start", "--skip-duplicate-check"},
@@ -116,6 +154,9 @@ Run measure(double rate_hz, int frames, int width, int height, int domain) {
                      });
   daemon.signal(SIGTERM);
   daemon.wait_exit(std::chrono::seconds(10));
+  const std::size_t heard_count = heard.count.load(std::memory_order_acquire);
+  run.heard_ns.assign(heard.capture_to_heard_ns.begin(),
+                      heard.capture_to_heard_ns.begin() + static_cast<std::ptrdiff_t>(heard_count));
   return run;
 }
 
@@ -143,6 +184,7 @@ int main(int argc, char** argv) {
     const Run run = measure(rate, frames, width, height, domain);
     std::printf("%.0f Hz:\n", rate);
     print_histogram("capture -> written ", run.written_ns);
+    print_histogram("capture -> heard   ", run.heard_ns);
     print_histogram("capture -> received", run.received_ns);
     std::printf(
         "  daemon's last DaemonStatus: capture_to_publish_p99_us (last minute) %.0f us; processing p50 %.0f us, "
