@@ -83,6 +83,8 @@ ExportRow row_of(const Json& s, std::int64_t record_t_ns, const GateSettings& ga
   row.hold_time_left_s = number_or_nan(s, "hold_time_left_s");
   row.breath_holds = number_or_nan(s, "breath_holds");
   row.gate = gate;
+  // The record's own mode where it has one: the mode the gate decided in.
+  if (const std::string mode = string_or_empty(s, "gate_mode"); !mode.empty()) row.gate.mode = mode;
   row.region_values.assign(2 * region_names.size(), kNaN);
   if (const auto regions = s.find("regions"); regions != s.end() && regions->is_array()) {
     for (const Json& region : *regions) {

@@ -56,9 +56,11 @@ def decision(seq, t_ns, signal_mm, phase, beam, quantity="displacement_mm", hold
                          "valid_points": 500, "fit_residual_mm": 0.5, "coverage": 0.9, "energy_mm2": 1.0}]}
 
 
-def breathing_session(path, frames=40, quantity="displacement_mm", first_seq=1, extra_header=None):
+def breathing_session(path, frames=40, quantity="displacement_mm", first_seq=1, extra_header=None,
+                      extra_decision=None):
     """frames frames at 20 Hz with their truth and a decision each: a 2 s cycle, beam on in
-    its lower half. Returns the decisions written."""
+    its lower half; extra_decision's keys added to every decision. Returns the decisions
+    written."""
     out = bytearray(file_header(header(**(extra_header or {}))))
     out += json_record(EVENT, 0, {"kind": "session_start", "region_names": ["abdomen"], "armed": True})
     written = []
@@ -69,6 +71,7 @@ def breathing_session(path, frames=40, quantity="displacement_mm", first_seq=1, 
         out += frame(seq, t_ns, 4, 3)
         out += truth(seq, t_ns, [2.0 * signal, phase])
         d = decision(seq, t_ns, signal, phase, signal < 1.0, quantity, 0 if signal < 1.0 else 16)
+        d.update(extra_decision or {})
         out += json_record(SIGNALS, t_ns, d)
         written.append(d)
     out += json_record(EVENT, 0, {"kind": "session_end", "decisions_recorded": frames})

@@ -135,6 +135,13 @@ class Export(unittest.TestCase):
         self.assertEqual([(r["gate_mode"], r["phase_lower"], r["phase_upper"]) for r in rows],
                          [("phase", "0.5", "0.9")] * 5 + [("amplitude", "0.2", "0.3")] * 5)
 
+    def test_a_record_that_names_its_gate_mode_is_exported_in_it(self):
+        path = self.out("m.rgrec")
+        w.breathing_session(path, frames=4, extra_header={"config_toml": '[gate]\nmode = "phase"\n'},
+                            extra_decision={"gate_mode": "breath_hold"})
+        rows = self.phase_rows(path)
+        self.assertEqual([r["gate_mode"] for r in rows], ["breath_hold"] * 4)
+
     def test_a_refused_config_toml_is_said_and_the_defaults_assumed(self):
         path = self.out("r.rgrec")
         w.breathing_session(path, frames=3, extra_header={"config_toml": '[gate]\nphase_upper = 0.9\n'})
