@@ -173,6 +173,10 @@ __attribute__((target("avx2"))) std::size_t TemporalVarianceFilter::update_avx2(
       count[i + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(c_out[k]);
     }
   }
+  // The upper halves of the AVX registers cleared for the SSE code after this (see
+  // MeanFilter::divide_row_avx2): the compiler does not always do it for a target("avx2")
+  // function (not in the sanitizer build).
+  _mm256_zeroupper();
   return removed;
 }
 #endif
