@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "core/pipeline/pipeline.hpp"
+#include "daemon/respgated/config.hpp"
 #include "drivers/sim/breathing_trace_file.hpp"
 #include "drivers/sim/phantom_body.hpp"
 #include "drivers/sim/sim_phantom.hpp"
@@ -51,6 +52,7 @@ constexpr const char* kUsage =
     "         [--amplitudes MM,...] [--rates BPM,...] [--dwell exhale|inhale|both]\n"
     "         [--seconds S] [--trace-seconds S] [--size WxH] [--tolerance-mm MM] [--seed N]\n"
     "         [--series DIR] [--frames-of RUN --frames-csv FILE] [--traces-as crest|mean]\n"
+    "         [--gate-config FILE]\n"
     "  --data DIR        traces under DIR/extmarker/*.csv and DIR/rpm/*.vxp (none without it)\n"
     "  --amplitudes      synthetic crest amplitudes, mm (default 1,1.5,3,5,10,20)\n"
     "  --rates           synthetic rates per minute (default 6,10,15,20,25)\n"
@@ -65,10 +67,16 @@ constexpr const char* kUsage =
     "                    the gate: tuning the gate takes seconds instead of minutes)\n"
     "  --traces-as       play each trace as the abdomen's crest (default) or its mean rise\n"
     "  --frames-of RUN   write the frames of the run whose name contains RUN to --frames-csv:\n"
-    "                    t_s, truth_mm, surrogate_mm, beam, hold reasons, irregular cause\n";
+    "                    t_s, truth_mm, surrogate_mm, beam, hold reasons, irregular cause\n"
+    "  --gate-config F   a respgated configuration file whose gate.* keys the gate uses instead\n"
+    "                    of the defaults (its other keys are ignored: the pipeline stays the\n"
+    "                    default, so a series in --series DIR stays valid); the surrogate must\n"
+    "                    stay the abdomen's displacement\n";
 
 struct Options {
   std::filesystem::path data_dir, series_dir, frames_csv;
+  GateConfig gate;               // the default, or --gate-config's
+  std::string gate_config_path;  // empty: the default
   std::string frames_of;
   bool traces_on_crest = true;
   bool traces = true, synthetic = true;
@@ -105,6 +113,22 @@ std::vector<double> parse_list(const std::string& option, const std::string& tex
   for (std::string item; std::getline(in, item, ',');) out.push_back(parse_positive(option, item));
   if (out.empty()) usage_error(option + ": empty list");
   return out;
+}
+
+// The gate.* settings of a respgated configuration file; a refused file, or one that changes
+// the surrogate (the series record the abdomen's displacement), is a usage error.
+GateConfig gate_of_config_file(const std::string& path) {
+  const ConfigResult loaded = load_config_file(path);
+  if (!loaded.ok()) usage_error("--gate-config: " + loaded.describe_errors(path));
+  const PipelineConfig& p = loaded.config.pipeline;
+  const PipelineConfig defaults = parse_config("", "the defaults").config.pipeline;
+  if (p.gate.region_index != defaults.gate.region_index || p.gate.quantity != defaults.gate.quantity ||
+      p.auto_surrogate != defaults.auto_surrogate || p.gate_region_name != defaults.gate_region_name ||
+      p.gate.region_index != GateConfig{}.region_index || p.gate.quantity != GateConfig{}.quantity)
+    usage_error("--gate-config: " + path + " changes the surrogate; it must stay the abdomen's displacement");
+  if (p.gate.mode != GateMode::kAmplitude)
+    usage_error("--gate-config: " + path + " sets another gate.mode; the availability is that of amplitude gating");
+  return p.gate;
 }
 
 Options parse_options(int argc, char** argv) {
@@ -157,6 +181,9 @@ Options parse_options(int argc, char** argv) {
       o.series_dir = value();
     } else if (a == "--seed") {
       o.seed = static_cast<std::uint64_t>(parse_positive(a, value()));
+    } else if (a == "--gate-config") {
+      o.gate_config_path = value();
+      o.gate = gate_of_config_file(o.gate_config_path);
     } else {
       usage_error("unknown option " + a);
     }
@@ -446,7 +473,8 @@ void write_frames(const std::filesystem::path& path, const Series& s) {
 
 RunResult run_one(const std::string& name, const std::shared_ptr<const BreathingWaveform>& waveform, bool on_crest,
                   double seconds, const Options& o) {
-  const PipelineConfig config;  // the default: amplitude gating, window -1 .. +2.5 mm
+  PipelineConfig config;  // the default: amplitude gating, window -1 .. +2.5 mm
+  config.gate = o.gate;   // or --gate-config's gate
   Series s;
   const std::string series_name = on_crest ? name + " on the crest" : name;
   const bool cached = !o.series_dir.empty() && load_series(series_path(o, series_name, seconds), s);
@@ -544,14 +572,14 @@ void print_summary_line(const std::string& name, const std::vector<const RunResu
               100 * b.mean, 100 * b.min, false_enables, false_enables_gate, false_enables_mm);
 }
 
-void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces) {
+void print_summary(const std::vector<RunResult>& synthetic, const std::vector<RunResult>& traces, int learning_cycles) {
   std::printf(
       "\nSummary: availability = beam on / achievable, the truth in the surrogate's units (times the gain); after "
       "the learning cycles = from the start of the truth's %d-th cycle (nan: nothing achievable)\n\n"
       "| runs | after the learning cycles: mean | min | whole run: mean | min | false enables | "
       "false enables against the gate's baseline | false enables, truth in mm |\n"
       "|---|---|---|---|---|---|---|---|\n",
-      GateConfig{}.periodicity.required_regular_cycles + 1);
+      learning_cycles + 1);
   std::map<double, std::vector<const RunResult*>> by_amplitude;
   for (const auto& r : synthetic) by_amplitude[r.amplitude_mm].push_back(&r);
   for (const auto& [a, rs] : by_amplitude) {
@@ -571,18 +599,19 @@ void print_summary(const std::vector<RunResult>& synthetic, const std::vector<Ru
 int main(int argc, char** argv) {
   const Options o = parse_options(argc, argv);
   std::printf(
-      "respgate-eval-availability: default configuration (amplitude gating on the abdomen's displacement, window "
+      "respgate-eval-availability: %s (amplitude gating on the abdomen's displacement, window "
       "%g .. %g mm above the end-exhale baseline), phantom %dx%d at 20 Hz; traces played as the abdomen's %s, "
       "synthetic waveforms as its mean rise; truth = the abdomen's mean rise, false enable = beam on with the "
       "truth more than %g mm (hysteresis) + %g mm outside the window\n\n",
-      GateConfig{}.window_lower, GateConfig{}.window_upper, o.width, o.height,
-      o.traces_on_crest ? "crest" : "mean rise", GateConfig{}.hysteresis, o.tolerance_mm);
+      o.gate_config_path.empty() ? "default configuration" : ("the gate of " + o.gate_config_path).c_str(),
+      o.gate.window_lower, o.gate.window_upper, o.width, o.height, o.traces_on_crest ? "crest" : "mean rise",
+      o.gate.hysteresis, o.tolerance_mm);
   print_header();
   try {
     std::vector<RunResult> traces, synthetic;
     if (o.traces && !o.data_dir.empty()) traces = run_traces(o);
     if (o.synthetic) synthetic = run_synthetic(o);
-    print_summary(synthetic, traces);
+    print_summary(synthetic, traces, o.gate.periodicity.required_regular_cycles);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "respgate-eval-availability: %s\n", e.what());
     return 1;
