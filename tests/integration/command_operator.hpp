@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "command_message.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
 #include "ipc/qos.hpp"
@@ -27,15 +28,7 @@ struct CommandOperator {
 
   std::optional<respgate_v1_CommandAck> send(const char* kind, double lower = 0, double upper = 0,
                                              const char* region = "", const char* quantity = "") {
-    respgate_v1_Command c{};
-    ipc::copy_bounded(c.room_id, room);
-    ipc::copy_bounded(c.issuer, issuer);
-    c.command_id = ++id;
-    ipc::copy_bounded(c.kind, kind);
-    c.lower = lower;
-    c.upper = upper;
-    ipc::copy_bounded(c.region, region);
-    ipc::copy_bounded(c.quantity, quantity);
+    const respgate_v1_Command c = command_message(room, issuer, ++id, kind, lower, upper, region, quantity);
     commands.write(c);
     std::optional<respgate_v1_CommandAck> ack;
     const std::int64_t end = now_ns() + 5'000'000'000;

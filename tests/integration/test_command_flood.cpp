@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "command_message.hpp"
 #include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
@@ -83,14 +84,7 @@ struct Decisions {
 bool not_armed(const respgate_v1_GatingDecision& d) { return (d.hold_reasons & kHoldNotArmed) != 0; }
 
 respgate_v1_Command make_command(const char* issuer, std::uint64_t id, const char* kind, double lower, double upper) {
-  respgate_v1_Command c{};
-  ipc::copy_bounded(c.room_id, "flood");
-  ipc::copy_bounded(c.issuer, issuer);
-  c.command_id = id;
-  ipc::copy_bounded(c.kind, kind);
-  c.lower = lower;
-  c.upper = upper;
-  return c;
+  return test::command_message("flood", issuer, id, kind, lower, upper);
 }
 
 // One flooder: its own participant and issuer; refused kinds only (never arm or disarm, so that

@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 
+#include "command_message.hpp"
 #include "core/gating/gate.hpp"
 #include "core/gating/hold_reasons.hpp"
 #include "core/gating/window_limits.hpp"
@@ -29,16 +30,7 @@ CommandContext context() {
 
 respgate_v1_Command command(const char* kind, std::uint64_t id, double lower = 0.0, double upper = 0.0,
                             const char* region = "", const char* quantity = "") {
-  respgate_v1_Command c{};
-  ipc::copy_bounded(c.room_id, "r1");
-  ipc::copy_bounded(c.issuer, "tester");
-  c.command_id = id;
-  ipc::copy_bounded(c.kind, kind);
-  c.lower = lower;
-  c.upper = upper;
-  ipc::copy_bounded(c.region, region);
-  ipc::copy_bounded(c.quantity, quantity);
-  return c;
+  return test::command_message("r1", "tester", id, kind, lower, upper, region, quantity);
 }
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "command_message.hpp"
 #include "core/gating/hold_reasons.hpp"
 #include "daemon_process.hpp"
 #include "ipc/participant.hpp"
@@ -84,16 +85,7 @@ struct Harness {
 
   respgate_v1_Command make(const char* kind, double lower = 0.0, double upper = 0.0, const char* region = "",
                            const char* quantity = "", const char* room = "cmd") {
-    respgate_v1_Command c{};
-    ipc::copy_bounded(c.room_id, room);
-    ipc::copy_bounded(c.issuer, "test_commands");
-    c.command_id = ++next_id;
-    ipc::copy_bounded(c.kind, kind);
-    c.lower = lower;
-    c.upper = upper;
-    ipc::copy_bounded(c.region, region);
-    ipc::copy_bounded(c.quantity, quantity);
-    return c;
+    return test::command_message(room, "test_commands", ++next_id, kind, lower, upper, region, quantity);
   }
 
   // Sends c, returns its ack (nullopt after the timeout); decisions keep being collected.

@@ -64,6 +64,14 @@ struct Run {
   }
 };
 
+// A run that has learnt ten regular cycles and ends at an end of inhale.
+Run learnt_run() {
+  Run run;
+  run.feed(breathing(regular_periods(10)));
+  REQUIRE(run.verdicts.back() == Regularity::kRegular);
+  return run;
+}
+
 int frames_of(const std::vector<double>& periods_s) {
   double s = 0.0;
   for (const double p : periods_s) s += p;
@@ -101,9 +109,7 @@ TEST_CASE("variation: one odd cycle holds until the next regular cycle completes
 }
 
 TEST_CASE("variation: a cough rising over three frames at end of exhale holds at once, for three cycles") {
-  Run run;
-  run.feed(breathing(regular_periods(10)));
-  REQUIRE(run.verdicts.back() == Regularity::kRegular);
+  Run run = learnt_run();
   // 10 regular cycles end at an end of inhale; 2.5 s on is the end-exhale dwell.
   std::vector<double> next = breathing(regular_periods(8));
   const auto at = static_cast<std::size_t>(2.5 * kRateHz);
@@ -122,9 +128,7 @@ TEST_CASE("variation: a cough rising over three frames at end of exhale holds at
 }
 
 TEST_CASE("variation: a cough in the middle of a breath's rise holds at once") {
-  Run run;
-  run.feed(breathing(regular_periods(10)));
-  REQUIRE(run.verdicts.back() == Regularity::kRegular);
+  Run run = learnt_run();
   std::vector<double> next = breathing(regular_periods(4));
   // The next breath rises through its middle about 3.7 s after the end of inhale.
   const auto at = static_cast<std::size_t>(3.7 * kRateHz);
