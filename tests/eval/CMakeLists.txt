@@ -20,4 +20,5 @@ respgate_add_test(test_availability_truth SOURCES test_availability_truth.cpp av
 add_test(NAME eval_availability_refuses_a_bad_gate_config
   COMMAND respgate-eval-availability --gate-config ${CMAKE_CURRENT_SOURCE_DIR}/out_of_range_gate.toml)
 set_tests_properties(eval_availability_refuses_a_bad_gate_config PROPERTIES
-  PASS_REGULAR_EXPRESSION "gate.max_amplitude_deviation: value 9 is outside" TIMEOUT 30)
+  PASS_REGULAR_EXPRESSION "gate.max_amplitude_deviation: value 9 is outside" TIMEOUT 30
+  ENVIRONMENT "CYCLONEDDS_URI=${RESPGATE_LOOPBACK_URI}")
