@@ -1,6 +1,6 @@
 #!/bin/bash
 # The sessions the Python tests read, made as a site makes them: a phantom session
-# (respgate-sim-session) run through respgated --replay --replay-fast with recording on, once
+# (respgate-sim-session) run through respgated --replay with recording on, once
 # gating on amplitude and once on phase (its window not the default one), and the offline
 # replay CSVs of the same file with the same configurations.
 #   make_sessions.sh BUILD_DIR OUT_DIR
@@ -19,8 +19,13 @@ mkdir -p "$out"
 printf '[daemon]\nrealtime = false\n[recording]\nframes = true\n' >"$out/amplitude.toml"
 printf '[daemon]\nrealtime = false\n[recording]\nframes = false\n[gate]\nmode = "phase"\nphase_lower = 0.4\nphase_upper = 0.7\n' \
   >"$out/phase.toml"
+# The amplitude session records frames: replayed at the recorded pace (40 s), since a fast
+# replay outruns the disk and the daemon then leaves frames unrecorded, as it must for a live
+# camera. The phase session records decisions only, which a fast replay waits for.
 for mode in amplitude phase; do
-  "$build/daemon/respgated/respgated" --config "$out/$mode.toml" --replay "$out/sim.rgrec" --replay-fast \
+  pace=()
+  [ "$mode" = phase ] && pace=(--replay-fast)
+  "$build/daemon/respgated/respgated" --config "$out/$mode.toml" --replay "$out/sim.rgrec" "${pace[@]}" \
     --arm-at-start --skip-duplicate-check --record-dir "$out/$mode" >"$out/$mode.log" 2>&1 ||
     { echo "make_sessions.sh: respgated ($mode) failed:" >&2; tail -n 20 "$out/$mode.log" >&2; exit 1; }
   "$build/daemon/respgatectl/respgatectl" replay "$out/sim.rgrec" --config "$out/$mode.toml" \
